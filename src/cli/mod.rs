@@ -1,0 +1,74 @@
+//! The command line: clap arguments, file I/O, terminal progress and tracing set-up.
+//!
+//! Owns every file and terminal interaction of the tool; the library modules it calls stay
+//! pure. Errors are `anyhow` with context here and only here, printed with `{:#}`.
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// Plan energy-minimal UAV edge-computing missions and hand them to autopilots.
+#[derive(Debug, Parser)]
+#[command(name = "mavplan", version, about)]
+pub struct Cli {
+    /// More log output (-v info, -vv debug); RUST_LOG overrides.
+    #[arg(short, long, action = clap::ArgAction::Count, global = true)]
+    pub verbose: u8,
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {}
+
+/// Exit code for bad input (scenario, mission file, arguments).
+pub const EXIT_INPUT: u8 = 2;
+/// Exit code for a failure of the work itself (solver, link, vehicle).
+pub const EXIT_FAILURE: u8 = 1;
+
+/// Entry point of the binary: parses arguments, sets up logging, runs, maps errors.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    init_tracing(cli.verbose);
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(err) => {
+            eprintln!("error: {err:#}");
+            ExitCode::from(exit_code(&err))
+        }
+    }
+}
+
+/// Runs one parsed command line.
+pub fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {}
+}
+
+/// Input errors (anything that is the user's file or argument) exit with [`EXIT_INPUT`].
+fn exit_code(err: &anyhow::Error) -> u8 {
+    if err.chain().any(|e| e.is::<InputError>()) {
+        EXIT_INPUT
+    } else {
+        EXIT_FAILURE
+    }
+}
+
+/// Marks an error as the user's input being wrong, for the exit code.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct InputError(pub String);
+
+fn init_tracing(verbose: u8) {
+    let default = match verbose {
+        0 => "warn",
+        1 => "info",
+        _ => "debug",
+    };
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(default));
+    tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .init();
+}
