@@ -2,6 +2,8 @@
 //!
 //! # Layout
 //! - [`mission`]: mission items (MISSION_ITEM_INT fields) and the mission invariants.
+//! - [`formats`]: mission files (mission.json, .waypoints, .plan, GeoJSON) as text.
 //! - [`cli`]: the command line; the only module that touches files and the terminal.
 pub mod cli;
+pub mod formats;
 pub mod mission;
