@@ -3,7 +3,13 @@
 //! # Layout
 //! - [`mission`]: mission items (MISSION_ITEM_INT fields) and the mission invariants.
 //! - [`formats`]: mission files (mission.json, .waypoints, .plan, GeoJSON) as text.
+//! - [`scenario`]: scenario TOML files, validated into typed SI values.
+//! - [`system`]: the paper's system model and the independent checker of C1–C8.
+//! - [`plan`]: plans and their plan.json form, the contract with the converter.
 //! - [`cli`]: the command line; the only module that touches files and the terminal.
 pub mod cli;
 pub mod formats;
 pub mod mission;
+pub mod plan;
+pub mod scenario;
+pub mod system;

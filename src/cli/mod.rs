@@ -7,6 +7,9 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+pub mod check;
+pub mod io;
+
 /// Plan energy-minimal UAV edge-computing missions and hand them to autopilots.
 #[derive(Debug, Parser)]
 #[command(name = "mavplan", version, about)]
@@ -20,7 +23,10 @@ pub struct Cli {
 
 /// The subcommands.
 #[derive(Debug, Subcommand)]
-pub enum Command {}
+pub enum Command {
+    /// Check a plan.json against every constraint C1–C8 and print its energies.
+    Check(check::CheckArgs),
+}
 
 /// Exit code for bad input (scenario, mission file, arguments).
 pub const EXIT_INPUT: u8 = 2;
@@ -42,7 +48,9 @@ pub fn main() -> ExitCode {
 
 /// Runs one parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
-    match cli.command {}
+    match cli.command {
+        Command::Check(args) => check::run(args),
+    }
 }
 
 /// Input errors (anything that is the user's file or argument) exit with [`EXIT_INPUT`].

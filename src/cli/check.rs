@@ -1,0 +1,45 @@
+//! `mavplan check PLAN.json`: the independent checker of C1–C8 on any plan file.
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+
+use super::{io, InputError};
+use crate::{plan, system};
+
+/// Arguments of `mavplan check`.
+#[derive(Debug, clap::Args)]
+pub struct CheckArgs {
+    /// A plan.json (written by `mavplan plan` or by any other tool following its schema).
+    pub plan: PathBuf,
+    /// Largest relative violation accepted.
+    #[arg(long, default_value_t = 1e-6)]
+    pub tolerance: f64,
+}
+
+/// Checks every constraint and prints each violation and the energies; fails above tolerance.
+pub fn run(args: CheckArgs) -> anyhow::Result<()> {
+    let text = io::read_text(&args.plan)?;
+    let loaded = plan::parse_plan_json(&text)
+        .map_err(|e| InputError(e.to_string()))
+        .with_context(|| format!("{} is not a usable plan.json", args.plan.display()))?;
+    let (s, q, a) = (&loaded.scenario, loaded.trajectory(), loaded.allocation());
+    let v = system::check(s, &q, &a).map_err(|e| InputError(e.to_string()))?;
+    let e = system::energies(s, &q, &a);
+    for (i, value) in v.as_array().iter().enumerate() {
+        println!("C{}  {value:.3e}", i + 1);
+    }
+    println!(
+        "propulsion {:.9} J, UAV computing {:.9} J, objective {:.9} J (T·Pu {:.6e} J beside it)",
+        e.propulsion, e.uav_computing, e.objective, e.radiated
+    );
+    if v.max() > args.tolerance {
+        anyhow::bail!(
+            "max violation {:.3e} exceeds tolerance {:.1e}",
+            v.max(),
+            args.tolerance
+        );
+    }
+    println!("ok: max violation {:.3e}", v.max());
+    Ok(())
+}

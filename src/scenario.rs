@@ -1,0 +1,356 @@
+//! Scenarios: `missions/*.toml` parsed once into typed, validated SI values.
+//!
+//! Owns the scenario file format (every key carries its unit), its checks and the error
+//! that names the offending key. Must not: solve anything, read files (it takes `&str`).
+
+use serde::{Deserialize, Serialize};
+
+use crate::system;
+
+/// A scenario that cannot be used, naming the key and what was expected.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ScenarioError {
+    /// Malformed TOML, an unknown or missing key, or a value of the wrong type.
+    #[error("{0}")]
+    Toml(String),
+    /// A value outside its range.
+    #[error("`{key}` = {value}: expected {expected}")]
+    Range {
+        key: String,
+        value: String,
+        expected: &'static str,
+    },
+    /// Two users share a name.
+    #[error(
+        "`users[{index}].name` = {name:?}: duplicate of users[{first}]; user names must be unique"
+    )]
+    DuplicateUser {
+        index: usize,
+        first: usize,
+        name: String,
+    },
+    /// The flight from start to end cannot be flown in the horizon at the speed limit.
+    #[error(
+        "`duration_s` = {duration_s}: flying {distance_m:.6} m from `start_m` to `end_m` at \
+         `max_speed_mps` = {max_speed_mps} needs at least {shortest_s:.6} s"
+    )]
+    ImpossibleFlight {
+        duration_s: f64,
+        distance_m: f64,
+        max_speed_mps: f64,
+        shortest_s: f64,
+    },
+    /// A user's workload exceeds what it could process even with the UAV above it throughout.
+    #[error(
+        "`users[{index}].bits` = {bits} ({name:?}): even with the UAV hovering above it for the \
+         whole flight this user can process at most {max_bits:.6e} bits"
+    )]
+    Workload {
+        index: usize,
+        name: String,
+        bits: f64,
+        max_bits: f64,
+    },
+}
+
+/// Geo-reference of the local frame: the WGS-84 point at local (0, 0), and its altitude
+/// above mean sea level (the ground level under the flight, from which `altitude_m` counts).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Origin {
+    pub lat_deg: f64,
+    pub lon_deg: f64,
+    pub alt_m: f64,
+}
+
+/// One ground user as the file spells it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UserFile {
+    pub name: String,
+    pub position_m: [f64; 2],
+    pub bits: f64,
+}
+
+/// The scenario file exactly as written (keys with units); plan.json echoes it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioFile {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    pub altitude_m: f64,
+    pub duration_s: f64,
+    pub slots: usize,
+    pub bandwidth_hz: f64,
+    pub noise_w: f64,
+    pub gain_1m_db: f64,
+    pub transmit_power_dbm: f64,
+    pub mass_kg: f64,
+    pub max_speed_mps: f64,
+    pub cycles_per_bit: f64,
+    pub switched_capacitance: f64,
+    pub harvest_efficiency: f64,
+    pub start_m: [f64; 2],
+    pub end_m: [f64; 2],
+    pub tolerance_m: f64,
+    pub tolerance_j: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub origin: Option<Origin>,
+    pub users: Vec<UserFile>,
+}
+
+/// A ground user: name, horizontal position (east, north) and bits to process.
+#[derive(Debug, Clone, PartialEq)]
+pub struct User {
+    pub name: String,
+    pub position_m: [f64; 2],
+    pub bits: f64,
+}
+
+/// A validated scenario in SI units (MODEL.md's symbols in the comments).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scenario {
+    pub name: String,
+    /// H
+    pub altitude_m: f64,
+    /// T
+    pub duration_s: f64,
+    /// N
+    pub slots: usize,
+    /// B
+    pub bandwidth_hz: f64,
+    /// σ²
+    pub noise_w: f64,
+    /// β0, linear
+    pub gain_1m: f64,
+    /// Pu, watts
+    pub transmit_power_w: f64,
+    /// W
+    pub mass_kg: f64,
+    /// Vmax
+    pub max_speed_mps: f64,
+    /// M
+    pub cycles_per_bit: f64,
+    /// γc
+    pub switched_capacitance: f64,
+    /// η
+    pub harvest_efficiency: f64,
+    /// q0
+    pub start_m: [f64; 2],
+    /// qF
+    pub end_m: [f64; 2],
+    /// ξ, metres (SCA stop)
+    pub tolerance_m: f64,
+    /// ξ1, joules (outer stop)
+    pub tolerance_j: f64,
+    pub users: Vec<User>,
+    pub origin: Option<Origin>,
+    file: ScenarioFile,
+}
+
+impl Scenario {
+    /// Parses and validates a scenario TOML text.
+    pub fn from_toml(text: &str) -> Result<Self, ScenarioError> {
+        let file: ScenarioFile =
+            toml::from_str(text).map_err(|e| ScenarioError::Toml(e.to_string()))?;
+        Self::from_file(file)
+    }
+
+    /// Validates a scenario given as its file form (e.g. echoed in a plan.json).
+    pub fn from_file(file: ScenarioFile) -> Result<Self, ScenarioError> {
+        let f = &file;
+        positive("altitude_m", f.altitude_m, "a length > 0 m")?;
+        positive("duration_s", f.duration_s, "a duration > 0 s")?;
+        if f.slots < 2 {
+            return Err(range("slots", f.slots, "an integer >= 2"));
+        }
+        positive("bandwidth_hz", f.bandwidth_hz, "a bandwidth > 0 Hz")?;
+        positive("noise_w", f.noise_w, "a noise power > 0 W")?;
+        finite("gain_1m_db", f.gain_1m_db, "a finite gain in dB")?;
+        finite(
+            "transmit_power_dbm",
+            f.transmit_power_dbm,
+            "a finite power in dBm",
+        )?;
+        positive("mass_kg", f.mass_kg, "a mass > 0 kg")?;
+        positive("max_speed_mps", f.max_speed_mps, "a speed > 0 m/s")?;
+        positive("cycles_per_bit", f.cycles_per_bit, "a cycle count > 0")?;
+        positive(
+            "switched_capacitance",
+            f.switched_capacitance,
+            "a capacitance > 0",
+        )?;
+        let eta = f.harvest_efficiency;
+        if eta.is_nan() || eta <= 0.0 || eta > 1.0 {
+            return Err(range("harvest_efficiency", eta, "0 < efficiency <= 1"));
+        }
+        point("start_m", f.start_m)?;
+        point("end_m", f.end_m)?;
+        positive("tolerance_m", f.tolerance_m, "a tolerance > 0 m")?;
+        positive("tolerance_j", f.tolerance_j, "a tolerance > 0 J")?;
+        if let Some(o) = &f.origin {
+            if !(-90.0..=90.0).contains(&o.lat_deg) {
+                return Err(range(
+                    "origin.lat_deg",
+                    o.lat_deg,
+                    "a latitude in [-90, 90]",
+                ));
+            }
+            if !(-180.0..=180.0).contains(&o.lon_deg) {
+                return Err(range(
+                    "origin.lon_deg",
+                    o.lon_deg,
+                    "a longitude in [-180, 180]",
+                ));
+            }
+            finite("origin.alt_m", o.alt_m, "a finite altitude AMSL in m")?;
+        }
+        if f.users.is_empty() {
+            return Err(range("users", "[]", "at least one [[users]] entry"));
+        }
+        for (i, u) in f.users.iter().enumerate() {
+            if u.name.trim().is_empty() {
+                return Err(range(
+                    &format!("users[{i}].name"),
+                    format!("{:?}", u.name),
+                    "a non-empty name",
+                ));
+            }
+            point(&format!("users[{i}].position_m"), u.position_m)?;
+            positive(&format!("users[{i}].bits"), u.bits, "a bit count > 0")?;
+            if let Some(first) = f.users[..i].iter().position(|v| v.name == u.name) {
+                return Err(ScenarioError::DuplicateUser {
+                    index: i,
+                    first,
+                    name: u.name.clone(),
+                });
+            }
+        }
+        let distance_m = dist(f.start_m, f.end_m);
+        if distance_m > f.max_speed_mps * f.duration_s {
+            return Err(ScenarioError::ImpossibleFlight {
+                duration_s: f.duration_s,
+                distance_m,
+                max_speed_mps: f.max_speed_mps,
+                shortest_s: distance_m / f.max_speed_mps,
+            });
+        }
+        let scenario = Self {
+            name: f.name.clone().unwrap_or_else(|| "scenario".into()),
+            altitude_m: f.altitude_m,
+            duration_s: f.duration_s,
+            slots: f.slots,
+            bandwidth_hz: f.bandwidth_hz,
+            noise_w: f.noise_w,
+            gain_1m: 10f64.powf(f.gain_1m_db / 10.0),
+            transmit_power_w: 10f64.powf((f.transmit_power_dbm - 30.0) / 10.0),
+            mass_kg: f.mass_kg,
+            max_speed_mps: f.max_speed_mps,
+            cycles_per_bit: f.cycles_per_bit,
+            switched_capacitance: f.switched_capacitance,
+            harvest_efficiency: f.harvest_efficiency,
+            start_m: f.start_m,
+            end_m: f.end_m,
+            tolerance_m: f.tolerance_m,
+            tolerance_j: f.tolerance_j,
+            users: f
+                .users
+                .iter()
+                .map(|u| User {
+                    name: u.name.clone(),
+                    position_m: u.position_m,
+                    bits: u.bits,
+                })
+                .collect(),
+            origin: f.origin,
+            file,
+        };
+        // Hovering straight above gives every user the same best gain β0/H².
+        let max_bits = system::max_bits_hovering(&scenario);
+        for (index, user) in scenario.users.iter().enumerate() {
+            if user.bits > max_bits {
+                return Err(ScenarioError::Workload {
+                    index,
+                    name: user.name.clone(),
+                    bits: user.bits,
+                    max_bits,
+                });
+            }
+        }
+        Ok(scenario)
+    }
+
+    /// The scenario as its file spells it (what plan.json echoes).
+    pub fn file(&self) -> &ScenarioFile {
+        &self.file
+    }
+
+    /// The same scenario with another horizon T, validated again (for sweeps).
+    pub fn with_duration(&self, duration_s: f64) -> Result<Self, ScenarioError> {
+        let mut file = self.file.clone();
+        file.duration_s = duration_s;
+        Self::from_file(file)
+    }
+
+    /// Number of users K.
+    pub fn user_count(&self) -> usize {
+        self.users.len()
+    }
+
+    /// Slot length δ = T/N in seconds.
+    pub fn slot_s(&self) -> f64 {
+        self.duration_s / self.slots as f64
+    }
+
+    /// TDMA sub-slot length λ = T/(N K) in seconds.
+    pub fn subslot_s(&self) -> f64 {
+        self.slot_s() / self.users.len() as f64
+    }
+
+    /// Propulsion coefficient κ = 0.5 W δ (the paper's; J·s, see MODEL.md on units).
+    pub fn kappa(&self) -> f64 {
+        0.5 * self.mass_kg * self.slot_s()
+    }
+
+    /// Total bits of all users, Σ R_k.
+    pub fn total_bits(&self) -> f64 {
+        self.users.iter().map(|u| u.bits).sum()
+    }
+}
+
+/// Euclidean distance between two horizontal points, metres.
+pub fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
+    (a[0] - b[0]).hypot(a[1] - b[1])
+}
+
+fn range(key: &str, value: impl std::fmt::Display, expected: &'static str) -> ScenarioError {
+    ScenarioError::Range {
+        key: key.to_string(),
+        value: value.to_string(),
+        expected,
+    }
+}
+
+fn positive(key: &str, value: f64, expected: &'static str) -> Result<(), ScenarioError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(range(key, value, expected))
+    }
+}
+
+fn finite(key: &str, value: f64, expected: &'static str) -> Result<(), ScenarioError> {
+    if value.is_finite() {
+        Ok(())
+    } else {
+        Err(range(key, value, expected))
+    }
+}
+
+fn point(key: &str, p: [f64; 2]) -> Result<(), ScenarioError> {
+    if p.iter().all(|c| c.is_finite()) {
+        Ok(())
+    } else {
+        Err(range(key, format!("{p:?}"), "finite [east, north] metres"))
+    }
+}

@@ -1,0 +1,289 @@
+//! The paper's system model (MODEL.md): channel gains, harvested energy, computing and
+//! offloading energies, propulsion, and the independent checker of constraints C1–C8.
+//!
+//! Pure functions of a [`Scenario`], a trajectory and an allocation. The planner builds its
+//! conic programs from the same formulas but never calls back into this checker's logic to
+//! decide feasibility of its own output: every plan is judged here, independently.
+//! Indices are 0-based: the paper's slot n is index n−1.
+
+use serde::{Deserialize, Serialize};
+
+use crate::scenario::{dist, Scenario};
+
+/// Horizontal UAV positions q[0..=N] in metres (east, north); point i is at t = i·δ.
+pub type Trajectory = Vec<[f64; 2]>;
+
+/// The resource allocation: per user and slot, offloaded bits and CPU frequency; per slot,
+/// the UAV's CPU frequency.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Allocation {
+    /// l_k[n], bits, `[K][N]`.
+    pub offload_bits: Vec<Vec<f64>>,
+    /// f_k[n], cycles/s, `[K][N]`.
+    pub user_cpu_hz: Vec<Vec<f64>>,
+    /// f_u[n], cycles/s, `[N]`.
+    pub uav_cpu_hz: Vec<f64>,
+}
+
+/// The UAV's energies in joules; `objective` = propulsion + UAV computing (without T·Pu).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Energies {
+    /// Σ κ v[n]² (the paper's term, J·s in truth: see MODEL.md).
+    pub propulsion: f64,
+    /// Σ_{n≥1} γc δ f_u[n]³.
+    pub uav_computing: f64,
+    /// propulsion + uav_computing: what the planner minimises.
+    pub objective: f64,
+    /// T·Pu, radiated RF energy, a constant of the scenario.
+    pub radiated: f64,
+}
+
+/// A plan whose arrays do not have the scenario's shape.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ShapeError {
+    /// An array has the wrong length.
+    #[error("`{field}` has {found} entries, expected {expected}")]
+    Length {
+        field: String,
+        found: usize,
+        expected: usize,
+    },
+}
+
+/// Relative violation of each constraint C1..C8, on MODEL.md's scales (0 = satisfied).
+/// A NaN anywhere counts as an infinite violation.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Violations {
+    #[serde(rename = "C1")]
+    pub c1: f64,
+    #[serde(rename = "C2")]
+    pub c2: f64,
+    #[serde(rename = "C3")]
+    pub c3: f64,
+    #[serde(rename = "C4")]
+    pub c4: f64,
+    #[serde(rename = "C5")]
+    pub c5: f64,
+    #[serde(rename = "C6")]
+    pub c6: f64,
+    #[serde(rename = "C7")]
+    pub c7: f64,
+    #[serde(rename = "C8")]
+    pub c8: f64,
+}
+
+impl Violations {
+    /// The worst of the eight.
+    pub fn max(&self) -> f64 {
+        self.as_array().into_iter().fold(0.0, f64::max)
+    }
+
+    /// The eight values in order C1..C8.
+    pub fn as_array(&self) -> [f64; 8] {
+        [
+            self.c1, self.c2, self.c3, self.c4, self.c5, self.c6, self.c7, self.c8,
+        ]
+    }
+}
+
+/// h_k = β0 / (H² + ‖q − q_k‖²): the channel power gain from a UAV at `q_m` to `user_m`.
+pub fn channel_gain(s: &Scenario, q_m: [f64; 2], user_m: [f64; 2]) -> f64 {
+    let d = dist(q_m, user_m);
+    s.gain_1m / (s.altitude_m * s.altitude_m + d * d)
+}
+
+/// δ η Pu h: energy a user harvests in one slot at gain `gain`, joules.
+pub fn harvested_j(s: &Scenario, gain: f64) -> f64 {
+    s.slot_s() * s.harvest_efficiency * s.transmit_power_w * gain
+}
+
+/// δ f / M: bits computed in one slot at CPU frequency `f_hz` (users and UAV alike).
+pub fn computed_bits(s: &Scenario, f_hz: f64) -> f64 {
+    s.slot_s() * f_hz / s.cycles_per_bit
+}
+
+/// γc δ f³: energy of computing one slot at `f_hz`, joules (users and UAV alike).
+pub fn computing_j(s: &Scenario, f_hz: f64) -> f64 {
+    s.switched_capacitance * s.slot_s() * f_hz.powi(3)
+}
+
+/// λ σ² (2^(l/(Bλ)) − 1) / h: energy to offload `bits` in one sub-slot at gain `gain`.
+pub fn offload_j(s: &Scenario, bits: f64, gain: f64) -> f64 {
+    let lambda = s.subslot_s();
+    let rate = bits / (s.bandwidth_hz * lambda);
+    lambda * s.noise_w * (rate * std::f64::consts::LN_2).exp_m1() / gain
+}
+
+/// Σ κ v[n]², v[n] = ‖q[n+1] − q[n]‖/δ: the paper's propulsion term, joules.
+pub fn propulsion_j(s: &Scenario, trajectory: &[[f64; 2]]) -> f64 {
+    let delta = s.slot_s();
+    trajectory
+        .windows(2)
+        .map(|w| {
+            let v = dist(w[0], w[1]) / delta;
+            s.kappa() * v * v
+        })
+        .sum()
+}
+
+/// Every energy of a plan. The caller must have checked shapes (see [`check`]).
+pub fn energies(s: &Scenario, trajectory: &[[f64; 2]], alloc: &Allocation) -> Energies {
+    let propulsion = propulsion_j(s, trajectory);
+    let uav_computing = alloc
+        .uav_cpu_hz
+        .iter()
+        .skip(1)
+        .map(|&f| computing_j(s, f))
+        .sum::<f64>();
+    Energies {
+        propulsion,
+        uav_computing,
+        objective: propulsion + uav_computing,
+        radiated: s.duration_s * s.transmit_power_w,
+    }
+}
+
+/// Checks that the trajectory and allocation have the scenario's shapes.
+pub fn check_shapes(
+    s: &Scenario,
+    trajectory: &[[f64; 2]],
+    alloc: &Allocation,
+) -> Result<(), ShapeError> {
+    let (k, n) = (s.user_count(), s.slots);
+    let len = |field: String, found: usize, expected: usize| {
+        if found == expected {
+            Ok(())
+        } else {
+            Err(ShapeError::Length {
+                field,
+                found,
+                expected,
+            })
+        }
+    };
+    len("trajectory".into(), trajectory.len(), n + 1)?;
+    len("uav_cpu_hz".into(), alloc.uav_cpu_hz.len(), n)?;
+    for (name, rows) in [
+        ("offload_bits", &alloc.offload_bits),
+        ("user_cpu_hz", &alloc.user_cpu_hz),
+    ] {
+        len(name.into(), rows.len(), k)?;
+        for (i, row) in rows.iter().enumerate() {
+            len(format!("{name}[{i}]"), row.len(), n)?;
+        }
+    }
+    Ok(())
+}
+
+/// The independent checker: relative violation of every constraint C1–C8 of MODEL.md.
+pub fn check(
+    s: &Scenario,
+    trajectory: &[[f64; 2]],
+    alloc: &Allocation,
+) -> Result<Violations, ShapeError> {
+    check_shapes(s, trajectory, alloc)?;
+    let n_slots = s.slots;
+    let total_bits = s.total_bits();
+    let mut v = Violations {
+        c1: 0.0,
+        c2: 0.0,
+        c3: 0.0,
+        c4: 0.0,
+        c5: 0.0,
+        c6: 0.0,
+        c7: 0.0,
+        c8: 0.0,
+    };
+    for (k, user) in s.users.iter().enumerate() {
+        let (l, f) = (&alloc.offload_bits[k], &alloc.user_cpu_hz[k]);
+        let r = user.bits;
+        // C1: local bits over all N slots plus offloaded bits over slots 0..N−2.
+        let done: f64 = f.iter().map(|&x| computed_bits(s, x)).sum::<f64>()
+            + l[..n_slots - 1].iter().sum::<f64>();
+        worst(&mut v.c1, (done - r).abs() / r);
+        // C2: cumulative use never exceeds cumulative harvest.
+        let (mut used, mut harvested) = (0.0, 0.0);
+        for n in 0..n_slots {
+            let h = channel_gain(s, trajectory[n], user.position_m);
+            used += computing_j(s, f[n]) + offload_j(s, l[n], h);
+            harvested += harvested_j(s, h);
+            worst(&mut v.c2, (used - harvested).max(0.0) / harvested);
+        }
+        // C5 (user part) and C8 (user part).
+        worst(&mut v.c5, l[n_slots - 1].abs() / r);
+        for n in 0..n_slots {
+            worst(&mut v.c8, (-l[n]).max(0.0) / r);
+            worst(&mut v.c8, (-computed_bits(s, f[n])).max(0.0) / r);
+        }
+    }
+    // C3/C4: the UAV computes only bits already offloaded, and all of them by the end.
+    let (mut offloaded, mut computed) = (0.0, 0.0);
+    for m in 1..n_slots {
+        offloaded += alloc.offload_bits.iter().map(|row| row[m - 1]).sum::<f64>();
+        computed += computed_bits(s, alloc.uav_cpu_hz[m]);
+        if m < n_slots - 1 {
+            worst(&mut v.c3, (computed - offloaded).max(0.0) / total_bits);
+        } else {
+            worst(&mut v.c4, (computed - offloaded).abs() / total_bits);
+        }
+    }
+    worst(
+        &mut v.c5,
+        computed_bits(s, alloc.uav_cpu_hz[0]).abs() / total_bits,
+    );
+    for &f in &alloc.uav_cpu_hz {
+        worst(&mut v.c8, (-computed_bits(s, f)).max(0.0) / total_bits);
+    }
+    // C6: speed limit on every segment.
+    let step_max = s.max_speed_mps * s.slot_s();
+    for w in trajectory.windows(2) {
+        worst(&mut v.c6, (dist(w[0], w[1]) - step_max).max(0.0) / step_max);
+    }
+    // C7: endpoints.
+    let scale = dist(s.start_m, s.end_m).max(step_max);
+    let end_error = dist(trajectory[0], s.start_m).max(dist(trajectory[n_slots], s.end_m));
+    worst(&mut v.c7, end_error / scale);
+    Ok(v)
+}
+
+/// Raises `slot` to `value`, treating NaN as an infinite violation.
+fn worst(slot: &mut f64, value: f64) {
+    let value = if value.is_nan() { f64::INFINITY } else { value };
+    *slot = slot.max(value);
+}
+
+/// Upper bound on the bits any one user can process: it harvests at the best gain β0/H²
+/// in every slot, spends the total freely (causality relaxed), computes locally at a
+/// constant frequency over N slots and offloads evenly over the N−1 slots C5 leaves.
+/// A user whose workload exceeds this cannot be served by any trajectory.
+pub fn max_bits_hovering(s: &Scenario) -> f64 {
+    let gain = s.gain_1m / (s.altitude_m * s.altitude_m);
+    let energy_j = s.slots as f64 * harvested_j(s, gain);
+    let n = s.slots as f64;
+    let lambda = s.subslot_s();
+    // Bits computed locally with energy e: f = (e/(γc T))^(1/3) over T seconds.
+    let local = |e: f64| {
+        s.duration_s / s.cycles_per_bit * (e / (s.switched_capacitance * s.duration_s)).cbrt()
+    };
+    // Bits offloaded with energy e spread over N−1 sub-slots.
+    let offload = |e: f64| {
+        (n - 1.0)
+            * s.bandwidth_hz
+            * lambda
+            * (1.0 + e / (n - 1.0) * gain / (lambda * s.noise_w)).log2()
+    };
+    // The split is a concave maximisation in one variable: golden-section search.
+    let total = |x: f64| local(energy_j - x) + offload(x);
+    let (mut lo, mut hi) = (0.0, energy_j);
+    let phi = (5f64.sqrt() - 1.0) / 2.0;
+    for _ in 0..200 {
+        let a = hi - phi * (hi - lo);
+        let b = lo + phi * (hi - lo);
+        if total(a) < total(b) {
+            lo = a;
+        } else {
+            hi = b;
+        }
+    }
+    total(0.5 * (lo + hi)).max(total(0.0)).max(total(energy_j))
+}
