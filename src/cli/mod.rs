@@ -9,6 +9,7 @@ use clap::{Parser, Subcommand};
 
 pub mod check;
 pub mod io;
+pub mod plots;
 
 /// Plan energy-minimal UAV edge-computing missions and hand them to autopilots.
 #[derive(Debug, Parser)]

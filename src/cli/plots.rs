@@ -1,0 +1,153 @@
+//! SVG figures (the paper's Figs. 2–4) drawn with plotters and an embedded DejaVu font,
+//! so no system fonts are needed. Pure: data in, SVG text out.
+
+use plotters::prelude::*;
+use plotters::style::{register_font, FontStyle};
+
+/// One named line of a chart.
+pub struct Series<'a> {
+    pub name: &'a str,
+    pub points: Vec<(f64, f64)>,
+}
+
+/// A labelled marker (a user and its bits, say).
+pub struct Marker {
+    pub label: String,
+    pub at: (f64, f64),
+}
+
+/// What to draw: title, axis labels, lines and markers.
+pub struct Chart<'a> {
+    pub title: &'a str,
+    pub x_label: &'a str,
+    pub y_label: &'a str,
+    pub series: Vec<Series<'a>>,
+    pub markers: Vec<Marker>,
+    /// Same metres per pixel on both axes (maps).
+    pub equal_axes: bool,
+}
+
+const SIZE: (u32, u32) = (900, 640);
+
+fn register() {
+    // The embedded font is valid TTF; registering twice only replaces the entry.
+    let _ = register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular());
+}
+
+/// Axis range covering `values` with a 5% margin (a unit span when they are all equal).
+fn span(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = values
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
+    if !lo.is_finite() {
+        return (0.0, 1.0);
+    }
+    let pad = if hi > lo { 0.05 * (hi - lo) } else { 0.5 };
+    (lo - pad, hi + pad)
+}
+
+/// Draws `chart` as an SVG document.
+pub fn render(chart: &Chart) -> anyhow::Result<String> {
+    register();
+    let xs = chart
+        .series
+        .iter()
+        .flat_map(|s| s.points.iter().map(|p| p.0))
+        .chain(chart.markers.iter().map(|m| m.at.0));
+    let ys = chart
+        .series
+        .iter()
+        .flat_map(|s| s.points.iter().map(|p| p.1))
+        .chain(chart.markers.iter().map(|m| m.at.1));
+    let (mut x, mut y) = (span(xs), span(ys));
+    if chart.equal_axes {
+        // Widen the narrower range so one metre is the same length on both axes.
+        let ratio = f64::from(SIZE.0 - 120) / f64::from(SIZE.1 - 110);
+        let (w, h) = (x.1 - x.0, y.1 - y.0);
+        if w / h < ratio {
+            let extra = (h * ratio - w) / 2.0;
+            x = (x.0 - extra, x.1 + extra);
+        } else {
+            let extra = (w / ratio - h) / 2.0;
+            y = (y.0 - extra, y.1 + extra);
+        }
+    }
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, SIZE).into_drawing_area();
+        root.fill(&WHITE)?;
+        let mut c = ChartBuilder::on(&root)
+            .caption(chart.title, ("sans-serif", 22))
+            .margin(15)
+            .x_label_area_size(45)
+            .y_label_area_size(75)
+            .build_cartesian_2d(x.0..x.1, y.0..y.1)?;
+        c.configure_mesh()
+            .x_desc(chart.x_label)
+            .y_desc(chart.y_label)
+            .label_style(("sans-serif", 14))
+            .draw()?;
+        for (i, s) in chart.series.iter().enumerate() {
+            let color = Palette99::pick(i).to_rgba();
+            c.draw_series(LineSeries::new(
+                s.points.iter().copied(),
+                color.stroke_width(2),
+            ))?
+            .label(s.name)
+            .legend(move |(px, py)| PathElement::new(vec![(px, py), (px + 20, py)], color));
+            if s.points.len() <= 60 {
+                c.draw_series(s.points.iter().map(|&p| Circle::new(p, 2, color.filled())))?;
+            }
+        }
+        for m in &chart.markers {
+            c.draw_series(std::iter::once(TriangleMarker::new(
+                m.at,
+                7,
+                BLACK.filled(),
+            )))?;
+            c.draw_series(std::iter::once(Text::new(
+                m.label.clone(),
+                m.at,
+                ("sans-serif", 14),
+            )))?;
+        }
+        if !chart.series.is_empty() {
+            c.configure_series_labels()
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .label_font(("sans-serif", 14))
+                .draw()?;
+        }
+        root.present()?;
+    }
+    Ok(svg)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn renders_lines_markers_and_text() {
+        let svg = render(&Chart {
+            title: "Fig. 2",
+            x_label: "east (m)",
+            y_label: "north (m)",
+            series: vec![Series {
+                name: "joint",
+                points: vec![(0.0, 0.0), (5.0, 0.1), (10.0, 0.0)],
+            }],
+            markers: vec![Marker {
+                label: "user3 6 Mbit".into(),
+                at: (10.0, 10.0),
+            }],
+            equal_axes: true,
+        })
+        .unwrap();
+        assert!(svg.starts_with("<svg"));
+        assert!(svg.contains("user3 6 Mbit") && svg.contains("joint"));
+        assert!(svg.contains("<polyline") || svg.contains("<path"));
+    }
+}
