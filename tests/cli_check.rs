@@ -126,3 +126,23 @@ fn wrong_files_are_input_errors_naming_the_key() {
     assert!(out.contains("energy_j"), "{out}");
     assert_eq!(s.user_count(), 4);
 }
+
+#[test]
+fn plan_json_follows_its_schema() {
+    let schema: Value = serde_json::from_str(include_str!("../schema/plan.schema.json")).unwrap();
+    let validator = jsonschema::validator_for(&schema).unwrap();
+    let (_, file) = reference_plan();
+    let good = serde_json::to_value(&file).unwrap();
+    let errors: Vec<String> = validator
+        .iter_errors(&good)
+        .map(|e| e.to_string())
+        .collect();
+    assert!(errors.is_empty(), "{errors:?}");
+    // The schema is strict enough to catch what the parser rejects.
+    let mut bad = good.clone();
+    bad["violations"]["C9"] = 0.0.into();
+    assert!(!validator.is_valid(&bad));
+    let mut bad = good;
+    bad["scenario"]["harvest_efficiency"] = 1.5.into();
+    assert!(!validator.is_valid(&bad));
+}
