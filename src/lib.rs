@@ -5,11 +5,14 @@
 //! - [`formats`]: mission files (mission.json, .waypoints, .plan, GeoJSON) as text.
 //! - [`scenario`]: scenario TOML files, validated into typed SI values.
 //! - [`system`]: the paper's system model and the independent checker of C1–C8.
+//! - [`planner`]: P2, P4, Algorithm 1, the joint SCA, the baselines and a certified
+//!   lower bound, solved with Clarabel; uses only the vocabulary above.
 //! - [`plan`]: plans and their plan.json form, the contract with the converter.
 //! - [`cli`]: the command line; the only module that touches files and the terminal.
 pub mod cli;
 pub mod formats;
 pub mod mission;
 pub mod plan;
+pub mod planner;
 pub mod scenario;
 pub mod system;

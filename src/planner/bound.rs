@@ -1,0 +1,242 @@
+//! Lower bounds on P1: MODEL.md's simple bound and a certificate that tightens it.
+//!
+//! Owns: the relaxations, the trust-region argument that confines better paths to disks
+//! around the straight line, and reading bounds from Clarabel's dual objective.
+//! Must not: return plans, or read a bound from a primal value.
+//!
+//! # Simple bound
+//! `E_line + P2(h_k = β0/H² in every slot)`: propulsion of the straight line at constant
+//! speed is propulsion's minimum over all paths, and hovering above every user at once
+//! maximises every harvest and minimises every offloading cost, so P2's optimum there
+//! is at most the UAV computing of any plan.
+//!
+//! # Certificate
+//! Let `E_inc` be any number (an incumbent's objective). With `q = p + d` (p the line,
+//! `d[0] = d[N] = 0`) propulsion is `E_line + (κ/δ²) Σ ‖d[n+1] − d[n]‖²`. If a plan beats
+//! `E_inc` and its UAV computing is at least `c_lb`, then
+//! `Σ ‖Δd‖² ≤ S = (E_inc − c_lb − E_line) δ²/κ`, and, maximising `‖d[n]‖` over that ball
+//! with both ends pinned (Cauchy–Schwarz, steps `a` before n and `−b` after),
+//! `‖d[n]‖ ≤ r_n = √(S n (N−n)/N)`. Inside the disk `‖q[n] − p[n]‖ ≤ r_n`,
+//! `z = ‖q[n] − q_k‖² ∈ [z_min, z_max] = [(‖p[n]−q_k‖ − r_n)₊², (‖p[n]−q_k‖ + r_n)²]`, and
+//! - harvest `A/(H² + z)` is convex in z, so below its secant on the interval:
+//!   `≤ A/(H²+z_min) − A/((H²+z_min)(H²+z_max)) (z − z_min)`;
+//! - `log(H² + z)` is concave in z, so above its secant
+//!   `log(H²+z_min) + s (z − z_min)`, `s = ln(1 + (z_max−z_min)/(H²+z_min))/(z_max−z_min)`,
+//!   hence `C(e^u − 1)(H² + z) ≥ C[(H²+z_min) e^(u + s(z − z_min)) − (H² + z)]`.
+//!
+//! Both are concave/convex in q through `ζ ≥ ‖q − q_k‖²` exactly as in the joint step
+//! (`program.rs`), but on the relaxing side: every plan better than `E_inc` is feasible
+//! for the relaxation (take ζ = z). Two relaxations per round: (A) minimise UAV computing
+//! alone in the disks, a new `c_lb`, hence smaller disks; (B) minimise propulsion + UAV
+//! computing in those disks, a bound `min(E_inc, B)`. Rounds repeat while the disks
+//! shrink. Each value is Clarabel's dual objective (a dual-feasible point's value) less
+//! [`DUAL_MARGIN`] relative, and a reduced-accuracy solve is never used.
+use super::program::{solve_program, straight_line, Alloc, Link, Path, Spec};
+use super::solve;
+use super::solve::Accuracy;
+use super::{Observer, PlannerError};
+use crate::scenario::Scenario;
+use crate::system;
+
+/// Relative margin taken off every dual objective for the solver's tolerance (Clarabel's
+/// feasibility and gap tolerances are 1e-8).
+pub const DUAL_MARGIN: f64 = 1e-8;
+
+/// Upper limit on tightening rounds.
+const MAX_ROUNDS: usize = 12;
+
+/// A certified lower bound and how it was reached.
+#[derive(Debug, Clone)]
+pub struct Bound {
+    /// The best certified lower bound on P1's optimum, J (without T·Pu).
+    pub lower_bound_j: f64,
+    /// MODEL.md's simple bound, J.
+    pub simple_j: f64,
+    /// Per round: the bound after it and the largest disk radius it used, m.
+    pub rounds: Vec<BoundRound>,
+    /// Time Clarabel reported over all programs, s.
+    pub solver_time_s: f64,
+}
+
+/// One tightening round.
+#[derive(Debug, Clone, Copy)]
+pub struct BoundRound {
+    /// Bound after the round, J.
+    pub lower_bound_j: f64,
+    /// Largest disk radius of the round, m.
+    pub max_radius_m: f64,
+}
+
+/// A dual objective less the margin, or `None` when the solve was of reduced accuracy.
+fn certified_value(sol: &super::solve::Solution) -> Option<f64> {
+    match sol.accuracy {
+        Accuracy::Full => Some(sol.dual_objective - DUAL_MARGIN * (1.0 + sol.dual_objective.abs())),
+        Accuracy::Reduced => None,
+    }
+}
+
+fn reduced(program: &'static str) -> PlannerError {
+    PlannerError::Solver {
+        program,
+        status: "AlmostSolved (a reduced-accuracy dual certifies nothing)".into(),
+    }
+}
+
+/// A point at horizontal distance `√z` from user k, where `system::channel_gain` gives
+/// `β0/(H² + z)`.
+fn at_distance(s: &Scenario, k: usize, z_m2: f64) -> [f64; 2] {
+    let p = s.users[k].position_m;
+    [p[0] + z_m2.sqrt(), p[1]]
+}
+
+/// Secant links over disks of `radii_m` (points 0..N) around the straight line.
+fn secant_links(s: &Scenario, radii_m: &[f64]) -> Vec<Vec<Link>> {
+    let line = straight_line(s);
+    let h2 = s.altitude_m * s.altitude_m;
+    (0..s.users.len())
+        .map(|k| {
+            let p = s.users[k].position_m;
+            (0..s.slots)
+                .map(|n| {
+                    let c = ((line[n][0] - p[0]).powi(2) + (line[n][1] - p[1]).powi(2)).sqrt();
+                    let z_min = (c - radii_m[n]).max(0.0).powi(2);
+                    let z_max = (c + radii_m[n]).powi(2);
+                    let g = h2 + z_min;
+                    let harvest_j = system::harvested_j(
+                        s,
+                        system::channel_gain(s, at_distance(s, k, z_min), p),
+                    );
+                    let width = z_max - z_min;
+                    Link {
+                        z_ref_m2: z_min,
+                        harvest_j,
+                        harvest_slope_j_per_m2: harvest_j / (h2 + z_max),
+                        log_slope_per_m2: if width > 0.0 {
+                            (width / g).ln_1p() / width
+                        } else {
+                            1.0 / g
+                        },
+                    }
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// Propulsion of the straight line at constant speed, J.
+fn line_propulsion_j(s: &Scenario) -> f64 {
+    system::propulsion_j(s, &straight_line(s))
+}
+
+/// MODEL.md's simple bound: `(E_line, UAV computing part)`, both certified, J.
+fn simple_parts(s: &Scenario) -> Result<(f64, f64, f64), PlannerError> {
+    let above: Vec<Vec<Link>> = (0..s.users.len())
+        .map(|k| vec![Link::tangent(s, s.users[k].position_m, k); s.slots])
+        .collect();
+    let out = solve_program(
+        s,
+        &Spec {
+            links: &above,
+            path: Path::Fixed,
+            alloc: Alloc::Free,
+            harvest_margin: 0.0,
+            tolerance: solve::STANDARD,
+            with_propulsion: false,
+        },
+        "simple bound",
+    )?;
+    let computing_j = certified_value(&out.solution)
+        .ok_or_else(|| reduced("simple bound"))?
+        .max(0.0);
+    Ok((
+        line_propulsion_j(s),
+        computing_j,
+        out.solution.solver_time_s,
+    ))
+}
+
+/// MODEL.md's simple bound, J.
+pub fn simple(s: &Scenario) -> Result<f64, PlannerError> {
+    let (line_j, computing_j, _) = simple_parts(s)?;
+    Ok(line_j + computing_j)
+}
+
+fn radii_m(s: &Scenario, excess_j: f64) -> Vec<f64> {
+    let n = s.slots as f64;
+    let budget = excess_j.max(0.0) * s.slot_s() * s.slot_s() / s.kappa();
+    (0..=s.slots)
+        .map(|i| {
+            let i = i as f64;
+            (budget * i * (n - i) / n).sqrt()
+        })
+        .collect()
+}
+
+/// Certifies a lower bound, tightening the simple one with disks derived from
+/// `incumbent_j` (any value is sound; a good plan's objective makes the bound tight).
+/// Reports each round's bound to `obs`.
+pub fn certified(
+    s: &Scenario,
+    incumbent_j: f64,
+    obs: &mut dyn Observer,
+) -> Result<Bound, PlannerError> {
+    let (line_j, mut computing_lb_j, mut solver_time_s) = simple_parts(s)?;
+    let simple_j = (line_j + computing_lb_j).min(incumbent_j);
+    let mut best_j = simple_j;
+    obs.on_iteration(0, best_j);
+    let mut rounds = Vec::new();
+    let mut radii = radii_m(s, incumbent_j - computing_lb_j - line_j);
+    for round in 1..=MAX_ROUNDS {
+        if radii.iter().all(|&r| r == 0.0) {
+            // No plan beats the incumbent: it is optimal.
+            best_j = best_j.max(incumbent_j);
+            break;
+        }
+        let links = secant_links(s, &radii);
+        let spec = |with_propulsion| Spec {
+            links: &links,
+            path: Path::Free {
+                disks_m: Some(&radii),
+            },
+            alloc: Alloc::Free,
+            harvest_margin: 0.0,
+            tolerance: solve::STANDARD,
+            with_propulsion,
+        };
+        // (A) UAV computing alone: a new c_lb, hence smaller disks.
+        let a = solve_program(s, &spec(false), "bound (computing)")?;
+        solver_time_s += a.solution.solver_time_s;
+        let Some(c_lb) = certified_value(&a.solution) else {
+            break;
+        };
+        computing_lb_j = computing_lb_j.max(c_lb);
+        // (B) the full objective in the same disks.
+        let b = solve_program(s, &spec(true), "bound (total)")?;
+        solver_time_s += b.solution.solver_time_s;
+        let Some(total_j) = certified_value(&b.solution) else {
+            break;
+        };
+        let before_j = best_j;
+        best_j = best_j.max(total_j.min(incumbent_j));
+        let max_radius_m = radii.iter().cloned().fold(0.0, f64::max);
+        rounds.push(BoundRound {
+            lower_bound_j: best_j,
+            max_radius_m,
+        });
+        obs.on_iteration(round, best_j);
+        let next = radii_m(s, incumbent_j - computing_lb_j - line_j);
+        let next_max = next.iter().cloned().fold(0.0, f64::max);
+        let stalled =
+            next_max > 0.9 * max_radius_m && best_j - before_j <= DUAL_MARGIN * best_j.abs();
+        radii = next.iter().zip(&radii).map(|(a, b)| a.min(*b)).collect();
+        if stalled {
+            break;
+        }
+    }
+    Ok(Bound {
+        lower_bound_j: best_j,
+        simple_j,
+        rounds,
+        solver_time_s,
+    })
+}

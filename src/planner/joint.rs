@@ -1,0 +1,81 @@
+//! The default algorithm: SCA over trajectory and allocation together.
+//!
+//! Owns: the joint iteration and its stopping test.
+//! Must not: build rows itself (the program is `program.rs`) or evaluate energies
+//! (`system.rs`).
+//!
+//! # The convex step at the current trajectory `q^j`
+//! With `z_j = ‖q^j[n] − q_k‖²`, `g = H² + z_j`, `ζ ≥ ‖q[n] − q_k‖²`, `u = l ln2/(Bλ)`:
+//! - harvest `δηPu β0/(H² + ζ) ≥ δηPu β0/g − δηPu β0/g² (ζ − z_j)` (Theorem 2: tangent of a
+//!   convex function of ζ, a lower bound, tight at `z_j`);
+//! - offloading `C(e^u − 1)(H² + ζ)`, `C = λσ²/β0`, the product of a convex increasing
+//!   function of l and of ζ, is bounded above by
+//!   `C[g·exp(u + (ζ − z_j)/g) − (H² + ζ)]`:
+//!   split it as `C e^u (H² + ζ) − C (H² + ζ)`; the second part is linear (exact); in the
+//!   first, `H² + ζ = g (1 + (ζ − z_j)/g) ≤ g exp((ζ − z_j)/g)` because `1 + x ≤ eˣ`. The
+//!   bound is jointly convex (exp of an affine function, minus an affine one), equal to
+//!   the true energy at `ζ = z_j` for every l, and has the same gradient there, so SCA
+//!   limits are KKT points of P1. It is one exponential cone per (k, n):
+//!   `(u + (ζ − z_j)/g, 1, ŵ) ∈ K_exp`.
+//!
+//! Both surrogates stay valid when `ζ` exceeds the true squared distance (true use grows
+//! and true harvest falls with distance), so the epigraph `ζ ≥ ‖q − q_k‖²` loses nothing.
+//! Hence every iterate is feasible for P1, the previous iterate is feasible for the next
+//! step, and the objective (propulsion + UAV computing) cannot rise: the trace is
+//! monotone. The step is one conic program with O(N K) non-zeros.
+use super::allocation::HARVEST_MARGIN;
+use super::program::{solve_program, Alloc, Link, Path, Spec};
+use super::solve;
+use super::{movement_m, verified, Observer, Options, PlannedRun, PlannerError};
+use crate::scenario::Scenario;
+use crate::system::Trajectory;
+
+/// Runs the joint SCA from `init` (N + 1 points; P2 gives its starting allocation).
+///
+/// Stops when an iteration moves the trajectory by at most ξ in total
+/// (Σ‖q^{j+1}[n] − q^j[n]‖ ≤ ξ) and changes the objective by at most ξ1, or when a step
+/// would not lower the objective (solver precision reached), or after
+/// `opts.max_iterations` iterations (`converged = false`).
+pub fn joint(
+    s: &Scenario,
+    init: &Trajectory,
+    opts: &Options,
+    obs: &mut dyn Observer,
+) -> Result<PlannedRun, PlannerError> {
+    let mut run = PlannedRun::start(s, init, obs)?;
+    for _ in 0..opts.max_iterations {
+        let links = Link::along(s, &run.trajectory);
+        let out = solve_program(
+            s,
+            &Spec {
+                links: &links,
+                path: Path::Free { disks_m: None },
+                alloc: Alloc::Free,
+                harvest_margin: HARVEST_MARGIN,
+                tolerance: solve::STANDARD,
+                with_propulsion: true,
+            },
+            "joint step",
+        )?;
+        let (Some(next_q), Some(next_a)) = (out.trajectory, out.allocation) else {
+            return Err(PlannerError::Solver {
+                program: "joint step",
+                status: "no trajectory or allocation in the solution".into(),
+            });
+        };
+        let next_e = verified(s, &next_q, &next_a, "joint step")?;
+        if next_e.objective >= run.energies.objective {
+            // The step cannot improve at solver precision: the current plan is the limit.
+            run.converged = true;
+            break;
+        }
+        let moved_m = movement_m(&next_q, &run.trajectory);
+        let gain_j = run.energies.objective - next_e.objective;
+        run.accept(next_q, next_a, next_e, out.solution.solver_time_s, obs);
+        if moved_m <= s.tolerance_m && gain_j <= s.tolerance_j {
+            run.converged = true;
+            break;
+        }
+    }
+    Ok(run)
+}

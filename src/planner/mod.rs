@@ -1,0 +1,178 @@
+//! The planner: energy-minimal trajectory and allocation for a [`Scenario`].
+//!
+//! Owns: the optimisation (P2 allocation, P4 trajectory, Algorithm 1, the joint SCA,
+//! the paper's baselines and a certified lower bound), all of it through Clarabel.
+//! Must not: evaluate the model a second way (energies and feasibility come from
+//! [`crate::system`]), read the clock, print, or touch files. Progress leaves through an
+//! [`Observer`] that the caller supplies and timestamps.
+//!
+//! Every plan returned has passed [`crate::system::check`] at [`FEASIBILITY_TOL`].
+//!
+//! # Layout
+//! - `conic`: a small builder over Clarabel's CSC form and cones.
+//! - `solve`: the only file that imports clarabel; status → error.
+//! - `program`: the P1-shaped conic program with per-slot models, shared by every step.
+//! - [`allocation`]: P2; [`trajectory`]: P4; [`alternating`]: Algorithm 1;
+//!   [`joint`]: the default SCA; [`baselines`]: Schemes 1 and 2; [`bound`]: lower bounds.
+pub mod allocation;
+pub mod alternating;
+pub mod baselines;
+pub mod bound;
+mod conic;
+pub mod joint;
+mod program;
+mod solve;
+pub mod trajectory;
+
+use crate::scenario::Scenario;
+use crate::system::{self, Allocation, Energies, Trajectory};
+
+pub use allocation::{allocate, Allocated};
+
+/// Largest relative violation (MODEL.md's scales) a returned plan may have.
+pub const FEASIBILITY_TOL: f64 = 1e-6;
+
+/// Why planning failed.
+#[derive(Debug, thiserror::Error)]
+pub enum PlannerError {
+    /// No plan exists (or none of the asked shape), with the reason.
+    #[error("infeasible: {reason}")]
+    Infeasible {
+        /// What makes it infeasible.
+        reason: String,
+    },
+    /// Clarabel stopped without a usable solution.
+    #[error("{program}: Clarabel stopped with status {status}")]
+    Solver {
+        /// Which program ("P2", "P4", "joint step", "bound").
+        program: &'static str,
+        /// Clarabel's status, or the setup error.
+        status: String,
+    },
+    /// A trajectory or allocation without the scenario's shape (e.g. a given start).
+    #[error(transparent)]
+    Shape(#[from] system::ShapeError),
+    /// The solver's answer fails the independent checker.
+    #[error("{program}: the solution violates the model by {violation:e} (relative), above {FEASIBILITY_TOL:e}")]
+    Numerical {
+        /// Which program.
+        program: &'static str,
+        /// Largest relative violation found.
+        violation: f64,
+    },
+}
+
+/// Receives progress; the caller timestamps it.
+pub trait Observer {
+    /// Iteration `k` (0 = the starting plan) reached `objective_j`.
+    fn on_iteration(&mut self, k: usize, objective_j: f64);
+}
+
+/// An observer that ignores everything.
+impl Observer for () {
+    fn on_iteration(&mut self, _k: usize, _objective_j: f64) {}
+}
+
+/// One accepted iterate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IterationRecord {
+    /// Objective (propulsion + UAV computing) of the iterate, J.
+    pub objective_j: f64,
+    /// Time Clarabel reported for the programs solved to reach it, s.
+    pub solver_time_s: f64,
+}
+
+/// A finished run of an algorithm.
+#[derive(Debug, Clone)]
+pub struct PlannedRun {
+    /// N + 1 points, metres.
+    pub trajectory: Trajectory,
+    /// The allocation.
+    pub allocation: Allocation,
+    /// Its energies per [`system::energies`].
+    pub energies: Energies,
+    /// The trace: the starting plan, then every accepted iterate.
+    pub iterations: Vec<IterationRecord>,
+    /// Whether the stopping test was met (false: the iteration limit was hit).
+    pub converged: bool,
+}
+
+impl PlannedRun {
+    /// The starting plan of an iterative run: `init` with P2's allocation, reported to
+    /// `obs` as iteration 0.
+    pub(crate) fn start(
+        s: &Scenario,
+        init: &Trajectory,
+        obs: &mut dyn Observer,
+    ) -> Result<PlannedRun, PlannerError> {
+        let first = allocate(s, init)?;
+        let energies = verified(s, init, &first.allocation, "P2")?;
+        obs.on_iteration(0, energies.objective);
+        Ok(PlannedRun {
+            trajectory: init.clone(),
+            allocation: first.allocation,
+            energies,
+            iterations: vec![IterationRecord {
+                objective_j: energies.objective,
+                solver_time_s: first.solver_time_s,
+            }],
+            converged: false,
+        })
+    }
+
+    /// Makes a checked plan the current iterate, records it and reports it to `obs`.
+    pub(crate) fn accept(
+        &mut self,
+        trajectory: Trajectory,
+        allocation: Allocation,
+        energies: Energies,
+        solver_time_s: f64,
+        obs: &mut dyn Observer,
+    ) {
+        self.trajectory = trajectory;
+        self.allocation = allocation;
+        self.energies = energies;
+        self.iterations.push(IterationRecord {
+            objective_j: energies.objective,
+            solver_time_s,
+        });
+        obs.on_iteration(self.iterations.len() - 1, energies.objective);
+    }
+}
+
+/// Options for the iterative algorithms; tolerances come from the scenario (ξ, ξ1).
+#[derive(Debug, Clone, Copy)]
+pub struct Options {
+    /// Limit on (outer) iterations.
+    pub max_iterations: usize,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            max_iterations: 100,
+        }
+    }
+}
+
+/// Rejects a plan that fails the checker at [`FEASIBILITY_TOL`].
+pub(crate) fn verified(
+    s: &Scenario,
+    trajectory: &Trajectory,
+    allocation: &Allocation,
+    program: &'static str,
+) -> Result<Energies, PlannerError> {
+    let violation = system::check(s, trajectory, allocation)?.max();
+    if violation.is_nan() || violation > FEASIBILITY_TOL {
+        return Err(PlannerError::Numerical { program, violation });
+    }
+    Ok(system::energies(s, trajectory, allocation))
+}
+
+/// Σ_n ‖a[n] − b[n]‖, metres (Algorithm 1's movement test).
+pub(crate) fn movement_m(a: &Trajectory, b: &Trajectory) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(p, q)| ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2)).sqrt())
+        .sum()
+}

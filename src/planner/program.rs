@@ -1,0 +1,442 @@
+//! The P1-shaped conic program that every planner step solves, with per-slot models.
+//!
+//! Owns: the variables, scaling and constraint rows shared by P2 (allocation), P4
+//! (trajectory), the joint SCA step and the lower-bound relaxations. What differs between
+//! them is data: whether the trajectory and the allocation are free, and, for each user k
+//! and slot n, a [`Link`] that says how harvest and offloading energy depend on
+//! `ζ = ‖q[n] − q_k‖²`. The callers choose conservative models (plans) or relaxing ones
+//! (bounds); this file only states them as cones.
+//! Must not: choose the models, evaluate the paper's model on a plan (that is
+//! `system.rs`), or call Clarabel directly.
+//!
+//! # Formulation (0-based slots n = 0..N−1, points 0..N)
+//! Scaled units, so that Clarabel sees numbers near 1: length `L` (metres), bits `U_b`
+//! (mean R_k / N, the bits of one slot), frequency `U_f = M U_b / δ` (computes `U_b` bits
+//! in one slot), user energy `U_e` (the harvest of one slot straight above a user).
+//! Hats are scaled variables.
+//!
+//! Trajectory (when free): `q[n] = p[n] + L d̂[n]`, `p[n]` the straight line at constant
+//! speed, `d̂[0] = d̂[N] = 0`. Because `Σ Δp·Δd = Δp·(d[N] − d[0]) = 0`, propulsion is
+//! `Σ κ‖Δq‖²/δ² = E_line + (κ L²/δ²) Σ ‖d̂[n+1] − d̂[n]‖²`, the quadratic objective `P`;
+//! the solver never sees the 241 J constant. Rows:
+//! - speed `(V δ / L, d̂[n+1] − d̂[n] + Δp̂) ∈ SOC₃`;
+//! - distance epigraph `ζ̂_kn ≥ ‖p̂[n] + d̂[n] − q̂_k‖²` as `(ζ̂+1, ζ̂−1, 2(p̂+d̂−q̂_k)) ∈ SOC₄`;
+//! - optional disks `(r_n / L, d̂[n]) ∈ SOC₃` (the lower bound's trust region).
+//!
+//! With the trajectory fixed, `ζ_kn` is the constant `z_ref`; below `Δζ = L²ζ̂ − z_ref`
+//! (m²), zero when fixed and at n = 0.
+//!
+//! Allocation (when free), per user and slot: `l̂ ≥ 0` (n ≤ N−2; `l[N−1] = 0` is not a
+//! variable), `F̂ ≥ 0`, `(t̂, 1, F̂) ∈ Pow(1/3)` so `t̂ ≥ F̂³` and local energy
+//! `γc δ U_f³ t̂`; offloading `(u, 1, ŵ) ∈ K_exp`, `u = (U_b ln2 / Bλ) l̂ + s_kn Δζ`, so
+//! `ŵ ≥ 2^(l/Bλ) e^(s Δζ)`, and offloading energy
+//! `E_off = C g (ŵ − 1) − C Δζ`, `C = λσ²/β0`, `g = H² + z_ref`.
+//! UAV: `F̂_u[n] ≥ 0`, n = 1..N−1 (`f_u[0] = 0` is not a variable), `(t̂_u, 1, F̂_u) ∈ Pow(1/3)`.
+//!
+//! - C1 `Σ_n F̂_k[n] + Σ_{n≤N−2} l̂_k[n] = R_k / U_b` (a slot at `U_f` computes one `U_b`);
+//! - C2 battery `b̂_k[n] = b̂_k[n−1] + ((1−m) E_h − E_loc − E_off)/U_e ≥ 0`, `b̂_k[−1] = 0`,
+//!   with harvest model `E_h = harvest_j − slope Δζ` and safety margin `m`;
+//! - C3/C4 backlog `D̂[n] = D̂[n−1] + Σ_k l̂_k[n−1] − F̂_u[n] ≥ 0` (n = 1..N−2, `D̂[0] = 0`),
+//!   and `= 0` at n = N−1;
+//! - objective `γc δ U_f³ Σ t̂_u` (+ propulsion when the trajectory is free).
+//!
+//! With the allocation fixed (P4), `E_loc` is a constant and `E_off = C (2^(l/Bλ) − 1)(g + Δζ)`,
+//! linear in `ζ̂` (Theorem 2's convex form). Every block has O(1) non-zeros per (k, n), so
+//! the matrix has O(N K) non-zeros.
+use super::conic::{Builder, Cone, Expr, Var};
+use super::solve::{solve, Solution};
+use super::PlannerError;
+use crate::scenario::Scenario;
+use crate::system::{self, Allocation, Trajectory};
+
+/// How harvest and offloading depend on `ζ = ‖q[n] − q_k‖²` near `z_ref`, for one (k, n).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Link {
+    /// Reference squared horizontal distance, m².
+    pub z_ref_m2: f64,
+    /// Harvest model at `z_ref`, J.
+    pub harvest_j: f64,
+    /// Harvest model decreases by this much per m² of `ζ − z_ref`, J/m².
+    pub harvest_slope_j_per_m2: f64,
+    /// `log(H² + ζ)` modelled as `log(H² + z_ref) + s (ζ − z_ref)`; this is `s`, 1/m².
+    pub log_slope_per_m2: f64,
+}
+
+/// Whether the trajectory is a variable.
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Path<'a> {
+    /// Fixed: `ζ_kn = z_ref` (the links carry the geometry).
+    Fixed,
+    /// Free, optionally confined to disks of these radii (metres, one per point 0..N)
+    /// around the straight line.
+    Free { disks_m: Option<&'a [f64]> },
+}
+
+/// Whether the allocation is a variable.
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Alloc<'a> {
+    /// Free.
+    Free,
+    /// Fixed to this allocation (P4).
+    Fixed(&'a Allocation),
+}
+
+/// What to build.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Spec<'a> {
+    /// `links[k][n]`, n = 0..N−1.
+    pub links: &'a [Vec<Link>],
+    /// Trajectory free or fixed.
+    pub path: Path<'a>,
+    /// Allocation free or fixed.
+    pub alloc: Alloc<'a>,
+    /// Relative safety margin `m` on the harvest in C2 (0 for relaxations).
+    pub harvest_margin: f64,
+    /// Clarabel's gap and feasibility tolerance (`solve::STANDARD` or `solve::TIGHT`).
+    pub tolerance: f64,
+    /// Whether propulsion is in the objective (a free trajectory only; the lower bound's
+    /// trust-region step minimises UAV computing alone).
+    pub with_propulsion: bool,
+}
+
+struct Units {
+    length_m: f64,
+    bits: f64,
+    freq_hz: f64,
+    energy_j: f64,
+}
+
+/// A solved program read back in SI units.
+#[derive(Debug, Clone)]
+pub(crate) struct Outcome {
+    /// The trajectory (the fixed one's points are not known here: `None` when fixed).
+    pub trajectory: Option<Trajectory>,
+    /// The allocation when free, polished (tiny negatives clamped to 0).
+    pub allocation: Option<Allocation>,
+    /// Clarabel's solution (objectives in joules).
+    pub solution: Solution,
+}
+
+/// Straight line at constant speed, points 0..N.
+pub(crate) fn straight_line(s: &Scenario) -> Trajectory {
+    let n = s.slots;
+    (0..=n)
+        .map(|i| {
+            let t = i as f64 / n as f64;
+            [
+                s.start_m[0] + t * (s.end_m[0] - s.start_m[0]),
+                s.start_m[1] + t * (s.end_m[1] - s.start_m[1]),
+            ]
+        })
+        .collect()
+}
+
+fn units(s: &Scenario) -> Units {
+    let k = s.users.len() as f64;
+    let n = s.slots as f64;
+    let bits = s.users.iter().map(|u| u.bits).sum::<f64>() / k / n;
+    let span = ((s.end_m[0] - s.start_m[0]).powi(2) + (s.end_m[1] - s.start_m[1]).powi(2)).sqrt();
+    let h2 = s.altitude_m * s.altitude_m;
+    Units {
+        length_m: span.max(s.max_speed_mps * s.slot_s()).max(s.altitude_m),
+        bits,
+        freq_hz: s.cycles_per_bit * bits / s.slot_s(),
+        energy_j: system::harvested_j(s, s.gain_1m / h2),
+    }
+}
+
+struct Layout {
+    /// Unit of the deviations d̂, metres.
+    dev_m: f64,
+    d: Vec<[Var; 2]>,
+    l: Vec<Vec<Var>>,
+    f: Vec<Vec<Var>>,
+    fu: Vec<Var>,
+}
+
+/// Builds and solves the program `spec` describes; `what` names it in errors.
+pub(crate) fn solve_program(
+    s: &Scenario,
+    spec: &Spec<'_>,
+    what: &'static str,
+) -> Result<Outcome, PlannerError> {
+    let (builder, layout, u) = build(s, spec);
+    let solution = solve(&builder.assemble(), spec.tolerance, what)?;
+    let x = &solution.x;
+    let line = straight_line(s);
+    let trajectory = match spec.path {
+        Path::Fixed => None,
+        Path::Free { .. } => Some(
+            line.iter()
+                .enumerate()
+                .map(|(i, p)| {
+                    if i == 0 || i == s.slots {
+                        *p
+                    } else {
+                        let [dx, dy] = layout.d[i - 1];
+                        [p[0] + layout.dev_m * x[dx.0], p[1] + layout.dev_m * x[dy.0]]
+                    }
+                })
+                .collect(),
+        ),
+    };
+    let allocation = match spec.alloc {
+        Alloc::Fixed(_) => None,
+        Alloc::Free => {
+            let n = s.slots;
+            let pos = |v: Var| x[v.0].max(0.0);
+            Some(Allocation {
+                offload_bits: layout
+                    .l
+                    .iter()
+                    .map(|row| {
+                        let mut v: Vec<f64> = row.iter().map(|&v| pos(v) * u.bits).collect();
+                        v.push(0.0);
+                        v
+                    })
+                    .collect(),
+                user_cpu_hz: layout
+                    .f
+                    .iter()
+                    .map(|row| row.iter().map(|&v| pos(v) * u.freq_hz).collect())
+                    .collect(),
+                uav_cpu_hz: std::iter::once(0.0)
+                    .chain(layout.fu.iter().map(|&v| pos(v) * u.freq_hz))
+                    .take(n)
+                    .collect(),
+            })
+        }
+    };
+    Ok(Outcome {
+        trajectory,
+        allocation,
+        solution,
+    })
+}
+
+fn build(s: &Scenario, spec: &Spec<'_>) -> (Builder, Layout, Units) {
+    let u = units(s);
+    let n_slots = s.slots;
+    let k_users = s.users.len();
+    let delta = s.slot_s();
+    let lambda = s.subslot_s();
+    let h2 = s.altitude_m * s.altitude_m;
+    let big_l = u.length_m;
+    let c_off = lambda * s.noise_w / s.gain_1m;
+    let c_cube = s.switched_capacitance * delta * u.freq_hz.powi(3);
+    let exp_per_bit = u.bits * std::f64::consts::LN_2 / (s.bandwidth_hz * lambda);
+    let line = straight_line(s);
+    let mut b = Builder::new();
+
+    // Trajectory: deviations d̂[1..N−1] (unit D) and their squared norms η̂ ≥ ‖d̂‖².
+    // ‖p + D d̂ − q_k‖² = ‖p − q_k‖² + 2D (p − q_k)·d̂ + D²‖d̂‖² ≤ ‖p − q_k‖² + 2D (p − q_k)·d̂ + D² η̂,
+    // so Δζ_kn = ζ_kn − z_ref is affine in (d̂, η̂) and one cone per point serves all users.
+    let mut d = Vec::new();
+    let mut layout_dev_m = big_l;
+    let mut dzeta: Vec<Vec<Expr>> = vec![vec![Expr::default(); n_slots]; k_users];
+    if let Path::Free { disks_m } = spec.path {
+        let dev_m = disks_m
+            .map(|r| r.iter().cloned().fold(0.0, f64::max))
+            .filter(|&r| r > 0.0)
+            .unwrap_or(big_l);
+        d = (1..n_slots).map(|_| [b.var(), b.var()]).collect();
+        let dev = |i: usize, c: usize| -> Expr {
+            if i == 0 || i == n_slots {
+                Expr::default()
+            } else {
+                Expr::term(d[i - 1][c], 1.0)
+            }
+        };
+        let w_prop = s.kappa() * dev_m * dev_m / (delta * delta);
+        if spec.with_propulsion {
+            b.minimize_linear(&Expr::constant(system::propulsion_j(s, &line)));
+        }
+        for i in 0..n_slots {
+            let mut step = [Expr::default(), Expr::default()];
+            for (c, st) in step.iter_mut().enumerate() {
+                let e = dev(i + 1, c).add_scaled(&dev(i, c), -1.0);
+                if spec.with_propulsion {
+                    b.minimize_square(w_prop, &e);
+                }
+                *st = e.plus_const((line[i + 1][c] - line[i][c]) / dev_m);
+            }
+            let [sx, sy] = step;
+            b.constrain(
+                Cone::SecondOrder,
+                &[Expr::constant(s.max_speed_mps * delta / dev_m), sx, sy],
+            );
+        }
+        for i in 1..n_slots {
+            let [dx, dy] = d[i - 1];
+            if let Some(radii) = disks_m {
+                b.constrain(
+                    Cone::SecondOrder,
+                    &[
+                        Expr::constant(radii[i] / dev_m),
+                        Expr::term(dx, 1.0),
+                        Expr::term(dy, 1.0),
+                    ],
+                );
+            }
+            let eta = b.var();
+            b.constrain(
+                Cone::SecondOrder,
+                &[
+                    Expr::term(eta, 1.0).plus_const(1.0),
+                    Expr::term(eta, 1.0).plus_const(-1.0),
+                    Expr::term(dx, 2.0),
+                    Expr::term(dy, 2.0),
+                ],
+            );
+            for (k, user) in s.users.iter().enumerate() {
+                let rx = line[i][0] - user.position_m[0];
+                let ry = line[i][1] - user.position_m[1];
+                dzeta[k][i] = Expr::term(eta, dev_m * dev_m)
+                    .plus(dx, 2.0 * dev_m * rx)
+                    .plus(dy, 2.0 * dev_m * ry)
+                    .plus_const(rx * rx + ry * ry - spec.links[k][i].z_ref_m2);
+            }
+        }
+        layout_dev_m = dev_m;
+    }
+
+    // Allocation variables.
+    let mut layout = Layout {
+        dev_m: layout_dev_m,
+        d,
+        l: Vec::new(),
+        f: Vec::new(),
+        fu: Vec::new(),
+    };
+    let cube = |b: &mut Builder, f: Var| -> Var {
+        let t = b.var();
+        b.nonneg(Expr::term(f, 1.0));
+        b.constrain(
+            Cone::Power(1.0 / 3.0),
+            &[Expr::term(t, 1.0), Expr::constant(1.0), Expr::term(f, 1.0)],
+        );
+        t
+    };
+    if let Alloc::Free = spec.alloc {
+        layout.l = (0..k_users).map(|_| b.vars(n_slots - 1)).collect();
+        layout.f = (0..k_users).map(|_| b.vars(n_slots)).collect();
+        layout.fu = b.vars(n_slots - 1);
+        let mut uav = Expr::default();
+        for &fu in &layout.fu {
+            let t = cube(&mut b, fu);
+            uav = uav.plus(t, c_cube);
+        }
+        b.minimize_linear(&uav);
+        // C3/C4: backlog running totals.
+        let mut prev: Option<Var> = None;
+        for i in 1..n_slots {
+            let mut e = Expr::term(layout.fu[i - 1], -1.0);
+            if let Some(p) = prev {
+                e = e.plus(p, 1.0);
+            }
+            for k in 0..k_users {
+                e = e.plus(layout.l[k][i - 1], 1.0);
+            }
+            if i == n_slots - 1 {
+                b.equal_zero(e);
+            } else {
+                let dn = b.var();
+                b.equal_zero(e.plus(dn, -1.0));
+                b.nonneg(Expr::term(dn, 1.0));
+                prev = Some(dn);
+            }
+        }
+        // C1.
+        for (k, user) in s.users.iter().enumerate() {
+            let mut e = Expr::constant(-user.bits / u.bits);
+            for &v in layout.f[k].iter().chain(&layout.l[k]) {
+                e = e.plus(v, 1.0);
+            }
+            b.equal_zero(e);
+        }
+    }
+
+    // C2 per user, with the battery as a running total.
+    for (k, dz_k) in dzeta.iter().enumerate() {
+        let mut prev: Option<Var> = None;
+        for (i, dz) in dz_k.iter().enumerate() {
+            let link = spec.links[k][i];
+            let g = h2 + link.z_ref_m2;
+            // use = E_loc + E_off (J), harvest = harvest_j − slope Δζ (J).
+            let mut use_j = Expr::default();
+            match spec.alloc {
+                Alloc::Free => {
+                    let t = cube(&mut b, layout.f[k][i]);
+                    use_j = use_j.plus(t, c_cube);
+                    if i + 1 < n_slots {
+                        let l = layout.l[k][i];
+                        b.nonneg(Expr::term(l, 1.0));
+                        let w = b.var();
+                        let arg = dz.scaled(link.log_slope_per_m2).plus(l, exp_per_bit);
+                        b.constrain(
+                            Cone::Exponential,
+                            &[arg, Expr::constant(1.0), Expr::term(w, 1.0)],
+                        );
+                        // E_off = C g (ŵ − 1) − C Δζ
+                        use_j = use_j
+                            .plus(w, c_off * g)
+                            .plus_const(-c_off * g)
+                            .add_scaled(dz, -c_off);
+                    }
+                }
+                Alloc::Fixed(a) => {
+                    // E_off(ζ) = E_off(z_ref)·(H² + ζ)/g, linear in Δζ.
+                    let off_j = system::offload_j(s, a.offload_bits[k][i], s.gain_1m / g);
+                    let local_j = system::computing_j(s, a.user_cpu_hz[k][i]);
+                    use_j = dz.scaled(off_j / g).plus_const(local_j + off_j);
+                }
+            }
+            let harvest = dz
+                .scaled(-link.harvest_slope_j_per_m2)
+                .plus_const(link.harvest_j);
+            // b̂[n] = b̂[n−1] + ((1−m)E_h − use)/U_e
+            let bn = b.var();
+            let mut e = harvest
+                .scaled((1.0 - spec.harvest_margin) / u.energy_j)
+                .add_scaled(&use_j, -1.0 / u.energy_j)
+                .plus(bn, -1.0);
+            if let Some(p) = prev {
+                e = e.plus(p, 1.0);
+            }
+            b.equal_zero(e);
+            b.nonneg(Expr::term(bn, 1.0));
+            prev = Some(bn);
+        }
+    }
+    (b, layout, u)
+}
+
+impl Link {
+    /// The exact model at `q` for user `k`, with Theorem 2's tangents in `ζ` there:
+    /// harvest `δηPu β0/(H²+ζ) ≥ E_h(z) − E_h(z)/(H²+z) (ζ − z)` (convexity in ζ) and
+    /// `log(H²+ζ) ≤ log(H²+z) + (ζ − z)/(H²+z)` (concavity), both tight at `ζ = z`.
+    pub(crate) fn tangent(s: &Scenario, q: [f64; 2], k: usize) -> Link {
+        let p = s.users[k].position_m;
+        let z = (q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2);
+        let g = s.altitude_m * s.altitude_m + z;
+        let harvest_j = system::harvested_j(s, system::channel_gain(s, q, p));
+        Link {
+            z_ref_m2: z,
+            harvest_j,
+            harvest_slope_j_per_m2: harvest_j / g,
+            log_slope_per_m2: 1.0 / g,
+        }
+    }
+
+    /// Tangent links along a trajectory, `[k][n]`.
+    pub(crate) fn along(s: &Scenario, trajectory: &Trajectory) -> Vec<Vec<Link>> {
+        (0..s.users.len())
+            .map(|k| {
+                trajectory[..s.slots]
+                    .iter()
+                    .map(|&q| Link::tangent(s, q, k))
+                    .collect()
+            })
+            .collect()
+    }
+}

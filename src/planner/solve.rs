@@ -1,0 +1,126 @@
+//! Runs Clarabel on an assembled program; the only file that imports clarabel.
+//!
+//! Owns: the translation of [`Assembled`] into Clarabel's types, the settings
+//! (`verbose(false)`, default tolerances) and the mapping of every `SolverStatus`
+//! onto either a [`Solution`] or a [`PlannerError::Solver`].
+//! Must not: interpret the variables (the callers do), or read the clock — the solve
+//! time reported is Clarabel's own measurement, passed on as data.
+//!
+//! What `AlmostSolved` means here: Clarabel stopped at its reduced tolerances. The
+//! solution is returned flagged [`Accuracy::Reduced`]; callers that turn it into a plan
+//! accept it only if the independent checker passes it at 1e-6 (after the same
+//! conservative polish as a full solve), and the lower bound refuses it outright,
+//! because a reduced-accuracy dual objective certifies nothing.
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+
+use super::conic::{Assembled, Cone, Csc};
+use super::PlannerError;
+
+/// How accurately Clarabel solved.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Accuracy {
+    /// `Solved`: full tolerances met.
+    Full,
+    /// `AlmostSolved`: only the reduced tolerances met.
+    Reduced,
+}
+
+/// A primal–dual solution.
+#[derive(Debug, Clone)]
+pub struct Solution {
+    /// Primal variables.
+    pub x: Vec<f64>,
+    /// Dual objective including the builder's constant (a lower bound when the dual
+    /// iterate is feasible).
+    pub dual_objective: f64,
+    /// Solved or AlmostSolved.
+    pub accuracy: Accuracy,
+    /// Time Clarabel reports for setup and solve, seconds.
+    pub solver_time_s: f64,
+}
+
+/// Clarabel's default gap and feasibility tolerance, for SCA steps and bounds.
+pub const STANDARD: f64 = 1e-8;
+
+/// The tolerance for P2. At 1e-8, P2's f_u is fixed only to about 1e-4 on the plateaus
+/// where the UAV's backlog is positive (the objective is flat to second order there); at
+/// 1e-10 it matches the independent reference to about 1e-6.
+pub const TIGHT: f64 = 1e-10;
+
+fn to_clarabel(m: &Csc) -> CscMatrix<f64> {
+    CscMatrix::new(
+        m.m,
+        m.n,
+        m.colptr.clone(),
+        m.rowval.clone(),
+        m.nzval.clone(),
+    )
+}
+
+/// Solves `program` to `tolerance` (gap and feasibility); `what` names it in errors
+/// ("P2", "joint step", …).
+pub fn solve(
+    program: &Assembled,
+    tolerance: f64,
+    what: &'static str,
+) -> Result<Solution, PlannerError> {
+    let cones: Vec<SupportedConeT<f64>> = program
+        .cones
+        .iter()
+        .map(|&(cone, dim)| match cone {
+            Cone::Zero => SupportedConeT::ZeroConeT(dim),
+            Cone::Nonnegative => SupportedConeT::NonnegativeConeT(dim),
+            Cone::SecondOrder => SupportedConeT::SecondOrderConeT(dim),
+            Cone::Exponential => SupportedConeT::ExponentialConeT(),
+            Cone::Power(alpha) => SupportedConeT::PowerConeT(alpha),
+        })
+        .collect();
+    let settings = DefaultSettings {
+        verbose: false,
+        max_iter: 200,
+        tol_gap_abs: tolerance,
+        tol_gap_rel: tolerance,
+        tol_feas: tolerance,
+        ..DefaultSettings::default()
+    };
+    let p = to_clarabel(&program.p);
+    let a = to_clarabel(&program.a);
+    let mut solver =
+        DefaultSolver::new(&p, &program.c, &a, &program.b, &cones, settings).map_err(|e| {
+            PlannerError::Solver {
+                program: what,
+                status: format!("setup failed: {e}"),
+            }
+        })?;
+    solver.solve();
+    let sol = &solver.solution;
+    let accuracy = match sol.status {
+        SolverStatus::Solved => Accuracy::Full,
+        SolverStatus::AlmostSolved => Accuracy::Reduced,
+        SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
+            return Err(PlannerError::Infeasible {
+                reason: format!("{what}: Clarabel certified the program infeasible"),
+            })
+        }
+        status @ (SolverStatus::Unsolved
+        | SolverStatus::DualInfeasible
+        | SolverStatus::AlmostDualInfeasible
+        | SolverStatus::MaxIterations
+        | SolverStatus::MaxTime
+        | SolverStatus::NumericalError
+        | SolverStatus::InsufficientProgress
+        | SolverStatus::CallbackTerminated) => {
+            return Err(PlannerError::Solver {
+                program: what,
+                status: format!("{status:?}"),
+            })
+        }
+    };
+    Ok(Solution {
+        x: sol.x.clone(),
+        dual_objective: sol.obj_val_dual + program.c0,
+        accuracy,
+        solver_time_s: sol.solve_time,
+    })
+}
