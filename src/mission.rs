@@ -58,6 +58,22 @@ pub enum MissionError {
     UnknownMissionType(u32),
 }
 
+impl MissionError {
+    /// The seq of the item the error is about, when it is about one item.
+    pub fn seq(&self) -> Option<u16> {
+        match self {
+            MissionError::Sequence { index, .. } => u16::try_from(*index).ok(),
+            MissionError::TwoCurrent { second: seq, .. }
+            | MissionError::NotBoolean { seq, .. }
+            | MissionError::MixedTypes { seq, .. }
+            | MissionError::NonFiniteZ { seq, .. }
+            | MissionError::NanInDoCommand { seq, .. }
+            | MissionError::InfiniteParam { seq, .. } => Some(*seq),
+            _ => None,
+        }
+    }
+}
+
 /// One mission item with exactly the fields of MISSION_ITEM_INT (less the target ids,
 /// which belong to the link). `x`/`y` are latitude/longitude in degE7 for global frames,
 /// `z` is altitude in metres in the item's frame.
@@ -304,6 +320,96 @@ pub fn same_bits(a: &MissionItem, b: &MissionItem) -> bool {
         && a.y == b.y
         && a.z.to_bits() == b.z.to_bits()
         && a.mission_type == b.mission_type
+}
+
+/// Whose conventions a mission follows. ArduPilot keeps home as item 0 (seq 0, overwritten
+/// at arming); PX4 keeps home out of the items, as QGroundControl does.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Autopilot {
+    #[default]
+    ArduPilot,
+    Px4,
+}
+
+impl Autopilot {
+    /// The name files and the command line use (`ardupilot`, `px4`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Autopilot::ArduPilot => "ardupilot",
+            Autopilot::Px4 => "px4",
+        }
+    }
+}
+
+impl std::str::FromStr for Autopilot {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "ardupilot" => Ok(Autopilot::ArduPilot),
+            "px4" => Ok(Autopilot::Px4),
+            other => Err(format!(
+                "unknown autopilot {other:?}: expected ardupilot or px4"
+            )),
+        }
+    }
+}
+
+/// The launch point: latitude/longitude in degE7 and the ground altitude above mean sea
+/// level. Files carry it (a `.waypoints` home row, a `.plan` `plannedHomePosition`)
+/// whichever autopilot the mission is for.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Home {
+    pub lat_e7: i32,
+    pub lon_e7: i32,
+    pub alt_amsl_m: f32,
+}
+
+impl Home {
+    /// Home as ArduPilot holds it at seq 0: NAV_WAYPOINT in MAV_FRAME_GLOBAL (AMSL), zero
+    /// params, the shape ArduPilot reports and MAVSDK and QGroundControl insert.
+    pub fn item(&self) -> MissionItem {
+        MissionItem {
+            seq: 0,
+            frame: MavFrame::MAV_FRAME_GLOBAL,
+            command: MavCmd::MAV_CMD_NAV_WAYPOINT,
+            current: 0,
+            autocontinue: 1,
+            param1: 0.0,
+            param2: 0.0,
+            param3: 0.0,
+            param4: 0.0,
+            x: self.lat_e7,
+            y: self.lon_e7,
+            z: self.alt_amsl_m,
+            mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+        }
+    }
+
+    /// The home position an item stands at (an ArduPilot mission's item 0).
+    pub fn of_item(item: &MissionItem) -> Self {
+        Self {
+            lat_e7: item.x,
+            lon_e7: item.y,
+            alt_amsl_m: item.z,
+        }
+    }
+}
+
+/// True for frames whose x/y are latitude/longitude (degE7 in MISSION_ITEM_INT).
+#[allow(deprecated)]
+pub fn is_global_frame(frame: MavFrame) -> bool {
+    matches!(
+        frame,
+        MavFrame::MAV_FRAME_GLOBAL
+            | MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT
+            | MavFrame::MAV_FRAME_GLOBAL_INT
+            | MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
+            | MavFrame::MAV_FRAME_GLOBAL_TERRAIN_ALT
+            | MavFrame::MAV_FRAME_GLOBAL_TERRAIN_ALT_INT
+    )
 }
 
 #[cfg(test)]

@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 use super::FormatError;
 use crate::mission::{
     command_from_id, command_id, frame_from_id, frame_id, mission_type_from_id, mission_type_id,
-    Mission, MissionItem,
+    Autopilot, Home, Mission, MissionItem,
 };
 
 /// The schema version this build writes and reads.
@@ -19,10 +19,67 @@ pub const SCHEMA_VERSION: u64 = 1;
 #[derive(Debug, Clone, PartialEq)]
 pub struct MissionFile {
     pub mission: Mission,
-    /// Fidelity figures from the converter's replay, as written.
-    pub fidelity: Option<serde_json::Value>,
-    /// Converter options used, as written.
-    pub options: Option<serde_json::Value>,
+    /// Fidelity figures from the converter's replay.
+    pub fidelity: Option<Fidelity>,
+    /// Whose conventions the items follow, home, and the converter options used.
+    pub options: Option<Options>,
+}
+
+/// The `options` section: how the items were made and whose conventions they follow.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Options {
+    /// ArduPilot (home is item 0) or PX4 (home kept out of the items).
+    pub autopilot: Autopilot,
+    /// Home when it is not item 0 (PX4).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub home: Option<Home>,
+    /// The converter's settings, for a converted mission.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub converter: Option<ConverterOptions>,
+}
+
+/// The scenario origin the local frame was tied to (WGS-84 degrees, metres AMSL).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OriginDeg {
+    pub lat_deg: f64,
+    pub lon_deg: f64,
+    pub alt_m: f64,
+}
+
+/// The converter settings a mission was made with (`mavplan mission` flags).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConverterOptions {
+    pub origin: OriginDeg,
+    pub altitude_m: f64,
+    pub end: String,
+    pub max_deviation_m: f64,
+    pub max_speed_step_mps: f64,
+    pub min_speed_mps: f64,
+    pub max_items: usize,
+    pub run_up: bool,
+}
+
+/// The `fidelity` section: the kinematic replay of the mission against the timed plan.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Fidelity {
+    /// The vehicle model replayed.
+    pub vehicle: String,
+    /// Largest distance between the replayed and the planned position at the same instant.
+    pub max_position_error_m: f64,
+    /// Root mean square of the same, over the flight.
+    pub rms_position_error_m: f64,
+    /// Replayed arrival at qF minus the planned time T (positive: late).
+    pub arrival_error_s: f64,
+    /// Largest distance of a planned point from the mission's straight legs.
+    pub path_deviation_m: f64,
+    /// Run-up flown before q0 so that the vehicle passes q0 at the planned speed.
+    pub run_up_m: f64,
+    /// What the plan asks that the vehicle cannot do, and tolerances the mission misses.
+    pub warnings: Vec<String>,
 }
 
 #[derive(Debug, Serialize, Deserialize)]
@@ -32,9 +89,9 @@ struct Raw {
     schema_version: u64,
     items: Vec<RawItem>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    fidelity: Option<serde_json::Value>,
+    fidelity: Option<Fidelity>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    options: Option<serde_json::Value>,
+    options: Option<Options>,
 }
 
 #[derive(Debug, Serialize, Deserialize)]
