@@ -3,12 +3,14 @@
 //! # Layout
 //! - [`mission`]: mission items (MISSION_ITEM_INT fields) and the mission invariants.
 //! - [`geo`]: WGS-84 latitude/longitude ↔ ECEF ↔ the plan's local east/north metres.
+//! - [`convert`]: timed trajectory → waypoints and speed commands, shaped by a kinematic replay.
 //! - [`formats`]: mission files (mission.json, .waypoints, .plan, GeoJSON) as text.
 //! - [`scenario`]: scenario TOML files, validated into typed SI values.
 //! - [`system`]: the paper's system model and the independent checker of C1–C8.
 //! - [`plan`]: plans and their plan.json form, the contract with the converter.
 //! - [`cli`]: the command line; the only module that touches files and the terminal.
 pub mod cli;
+pub mod convert;
 pub mod formats;
 pub mod geo;
 pub mod mission;
