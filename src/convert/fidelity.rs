@@ -156,6 +156,8 @@ pub struct Errors {
 
 /// Replay time step.
 const DT_S: f64 = 0.01;
+/// Speed of the last nudge onto a stop waypoint when braking ended short of it.
+const CRAWL_MPS: f64 = 0.2;
 
 #[derive(Debug, Clone, Copy)]
 enum Piece {
@@ -385,6 +387,9 @@ pub fn replay(route: &Route, vehicle: &Vehicle) -> Flight {
     let mut next_pass = 0;
     let mut hold_until: Option<f64> = None;
     let mut arrived_s = 0.0;
+    // The waypoints whose limits the vehicle is braking for (active leg's, previous one's).
+    let mut braking = [usize::MAX; 2];
+    let mut crawling = false;
     let mut previous = route.start_m;
     let t_max = 600.0
         + 3.0
@@ -401,7 +406,8 @@ pub fn replay(route: &Route, vehicle: &Vehicle) -> Flight {
         let mark = path.waypoints[leg];
         let mut target = route.legs[leg].speed_mps.clamp(0.0, vehicle.max_speed_mps);
         // Known limits: the corner or stop being approached (the active leg's end) and any
-        // corner the vehicle is still inside.
+        // corner the vehicle is still inside. Braking for one, once begun, goes through:
+        // the braking distance assumes the whole jerk-limited profile.
         for (k, m) in path
             .waypoints
             .iter()
@@ -413,22 +419,33 @@ pub fn replay(route: &Route, vehicle: &Vehicle) -> Flight {
             if (k < leg && m.stop) || s > m.s_limit_end + 1e-9 {
                 continue;
             }
-            let gap = m.s_limit_start - s;
-            if gap <= vehicle.braking_m(v, m.limit_mps) {
+            // Brake when the braking distance reaches the limit within half a step.
+            let gap = m.s_limit_start - s - 0.5 * v * DT_S;
+            if braking.contains(&k) || gap <= vehicle.braking_m(v, m.limit_mps) {
+                braking[usize::from(k != leg)] = k;
                 target = target.min(m.limit_mps);
             }
         }
+        let gap_m = mark.s_pass - s;
         if hold_until.is_some() {
             (v, a) = (0.0, 0.0);
+        } else if mark.stop && gap_m < 0.1 && (crawling || v == 0.0) {
+            // Braking ended a few centimetres short: the position controller nudges the
+            // vehicle onto the point at a crawl.
+            crawling = true;
+            v = CRAWL_MPS.min(gap_m / DT_S);
+            a = 0.0;
+            s += v * DT_S;
         } else {
             let (v_next, a_next) = track(vehicle, v, a, target, DT_S);
             s += 0.5 * (v + v_next) * DT_S;
             (v, a) = (v_next, a_next);
-            // A stop waypoint is never overshot: braking starts once the jerk-limited
-            // braking distance reaches it, and arriving ends the motion.
-            if mark.stop && s >= mark.s_pass {
-                (s, v, a) = (mark.s_pass, 0.0, 0.0);
-            }
+        }
+        // A stop waypoint is never overshot: braking starts once the jerk-limited braking
+        // distance reaches it, and arriving ends the motion.
+        if mark.stop && s >= mark.s_pass - 1e-9 {
+            (s, v, a) = (mark.s_pass, 0.0, 0.0);
+            crawling = false;
         }
         t += DT_S;
         let p = path.position(s, &mut hint);

@@ -1,2 +1,513 @@
 //! The converter: a timed trajectory becomes a mission autopilots fly on time.
+//!
+//! Owns the mission's shape: home (ArduPilot), NAV_TAKEOFF to H, fly-through waypoints
+//! (hold times where the plan dwells) in MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, ground-speed
+//! DO_CHANGE_SPEED items in MAV_FRAME_MISSION with no NaN, and the end action; the item
+//! limit; and the fidelity report of the finished mission's replay. [`resample`] picks the
+//! waypoints and shapes the speeds, [`fidelity`] replays. Must not: read files, print, or
+//! know about file formats.
+
 pub mod fidelity;
+pub mod resample;
+
+use mavlink::dialects::common::{MavCmd, MavFrame, MavMissionType};
+
+use crate::geo::{deg_to_e7, e7_to_deg, Geodetic, LocalFrame};
+use crate::mission::{
+    is_global_frame, Autopilot, Home, Mission, MissionError, MissionItem, FRAME_RELATIVE_ALT_INT,
+};
+use crate::plan::TimedPoint;
+use fidelity::{Errors, Route, Vehicle};
+use resample::Tolerances;
+
+/// The replay must stay within this distance of the plan at every instant.
+pub const GOAL_POSITION_M: f64 = 2.0;
+/// … and arrive at qF within this many seconds of T.
+pub const GOAL_ARRIVAL_S: f64 = 1.0;
+
+/// Shaping replays at most this many times.
+const SHAPING_ITERATIONS: usize = 40;
+
+/// Why a trajectory cannot be converted, or a mission cannot be replayed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ConvertError {
+    /// A trajectory needs q0 and qF at least.
+    #[error("the trajectory has {0} points, expected at least 2")]
+    TooFewPoints(usize),
+    /// Times must increase strictly and positions be finite.
+    #[error("trajectory[{index}]: {what}")]
+    BadPoint { index: usize, what: String },
+    /// An option outside its range.
+    #[error("option {name} = {value}: {expected}")]
+    BadOption {
+        name: &'static str,
+        value: f64,
+        expected: &'static str,
+    },
+    /// The fixed items alone exceed the item limit.
+    #[error("--max-items {0} leaves no room for a waypoint (home, takeoff, speed, end need {1})")]
+    MaxItemsTooSmall(usize, usize),
+    /// The items broke a mission invariant (a bug if it ever happens).
+    #[error("mission: {0}")]
+    Mission(#[from] MissionError),
+    /// A mission the replay cannot fly.
+    #[error("cannot replay the mission: {0}")]
+    Replay(String),
+}
+
+/// What the mission does after the last waypoint (qF).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum EndAction {
+    /// NAV_RETURN_TO_LAUNCH.
+    Rtl,
+    /// NAV_LAND at qF.
+    Land,
+    /// NAV_LOITER_UNLIM at qF, altitude H.
+    #[default]
+    Loiter,
+}
+
+impl EndAction {
+    /// The name the command line and mission.json use.
+    pub fn name(self) -> &'static str {
+        match self {
+            EndAction::Rtl => "rtl",
+            EndAction::Land => "land",
+            EndAction::Loiter => "loiter",
+        }
+    }
+}
+
+impl std::str::FromStr for EndAction {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "rtl" => Ok(EndAction::Rtl),
+            "land" => Ok(EndAction::Land),
+            "loiter" => Ok(EndAction::Loiter),
+            other => Err(format!(
+                "unknown end action {other:?}: expected rtl, land or loiter"
+            )),
+        }
+    }
+}
+
+/// The converter's settings (the `mavplan mission` flags).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Options {
+    pub autopilot: Autopilot,
+    pub end: EndAction,
+    pub tolerances: Tolerances,
+    pub max_items: usize,
+    /// Add a straight run-up before q0 when the plan starts moving, so that the vehicle
+    /// passes q0 at the planned speed instead of starting there from rest.
+    pub run_up: bool,
+    pub vehicle: Vehicle,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Self {
+            autopilot: Autopilot::ArduPilot,
+            end: EndAction::Loiter,
+            tolerances: Tolerances {
+                max_deviation_m: 0.5,
+                max_speed_step_mps: 0.5,
+                min_speed_mps: 0.3,
+            },
+            max_items: 500,
+            run_up: true,
+            vehicle: Vehicle::ARDUCOPTER,
+        }
+    }
+}
+
+/// What the converter reads: the timed trajectory in local metres (x east, y north, point
+/// i at t = i·δ), the flight altitude H above the origin, and the origin.
+#[derive(Debug, Clone, Copy)]
+pub struct Input<'a> {
+    pub trajectory: &'a [TimedPoint],
+    pub altitude_m: f64,
+    /// The local frame's (0, 0); its altitude (AMSL) is the ground level under the flight
+    /// and becomes home's altitude.
+    pub origin: Geodetic,
+}
+
+/// The converter's report on the finished mission.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Report {
+    /// The replay of the mission items (decoded back from degE7) against the plan.
+    pub errors: Errors,
+    /// Largest distance of a planned point from the mission's straight legs.
+    pub path_deviation_m: f64,
+    /// Length of the run-up before q0 (0 without one).
+    pub run_up_m: f64,
+    /// Factor the item limit forced on the tolerances (1 when they were met).
+    pub tolerance_scale: f64,
+    /// Waypoints (NAV_WAYPOINT items).
+    pub waypoints: usize,
+    /// What the plan asks that the vehicle cannot do, and goals the replay misses.
+    pub warnings: Vec<String>,
+}
+
+/// A converted mission: items, whose conventions, home, and the report.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Converted {
+    pub mission: Mission,
+    pub autopilot: Autopilot,
+    pub home: Home,
+    pub report: Report,
+}
+
+fn check_input(input: &Input<'_>, options: &Options) -> Result<(), ConvertError> {
+    let t = input.trajectory;
+    if t.len() < 2 {
+        return Err(ConvertError::TooFewPoints(t.len()));
+    }
+    for (index, p) in t.iter().enumerate() {
+        if !(p.t_s.is_finite() && p.x_m.is_finite() && p.y_m.is_finite()) {
+            return Err(ConvertError::BadPoint {
+                index,
+                what: "time and position must be finite".into(),
+            });
+        }
+        if index > 0 && p.t_s <= t[index - 1].t_s {
+            return Err(ConvertError::BadPoint {
+                index,
+                what: format!("t_s {} does not follow {}", p.t_s, t[index - 1].t_s),
+            });
+        }
+    }
+    let tol = &options.tolerances;
+    for (name, value, ok, expected) in [
+        (
+            "altitude_m",
+            input.altitude_m,
+            input.altitude_m > 0.0,
+            "expected > 0",
+        ),
+        (
+            "--max-deviation-m",
+            tol.max_deviation_m,
+            tol.max_deviation_m > 0.0,
+            "expected > 0",
+        ),
+        (
+            "--max-speed-step-mps",
+            tol.max_speed_step_mps,
+            tol.max_speed_step_mps > 0.0,
+            "expected > 0",
+        ),
+        (
+            "--min-speed-mps",
+            tol.min_speed_mps,
+            tol.min_speed_mps >= 0.0,
+            "expected ≥ 0",
+        ),
+    ] {
+        if !(ok && value.is_finite()) {
+            return Err(ConvertError::BadOption {
+                name,
+                value,
+                expected,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Items besides waypoints and their speed commands: home (ArduPilot), takeoff, end.
+fn fixed_items(options: &Options) -> usize {
+    usize::from(options.autopilot == Autopilot::ArduPilot) + 2
+}
+
+/// Converts `input` into a mission shaped against the replay, with its report.
+pub fn convert(input: &Input<'_>, options: &Options) -> Result<Converted, ConvertError> {
+    check_input(input, options)?;
+    let plan = input.trajectory;
+    let vehicle = &options.vehicle;
+    let fixed = fixed_items(options);
+    if options.max_items < fixed + 2 {
+        return Err(ConvertError::MaxItemsTooSmall(options.max_items, fixed + 2));
+    }
+    // The limit wins: loosen the tolerances until every waypoint and its speed command fit.
+    let mut scale = 1.0;
+    let marks = loop {
+        let marks = resample::waypoints(plan, &options.tolerances, vehicle, scale);
+        if fixed + 2 * marks.len() <= options.max_items || marks.len() <= 1 {
+            break marks;
+        }
+        scale *= 1.25;
+    };
+    let first_speed = plan_speed(plan, 0);
+    let run_up_m = if options.run_up && first_speed >= options.tolerances.min_speed_mps {
+        // Reach the planned speed, settle for a second, and complete the run-up's waypoint
+        // (a radius before q0) at it.
+        vehicle.accelerating_m(first_speed) + first_speed + vehicle.wp_radius_m
+    } else {
+        0.0
+    };
+    let route = resample::initial_route(plan, &marks, run_up_m);
+    let (route, _) = resample::shape(route, &marks, plan, vehicle, SHAPING_ITERATIONS);
+    let frame = LocalFrame::new(input.origin);
+    let launch = frame.to_geodetic([route.start_m[0], route.start_m[1], 0.0]);
+    let home = Home {
+        lat_e7: deg_to_e7(launch.lat_deg),
+        lon_e7: deg_to_e7(launch.lon_deg),
+        alt_amsl_m: input.origin.alt_m as f32,
+    };
+    let mission = build_mission(&route, &frame, input.altitude_m, home, options)?;
+    // The honest figures: replay what the items say, not the route they came from.
+    let flown = route_from_mission(&mission, &frame, route.run_up)?;
+    let errors = fidelity::compare(&fidelity::replay(&flown, vehicle), plan);
+    let path_deviation_m = resample::path_deviation_m(plan, plan_start(plan), &marks);
+    let mut report = Report {
+        errors,
+        path_deviation_m,
+        run_up_m,
+        tolerance_scale: scale,
+        waypoints: route.legs.len(),
+        warnings: Vec::new(),
+    };
+    report.warnings = warnings(plan, &report, options);
+    Ok(Converted {
+        mission,
+        autopilot: options.autopilot,
+        home,
+        report,
+    })
+}
+
+fn plan_start(plan: &[TimedPoint]) -> [f64; 2] {
+    [plan[0].x_m, plan[0].y_m]
+}
+
+fn plan_speed(plan: &[TimedPoint], i: usize) -> f64 {
+    let (p, q) = (plan[i], plan[i + 1]);
+    (q.x_m - p.x_m).hypot(q.y_m - p.y_m) / (q.t_s - p.t_s)
+}
+
+fn item(command: MavCmd, frame: MavFrame, params: [f32; 4], xyz: (i32, i32, f32)) -> MissionItem {
+    MissionItem {
+        seq: 0,
+        frame,
+        command,
+        current: 0,
+        autocontinue: 1,
+        param1: params[0],
+        param2: params[1],
+        param3: params[2],
+        param4: params[3],
+        x: xyz.0,
+        y: xyz.1,
+        z: xyz.2,
+        mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+    }
+}
+
+/// DO_CHANGE_SPEED to a ground speed: speed type 1, throttle -1 (unchanged), param4 0,
+/// no NaN anywhere (ArduPilot rejects it), in MAV_FRAME_MISSION (PX4 rejects a global one).
+fn speed_item(speed_mps: f32) -> MissionItem {
+    item(
+        MavCmd::MAV_CMD_DO_CHANGE_SPEED,
+        MavFrame::MAV_FRAME_MISSION,
+        [1.0, speed_mps, -1.0, 0.0],
+        (0, 0, 0.0),
+    )
+}
+
+fn build_mission(
+    route: &Route,
+    frame: &LocalFrame,
+    altitude_m: f64,
+    home: Home,
+    options: &Options,
+) -> Result<Mission, ConvertError> {
+    let at = |p: [f64; 2]| {
+        let g = frame.to_geodetic([p[0], p[1], altitude_m]);
+        (deg_to_e7(g.lat_deg), deg_to_e7(g.lon_deg))
+    };
+    let h = altitude_m as f32;
+    let nan = f32::NAN;
+    let mut items = Vec::new();
+    if options.autopilot == Autopilot::ArduPilot {
+        items.push(home.item());
+    }
+    let (x, y) = at(route.start_m);
+    // Yaw NaN: keep the heading mode (NAV params may be NaN; only DO_* may not).
+    items.push(item(
+        MavCmd::MAV_CMD_NAV_TAKEOFF,
+        FRAME_RELATIVE_ALT_INT,
+        [0.0, 0.0, 0.0, nan],
+        (x, y, h),
+    ));
+    let mut speed: Option<f32> = None;
+    for leg in &route.legs {
+        let v = leg.speed_mps as f32;
+        if speed.is_none_or(|s| (s - v).abs() > 1e-6) {
+            items.push(speed_item(v));
+            speed = Some(v);
+        }
+        let (x, y) = at(leg.to_m);
+        items.push(item(
+            MavCmd::MAV_CMD_NAV_WAYPOINT,
+            FRAME_RELATIVE_ALT_INT,
+            [leg.hold_s as f32, 0.0, 0.0, nan],
+            (x, y, h),
+        ));
+    }
+    let end = route.legs.last().map_or(route.start_m, |l| l.to_m);
+    let (x, y) = at(end);
+    items.push(match options.end {
+        EndAction::Loiter => item(
+            MavCmd::MAV_CMD_NAV_LOITER_UNLIM,
+            FRAME_RELATIVE_ALT_INT,
+            [0.0, 0.0, 0.0, nan],
+            (x, y, h),
+        ),
+        EndAction::Land => item(
+            MavCmd::MAV_CMD_NAV_LAND,
+            FRAME_RELATIVE_ALT_INT,
+            [0.0, 0.0, 0.0, nan],
+            (x, y, 0.0),
+        ),
+        EndAction::Rtl => item(
+            MavCmd::MAV_CMD_NAV_RETURN_TO_LAUNCH,
+            MavFrame::MAV_FRAME_MISSION,
+            [0.0; 4],
+            (0, 0, 0.0),
+        ),
+    });
+    for (seq, i) in items.iter_mut().enumerate() {
+        i.seq = u16::try_from(seq).map_err(|_| MissionError::TooMany { count: seq + 1 })?;
+    }
+    Ok(Mission::new(items)?)
+}
+
+/// The route a mission's items describe, in `frame`: from its NAV_TAKEOFF, through its
+/// NAV_WAYPOINTs (param1 the hold) with the speed of the DO_CHANGE_SPEED before each, to
+/// the first other NAV command. `run_up` says whether the first waypoint is q0 after a
+/// run-up (mission.json's converter options record it).
+pub fn route_from_mission(
+    mission: &Mission,
+    frame: &LocalFrame,
+    run_up: bool,
+) -> Result<Route, ConvertError> {
+    let local = |i: &MissionItem| {
+        let g = Geodetic {
+            lat_deg: e7_to_deg(i.x),
+            lon_deg: e7_to_deg(i.y),
+            alt_m: frame.origin().alt_m + f64::from(i.z),
+        };
+        let p = frame.to_enu(&g);
+        [p[0], p[1]]
+    };
+    let items = mission.items();
+    let takeoff = items
+        .iter()
+        .position(|i| i.command == MavCmd::MAV_CMD_NAV_TAKEOFF)
+        .ok_or_else(|| ConvertError::Replay("no NAV_TAKEOFF item".into()))?;
+    let mut route = Route {
+        start_m: local(&items[takeoff]),
+        legs: Vec::new(),
+        run_up,
+    };
+    let mut speed = Vehicle::ARDUCOPTER.default_speed_mps;
+    for i in &items[takeoff + 1..] {
+        match i.command {
+            MavCmd::MAV_CMD_DO_CHANGE_SPEED => speed = f64::from(i.param2),
+            MavCmd::MAV_CMD_NAV_WAYPOINT if is_global_frame(i.frame) => {
+                route.legs.push(fidelity::Leg {
+                    to_m: local(i),
+                    speed_mps: speed,
+                    hold_s: if i.param1.is_finite() {
+                        f64::from(i.param1)
+                    } else {
+                        0.0
+                    },
+                })
+            }
+            c if crate::mission::is_do_command(c) => {}
+            _ => break,
+        }
+    }
+    if route.legs.is_empty() {
+        return Err(ConvertError::Replay(
+            "no NAV_WAYPOINT after the takeoff".into(),
+        ));
+    }
+    Ok(route)
+}
+
+/// Plain statements of what the plan asks beyond the vehicle, and of missed goals.
+fn warnings(plan: &[TimedPoint], report: &Report, options: &Options) -> Vec<String> {
+    let v = &options.vehicle;
+    let mut out = Vec::new();
+    let n = plan.len() - 1;
+    let velocity = |i: usize| {
+        let dt = plan[i + 1].t_s - plan[i].t_s;
+        [
+            (plan[i + 1].x_m - plan[i].x_m) / dt,
+            (plan[i + 1].y_m - plan[i].y_m) / dt,
+        ]
+    };
+    let (mut worst, mut at) = (0.0_f64, 0.0);
+    for i in 1..n {
+        let (a, b) = (velocity(i - 1), velocity(i));
+        let dt = 0.5 * (plan[i + 1].t_s - plan[i - 1].t_s);
+        let acc = (b[0] - a[0]).hypot(b[1] - a[1]) / dt;
+        if acc > worst {
+            (worst, at) = (acc, plan[i].t_s);
+        }
+    }
+    if worst > v.accel_mps2 {
+        out.push(format!(
+            "the plan changes velocity at {worst:.2} m/s² (t = {at:.2} s); the vehicle manages about {:.1} m/s² ({:.1} braking), jerk-limited at {:.1} m/s³",
+            v.accel_mps2, v.brake_mps2, v.jerk_mps3
+        ));
+    }
+    let v0 = plan_speed(plan, 0);
+    if report.run_up_m == 0.0 && v0 >= options.tolerances.min_speed_mps {
+        out.push(format!(
+            "the plan leaves q0 at {v0:.2} m/s but the vehicle starts from rest there (no run-up): it needs {:.1} s to reach that speed",
+            v.ramp_s(v0, v.accel_mps2)
+        ));
+    }
+    let vf = plan_speed(plan, n - 1);
+    let stop_s = v.ramp_s(vf, v.brake_mps2);
+    if 0.5 * stop_s > GOAL_ARRIVAL_S {
+        out.push(format!(
+            "the plan reaches qF at {vf:.2} m/s and stops dead; the vehicle needs {stop_s:.1} s and {:.1} m to stop",
+            v.braking_m(vf, 0.0)
+        ));
+    }
+    let fastest = (0..n).map(|i| plan_speed(plan, i)).fold(0.0, f64::max);
+    if fastest > v.max_speed_mps {
+        out.push(format!(
+            "the plan flies at {fastest:.1} m/s, above the vehicle's {:.0} m/s",
+            v.max_speed_mps
+        ));
+    }
+    if report.tolerance_scale > 1.0 {
+        out.push(format!(
+            "--max-items {} won over the tolerances (×{:.2}): the legs stray up to {:.2} m from the planned path",
+            options.max_items, report.tolerance_scale, report.path_deviation_m
+        ));
+    }
+    let e = &report.errors;
+    if e.max_position_m > GOAL_POSITION_M {
+        out.push(format!(
+            "THE VEHICLE CANNOT FLY THIS PLAN ON TIME: the replay strays {:.2} m from the plan (at t = {:.2} s; goal {GOAL_POSITION_M} m)",
+            e.max_position_m, e.max_position_at_s
+        ));
+    }
+    if e.arrival_s.abs() > GOAL_ARRIVAL_S {
+        out.push(format!(
+            "the replay reaches qF {:.2} s {} (goal {GOAL_ARRIVAL_S} s)",
+            e.arrival_s.abs(),
+            if e.arrival_s > 0.0 { "late" } else { "early" }
+        ));
+    }
+    out
+}
