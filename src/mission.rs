@@ -95,6 +95,30 @@ pub struct MissionItem {
 }
 
 impl MissionItem {
+    /// A MISSION-type item with autocontinue set, not current, at seq 0 (renumber later).
+    pub fn mission(
+        command: MavCmd,
+        frame: MavFrame,
+        params: [f32; 4],
+        xyz: (i32, i32, f32),
+    ) -> Self {
+        Self {
+            seq: 0,
+            frame,
+            command,
+            current: 0,
+            autocontinue: 1,
+            param1: params[0],
+            param2: params[1],
+            param3: params[2],
+            param4: params[3],
+            x: xyz.0,
+            y: xyz.1,
+            z: xyz.2,
+            mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+        }
+    }
+
     /// The four float parameters, in order param1..param4.
     pub fn params(&self) -> [f32; 4] {
         [self.param1, self.param2, self.param3, self.param4]
@@ -371,21 +395,12 @@ impl Home {
     /// Home as ArduPilot holds it at seq 0: NAV_WAYPOINT in MAV_FRAME_GLOBAL (AMSL), zero
     /// params, the shape ArduPilot reports and MAVSDK and QGroundControl insert.
     pub fn item(&self) -> MissionItem {
-        MissionItem {
-            seq: 0,
-            frame: MavFrame::MAV_FRAME_GLOBAL,
-            command: MavCmd::MAV_CMD_NAV_WAYPOINT,
-            current: 0,
-            autocontinue: 1,
-            param1: 0.0,
-            param2: 0.0,
-            param3: 0.0,
-            param4: 0.0,
-            x: self.lat_e7,
-            y: self.lon_e7,
-            z: self.alt_amsl_m,
-            mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
-        }
+        MissionItem::mission(
+            MavCmd::MAV_CMD_NAV_WAYPOINT,
+            MavFrame::MAV_FRAME_GLOBAL,
+            [0.0; 4],
+            (self.lat_e7, self.lon_e7, self.alt_amsl_m),
+        )
     }
 
     /// The home position an item stands at (an ArduPilot mission's item 0).

@@ -9,6 +9,7 @@ use clap::{Parser, Subcommand};
 
 pub mod check;
 pub mod io;
+pub mod mission;
 pub mod plots;
 
 /// Plan energy-minimal UAV edge-computing missions and hand them to autopilots.
@@ -27,6 +28,10 @@ pub struct Cli {
 pub enum Command {
     /// Check a plan.json against every constraint C1–C8 and print its energies.
     Check(check::CheckArgs),
+    /// Convert a plan.json into mission.waypoints, .plan, .geojson and .json, replayed.
+    Mission(mission::MissionArgs),
+    /// Convert a mission file between .waypoints, .plan and .json (by extension).
+    Convert(mission::ConvertArgs),
 }
 
 /// Exit code for bad input (scenario, mission file, arguments).
@@ -51,6 +56,8 @@ pub fn main() -> ExitCode {
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Check(args) => check::run(args),
+        Command::Mission(args) => mission::run_mission(args),
+        Command::Convert(args) => mission::run_convert(args),
     }
 }
 

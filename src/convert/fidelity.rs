@@ -362,10 +362,9 @@ fn track(vehicle: &Vehicle, v: f64, a: f64, target: f64, dt: f64) -> (f64, f64) 
     };
     let mut v_next = v + 0.5 * (a + a_next) * dt;
     // Landing on the target within a step: settle there.
-    if (gap > 0.0 && v_next > target) || (gap < 0.0 && v_next < target) {
-        if a_next.abs() <= j * dt * 2.0 {
-            return (target, 0.0);
-        }
+    let crossed = (gap > 0.0 && v_next > target) || (gap < 0.0 && v_next < target);
+    if crossed && a_next.abs() <= j * dt * 2.0 {
+        return (target, 0.0);
     }
     if v_next < 0.0 {
         v_next = 0.0;
@@ -644,7 +643,7 @@ mod tests {
         for w in speeds[..speeds.len() - 1].windows(2) {
             let acc = (w[1] - w[0]) / DT_S;
             assert!(
-                acc <= V.accel_mps2 + 0.05 && acc >= -V.brake_mps2 - 0.05,
+                (-V.brake_mps2 - 0.05..=V.accel_mps2 + 0.05).contains(&acc),
                 "{acc}"
             );
         }

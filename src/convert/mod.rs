@@ -10,7 +10,7 @@
 pub mod fidelity;
 pub mod resample;
 
-use mavlink::dialects::common::{MavCmd, MavFrame, MavMissionType};
+use mavlink::dialects::common::{MavCmd, MavFrame};
 
 use crate::geo::{deg_to_e7, e7_to_deg, Geodetic, LocalFrame};
 use crate::mission::{
@@ -288,28 +288,10 @@ fn plan_speed(plan: &[TimedPoint], i: usize) -> f64 {
     (q.x_m - p.x_m).hypot(q.y_m - p.y_m) / (q.t_s - p.t_s)
 }
 
-fn item(command: MavCmd, frame: MavFrame, params: [f32; 4], xyz: (i32, i32, f32)) -> MissionItem {
-    MissionItem {
-        seq: 0,
-        frame,
-        command,
-        current: 0,
-        autocontinue: 1,
-        param1: params[0],
-        param2: params[1],
-        param3: params[2],
-        param4: params[3],
-        x: xyz.0,
-        y: xyz.1,
-        z: xyz.2,
-        mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
-    }
-}
-
 /// DO_CHANGE_SPEED to a ground speed: speed type 1, throttle -1 (unchanged), param4 0,
 /// no NaN anywhere (ArduPilot rejects it), in MAV_FRAME_MISSION (PX4 rejects a global one).
 fn speed_item(speed_mps: f32) -> MissionItem {
-    item(
+    MissionItem::mission(
         MavCmd::MAV_CMD_DO_CHANGE_SPEED,
         MavFrame::MAV_FRAME_MISSION,
         [1.0, speed_mps, -1.0, 0.0],
@@ -336,7 +318,7 @@ fn build_mission(
     }
     let (x, y) = at(route.start_m);
     // Yaw NaN: keep the heading mode (NAV params may be NaN; only DO_* may not).
-    items.push(item(
+    items.push(MissionItem::mission(
         MavCmd::MAV_CMD_NAV_TAKEOFF,
         FRAME_RELATIVE_ALT_INT,
         [0.0, 0.0, 0.0, nan],
@@ -350,7 +332,7 @@ fn build_mission(
             speed = Some(v);
         }
         let (x, y) = at(leg.to_m);
-        items.push(item(
+        items.push(MissionItem::mission(
             MavCmd::MAV_CMD_NAV_WAYPOINT,
             FRAME_RELATIVE_ALT_INT,
             [leg.hold_s as f32, 0.0, 0.0, nan],
@@ -360,19 +342,19 @@ fn build_mission(
     let end = route.legs.last().map_or(route.start_m, |l| l.to_m);
     let (x, y) = at(end);
     items.push(match options.end {
-        EndAction::Loiter => item(
+        EndAction::Loiter => MissionItem::mission(
             MavCmd::MAV_CMD_NAV_LOITER_UNLIM,
             FRAME_RELATIVE_ALT_INT,
             [0.0, 0.0, 0.0, nan],
             (x, y, h),
         ),
-        EndAction::Land => item(
+        EndAction::Land => MissionItem::mission(
             MavCmd::MAV_CMD_NAV_LAND,
             FRAME_RELATIVE_ALT_INT,
             [0.0, 0.0, 0.0, nan],
             (x, y, 0.0),
         ),
-        EndAction::Rtl => item(
+        EndAction::Rtl => MissionItem::mission(
             MavCmd::MAV_CMD_NAV_RETURN_TO_LAUNCH,
             MavFrame::MAV_FRAME_MISSION,
             [0.0; 4],

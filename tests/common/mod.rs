@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use mavlink::dialects::common::{MavCmd, MavFrame, MavMissionType};
+use mavlink::dialects::common::{MavCmd, MavFrame};
 use mavplan::mission::{Home, Mission, MissionItem, FRAME_RELATIVE_ALT_INT};
 
 /// An item with the common defaults: MISSION type, autocontinue, not current.
@@ -16,18 +16,7 @@ pub fn item(
 ) -> MissionItem {
     MissionItem {
         seq,
-        frame,
-        command,
-        current: 0,
-        autocontinue: 1,
-        param1: params[0],
-        param2: params[1],
-        param3: params[2],
-        param4: params[3],
-        x: xyz.0,
-        y: xyz.1,
-        z: xyz.2,
-        mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+        ..MissionItem::mission(command, frame, params, xyz)
     }
 }
 
@@ -164,4 +153,45 @@ pub fn golden(name: &str, got: &str) {
         }
     }
     panic!("golden file {name} differs (MAVPLAN_BLESS=1 to accept):\n{diff}");
+}
+
+/// A plan.json for `scenario_toml` flying `q` (N+1 points, t = i·δ), with an all-zero
+/// allocation: enough for the converter, which reads the scenario and the trajectory.
+pub fn plan_json(scenario_toml: &str, q: &[[f64; 2]]) -> String {
+    use mavplan::plan::{self, PlanFile, SCHEMA_VERSION};
+    use mavplan::scenario::Scenario;
+    use mavplan::system::{self, Allocation};
+    let s = Scenario::from_toml(scenario_toml).expect("scenario");
+    let (k, n) = (s.users.len(), s.slots);
+    let alloc = Allocation {
+        offload_bits: vec![vec![0.0; n]; k],
+        user_cpu_hz: vec![vec![0.0; n]; k],
+        uav_cpu_hz: vec![0.0; n],
+    };
+    let violations = system::check(&s, q, &alloc).expect("shapes");
+    plan::write_plan_json(&PlanFile {
+        kind: "plan".into(),
+        schema_version: SCHEMA_VERSION,
+        scenario: s.file().clone(),
+        algorithm: "test".into(),
+        trajectory: plan::timed(&s, q),
+        offload_bits: alloc.offload_bits.clone(),
+        user_cpu_hz: alloc.user_cpu_hz.clone(),
+        uav_cpu_hz: alloc.uav_cpu_hz.clone(),
+        energy_j: system::energies(&s, q, &alloc),
+        lower_bound_j: None,
+        gap: None,
+        iterations: Vec::new(),
+        max_violation: violations.max(),
+        violations,
+        baselines: None,
+    })
+}
+
+/// The paper scenario's optimal trajectory at T = 2 s (tests/data/reference).
+pub fn paper_optimum() -> Vec<[f64; 2]> {
+    let v: serde_json::Value =
+        serde_json::from_str(&read_data("reference/paper_T2.0.json")).expect("reference json");
+    serde_json::from_value::<Vec<[f64; 2]>>(v["plans"]["joint_sca_from_line"]["q"].clone())
+        .expect("q")
 }

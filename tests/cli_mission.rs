@@ -1,0 +1,168 @@
+//! `mavplan mission` and `mavplan convert` end to end: four files from a plan.json, each
+//! reading back to the same items; `--origin` when the scenario has none; conversions.
+
+mod common;
+
+use std::path::Path;
+use std::process::Command;
+
+use common::{assert_same, paper_optimum, plan_json, read_data};
+use mavplan::formats::{self, mission_json};
+use mavplan::mission::{Mission, MissionItem};
+
+fn mavplan(args: &[&str]) -> (i32, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_mavplan"))
+        .args(args)
+        .output()
+        .unwrap();
+    let all =
+        String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
+    (out.status.code().unwrap_or(-1), all)
+}
+
+fn write_plan(dir: &Path, scenario: &str) -> String {
+    let path = dir.join("plan.json");
+    std::fs::write(&path, plan_json(scenario, &paper_optimum())).unwrap();
+    path.display().to_string()
+}
+
+#[test]
+fn mission_writes_four_files_that_agree() {
+    let dir = tempfile::tempdir().unwrap();
+    let plan = write_plan(dir.path(), &read_data("paper.toml"));
+    let out = dir.path().join("out");
+    let (code, text) = mavplan(&["mission", &plan, "--out", out.to_str().unwrap()]);
+    assert_eq!(code, 0, "{text}");
+    assert!(
+        text.contains("max position error") && text.contains("arrival at qF"),
+        "{text}"
+    );
+    assert!(
+        text.contains("warning: the plan reaches qF at 5.00 m/s and stops dead"),
+        "{text}"
+    );
+    let read = |name: &str| std::fs::read_to_string(out.join(name)).unwrap();
+    let file = mission_json::parse(&read("mission.json")).unwrap();
+    let fidelity = file.fidelity.expect("fidelity section");
+    assert!(fidelity.max_position_error_m > 0.0 && fidelity.run_up_m > 0.0);
+    let converter = file
+        .options
+        .expect("options")
+        .converter
+        .expect("converter options");
+    assert_eq!(
+        (
+            converter.max_deviation_m,
+            converter.max_items,
+            converter.end.as_str()
+        ),
+        (0.5, 500, "loiter")
+    );
+    assert_same(
+        &formats::import("waypoints", &read("mission.waypoints")).unwrap(),
+        &file.mission,
+    );
+    // .plan does not carry `current`; the converter sets none.
+    assert_same(
+        &formats::import("plan", &read("mission.plan")).unwrap(),
+        &file.mission,
+    );
+    let geo: serde_json::Value = serde_json::from_str(&read("mission.geojson")).unwrap();
+    assert_eq!(geo["type"], "FeatureCollection");
+    let features = geo["features"].as_array().unwrap();
+    assert_eq!(
+        features[0]["properties"]["t_s"].as_array().unwrap().len(),
+        51
+    );
+    assert_eq!(
+        features
+            .iter()
+            .filter(|f| f["properties"]["kind"] == "user")
+            .count(),
+        4
+    );
+    // Nothing but the four files (atomic writes leave no temporaries).
+    assert_eq!(std::fs::read_dir(&out).unwrap().count(), 4);
+}
+
+#[test]
+fn a_plan_without_origin_asks_for_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let toml = read_data("paper.toml");
+    let cut = toml.find("[origin]").expect("paper.toml has an origin");
+    let end = toml[cut..].find("\n\n").map_or(toml.len(), |e| cut + e);
+    let no_origin = format!("{}{}", &toml[..cut], &toml[end..]);
+    let plan = write_plan(dir.path(), &no_origin);
+    let out = dir.path().join("out");
+    let (code, text) = mavplan(&["mission", &plan, "--out", out.to_str().unwrap()]);
+    assert_eq!(code, 2, "{text}");
+    assert!(text.contains("--origin LAT,LON,ALT"), "{text}");
+    let (code, text) = mavplan(&[
+        "mission",
+        &plan,
+        "--out",
+        out.to_str().unwrap(),
+        "--origin",
+        "-35.363261,149.165230,584",
+        "--autopilot",
+        "px4",
+    ]);
+    assert_eq!(code, 0, "{text}");
+    let file =
+        mission_json::parse(&std::fs::read_to_string(out.join("mission.json")).unwrap()).unwrap();
+    assert_eq!(
+        file.mission.items()[0].command,
+        mavlink::dialects::common::MavCmd::MAV_CMD_NAV_TAKEOFF
+    );
+    assert!(
+        file.options.unwrap().home.is_some(),
+        "px4 keeps home in options"
+    );
+}
+
+/// The items after home, renumbered from 0.
+fn without_home(m: &Mission) -> Mission {
+    let items = m.items()[1..]
+        .iter()
+        .enumerate()
+        .map(|(k, i)| MissionItem {
+            seq: k as u16,
+            ..*i
+        })
+        .collect();
+    Mission::new(items).unwrap()
+}
+
+#[test]
+fn convert_between_formats_by_extension() {
+    let dir = tempfile::tempdir().unwrap();
+    let src = dir.path().join("in.waypoints");
+    std::fs::write(&src, read_data("mission_planner.waypoints")).unwrap();
+    let plan = dir.path().join("out.plan");
+    let json = dir.path().join("out.json");
+    let back = dir.path().join("back.waypoints");
+    for (a, b) in [(&src, &plan), (&plan, &json), (&json, &back)] {
+        let (code, text) = mavplan(&["convert", a.to_str().unwrap(), b.to_str().unwrap()]);
+        assert_eq!(code, 0, "{text}");
+    }
+    let original = formats::import("waypoints", &read_data("mission_planner.waypoints")).unwrap();
+    let again = formats::import("waypoints", &std::fs::read_to_string(&back).unwrap()).unwrap();
+    // The home row's `current` and its frame/params do not survive .plan (home is only
+    // lat/lon/alt there); every other item does.
+    assert_eq!(again.len(), original.len());
+    assert_same(&without_home(&again), &without_home(&original));
+    let (code, text) = mavplan(&[
+        "convert",
+        src.to_str().unwrap(),
+        dir.path().join("x.kml").to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{text}");
+    assert!(text.contains("extension"), "{text}");
+    std::fs::write(&src, "QGC WPL 110\n0\t0\t0\t16\t0\t0\t0\n").unwrap();
+    let (code, text) = mavplan(&["convert", src.to_str().unwrap(), json.to_str().unwrap()]);
+    assert_eq!(code, 2, "{text}");
+    assert!(
+        text.contains("line 2") && text.contains("columns"),
+        "{text}"
+    );
+}
