@@ -10,6 +10,7 @@ use clap::{Parser, Subcommand};
 pub mod check;
 pub mod io;
 pub mod mission;
+pub mod plan;
 pub mod plots;
 
 /// Plan energy-minimal UAV edge-computing missions and hand them to autopilots.
@@ -26,6 +27,10 @@ pub struct Cli {
 /// The subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// Plan a scenario: the chosen algorithm, the paper's baselines and a certified bound.
+    Plan(plan::PlanArgs),
+    /// Plan a scenario for several durations T: the paper's Fig. 3 as CSV and SVG.
+    Sweep(plan::SweepArgs),
     /// Check a plan.json against every constraint C1–C8 and print its energies.
     Check(check::CheckArgs),
     /// Convert a plan.json into mission.waypoints, .plan, .geojson and .json, replayed.
@@ -55,6 +60,8 @@ pub fn main() -> ExitCode {
 /// Runs one parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
+        Command::Plan(args) => plan::run_plan(args),
+        Command::Sweep(args) => plan::run_sweep(args),
         Command::Check(args) => check::run(args),
         Command::Mission(args) => mission::run_mission(args),
         Command::Convert(args) => mission::run_convert(args),
