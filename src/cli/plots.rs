@@ -29,6 +29,16 @@ pub struct Chart<'a> {
 
 const SIZE: (u32, u32) = (900, 640);
 
+/// Distinct, dark enough to read on white: the first series (the chosen plan) in red.
+const COLORS: [RGBColor; 6] = [
+    RGBColor(214, 39, 40),
+    RGBColor(31, 119, 180),
+    RGBColor(44, 160, 44),
+    RGBColor(148, 103, 189),
+    RGBColor(255, 127, 14),
+    RGBColor(23, 190, 207),
+];
+
 fn register() {
     // The embedded font is valid TTF; registering twice only replaces the entry.
     let _ = register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular());
@@ -89,11 +99,13 @@ pub fn render(chart: &Chart) -> anyhow::Result<String> {
             .y_desc(chart.y_label)
             .label_style(("sans-serif", 14))
             .draw()?;
-        for (i, s) in chart.series.iter().enumerate() {
-            let color = Palette99::pick(i).to_rgba();
+        // The first series is drawn last, on top, so a plan close to a baseline shows.
+        for (i, s) in chart.series.iter().enumerate().rev() {
+            let color = COLORS[i % COLORS.len()];
+            let width = if i == 0 { 3 } else { 2 };
             c.draw_series(LineSeries::new(
                 s.points.iter().copied(),
-                color.stroke_width(2),
+                color.stroke_width(width),
             ))?
             .label(s.name)
             .legend(move |(px, py)| PathElement::new(vec![(px, py), (px + 20, py)], color));
@@ -107,11 +119,9 @@ pub fn render(chart: &Chart) -> anyhow::Result<String> {
                 7,
                 BLACK.filled(),
             )))?;
-            c.draw_series(std::iter::once(Text::new(
-                m.label.clone(),
-                m.at,
-                ("sans-serif", 14),
-            )))?;
+            c.draw_series(std::iter::once(
+                EmptyElement::at(m.at) + Text::new(m.label.clone(), (8, -18), ("sans-serif", 14)),
+            ))?;
         }
         if !chart.series.is_empty() {
             c.configure_series_labels()
