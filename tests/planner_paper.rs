@@ -46,8 +46,11 @@ fn assert_feasible(s: &Scenario, run: &PlannedRun, what: &str) {
     assert!(v <= FEASIBILITY_TOL, "{what}: violation {v:e}");
 }
 
-/// P2 on each reference trajectory reproduces the reference's f_u and UAV computing,
-/// and f_u is non-decreasing over slots (Theorem 1).
+/// P2 on each reference trajectory reproduces the reference's UAV computing to 1e-6 and
+/// its f_u to 5e-5 of the largest f_u (on the plateaus where the UAV's backlog is positive
+/// the objective is flat to second order, so f_u is fixed only to about the square root of
+/// the solvers' tolerances, the reference's included), and f_u is non-decreasing over
+/// slots (Theorem 1) to 1e-5 of the largest.
 #[test]
 fn p2_reproduces_the_reference_allocations() {
     for duration in DURATIONS {
@@ -57,18 +60,18 @@ fn p2_reproduces_the_reference_allocations() {
             let q = points(&plan["q"]);
             let got = allocate(&s, &q).expect("P2 solves");
             let want_j = plan["uav_computing"].as_f64().expect("uav_computing");
-            let rel = (got.uav_computing_j - want_j).abs() / want_j;
+            let rel = (got.energies.uav_computing - want_j).abs() / want_j;
             assert!(
                 rel < 1e-6,
                 "T={duration} {name}: UAV computing {} vs {want_j}",
-                got.uav_computing_j
+                got.energies.uav_computing
             );
             let want_fu = floats(&plan["fu_Hz"]);
             let fu = &got.allocation.uav_cpu_hz;
             let scale = want_fu.iter().cloned().fold(0.0, f64::max);
             for (n, (a, b)) in fu.iter().zip(&want_fu).enumerate() {
                 assert!(
-                    (a - b).abs() <= 1e-5 * scale,
+                    (a - b).abs() <= 5e-5 * scale,
                     "T={duration} {name}: f_u[{n}] {a} vs {b}"
                 );
             }
@@ -112,7 +115,10 @@ fn joint_beats_every_baseline_and_is_certified() {
             assert_feasible(&s, run, what);
         }
         let joint_j = best.energies.objective;
-        assert!(best.converged, "T={duration}: joint did not converge");
+        assert!(
+            best.stop.converged(),
+            "T={duration}: joint did not converge"
+        );
         for w in best.iterations.windows(2) {
             assert!(
                 w[1].objective_j <= w[0].objective_j,

@@ -13,23 +13,20 @@
 //! explicit lexicographic term `ε Σ (user energy)` was tried and dropped: it made the
 //! program worse conditioned (2.6× the solve time, and f_u 100× less accurate at the
 //! same tolerances). The harvest in C2 is tightened by a relative 1e-9 so that solver
-//! tolerance never shows as a violation.
-use super::program::{solve_program, Alloc, Link, Path, Spec};
+//! tolerance never shows as a violation (`program::PLAN_MARGINS`).
+use super::program::{solve_program, Alloc, Link, Path, Spec, PLAN_MARGINS};
 use super::solve;
 use super::{verified, PlannerError};
 use crate::scenario::Scenario;
-use crate::system::{Allocation, Trajectory};
-
-/// Relative safety margin on the harvest in every plan-producing program.
-pub(crate) const HARVEST_MARGIN: f64 = 1e-9;
+use crate::system::{Allocation, Energies, Trajectory};
 
 /// P2's answer for one trajectory.
 #[derive(Debug, Clone)]
 pub struct Allocated {
     /// The optimal allocation (checked).
     pub allocation: Allocation,
-    /// Its UAV computing energy, J.
-    pub uav_computing_j: f64,
+    /// Its energies on the trajectory (per `system::energies`).
+    pub energies: Energies,
     /// Time Clarabel reported, s.
     pub solver_time_s: f64,
 }
@@ -55,7 +52,7 @@ pub fn allocate(s: &Scenario, trajectory: &Trajectory) -> Result<Allocated, Plan
             links: &links,
             path: Path::Fixed,
             alloc: Alloc::Free,
-            harvest_margin: HARVEST_MARGIN,
+            margins: PLAN_MARGINS,
             tolerance: solve::TIGHT,
             with_propulsion: false,
         },
@@ -69,7 +66,7 @@ pub fn allocate(s: &Scenario, trajectory: &Trajectory) -> Result<Allocated, Plan
     let energies = verified(s, trajectory, &allocation, "P2")?;
     Ok(Allocated {
         allocation,
-        uav_computing_j: energies.uav_computing,
+        energies,
         solver_time_s: out.solution.solver_time_s,
     })
 }

@@ -13,14 +13,14 @@
 //!
 //! What happens from a straight start: P4 minimises propulsion alone, and the straight
 //! line at constant speed is propulsion's unconstrained minimum; P2's allocation on it
-//! is feasible there, so P4 returns the line itself and the first outer iteration
-//! changes nothing. Algorithm 1 started on the line stops at Scheme 1 after one
+//! is feasible there, so P4 returns the line itself (or a step that does not lower
+//! propulsion, which is refused) and the first outer iteration changes nothing. Algorithm 1 started on the line stops at Scheme 1 after one
 //! iteration, whatever UAV computing could gain from bending. From a half circle it
 //! pulls the path toward the line only as far as the fixed allocation's energy
 //! causality allows, and stalls far from the optimum (see the tests).
 use super::allocation::allocate;
 use super::trajectory::step;
-use super::{movement_m, verified, Observer, Options, PlannedRun, PlannerError};
+use super::{movement_m, Observer, Options, PlannedRun, PlannerError, Stop};
 use crate::scenario::Scenario;
 use crate::system::{self, Trajectory};
 
@@ -62,14 +62,25 @@ pub fn alternating(
                 break;
             }
         }
+        if q == run.trajectory {
+            // No P4 step was kept: P2 would see the same trajectory and return the same
+            // allocation, so E^i = E^{i−1} and Algorithm 1 stops; that P2 is skipped.
+            run.stop = Stop::Converged;
+            break;
+        }
         // P2 on the new trajectory.
-        let next = allocate(s, &q)?;
+        let next = match allocate(s, &q) {
+            Ok(next) => next,
+            Err(e) => {
+                run.stop = Stop::StepFailed(e.to_string());
+                return Ok(run);
+            }
+        };
         solver_time_s += next.solver_time_s;
-        let next_e = verified(s, &q, &next.allocation, "P2")?;
-        let change_j = (next_e.objective - run.energies.objective).abs();
-        run.accept(q, next.allocation, next_e, solver_time_s, obs);
+        let change_j = (next.energies.objective - run.energies.objective).abs();
+        run.accept(q, next.allocation, next.energies, solver_time_s, obs);
         if change_j <= s.tolerance_j {
-            run.converged = true;
+            run.stop = Stop::Converged;
             break;
         }
     }

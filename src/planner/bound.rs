@@ -26,12 +26,12 @@
 //!
 //! Both are concave/convex in q through `ζ ≥ ‖q − q_k‖²` exactly as in the joint step
 //! (`program.rs`), but on the relaxing side: every plan better than `E_inc` is feasible
-//! for the relaxation (take ζ = z). Two relaxations per round: (A) minimise UAV computing
-//! alone in the disks, a new `c_lb`, hence smaller disks; (B) minimise propulsion + UAV
-//! computing in those disks, a bound `min(E_inc, B)`. Rounds repeat while the disks
-//! shrink. Each value is Clarabel's dual objective (a dual-feasible point's value) less
+//! for the relaxation (take ζ = z). Two relaxations: (A) minimises UAV computing alone in
+//! the disks, a new `c_lb`, hence smaller disks, repeated while the disks shrink fast;
+//! (B) minimises propulsion + UAV computing in the final disks, the bound
+//! `min(E_inc, B)`. Each value is Clarabel's dual objective (a dual-feasible point's value) less
 //! [`DUAL_MARGIN`] relative, and a reduced-accuracy solve is never used.
-use super::program::{solve_program, straight_line, Alloc, Link, Path, Spec};
+use super::program::{solve_program, straight_line, Alloc, Link, Margins, Path, Spec};
 use super::solve;
 use super::solve::Accuracy;
 use super::{Observer, PlannerError};
@@ -45,6 +45,10 @@ pub const DUAL_MARGIN: f64 = 1e-8;
 /// Upper limit on tightening rounds.
 const MAX_ROUNDS: usize = 12;
 
+/// Disk shrinking continues while a round brings the largest radius below this fraction
+/// of the previous one.
+pub const SHRINK: f64 = 0.6;
+
 /// A certified lower bound and how it was reached.
 #[derive(Debug, Clone)]
 pub struct Bound {
@@ -52,19 +56,21 @@ pub struct Bound {
     pub lower_bound_j: f64,
     /// MODEL.md's simple bound, J.
     pub simple_j: f64,
-    /// Per round: the bound after it and the largest disk radius it used, m.
+    /// The shrinking rounds (relaxation A).
     pub rounds: Vec<BoundRound>,
+    /// Largest disk radius of the final relaxation (B), m.
+    pub final_radius_m: f64,
     /// Time Clarabel reported over all programs, s.
     pub solver_time_s: f64,
 }
 
-/// One tightening round.
+/// One disk-shrinking round.
 #[derive(Debug, Clone, Copy)]
 pub struct BoundRound {
-    /// Bound after the round, J.
-    pub lower_bound_j: f64,
     /// Largest disk radius of the round, m.
     pub max_radius_m: f64,
+    /// Certified lower bound on UAV computing of any plan better than the incumbent, J.
+    pub computing_lb_j: f64,
 }
 
 /// A dual objective less the margin, or `None` when the solve was of reduced accuracy.
@@ -72,13 +78,6 @@ fn certified_value(sol: &super::solve::Solution) -> Option<f64> {
     match sol.accuracy {
         Accuracy::Full => Some(sol.dual_objective - DUAL_MARGIN * (1.0 + sol.dual_objective.abs())),
         Accuracy::Reduced => None,
-    }
-}
-
-fn reduced(program: &'static str) -> PlannerError {
-    PlannerError::Solver {
-        program,
-        status: "AlmostSolved (a reduced-accuracy dual certifies nothing)".into(),
     }
 }
 
@@ -139,15 +138,14 @@ fn simple_parts(s: &Scenario) -> Result<(f64, f64, f64), PlannerError> {
             links: &above,
             path: Path::Fixed,
             alloc: Alloc::Free,
-            harvest_margin: 0.0,
+            margins: Margins::NONE,
             tolerance: solve::STANDARD,
             with_propulsion: false,
         },
         "simple bound",
     )?;
-    let computing_j = certified_value(&out.solution)
-        .ok_or_else(|| reduced("simple bound"))?
-        .max(0.0);
+    // UAV computing is never negative: 0 is the fallback when the solve is not certified.
+    let computing_j = certified_value(&out.solution).unwrap_or(0.0).max(0.0);
     Ok((
         line_propulsion_j(s),
         computing_j,
@@ -159,6 +157,20 @@ fn simple_parts(s: &Scenario) -> Result<(f64, f64, f64), PlannerError> {
 pub fn simple(s: &Scenario) -> Result<f64, PlannerError> {
     let (line_j, computing_j, _) = simple_parts(s)?;
     Ok(line_j + computing_j)
+}
+
+/// The relaxation over disks `radii_m` with secant `links`; `with_propulsion`: (B), else (A).
+fn spec<'a>(links: &'a [Vec<Link>], radii_m: &'a [f64], with_propulsion: bool) -> Spec<'a> {
+    Spec {
+        links,
+        path: Path::Free {
+            disks_m: Some(radii_m),
+        },
+        alloc: Alloc::Free,
+        margins: Margins::NONE,
+        tolerance: solve::STANDARD,
+        with_propulsion,
+    }
 }
 
 fn radii_m(s: &Scenario, excess_j: f64) -> Vec<f64> {
@@ -174,7 +186,9 @@ fn radii_m(s: &Scenario, excess_j: f64) -> Vec<f64> {
 
 /// Certifies a lower bound, tightening the simple one with disks derived from
 /// `incumbent_j` (any value is sound; a good plan's objective makes the bound tight).
-/// Reports each round's bound to `obs`.
+/// Relaxation (A) shrinks the disks while each round shrinks the largest radius below
+/// [`SHRINK`] of the previous one (at most a dozen rounds), then relaxation (B) in the
+/// final disks gives the bound. Reports the simple bound (0) and the final one to `obs`.
 pub fn certified(
     s: &Scenario,
     incumbent_j: f64,
@@ -182,60 +196,49 @@ pub fn certified(
 ) -> Result<Bound, PlannerError> {
     let (line_j, mut computing_lb_j, mut solver_time_s) = simple_parts(s)?;
     let simple_j = (line_j + computing_lb_j).min(incumbent_j);
-    let mut best_j = simple_j;
-    obs.on_iteration(0, best_j);
+    obs.on_iteration(0, simple_j);
     let mut rounds = Vec::new();
     let mut radii = radii_m(s, incumbent_j - computing_lb_j - line_j);
-    for round in 1..=MAX_ROUNDS {
-        if radii.iter().all(|&r| r == 0.0) {
-            // No plan beats the incumbent: it is optimal.
-            best_j = best_j.max(incumbent_j);
+    let max_of = |r: &[f64]| r.iter().cloned().fold(0.0, f64::max);
+    for _ in 0..MAX_ROUNDS {
+        let max_radius_m = max_of(&radii);
+        if max_radius_m == 0.0 {
             break;
         }
+        // (A) UAV computing alone in the disks: a new c_lb, hence smaller disks.
         let links = secant_links(s, &radii);
-        let spec = |with_propulsion| Spec {
-            links: &links,
-            path: Path::Free {
-                disks_m: Some(&radii),
-            },
-            alloc: Alloc::Free,
-            harvest_margin: 0.0,
-            tolerance: solve::STANDARD,
-            with_propulsion,
-        };
-        // (A) UAV computing alone: a new c_lb, hence smaller disks.
-        let a = solve_program(s, &spec(false), "bound (computing)")?;
+        let a = solve_program(s, &spec(&links, &radii, false), "bound (computing)")?;
         solver_time_s += a.solution.solver_time_s;
         let Some(c_lb) = certified_value(&a.solution) else {
             break;
         };
         computing_lb_j = computing_lb_j.max(c_lb);
-        // (B) the full objective in the same disks.
-        let b = solve_program(s, &spec(true), "bound (total)")?;
-        solver_time_s += b.solution.solver_time_s;
-        let Some(total_j) = certified_value(&b.solution) else {
-            break;
-        };
-        let before_j = best_j;
-        best_j = best_j.max(total_j.min(incumbent_j));
-        let max_radius_m = radii.iter().cloned().fold(0.0, f64::max);
         rounds.push(BoundRound {
-            lower_bound_j: best_j,
             max_radius_m,
+            computing_lb_j,
         });
-        obs.on_iteration(round, best_j);
         let next = radii_m(s, incumbent_j - computing_lb_j - line_j);
-        let next_max = next.iter().cloned().fold(0.0, f64::max);
-        let stalled =
-            next_max > 0.9 * max_radius_m && best_j - before_j <= DUAL_MARGIN * best_j.abs();
         radii = next.iter().zip(&radii).map(|(a, b)| a.min(*b)).collect();
-        if stalled {
+        if max_of(&radii) > SHRINK * max_radius_m {
             break;
         }
     }
+    let lower_bound_j = if max_of(&radii) == 0.0 {
+        // No plan beats the incumbent: it is optimal.
+        incumbent_j
+    } else {
+        // (B) the full objective in the final disks.
+        let links = secant_links(s, &radii);
+        let b = solve_program(s, &spec(&links, &radii, true), "bound (total)")?;
+        solver_time_s += b.solution.solver_time_s;
+        certified_value(&b.solution)
+            .map_or(simple_j, |total_j| total_j.min(incumbent_j).max(simple_j))
+    };
+    obs.on_iteration(rounds.len() + 1, lower_bound_j);
     Ok(Bound {
-        lower_bound_j: best_j,
+        lower_bound_j,
         simple_j,
+        final_radius_m: max_of(&radii),
         rounds,
         solver_time_s,
     })

@@ -23,19 +23,21 @@
 //! Hence every iterate is feasible for P1, the previous iterate is feasible for the next
 //! step, and the objective (propulsion + UAV computing) cannot rise: the trace is
 //! monotone. The step is one conic program with O(N K) non-zeros.
-use super::allocation::HARVEST_MARGIN;
+use super::program::PLAN_MARGINS;
 use super::program::{solve_program, Alloc, Link, Path, Spec};
 use super::solve;
-use super::{movement_m, verified, Observer, Options, PlannedRun, PlannerError};
+use super::{verified, Observer, Options, PlannedRun, PlannerError, Stop};
 use crate::scenario::Scenario;
-use crate::system::Trajectory;
+use crate::system::{Allocation, Energies, Trajectory};
 
 /// Runs the joint SCA from `init` (N + 1 points; P2 gives its starting allocation).
 ///
-/// Stops when an iteration moves the trajectory by at most ξ in total
-/// (Σ‖q^{j+1}[n] − q^j[n]‖ ≤ ξ) and changes the objective by at most ξ1, or when a step
-/// would not lower the objective (solver precision reached), or after
-/// `opts.max_iterations` iterations (`converged = false`).
+/// Stops when an iteration lowers the objective by at most ξ1 (Algorithm 1's outer test;
+/// the joint step moves trajectory and allocation at once, so there is no inner loop for
+/// ξ), or when a step would not lower the objective (solver precision reached), or after
+/// `opts.max_iterations` iterations; see [`PlannedRun::stop`]. A step whose program fails
+/// ends the run at the last checked iterate ([`Stop::StepFailed`]); only the start (P2 on
+/// `init`) can make it an error.
 pub fn joint(
     s: &Scenario,
     init: &Trajectory,
@@ -44,38 +46,52 @@ pub fn joint(
 ) -> Result<PlannedRun, PlannerError> {
     let mut run = PlannedRun::start(s, init, obs)?;
     for _ in 0..opts.max_iterations {
-        let links = Link::along(s, &run.trajectory);
-        let out = solve_program(
-            s,
-            &Spec {
-                links: &links,
-                path: Path::Free { disks_m: None },
-                alloc: Alloc::Free,
-                harvest_margin: HARVEST_MARGIN,
-                tolerance: solve::STANDARD,
-                with_propulsion: true,
-            },
-            "joint step",
-        )?;
-        let (Some(next_q), Some(next_a)) = (out.trajectory, out.allocation) else {
-            return Err(PlannerError::Solver {
-                program: "joint step",
-                status: "no trajectory or allocation in the solution".into(),
-            });
+        let (next_q, next_a, next_e, solver_time_s) = match step(s, &run.trajectory) {
+            Ok(next) => next,
+            Err(e) => {
+                run.stop = Stop::StepFailed(e.to_string());
+                return Ok(run);
+            }
         };
-        let next_e = verified(s, &next_q, &next_a, "joint step")?;
         if next_e.objective >= run.energies.objective {
             // The step cannot improve at solver precision: the current plan is the limit.
-            run.converged = true;
-            break;
+            run.stop = Stop::NoImprovement;
+            return Ok(run);
         }
-        let moved_m = movement_m(&next_q, &run.trajectory);
         let gain_j = run.energies.objective - next_e.objective;
-        run.accept(next_q, next_a, next_e, out.solution.solver_time_s, obs);
-        if moved_m <= s.tolerance_m && gain_j <= s.tolerance_j {
-            run.converged = true;
-            break;
+        run.accept(next_q, next_a, next_e, solver_time_s, obs);
+        if gain_j <= s.tolerance_j {
+            run.stop = Stop::Converged;
+            return Ok(run);
         }
     }
     Ok(run)
+}
+
+/// One joint step from `current`: the checked plan, its energies and Clarabel's time.
+fn step(
+    s: &Scenario,
+    current: &Trajectory,
+) -> Result<(Trajectory, Allocation, Energies, f64), PlannerError> {
+    let links = Link::along(s, current);
+    let out = solve_program(
+        s,
+        &Spec {
+            links: &links,
+            path: Path::Free { disks_m: None },
+            alloc: Alloc::Free,
+            margins: PLAN_MARGINS,
+            tolerance: solve::STANDARD,
+            with_propulsion: true,
+        },
+        "joint step",
+    )?;
+    let (Some(q), Some(a)) = (out.trajectory, out.allocation) else {
+        return Err(PlannerError::Solver {
+            program: "joint step",
+            status: "no trajectory or allocation in the solution".into(),
+        });
+    };
+    let e = verified(s, &q, &a, "joint step")?;
+    Ok((q, a, e, out.solution.solver_time_s))
 }

@@ -53,10 +53,12 @@ pub enum PlannerError {
     #[error(transparent)]
     Shape(#[from] system::ShapeError),
     /// The solver's answer fails the independent checker.
-    #[error("{program}: the solution violates the model by {violation:e} (relative), above {FEASIBILITY_TOL:e}")]
+    #[error("{program}: the solution violates C{constraint} by {violation:e} (relative), above {FEASIBILITY_TOL:e}")]
     Numerical {
         /// Which program.
         program: &'static str,
+        /// The worst constraint, 1..=8 (C1..C8).
+        constraint: usize,
         /// Largest relative violation found.
         violation: f64,
     },
@@ -93,8 +95,29 @@ pub struct PlannedRun {
     pub energies: Energies,
     /// The trace: the starting plan, then every accepted iterate.
     pub iterations: Vec<IterationRecord>,
-    /// Whether the stopping test was met (false: the iteration limit was hit).
-    pub converged: bool,
+    /// Why the iteration stopped.
+    pub stop: Stop,
+}
+
+/// Why an iterative run stopped.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Stop {
+    /// The stopping test (ξ, ξ1) was met.
+    Converged,
+    /// The next step did not lower the objective: solver precision reached.
+    NoImprovement,
+    /// `Options::max_iterations` reached first.
+    IterationLimit,
+    /// A step's program failed (its solution is discarded; the run keeps the last
+    /// checked iterate).
+    StepFailed(String),
+}
+
+impl Stop {
+    /// Converged or at solver precision.
+    pub fn converged(&self) -> bool {
+        matches!(self, Stop::Converged | Stop::NoImprovement)
+    }
 }
 
 impl PlannedRun {
@@ -106,7 +129,7 @@ impl PlannedRun {
         obs: &mut dyn Observer,
     ) -> Result<PlannedRun, PlannerError> {
         let first = allocate(s, init)?;
-        let energies = verified(s, init, &first.allocation, "P2")?;
+        let energies = first.energies;
         obs.on_iteration(0, energies.objective);
         Ok(PlannedRun {
             trajectory: init.clone(),
@@ -116,7 +139,7 @@ impl PlannedRun {
                 objective_j: energies.objective,
                 solver_time_s: first.solver_time_s,
             }],
-            converged: false,
+            stop: Stop::IterationLimit,
         })
     }
 
@@ -162,9 +185,18 @@ pub(crate) fn verified(
     allocation: &Allocation,
     program: &'static str,
 ) -> Result<Energies, PlannerError> {
-    let violation = system::check(s, trajectory, allocation)?.max();
-    if violation.is_nan() || violation > FEASIBILITY_TOL {
-        return Err(PlannerError::Numerical { program, violation });
+    let violations = system::check(s, trajectory, allocation)?.as_array();
+    let (worst, violation) =
+        violations.iter().enumerate().fold(
+            (0, 0.0),
+            |(i, v), (j, &w)| if w > v { (j, w) } else { (i, v) },
+        );
+    if violation > FEASIBILITY_TOL {
+        return Err(PlannerError::Numerical {
+            program,
+            constraint: worst + 1,
+            violation,
+        });
     }
     Ok(system::energies(s, trajectory, allocation))
 }

@@ -10,16 +10,17 @@
 //! `system.rs`), or call Clarabel directly.
 //!
 //! # Formulation (0-based slots n = 0..N−1, points 0..N)
-//! Scaled units, so that Clarabel sees numbers near 1: length `L` (metres), bits `U_b`
-//! (mean R_k / N, the bits of one slot), frequency `U_f = M U_b / δ` (computes `U_b` bits
-//! in one slot), user energy `U_e` (the harvest of one slot straight above a user).
-//! Hats are scaled variables.
+//! Scaled units, so that Clarabel sees numbers near 1: length `L` (metres); per user k,
+//! bits `U_b = R_k / N` (its bits of one slot), frequency `U_f = M U_b / δ` (computes `U_b`
+//! bits in one slot), energy `U_e` (its mean harvest model per slot); for the UAV the same
+//! with the mean of R_k. Hats are scaled variables; below, `U_b`, `U_f`, `U_e` are the
+//! user's own.
 //!
 //! Trajectory (when free): `q[n] = p[n] + L d̂[n]`, `p[n]` the straight line at constant
 //! speed, `d̂[0] = d̂[N] = 0`. Because `Σ Δp·Δd = Δp·(d[N] − d[0]) = 0`, propulsion is
 //! `Σ κ‖Δq‖²/δ² = E_line + (κ L²/δ²) Σ ‖d̂[n+1] − d̂[n]‖²`, the quadratic objective `P`;
 //! the solver never sees the 241 J constant. Rows:
-//! - speed `(V δ / L, d̂[n+1] − d̂[n] + Δp̂) ∈ SOC₃`;
+//! - speed `((1 − m_v) V δ / D, d̂[n+1] − d̂[n] + Δp/D) ∈ SOC₃` (D the deviation unit);
 //! - distance epigraph `ζ̂_kn ≥ ‖p̂[n] + d̂[n] − q̂_k‖²` as `(ζ̂+1, ζ̂−1, 2(p̂+d̂−q̂_k)) ∈ SOC₄`;
 //! - optional disks `(r_n / L, d̂[n]) ∈ SOC₃` (the lower bound's trust region).
 //!
@@ -33,10 +34,11 @@
 //! `E_off = C g (ŵ − 1) − C Δζ`, `C = λσ²/β0`, `g = H² + z_ref`.
 //! UAV: `F̂_u[n] ≥ 0`, n = 1..N−1 (`f_u[0] = 0` is not a variable), `(t̂_u, 1, F̂_u) ∈ Pow(1/3)`.
 //!
-//! - C1 `Σ_n F̂_k[n] + Σ_{n≤N−2} l̂_k[n] = R_k / U_b` (a slot at `U_f` computes one `U_b`);
+//! - C1 `Σ_n F̂_k[n] + Σ_{n≤N−2} l̂_k[n] = N` (a slot at `U_f` computes one `U_b`);
 //! - C2 battery `b̂_k[n] = b̂_k[n−1] + ((1−m) E_h − E_loc − E_off)/U_e ≥ 0`, `b̂_k[−1] = 0`,
-//!   with harvest model `E_h = harvest_j − slope Δζ` and safety margin `m`;
-//! - C3/C4 backlog `D̂[n] = D̂[n−1] + Σ_k l̂_k[n−1] − F̂_u[n] ≥ 0` (n = 1..N−2, `D̂[0] = 0`),
+//!   with harvest model `E_h = harvest_j − slope Δζ` and safety margin `m` (see [`Margins`]);
+//! - C3/C4 backlog `D̂[n] = D̂[n−1] + Σ_k (U_b,k/U_b,u) l̂_k[n−1] − F̂_u[n] ≥ 0`
+//!   (n = 1..N−2, `D̂[0] = 0`),
 //!   and `= 0` at n = N−1;
 //! - objective `γc δ U_f³ Σ t̂_u` (+ propulsion when the trajectory is free).
 //!
@@ -81,6 +83,31 @@ pub(crate) enum Alloc<'a> {
     Fixed(&'a Allocation),
 }
 
+/// Relative tightenings that keep solver tolerance from showing as violations.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Margins {
+    /// On the harvest in C2: `(1 − m) E_h`.
+    pub harvest: f64,
+    /// On the speed limit C6: `(1 − m) Vmax δ`.
+    pub speed: f64,
+}
+
+impl Margins {
+    /// For relaxations, which must not be tightened.
+    pub const NONE: Margins = Margins {
+        harvest: 0.0,
+        speed: 0.0,
+    };
+}
+
+/// Margins of every plan-producing program. Second-order-cone residuals scale with the
+/// norm of the whole right-hand side, so the speed limit needs more room than the
+/// harvest rows.
+pub(crate) const PLAN_MARGINS: Margins = Margins {
+    harvest: 1e-9,
+    speed: 1e-5,
+};
+
 /// What to build.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Spec<'a> {
@@ -90,8 +117,8 @@ pub(crate) struct Spec<'a> {
     pub path: Path<'a>,
     /// Allocation free or fixed.
     pub alloc: Alloc<'a>,
-    /// Relative safety margin `m` on the harvest in C2 (0 for relaxations).
-    pub harvest_margin: f64,
+    /// Safety margins (none for relaxations).
+    pub margins: Margins,
     /// Clarabel's gap and feasibility tolerance (`solve::STANDARD` or `solve::TIGHT`).
     pub tolerance: f64,
     /// Whether propulsion is in the objective (a free trajectory only; the lower bound's
@@ -101,9 +128,13 @@ pub(crate) struct Spec<'a> {
 
 struct Units {
     length_m: f64,
+    /// The UAV's bit and frequency units.
     bits: f64,
     freq_hz: f64,
-    energy_j: f64,
+    /// Per user: bits `R_k/N`, frequency `M R_k/(N δ)`, energy (mean harvest model per slot).
+    user_bits: Vec<f64>,
+    user_freq_hz: Vec<f64>,
+    user_energy_j: Vec<f64>,
 }
 
 /// A solved program read back in SI units.
@@ -131,17 +162,23 @@ pub(crate) fn straight_line(s: &Scenario) -> Trajectory {
         .collect()
 }
 
-fn units(s: &Scenario) -> Units {
+fn units(s: &Scenario, links: &[Vec<Link>]) -> Units {
     let k = s.users.len() as f64;
     let n = s.slots as f64;
     let bits = s.users.iter().map(|u| u.bits).sum::<f64>() / k / n;
     let span = ((s.end_m[0] - s.start_m[0]).powi(2) + (s.end_m[1] - s.start_m[1]).powi(2)).sqrt();
-    let h2 = s.altitude_m * s.altitude_m;
+    let freq = |bits: f64| s.cycles_per_bit * bits / s.slot_s();
+    let user_bits: Vec<f64> = s.users.iter().map(|u| u.bits / n).collect();
     Units {
         length_m: span.max(s.max_speed_mps * s.slot_s()).max(s.altitude_m),
         bits,
-        freq_hz: s.cycles_per_bit * bits / s.slot_s(),
-        energy_j: system::harvested_j(s, s.gain_1m / h2),
+        freq_hz: freq(bits),
+        user_freq_hz: user_bits.iter().map(|&b| freq(b)).collect(),
+        user_bits,
+        user_energy_j: links
+            .iter()
+            .map(|row| row.iter().map(|l| l.harvest_j).sum::<f64>() / n)
+            .collect(),
     }
 }
 
@@ -189,8 +226,9 @@ pub(crate) fn solve_program(
                 offload_bits: layout
                     .l
                     .iter()
-                    .map(|row| {
-                        let mut v: Vec<f64> = row.iter().map(|&v| pos(v) * u.bits).collect();
+                    .zip(&u.user_bits)
+                    .map(|(row, &unit)| {
+                        let mut v: Vec<f64> = row.iter().map(|&v| pos(v) * unit).collect();
                         v.push(0.0);
                         v
                     })
@@ -198,7 +236,8 @@ pub(crate) fn solve_program(
                 user_cpu_hz: layout
                     .f
                     .iter()
-                    .map(|row| row.iter().map(|&v| pos(v) * u.freq_hz).collect())
+                    .zip(&u.user_freq_hz)
+                    .map(|(row, &unit)| row.iter().map(|&v| pos(v) * unit).collect())
                     .collect(),
                 uav_cpu_hz: std::iter::once(0.0)
                     .chain(layout.fu.iter().map(|&v| pos(v) * u.freq_hz))
@@ -215,7 +254,7 @@ pub(crate) fn solve_program(
 }
 
 fn build(s: &Scenario, spec: &Spec<'_>) -> (Builder, Layout, Units) {
-    let u = units(s);
+    let u = units(s, spec.links);
     let n_slots = s.slots;
     let k_users = s.users.len();
     let delta = s.slot_s();
@@ -223,8 +262,9 @@ fn build(s: &Scenario, spec: &Spec<'_>) -> (Builder, Layout, Units) {
     let h2 = s.altitude_m * s.altitude_m;
     let big_l = u.length_m;
     let c_off = lambda * s.noise_w / s.gain_1m;
-    let c_cube = s.switched_capacitance * delta * u.freq_hz.powi(3);
-    let exp_per_bit = u.bits * std::f64::consts::LN_2 / (s.bandwidth_hz * lambda);
+    // γc δ U³ for the UAV's and each user's frequency unit; ln2/(Bλ) per bit.
+    let cube_j = |unit_hz: f64| s.switched_capacitance * delta * unit_hz.powi(3);
+    let exp_per_bit = std::f64::consts::LN_2 / (s.bandwidth_hz * lambda);
     let line = straight_line(s);
     let mut b = Builder::new();
 
@@ -263,7 +303,11 @@ fn build(s: &Scenario, spec: &Spec<'_>) -> (Builder, Layout, Units) {
             let [sx, sy] = step;
             b.constrain(
                 Cone::SecondOrder,
-                &[Expr::constant(s.max_speed_mps * delta / dev_m), sx, sy],
+                &[
+                    Expr::constant((1.0 - spec.margins.speed) * s.max_speed_mps * delta / dev_m),
+                    sx,
+                    sy,
+                ],
             );
         }
         for i in 1..n_slots {
@@ -324,7 +368,7 @@ fn build(s: &Scenario, spec: &Spec<'_>) -> (Builder, Layout, Units) {
         let mut uav = Expr::default();
         for &fu in &layout.fu {
             let t = cube(&mut b, fu);
-            uav = uav.plus(t, c_cube);
+            uav = uav.plus(t, cube_j(u.freq_hz));
         }
         b.minimize_linear(&uav);
         // C3/C4: backlog running totals.
@@ -334,8 +378,8 @@ fn build(s: &Scenario, spec: &Spec<'_>) -> (Builder, Layout, Units) {
             if let Some(p) = prev {
                 e = e.plus(p, 1.0);
             }
-            for k in 0..k_users {
-                e = e.plus(layout.l[k][i - 1], 1.0);
+            for (l_k, unit) in layout.l.iter().zip(&u.user_bits) {
+                e = e.plus(l_k[i - 1], unit / u.bits);
             }
             if i == n_slots - 1 {
                 b.equal_zero(e);
@@ -348,7 +392,7 @@ fn build(s: &Scenario, spec: &Spec<'_>) -> (Builder, Layout, Units) {
         }
         // C1.
         for (k, user) in s.users.iter().enumerate() {
-            let mut e = Expr::constant(-user.bits / u.bits);
+            let mut e = Expr::constant(-user.bits / u.user_bits[k]);
             for &v in layout.f[k].iter().chain(&layout.l[k]) {
                 e = e.plus(v, 1.0);
             }
@@ -367,12 +411,14 @@ fn build(s: &Scenario, spec: &Spec<'_>) -> (Builder, Layout, Units) {
             match spec.alloc {
                 Alloc::Free => {
                     let t = cube(&mut b, layout.f[k][i]);
-                    use_j = use_j.plus(t, c_cube);
+                    use_j = use_j.plus(t, cube_j(u.user_freq_hz[k]));
                     if i + 1 < n_slots {
                         let l = layout.l[k][i];
                         b.nonneg(Expr::term(l, 1.0));
                         let w = b.var();
-                        let arg = dz.scaled(link.log_slope_per_m2).plus(l, exp_per_bit);
+                        let arg = dz
+                            .scaled(link.log_slope_per_m2)
+                            .plus(l, exp_per_bit * u.user_bits[k]);
                         b.constrain(
                             Cone::Exponential,
                             &[arg, Expr::constant(1.0), Expr::term(w, 1.0)],
@@ -397,8 +443,8 @@ fn build(s: &Scenario, spec: &Spec<'_>) -> (Builder, Layout, Units) {
             // b̂[n] = b̂[n−1] + ((1−m)E_h − use)/U_e
             let bn = b.var();
             let mut e = harvest
-                .scaled((1.0 - spec.harvest_margin) / u.energy_j)
-                .add_scaled(&use_j, -1.0 / u.energy_j)
+                .scaled((1.0 - spec.margins.harvest) / u.user_energy_j[k])
+                .add_scaled(&use_j, -1.0 / u.user_energy_j[k])
                 .plus(bn, -1.0);
             if let Some(p) = prev {
                 e = e.plus(p, 1.0);

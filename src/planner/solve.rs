@@ -44,9 +44,10 @@ pub struct Solution {
 pub const STANDARD: f64 = 1e-8;
 
 /// The tolerance for P2. At 1e-8, P2's f_u is fixed only to about 1e-4 on the plateaus
-/// where the UAV's backlog is positive (the objective is flat to second order there); at
-/// 1e-10 it matches the independent reference to about 1e-6.
-pub const TIGHT: f64 = 1e-10;
+/// where the UAV's backlog is positive (the objective is flat to second order there), too
+/// coarse to see Theorem 1's monotone f_u; at 1e-11 it is monotone to 1e-5 and matches the
+/// independent reference to 5e-5 (the reference's own tolerance shows there too).
+pub const TIGHT: f64 = 1e-11;
 
 fn to_clarabel(m: &Csc) -> CscMatrix<f64> {
     CscMatrix::new(

@@ -5,7 +5,7 @@
 //! since `1/(H²+ζ)` is convex) and the offloading energy `C(2^(l/Bλ) − 1)(H² + ζ)` kept
 //! exactly (linear in ζ, convex in q); see `program.rs` for the rows.
 //! Must not: decide when to stop or whether to keep the step (that is `alternating.rs`).
-use super::allocation::HARVEST_MARGIN;
+use super::program::PLAN_MARGINS;
 use super::program::{solve_program, Alloc, Link, Path, Spec};
 use super::solve;
 use super::PlannerError;
@@ -34,7 +34,7 @@ pub fn step(
             links: &links,
             path: Path::Free { disks_m: None },
             alloc: Alloc::Fixed(allocation),
-            harvest_margin: HARVEST_MARGIN,
+            margins: PLAN_MARGINS,
             tolerance: solve::STANDARD,
             with_propulsion: true,
         },
