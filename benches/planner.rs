@@ -5,12 +5,12 @@
 //! alone on seeded random scenarios against N and K. Wall time is measured here, at the
 //! edge; "solver" is the time Clarabel reports for itself (setup + solve), so
 //! "outside" is this crate's own share: building programs, checking plans.
-#[path = "../tests/common/mod.rs"]
-mod common;
+#[path = "../tests/random_scenarios/mod.rs"]
+mod random_scenarios;
 
 use std::time::Instant;
 
-use common::{scenario, Shape};
+use random_scenarios::{scenario, Shape};
 use mavplan::planner::{
     allocate, alternating::alternating, baselines, bound, joint::joint, Options, PlannedRun,
 };

@@ -1,9 +1,9 @@
 //! The planner on seeded random scenarios (K ≤ 10, N ≤ 200), feasible by construction:
 //! every plan passes the checker, joint is never worse than Scheme 1 or Scheme 2, and no
 //! plan is below the certified bound.
-mod common;
+mod random_scenarios;
 
-use common::{scenario, Shape};
+use random_scenarios::{scenario, Shape};
 use mavplan::planner::{
     allocate, alternating::alternating, baselines, bound, joint::joint, Options, PlannedRun,
     FEASIBILITY_TOL,

@@ -1,111 +1,197 @@
-//! Seeded random scenarios for the planner tests and benchmark, feasible by construction.
-//!
-//! Each user's workload is `load` times what it could compute locally, at one constant
-//! frequency, from the energy it harvests while the UAV flies the straight line,
-//! respecting energy causality in every slot (so with `load ≤ 1` the line with local
-//! computing only is feasible). Above 1 the users must offload; the workload is then
-//! scaled back by 0.9 until P2 on the straight line has an optimum, so every generated
-//! scenario is feasible.
-use mavplan::scenario::{Scenario, ScenarioFile, UserFile};
-use mavplan::system;
+//! Shared helpers for the integration tests: a sample mission and golden files.
+#![allow(dead_code)] // each test binary uses its own part of this module
 
-/// A small deterministic generator (SplitMix64), so that no dependency is needed.
-pub struct Rng(u64);
+use std::path::PathBuf;
 
-impl Rng {
-    pub fn new(seed: u64) -> Self {
-        Rng(seed)
-    }
+use mavlink::dialects::common::{MavCmd, MavFrame};
+use mavplan::mission::{Home, Mission, MissionItem, FRAME_RELATIVE_ALT_INT};
 
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in [lo, hi).
-    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+/// An item with the common defaults: MISSION type, autocontinue, not current.
+pub fn item(
+    seq: u16,
+    frame: MavFrame,
+    command: MavCmd,
+    params: [f32; 4],
+    xyz: (i32, i32, f32),
+) -> MissionItem {
+    MissionItem {
+        seq,
+        ..MissionItem::mission(command, frame, params, xyz)
     }
 }
 
-/// What kind of random scenario.
-#[derive(Debug, Clone, Copy)]
-pub struct Shape {
-    pub users: usize,
-    pub slots: usize,
-    /// UAV mass, kg (light ones make UAV computing matter).
-    pub mass_kg: f64,
-    pub duration_s: f64,
-    /// Workload as a multiple of each user's local-only capacity on the line.
-    pub load: f64,
+pub const HOME: Home = Home {
+    lat_e7: -353_632_610,
+    lon_e7: 1_491_652_300,
+    alt_amsl_m: 584.0,
+};
+
+/// A converter-shaped ArduPilot mission: home, takeoff, speed, waypoints (one with a hold
+/// and awkward param values), loiter. `with_home: false` gives the PX4 form.
+pub fn sample_mission(with_home: bool) -> Mission {
+    let nan = f32::NAN;
+    let g = FRAME_RELATIVE_ALT_INT;
+    let m = MavFrame::MAV_FRAME_MISSION;
+    let mut items = vec![
+        item(
+            0,
+            g,
+            MavCmd::MAV_CMD_NAV_TAKEOFF,
+            [0.0, 0.0, 0.0, nan],
+            (-353_632_610, 1_491_652_300, 10.0),
+        ),
+        item(
+            0,
+            m,
+            MavCmd::MAV_CMD_DO_CHANGE_SPEED,
+            [1.0, 4.25, -1.0, 0.0],
+            (0, 0, 0.0),
+        ),
+        item(
+            0,
+            g,
+            MavCmd::MAV_CMD_NAV_WAYPOINT,
+            [0.0, 0.0, 0.0, nan],
+            (-353_631_712, 1_491_653_401, 10.0),
+        ),
+        item(
+            0,
+            m,
+            MavCmd::MAV_CMD_DO_CHANGE_SPEED,
+            [1.0, 0.1, -1.0, 0.0],
+            (0, 0, 0.0),
+        ),
+        item(
+            0,
+            g,
+            MavCmd::MAV_CMD_NAV_WAYPOINT,
+            [2.5, 0.0, 0.0, nan],
+            (-353_630_001, 1_491_654_999, 10.000_001),
+        ),
+        item(
+            0,
+            m,
+            MavCmd::MAV_CMD_DO_CHANGE_SPEED,
+            [1.0, 1.0e-7, -1.0, -0.0],
+            (0, 0, 0.0),
+        ),
+        item(
+            0,
+            g,
+            MavCmd::MAV_CMD_NAV_WAYPOINT,
+            [0.0, 0.0, 0.0, nan],
+            (-1, -1_800_000_000, 12.5),
+        ),
+        item(
+            0,
+            g,
+            MavCmd::MAV_CMD_NAV_LOITER_UNLIM,
+            [0.0, 0.0, 0.0, nan],
+            (-1, -1_800_000_000, 12.5),
+        ),
+    ];
+    if with_home {
+        items.insert(0, HOME.item());
+    }
+    for (seq, i) in items.iter_mut().enumerate() {
+        i.seq = seq as u16;
+    }
+    Mission::new(items).expect("sample mission is valid")
 }
 
-fn file(shape: &Shape, rng: &mut Rng) -> ScenarioFile {
-    let span_m = rng.uniform(5.0, 20.0);
-    ScenarioFile {
-        name: Some("random".into()),
-        altitude_m: 10.0,
-        duration_s: shape.duration_s,
-        slots: shape.slots,
-        bandwidth_hz: 40e6,
-        noise_w: 1e-9,
-        gain_1m_db: -50.0,
-        transmit_power_dbm: 100.0,
-        mass_kg: shape.mass_kg,
-        max_speed_mps: (span_m / shape.duration_s * rng.uniform(1.7, 3.0)).max(1.0),
-        cycles_per_bit: 1e3,
-        switched_capacitance: 1e-28,
-        harvest_efficiency: 0.8,
-        start_m: [0.0, 0.0],
-        end_m: [span_m, 0.0],
-        tolerance_m: 1e-4,
-        tolerance_j: 1e-4,
-        origin: None,
-        users: (0..shape.users)
-            .map(|k| UserFile {
-                name: format!("u{k}"),
-                position_m: [
-                    rng.uniform(-0.2 * span_m, 1.2 * span_m),
-                    rng.uniform(-0.6 * span_m, 0.6 * span_m),
-                ],
-                // Replaced below, once the scenario can evaluate harvests.
-                bits: 1.0,
-            })
-            .collect(),
+/// Asserts that two missions agree bit for bit (NaN equal to NaN).
+pub fn assert_same(got: &Mission, want: &Mission) {
+    assert_eq!(got.len(), want.len(), "item count");
+    for (g, w) in got.items().iter().zip(want.items()) {
+        assert!(
+            mavplan::mission::same_bits(g, w),
+            "item {}:\n got {g:?}\nwant {w:?}",
+            w.seq
+        );
     }
 }
 
-/// A seeded random scenario of `shape`, feasible on the straight line.
-pub fn scenario(shape: &Shape, seed: u64) -> Scenario {
-    let mut rng = Rng::new(seed);
-    let mut f = file(shape, &mut rng);
-    let probe = Scenario::from_file(f.clone()).expect("generated scenario is valid");
-    let n = probe.slots;
-    for (k, user) in f.users.iter_mut().enumerate() {
-        let mut harvested_j = 0.0;
-        let mut f_max_hz = f64::INFINITY;
-        for i in 0..n {
-            let t = i as f64 / n as f64;
-            let q = [t * probe.end_m[0], t * probe.end_m[1]];
-            let gain = system::channel_gain(&probe, q, probe.users[k].position_m);
-            harvested_j += system::harvested_j(&probe, gain);
-            // Constant f spends γc δ f³ per slot: causality through slot i.
-            let per_slot_j = harvested_j / (i + 1) as f64;
-            f_max_hz = f_max_hz.min((per_slot_j / system::computing_j(&probe, 1.0)).cbrt());
-        }
-        user.bits = shape.load * n as f64 * system::computed_bits(&probe, f_max_hz);
+fn data(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data")
+        .join(name)
+}
+
+/// A hand-made input file under tests/data.
+pub fn read_data(name: &str) -> String {
+    std::fs::read_to_string(data(name)).unwrap_or_else(|e| panic!("tests/data/{name}: {e}"))
+}
+
+/// Compares `got` with tests/data/golden/`name`; `MAVPLAN_BLESS=1` rewrites the file.
+/// A mismatch shows each differing line as expected/got.
+pub fn golden(name: &str, got: &str) {
+    let path = data(&format!("golden/{name}"));
+    if std::env::var_os("MAVPLAN_BLESS").is_some_and(|v| v == "1") {
+        std::fs::write(&path, got).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        return;
     }
-    loop {
-        let s = Scenario::from_file(f.clone()).expect("generated scenario is valid");
-        let line = mavplan::planner::baselines::straight(&s).expect("the line is flyable");
-        if mavplan::planner::allocate(&s, &line).is_ok() {
-            return s;
-        }
-        for user in &mut f.users {
-            user.bits *= 0.9;
+    let want = std::fs::read_to_string(&path).unwrap_or_else(|e| {
+        panic!(
+            "{}: {e} (run with MAVPLAN_BLESS=1 to create it)",
+            path.display()
+        )
+    });
+    if want == got {
+        return;
+    }
+    let mut diff = String::new();
+    let (w, g): (Vec<_>, Vec<_>) = (want.split('\n').collect(), got.split('\n').collect());
+    for k in 0..w.len().max(g.len()) {
+        let (a, b) = (w.get(k).copied(), g.get(k).copied());
+        if a != b {
+            diff.push_str(&format!(
+                "line {}:\n  expected: {:?}\n  got:      {:?}\n",
+                k + 1,
+                a.unwrap_or("<none>"),
+                b.unwrap_or("<none>")
+            ));
         }
     }
+    panic!("golden file {name} differs (MAVPLAN_BLESS=1 to accept):\n{diff}");
+}
+
+/// A plan.json for `scenario_toml` flying `q` (N+1 points, t = i·δ), with an all-zero
+/// allocation: enough for the converter, which reads the scenario and the trajectory.
+pub fn plan_json(scenario_toml: &str, q: &[[f64; 2]]) -> String {
+    use mavplan::plan::{self, PlanFile, SCHEMA_VERSION};
+    use mavplan::scenario::Scenario;
+    use mavplan::system::{self, Allocation};
+    let s = Scenario::from_toml(scenario_toml).expect("scenario");
+    let (k, n) = (s.users.len(), s.slots);
+    let alloc = Allocation {
+        offload_bits: vec![vec![0.0; n]; k],
+        user_cpu_hz: vec![vec![0.0; n]; k],
+        uav_cpu_hz: vec![0.0; n],
+    };
+    let violations = system::check(&s, q, &alloc).expect("shapes");
+    plan::write_plan_json(&PlanFile {
+        kind: "plan".into(),
+        schema_version: SCHEMA_VERSION,
+        scenario: s.file().clone(),
+        algorithm: "test".into(),
+        trajectory: plan::timed(&s, q),
+        offload_bits: alloc.offload_bits.clone(),
+        user_cpu_hz: alloc.user_cpu_hz.clone(),
+        uav_cpu_hz: alloc.uav_cpu_hz.clone(),
+        energy_j: system::energies(&s, q, &alloc),
+        lower_bound_j: None,
+        gap: None,
+        iterations: Vec::new(),
+        max_violation: violations.max(),
+        violations,
+        baselines: None,
+    })
+}
+
+/// The paper scenario's optimal trajectory at T = 2 s (tests/data/reference).
+pub fn paper_optimum() -> Vec<[f64; 2]> {
+    let v: serde_json::Value =
+        serde_json::from_str(&read_data("reference/paper_T2.0.json")).expect("reference json");
+    serde_json::from_value::<Vec<[f64; 2]>>(v["plans"]["joint_sca_from_line"]["q"].clone())
+        .expect("q")
 }
