@@ -364,7 +364,7 @@ pub fn table(s: &Scenario, algorithm: Algorithm, job: &Job) -> String {
             match &o.result {
                 Ok(t) => row(&mut out, o.name, t),
                 Err(e) => {
-                    let _ = writeln!(out, "{:<24} infeasible: {e}", o.name);
+                    let _ = writeln!(out, "{:<24} {e}", o.name);
                 }
             }
         }
