@@ -537,7 +537,8 @@ pub fn run_sweep(args: SweepArgs) -> anyhow::Result<()> {
             "{t},{},{},{}\n",
             row.join(","),
             cell(lb),
-            cell(gap(job.chosen.run.energies.objective, lb))
+            gap(job.chosen.run.energies.objective, lb)
+                .map_or(String::new(), |g| format!("{g:.3e}"))
         ));
         for (line, v) in series.iter_mut().zip(&values) {
             if let Some(v) = v {
