@@ -259,7 +259,7 @@ pub fn convert(input: &Input<'_>, options: &Options) -> Result<Converted, Conver
     };
     let mission = build_mission(&route, &frame, input.altitude_m, home, options)?;
     // The honest figures: replay what the items say, not the route they came from.
-    let flown = route_from_mission(&mission, &frame, route.run_up)?;
+    let flown = route_from_mission(&mission, &frame, route.run_up, vehicle)?;
     let errors = fidelity::compare(&fidelity::replay(&flown, vehicle), plan);
     let path_deviation_m = resample::path_deviation_m(plan, plan_start(plan), &marks);
     let mut report = Report {
@@ -369,12 +369,14 @@ fn build_mission(
 
 /// The route a mission's items describe, in `frame`: from its NAV_TAKEOFF, through its
 /// NAV_WAYPOINTs (param1 the hold) with the speed of the DO_CHANGE_SPEED before each, to
-/// the first other NAV command. `run_up` says whether the first waypoint is q0 after a
+/// the first other NAV command (before any speed command, `vehicle`'s default speed).
+/// `run_up` says whether the first waypoint is q0 after a
 /// run-up (mission.json's converter options record it).
 pub fn route_from_mission(
     mission: &Mission,
     frame: &LocalFrame,
     run_up: bool,
+    vehicle: &Vehicle,
 ) -> Result<Route, ConvertError> {
     let local = |i: &MissionItem| {
         let g = Geodetic {
@@ -395,7 +397,7 @@ pub fn route_from_mission(
         legs: Vec::new(),
         run_up,
     };
-    let mut speed = Vehicle::ARDUCOPTER.default_speed_mps;
+    let mut speed = vehicle.default_speed_mps;
     for i in &items[takeoff + 1..] {
         match i.command {
             MavCmd::MAV_CMD_DO_CHANGE_SPEED => speed = f64::from(i.param2),

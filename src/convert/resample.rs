@@ -229,6 +229,9 @@ fn as_f32(v: f64) -> f64 {
     f64::from(v as f32)
 }
 
+/// Shaping stops after this many replays without a better score.
+const STALL_ITERATIONS: usize = 5;
+
 /// Adjusts the route's leg speeds and hold times until the replayed passages match the
 /// plan's (or `iterations` replays), keeping the best route seen; returns it with its
 /// replay errors.
@@ -242,15 +245,18 @@ pub fn shape(
     let offset = usize::from(route.run_up);
     let n = route.legs.len();
     let mut best: Option<(Route, Errors)> = None;
-    // Each leg's previous (speed, arrival error), for a secant step on its speed.
-    let mut previous: Vec<Option<(f64, f64)>> = vec![None; n];
+    let mut since_best = 0;
     for _ in 0..iterations.max(1) {
         let flight = fidelity::replay(&route, vehicle);
         let errors = fidelity::compare(&flight, plan);
         if best.as_ref().is_none_or(|(_, e)| score(&errors) < score(e)) {
             best = Some((route.clone(), errors));
+            since_best = 0;
+        } else {
+            since_best += 1;
         }
-        if flight.passages.len() < n {
+        // Converged to its noise (the 10 ms step), or no longer improving.
+        if flight.passages.len() < n || since_best >= STALL_ITERATIONS {
             break;
         }
         let goals = targets(&route, marks, vehicle);
@@ -258,38 +264,28 @@ pub fn shape(
         for k in offset..n {
             let (arrive, depart) = goals[k];
             let p = flight.passages[k];
-            let left_s = if k == 0 {
-                0.0
+            // Each leg is held to its own planned duration (all legs move at once: leg k
+            // absorbing the error accumulated before it would correct it k times over).
+            let (left_s, planned_left_s) = if k == 0 {
+                (0.0, 0.0)
             } else {
-                flight.passages[k - 1].depart_s
+                (flight.passages[k - 1].depart_s, goals[k - 1].1)
             };
-            let (flown, wanted) = (p.arrive_s - left_s, arrive - left_s);
+            let (flown, wanted) = (p.arrive_s - left_s, arrive - planned_left_s);
             let error_s = p.arrive_s - arrive;
             worst_s = worst_s.max(error_s.abs());
-            let speed = route.legs[k].speed_mps;
-            // Time scales as 1/speed while cruising; a leg that is mostly ramps responds
-            // less, and the secant through the last two tries finds that out.
-            let multiplicative = if flown > 0.05 && wanted > 0.05 {
-                speed * flown / wanted
+            // Time scales as 1/speed while cruising; the step is damped (legs couple: a
+            // speed command applies from a radius before the previous waypoint).
+            let factor = if flown > 0.05 && wanted > 0.05 {
+                (flown / wanted).powf(0.8)
             } else if error_s > 0.0 {
-                speed * 1.5
+                1.2
             } else {
-                speed
+                1.0
             };
-            let next = match previous[k] {
-                Some((v0, e0))
-                    if (speed - v0).abs() > 1e-6 && (error_s - e0) / (speed - v0) < 0.0 =>
-                {
-                    speed - error_s * (speed - v0) / (error_s - e0)
-                }
-                _ => multiplicative,
-            };
-            previous[k] = Some((speed, error_s));
             let leg = &mut route.legs[k];
-            leg.speed_mps = as_f32(
-                next.clamp(0.67 * speed, 1.5 * speed)
-                    .clamp(0.1, vehicle.max_speed_mps),
-            );
+            leg.speed_mps =
+                as_f32((leg.speed_mps * factor.clamp(0.85, 1.2)).clamp(0.1, vehicle.max_speed_mps));
             if marks[k - offset].hold && k + 1 < n {
                 worst_s = worst_s.max((p.depart_s - depart).abs());
                 leg.hold_s = as_f32((leg.hold_s + depart - p.depart_s).max(0.0));

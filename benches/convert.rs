@@ -1,0 +1,73 @@
+//! Converter speed: a 10,000-point trajectory (1000 s in 0.1 s slots, a 2.4 km weaving
+//! pass at 1.5–3.5 m/s) becomes a shaped mission. Run with `cargo bench --bench convert`.
+//! Prints the median of several runs of the waypoint pick alone and of the whole
+//! conversion (pick, speed shaping by replay, items, final replay).
+
+use std::time::{Duration, Instant};
+
+use mavplan::convert::{self, resample, Input, Options};
+use mavplan::geo::Geodetic;
+use mavplan::plan::TimedPoint;
+
+fn trajectory(points: usize) -> Vec<TimedPoint> {
+    let t_end = 1000.0;
+    let pi = std::f64::consts::PI;
+    (0..points)
+        .map(|i| {
+            let t = t_end * i as f64 / (points - 1) as f64;
+            let u = t / t_end - 0.02 * (6.0 * pi * t / t_end).sin();
+            TimedPoint {
+                t_s: t,
+                x_m: 2000.0 * u,
+                y_m: 120.0 * (3.0 * pi * u).sin() + 30.0 * (11.0 * pi * u).sin(),
+            }
+        })
+        .collect()
+}
+
+fn median(mut runs: Vec<Duration>) -> Duration {
+    runs.sort();
+    runs[runs.len() / 2]
+}
+
+fn main() {
+    let plan = trajectory(10_000);
+    let options = Options::default();
+    let input = Input {
+        trajectory: &plan,
+        altitude_m: 30.0,
+        origin: Geodetic {
+            lat_deg: 51.80934,
+            lon_deg: -0.37259,
+            alt_m: 128.0,
+        },
+    };
+    let pick: Vec<Duration> = (0..9)
+        .map(|_| {
+            let start = Instant::now();
+            let marks = resample::waypoints(&plan, &options.tolerances, &options.vehicle, 1.0);
+            std::hint::black_box(marks);
+            start.elapsed()
+        })
+        .collect();
+    let mut last = None;
+    let whole: Vec<Duration> = (0..5)
+        .map(|_| {
+            let start = Instant::now();
+            let c = convert::convert(&input, &options).expect("converts");
+            let elapsed = start.elapsed();
+            last = Some(c);
+            elapsed
+        })
+        .collect();
+    let c = last.expect("ran");
+    println!(
+        "convert 10,000 points: waypoint pick {:.2} ms, whole conversion {:.1} ms (median); {} items, max position error {:.2} m at {:.1} s, arrival {:+.2} s",
+        median(pick).as_secs_f64() * 1e3,
+        median(whole).as_secs_f64() * 1e3,
+        c.mission.len(),
+        c.report.errors.max_position_m,
+        c.report.errors.max_position_at_s,
+        c.report.errors.arrival_s
+    );
+}
