@@ -81,6 +81,22 @@ fn mission_writes_four_files_that_agree() {
             .count(),
         4
     );
+    // mission.json follows its schema, which catches what the parser rejects.
+    let schema: serde_json::Value =
+        serde_json::from_str(include_str!("../schema/mission.schema.json")).unwrap();
+    let validator = jsonschema::validator_for(&schema).unwrap();
+    let written: serde_json::Value = serde_json::from_str(&read("mission.json")).unwrap();
+    let errors: Vec<String> = validator
+        .iter_errors(&written)
+        .map(|e| e.to_string())
+        .collect();
+    assert!(errors.is_empty(), "{errors:?}");
+    let mut bad = written.clone();
+    bad["items"][0]["current"] = 2.into();
+    assert!(!validator.is_valid(&bad));
+    let mut bad = written;
+    bad["options"]["autopilot"] = "inav".into();
+    assert!(!validator.is_valid(&bad));
     // Nothing but the four files (atomic writes leave no temporaries).
     assert_eq!(std::fs::read_dir(&out).unwrap().count(), 4);
 }
