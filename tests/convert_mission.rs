@@ -238,3 +238,37 @@ fn three_leg_plan_naive_versus_converted() {
         c.report.warnings
     );
 }
+
+/// A pass that slows from 4 m/s to 1 m/s near a user and speeds up again, in one slot each
+/// way (the planner has no acceleration limit), ending at 1.5 m/s: the ramps are the
+/// vehicle's.
+const STEP_LOW_MPS: f64 = 2.5;
+
+fn speed_steps() -> Vec<TimedPoint> {
+    let mut x = 0.0;
+    (0..=120)
+        .map(|i| {
+            let t = f64::from(i);
+            let p = TimedPoint {
+                t_s: t,
+                x_m: x,
+                y_m: 0.2 * x,
+            };
+            x += if (40..70).contains(&i) {
+                STEP_LOW_MPS
+            } else if i >= 110 {
+                1.5
+            } else {
+                4.0
+            };
+            p
+        })
+        .collect()
+}
+
+#[test]
+fn speed_steps_are_flown_on_time() {
+    let c = convert(&speed_steps(), &Options::default());
+    println!("speed steps: {:?} {:?}", c.report.errors, c.report.warnings);
+    assert!(c.report.errors.max_position_m < 2.0, "{:?}", c.report);
+}

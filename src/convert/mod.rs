@@ -234,7 +234,8 @@ pub fn convert(input: &Input<'_>, options: &Options) -> Result<Converted, Conver
     // The limit wins: loosen the tolerances until every waypoint and its speed command fit.
     let mut scale = 1.0;
     let marks = loop {
-        let marks = resample::waypoints(plan, &options.tolerances, vehicle, scale);
+        let picked = resample::waypoints(plan, &options.tolerances, vehicle, scale);
+        let marks = resample::lead_ins(plan, &picked, vehicle);
         if fixed + 2 * marks.len() <= options.max_items || marks.len() <= 1 {
             break marks;
         }

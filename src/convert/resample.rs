@@ -31,6 +31,9 @@ pub struct Mark {
     pub depart_s: f64,
     /// A hold waypoint: the vehicle stops and waits there.
     pub hold: bool,
+    /// The leg ending here is a ramp lead-in (see [`lead_ins`]): it flies at the next
+    /// leg's speed and its passage is not aimed at.
+    pub lead_in: bool,
 }
 
 fn xy(p: &TimedPoint) -> [f64; 2] {
@@ -99,6 +102,7 @@ pub fn waypoints(
                     arrive_s: plan[c0].t_s,
                     depart_s: plan[c1].t_s,
                     hold: true,
+                    lead_in: false,
                 });
                 c0 = c1;
             }
@@ -151,6 +155,7 @@ pub fn waypoints(
             arrive_s: plan[best].t_s,
             depart_s: plan[best].t_s,
             hold: false,
+            lead_in: false,
         });
         prev_dir = Some(dir(pa, xy(&plan[best])));
         i = best;
@@ -162,6 +167,61 @@ pub fn waypoints(
         }
     }
     marks
+}
+
+/// Inserts a lead-in waypoint before each fly-through waypoint where the planned speed
+/// steps, so that the vehicle's speed ramp (which starts when the waypoint before the new
+/// speed command completes, a radius short of it) is centred on the plan's step: the
+/// vehicle then leads the plan by half the ramp's lag and trails it by the other half,
+/// instead of trailing by all of it.
+pub fn lead_ins(plan: &[TimedPoint], marks: &[Mark], vehicle: &Vehicle) -> Vec<Mark> {
+    let q0 = xy(&plan[0]);
+    let speed = |k: usize| {
+        let (from, left_s) = if k == 0 {
+            (q0, 0.0)
+        } else {
+            (marks[k - 1].at_m, marks[k - 1].depart_s)
+        };
+        (
+            dist(from, marks[k].at_m) / (marks[k].arrive_s - left_s).max(1e-3),
+            from,
+        )
+    };
+    let mut out = Vec::with_capacity(marks.len());
+    for (k, m) in marks.iter().enumerate() {
+        let next_moves = marks.get(k + 1).is_some_and(|n| !n.hold);
+        if !m.hold && next_moves && k > 0 && !marks[k - 1].hold {
+            let ((v_in, from), (v_out, _)) = (speed(k), speed(k + 1));
+            let limit = if v_out > v_in {
+                vehicle.accel_mps2
+            } else {
+                vehicle.brake_mps2
+            };
+            let early_s = 0.5 * vehicle.ramp_s(v_out - v_in, limit) - vehicle.wp_radius_m / v_in;
+            let leg_m = dist(from, m.at_m);
+            let lead_m = (v_in * early_s).min(leg_m - 2.0 * vehicle.wp_radius_m);
+            if (v_out - v_in).abs() > 0.1 && lead_m > 0.5 {
+                let w = lead_m / leg_m;
+                out.push(Mark {
+                    at_m: [
+                        m.at_m[0] + w * (from[0] - m.at_m[0]),
+                        m.at_m[1] + w * (from[1] - m.at_m[1]),
+                    ],
+                    arrive_s: m.arrive_s - lead_m / v_in,
+                    depart_s: m.arrive_s - lead_m / v_in,
+                    hold: false,
+                    lead_in: false,
+                });
+                out.push(Mark {
+                    lead_in: true,
+                    ..*m
+                });
+                continue;
+            }
+        }
+        out.push(*m);
+    }
+    out
 }
 
 /// Largest distance of a planned point from the polyline through `start` and the marks.
@@ -262,6 +322,9 @@ pub fn shape(
         let goals = targets(&route, marks, vehicle);
         let mut worst_s = 0.0_f64;
         for k in offset..n {
+            if marks[k - offset].lead_in {
+                continue;
+            }
             let (arrive, depart) = goals[k];
             let p = flight.passages[k];
             // Each leg is held to its own planned duration (all legs move at once: leg k
@@ -289,6 +352,11 @@ pub fn shape(
             if marks[k - offset].hold && k + 1 < n {
                 worst_s = worst_s.max((p.depart_s - depart).abs());
                 leg.hold_s = as_f32((leg.hold_s + depart - p.depart_s).max(0.0));
+            }
+        }
+        for k in (offset..n.saturating_sub(1)).rev() {
+            if marks[k - offset].lead_in {
+                route.legs[k].speed_mps = route.legs[k + 1].speed_mps;
             }
         }
         if worst_s < 0.01 {
