@@ -31,6 +31,9 @@ pub struct Mark {
     pub depart_s: f64,
     /// A hold waypoint: the vehicle stops and waits there.
     pub hold: bool,
+    /// The leg ending here is a ramp lead-in (see [`lead_ins`]): it flies at the next
+    /// leg's speed and its passage is not aimed at.
+    pub lead_in: bool,
 }
 
 fn xy(p: &TimedPoint) -> [f64; 2] {
@@ -99,6 +102,7 @@ pub fn waypoints(
                     arrive_s: plan[c0].t_s,
                     depart_s: plan[c1].t_s,
                     hold: true,
+                    lead_in: false,
                 });
                 c0 = c1;
             }
@@ -151,6 +155,7 @@ pub fn waypoints(
             arrive_s: plan[best].t_s,
             depart_s: plan[best].t_s,
             hold: false,
+            lead_in: false,
         });
         prev_dir = Some(dir(pa, xy(&plan[best])));
         i = best;
@@ -162,6 +167,61 @@ pub fn waypoints(
         }
     }
     marks
+}
+
+/// Inserts a lead-in waypoint before each fly-through waypoint where the planned speed
+/// steps, so that the vehicle's speed ramp (which starts when the waypoint before the new
+/// speed command completes, a radius short of it) is centred on the plan's step: the
+/// vehicle then leads the plan by half the ramp's lag and trails it by the other half,
+/// instead of trailing by all of it.
+pub fn lead_ins(plan: &[TimedPoint], marks: &[Mark], vehicle: &Vehicle) -> Vec<Mark> {
+    let q0 = xy(&plan[0]);
+    let speed = |k: usize| {
+        let (from, left_s) = if k == 0 {
+            (q0, 0.0)
+        } else {
+            (marks[k - 1].at_m, marks[k - 1].depart_s)
+        };
+        (
+            dist(from, marks[k].at_m) / (marks[k].arrive_s - left_s).max(1e-3),
+            from,
+        )
+    };
+    let mut out = Vec::with_capacity(marks.len());
+    for (k, m) in marks.iter().enumerate() {
+        let next_moves = marks.get(k + 1).is_some_and(|n| !n.hold);
+        if !m.hold && next_moves && k > 0 && !marks[k - 1].hold {
+            let ((v_in, from), (v_out, _)) = (speed(k), speed(k + 1));
+            let limit = if v_out > v_in {
+                vehicle.accel_mps2
+            } else {
+                vehicle.brake_mps2
+            };
+            let early_s = 0.5 * vehicle.ramp_s(v_out - v_in, limit) - vehicle.wp_radius_m / v_in;
+            let leg_m = dist(from, m.at_m);
+            let lead_m = (v_in * early_s).min(leg_m - 2.0 * vehicle.wp_radius_m);
+            if (v_out - v_in).abs() > 0.1 && lead_m > 0.5 {
+                let w = lead_m / leg_m;
+                out.push(Mark {
+                    at_m: [
+                        m.at_m[0] + w * (from[0] - m.at_m[0]),
+                        m.at_m[1] + w * (from[1] - m.at_m[1]),
+                    ],
+                    arrive_s: m.arrive_s - lead_m / v_in,
+                    depart_s: m.arrive_s - lead_m / v_in,
+                    hold: false,
+                    lead_in: false,
+                });
+                out.push(Mark {
+                    lead_in: true,
+                    ..*m
+                });
+                continue;
+            }
+        }
+        out.push(*m);
+    }
+    out
 }
 
 /// Largest distance of a planned point from the polyline through `start` and the marks.
@@ -229,6 +289,9 @@ fn as_f32(v: f64) -> f64 {
     f64::from(v as f32)
 }
 
+/// Shaping stops after this many replays without a better score.
+const STALL_ITERATIONS: usize = 5;
+
 /// Adjusts the route's leg speeds and hold times until the replayed passages match the
 /// plan's (or `iterations` replays), keeping the best route seen; returns it with its
 /// replay errors.
@@ -242,57 +305,58 @@ pub fn shape(
     let offset = usize::from(route.run_up);
     let n = route.legs.len();
     let mut best: Option<(Route, Errors)> = None;
-    // Each leg's previous (speed, arrival error), for a secant step on its speed.
-    let mut previous: Vec<Option<(f64, f64)>> = vec![None; n];
+    let mut since_best = 0;
     for _ in 0..iterations.max(1) {
         let flight = fidelity::replay(&route, vehicle);
         let errors = fidelity::compare(&flight, plan);
         if best.as_ref().is_none_or(|(_, e)| score(&errors) < score(e)) {
             best = Some((route.clone(), errors));
+            since_best = 0;
+        } else {
+            since_best += 1;
         }
-        if flight.passages.len() < n {
+        // Converged to its noise (the 10 ms step), or no longer improving.
+        if flight.passages.len() < n || since_best >= STALL_ITERATIONS {
             break;
         }
         let goals = targets(&route, marks, vehicle);
         let mut worst_s = 0.0_f64;
         for k in offset..n {
+            if marks[k - offset].lead_in {
+                continue;
+            }
             let (arrive, depart) = goals[k];
             let p = flight.passages[k];
-            let left_s = if k == 0 {
-                0.0
+            // Each leg is held to its own planned duration (all legs move at once: leg k
+            // absorbing the error accumulated before it would correct it k times over).
+            let (left_s, planned_left_s) = if k == 0 {
+                (0.0, 0.0)
             } else {
-                flight.passages[k - 1].depart_s
+                (flight.passages[k - 1].depart_s, goals[k - 1].1)
             };
-            let (flown, wanted) = (p.arrive_s - left_s, arrive - left_s);
+            let (flown, wanted) = (p.arrive_s - left_s, arrive - planned_left_s);
             let error_s = p.arrive_s - arrive;
             worst_s = worst_s.max(error_s.abs());
-            let speed = route.legs[k].speed_mps;
-            // Time scales as 1/speed while cruising; a leg that is mostly ramps responds
-            // less, and the secant through the last two tries finds that out.
-            let multiplicative = if flown > 0.05 && wanted > 0.05 {
-                speed * flown / wanted
+            // Time scales as 1/speed while cruising; the step is damped (legs couple: a
+            // speed command applies from a radius before the previous waypoint).
+            let factor = if flown > 0.05 && wanted > 0.05 {
+                (flown / wanted).powf(0.8)
             } else if error_s > 0.0 {
-                speed * 1.5
+                1.2
             } else {
-                speed
+                1.0
             };
-            let next = match previous[k] {
-                Some((v0, e0))
-                    if (speed - v0).abs() > 1e-6 && (error_s - e0) / (speed - v0) < 0.0 =>
-                {
-                    speed - error_s * (speed - v0) / (error_s - e0)
-                }
-                _ => multiplicative,
-            };
-            previous[k] = Some((speed, error_s));
             let leg = &mut route.legs[k];
-            leg.speed_mps = as_f32(
-                next.clamp(0.67 * speed, 1.5 * speed)
-                    .clamp(0.1, vehicle.max_speed_mps),
-            );
+            leg.speed_mps =
+                as_f32((leg.speed_mps * factor.clamp(0.85, 1.2)).clamp(0.1, vehicle.max_speed_mps));
             if marks[k - offset].hold && k + 1 < n {
                 worst_s = worst_s.max((p.depart_s - depart).abs());
                 leg.hold_s = as_f32((leg.hold_s + depart - p.depart_s).max(0.0));
+            }
+        }
+        for k in (offset..n.saturating_sub(1)).rev() {
+            if marks[k - offset].lead_in {
+                route.legs[k].speed_mps = route.legs[k + 1].speed_mps;
             }
         }
         if worst_s < 0.01 {
