@@ -135,6 +135,24 @@ fn paper_plan_is_reported_as_beyond_the_vehicle() {
 }
 
 #[test]
+fn an_item_limit_too_small_for_any_mission_is_an_error() {
+    let input = Input {
+        trajectory: &field_like(),
+        altitude_m: 30.0,
+        origin: FIELD_ORIGIN,
+    };
+    let options = Options {
+        max_items: 6,
+        ..Options::default()
+    };
+    let err = convert::convert(&input, &options).unwrap_err().to_string();
+    assert!(
+        err.contains("--max-items 6") && err.contains("at least 7"),
+        "{err}"
+    );
+}
+
+#[test]
 fn item_limit_wins_and_reports_the_deviation() {
     let options = Options {
         max_items: 12,

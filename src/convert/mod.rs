@@ -45,7 +45,7 @@ pub enum ConvertError {
         expected: &'static str,
     },
     /// The fixed items alone exceed the item limit.
-    #[error("--max-items {0} leaves no room for a waypoint (home, takeoff, speed, end need {1})")]
+    #[error("--max-items {0} leaves no room for a waypoint (the mission needs at least {1})")]
     MaxItemsTooSmall(usize, usize),
     /// The items broke a mission invariant (a bug if it ever happens).
     #[error("mission: {0}")]
@@ -217,7 +217,7 @@ fn check_input(input: &Input<'_>, options: &Options) -> Result<(), ConvertError>
     Ok(())
 }
 
-/// Items besides waypoints and their speed commands: home (ArduPilot), takeoff, end.
+/// Items besides the waypoints and their speed commands: home (ArduPilot), takeoff, end.
 fn fixed_items(options: &Options) -> usize {
     usize::from(options.autopilot == Autopilot::ArduPilot) + 2
 }
@@ -227,7 +227,16 @@ pub fn convert(input: &Input<'_>, options: &Options) -> Result<Converted, Conver
     check_input(input, options)?;
     let plan = input.trajectory;
     let vehicle = &options.vehicle;
-    let fixed = fixed_items(options);
+    let first_speed = plan_speed(plan, 0);
+    let run_up_m = if options.run_up && first_speed >= options.tolerances.min_speed_mps {
+        // Reach the planned speed, settle for a second, and complete the run-up's waypoint
+        // (a radius before q0) at it.
+        vehicle.accelerating_m(first_speed) + first_speed + vehicle.wp_radius_m
+    } else {
+        0.0
+    };
+    // Home (ArduPilot), takeoff, end, and the run-up's waypoint with its speed command.
+    let fixed = fixed_items(options) + if run_up_m > 0.0 { 2 } else { 0 };
     if options.max_items < fixed + 2 {
         return Err(ConvertError::MaxItemsTooSmall(options.max_items, fixed + 2));
     }
@@ -240,14 +249,6 @@ pub fn convert(input: &Input<'_>, options: &Options) -> Result<Converted, Conver
             break marks;
         }
         scale *= 1.25;
-    };
-    let first_speed = plan_speed(plan, 0);
-    let run_up_m = if options.run_up && first_speed >= options.tolerances.min_speed_mps {
-        // Reach the planned speed, settle for a second, and complete the run-up's waypoint
-        // (a radius before q0) at it.
-        vehicle.accelerating_m(first_speed) + first_speed + vehicle.wp_radius_m
-    } else {
-        0.0
     };
     let route = resample::initial_route(plan, &marks, run_up_m);
     let (route, _) = resample::shape(route, &marks, plan, vehicle, SHAPING_ITERATIONS);
@@ -495,4 +496,72 @@ fn warnings(plan: &[TimedPoint], report: &Report, options: &Options) -> Vec<Stri
         ));
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const ORIGIN: Geodetic = Geodetic {
+        lat_deg: 51.0,
+        lon_deg: 0.0,
+        alt_m: 10.0,
+    };
+
+    fn point(t_s: f64, x_m: f64) -> TimedPoint {
+        TimedPoint { t_s, x_m, y_m: 0.0 }
+    }
+
+    fn run(trajectory: &[TimedPoint], altitude_m: f64) -> Result<Converted, ConvertError> {
+        let input = Input {
+            trajectory,
+            altitude_m,
+            origin: ORIGIN,
+        };
+        convert(&input, &Options::default())
+    }
+
+    #[test]
+    fn bad_trajectories_and_options_are_named() {
+        assert_eq!(
+            run(&[point(0.0, 0.0)], 10.0).unwrap_err(),
+            ConvertError::TooFewPoints(1)
+        );
+        let e = run(&[point(0.0, 0.0), point(1.0, 1.0), point(1.0, 2.0)], 10.0).unwrap_err();
+        assert!(
+            e.to_string()
+                .starts_with("trajectory[2]: t_s 1 does not follow 1"),
+            "{e}"
+        );
+        let e = run(&[point(0.0, 0.0), point(1.0, f64::NAN)], 10.0).unwrap_err();
+        assert!(e.to_string().starts_with("trajectory[1]"), "{e}");
+        let e = run(&[point(0.0, 0.0), point(1.0, 1.0)], 0.0).unwrap_err();
+        assert!(e.to_string().contains("altitude_m = 0"), "{e}");
+    }
+
+    #[test]
+    fn a_mission_without_takeoff_cannot_be_replayed() {
+        let c = run(&[point(0.0, 0.0), point(10.0, 20.0)], 10.0).unwrap();
+        let frame = LocalFrame::new(ORIGIN);
+        let no_takeoff: Vec<MissionItem> = c
+            .mission
+            .items()
+            .iter()
+            .filter(|i| i.command != MavCmd::MAV_CMD_NAV_TAKEOFF)
+            .enumerate()
+            .map(|(seq, i)| MissionItem {
+                seq: seq as u16,
+                ..*i
+            })
+            .collect();
+        let m = Mission::new(no_takeoff).unwrap();
+        let e = route_from_mission(&m, &frame, false, &Vehicle::ARDUCOPTER).unwrap_err();
+        assert!(e.to_string().contains("NAV_TAKEOFF"), "{e}");
+        let back = route_from_mission(&c.mission, &frame, true, &Vehicle::ARDUCOPTER).unwrap();
+        let end = back.legs.last().unwrap().to_m;
+        assert!(
+            (end[0] - 20.0).abs() < 0.01 && end[1].abs() < 0.01,
+            "{end:?}"
+        );
+    }
 }
