@@ -16,7 +16,7 @@ use crate::plan::{self, LoadedPlan};
 /// The converter's settings as flags (shared by `mission` and `plan --mission`).
 #[derive(Debug, Clone, clap::Args)]
 pub struct ConvertFlags {
-    /// Geo-reference for a plan whose scenario has no [origin]: latitude and longitude in
+    /// Geo-reference for a plan whose scenario has no `[origin]`: latitude and longitude in
     /// degrees, ground altitude in metres above mean sea level. Overrides the plan's.
     #[arg(long, value_name = "LAT,LON,ALT", value_parser = parse_origin, allow_hyphen_values = true)]
     pub origin: Option<Geodetic>,

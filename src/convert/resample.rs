@@ -1,11 +1,13 @@
 //! Timed points → waypoints, hold times and speed commands.
 //!
-//! Owns two steps. [`waypoints`] picks, from the plan's N+1 points, the few where the path
-//! turns or the speed changes beyond the tolerances, plus hold waypoints where the plan
-//! dwells or crawls; fly-through corners are also kept gentle enough for the vehicle to
-//! take at the planned speed. [`shape`] then chooses each leg's commanded speed and each
-//! hold's time against the replay of [`super::fidelity`], so that the vehicle passes the
-//! waypoints when the plan does. Must not: read files, know about formats or geodesy.
+//! Owns three steps. [`waypoints`] picks, from the plan's N+1 points, the few where the
+//! path turns or the speed changes beyond the tolerances, plus hold waypoints where the
+//! plan dwells or crawls; fly-through corners are also kept gentle enough for the vehicle
+//! to take at the planned speed. [`lead_ins`] adds a waypoint before each speed step so
+//! that the speed command, which applies only once the waypoint before it completes,
+//! starts the vehicle's ramp early enough. [`shape`] then chooses each leg's commanded
+//! speed and each hold's time against the replay of [`super::fidelity`], so that the
+//! vehicle passes the waypoints when the plan does. Must not: read files, know about formats or geodesy.
 
 use super::fidelity::{self, turn, Errors, Leg, Route, Vehicle};
 use crate::plan::TimedPoint;
@@ -49,7 +51,7 @@ fn dir(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
 }
 
 /// Distance of `p` from the segment a–b.
-pub(crate) fn segment_distance(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
+fn segment_distance(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
     let d = dir(a, b);
     let len2 = d[0] * d[0] + d[1] * d[1];
     if len2 == 0.0 {
