@@ -89,6 +89,9 @@ fn mission_planner_file_imports_with_the_right_items() {
     assert_eq!((wp.x, wp.y, wp.z), (-353_623_811, 1_491_646_948, 20.0));
     assert_eq!(m.items()[3].param2, 5.0);
     assert_eq!(m.items()[4].param1, 5.0, "hold time");
+    // The same file saved by a Windows editor with a byte-order mark reads the same.
+    let bom = format!("\u{feff}{}", read_data("mission_planner.waypoints"));
+    assert_same(&formats::import("waypoints", &bom).unwrap(), &m);
 }
 
 fn err(text: &str) -> String {

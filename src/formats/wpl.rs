@@ -67,8 +67,10 @@ fn e7_text(e7: i32) -> String {
 
 /// Reads a `.waypoints` file. Row 0 is home: for ArduPilot it stays item 0, for PX4 it
 /// becomes [`Document::home`] and the other rows are renumbered from 0. Blank lines and
-/// lines starting with `#` are skipped, as pymavlink does; CRLF line ends are accepted.
+/// lines starting with `#` are skipped, as pymavlink does; CRLF line ends and a leading
+/// byte-order mark (Windows editors) are accepted.
 pub fn parse(text: &str, autopilot: Autopilot) -> Result<Document, FormatError> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let mut lines = text.lines().enumerate().map(|(i, l)| (i + 1, l.trim_end()));
     match lines.next() {
         Some((_, HEADER)) => {}
