@@ -364,7 +364,7 @@ pub fn table(s: &Scenario, algorithm: Algorithm, job: &Job) -> String {
             match &o.result {
                 Ok(t) => row(&mut out, o.name, t),
                 Err(e) => {
-                    let _ = writeln!(out, "{:<24} infeasible: {e}", o.name);
+                    let _ = writeln!(out, "{:<24} {e}", o.name);
                 }
             }
         }
@@ -537,7 +537,8 @@ pub fn run_sweep(args: SweepArgs) -> anyhow::Result<()> {
             "{t},{},{},{}\n",
             row.join(","),
             cell(lb),
-            cell(gap(job.chosen.run.energies.objective, lb))
+            gap(job.chosen.run.energies.objective, lb)
+                .map_or(String::new(), |g| format!("{g:.3e}"))
         ));
         for (line, v) in series.iter_mut().zip(&values) {
             if let Some(v) = v {
