@@ -249,6 +249,8 @@ pub fn export_plan(
             String::new()
         }
     );
+    // The figures (stdout) before the warnings (stderr), also when both go to one pipe.
+    std::io::Write::flush(&mut std::io::stdout()).context("cannot write to stdout")?;
     for w in &r.warnings {
         eprintln!("warning: {w}");
     }

@@ -15,7 +15,8 @@ use crate::plan::TimedPoint;
 /// How closely the waypoints must follow the plan.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Tolerances {
-    /// Largest distance of a planned point from the straight leg standing for it.
+    /// Largest distance of a planned point from where the leg standing for it, flown at
+    /// constant speed, is at the same instant (so it bounds the path and the timing).
     pub max_deviation_m: f64,
     /// Largest spread of planned slot speeds within one leg.
     pub max_speed_step_mps: f64,
@@ -59,6 +60,19 @@ fn segment_distance(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
     }
     let w = (((p[0] - a[0]) * d[0] + (p[1] - a[1]) * d[1]) / len2).clamp(0.0, 1.0);
     dist(p, [a[0] + w * d[0], a[1] + w * d[1]])
+}
+
+/// Distance between planned point m and where a constant-speed leg from point a to point b
+/// is at the same instant: the deviation in time as well as in space, which is what the
+/// replay is judged by (a leg whose planned speed drifts by Δv over T seconds is off by
+/// about Δv·T/8 midway even on a straight line).
+fn synchronized_distance(plan: &[TimedPoint], m: usize, a: usize, b: usize) -> f64 {
+    let (pa, pb) = (xy(&plan[a]), xy(&plan[b]));
+    let w = (plan[m].t_s - plan[a].t_s) / (plan[b].t_s - plan[a].t_s);
+    dist(
+        xy(&plan[m]),
+        [pa[0] + w * (pb[0] - pa[0]), pa[1] + w * (pb[1] - pa[1])],
+    )
 }
 
 /// Planned speed in slot i (between points i and i+1).
@@ -132,7 +146,7 @@ pub fn waypoints(
                     break;
                 }
                 let pb = xy(&plan[b]);
-                if (a + 1..b).any(|m| segment_distance(xy(&plan[m]), pa, pb) > max_dev) {
+                if (a + 1..b).any(|m| synchronized_distance(plan, m, a, b) > max_dev) {
                     break;
                 }
                 if let Some(d) = prev_dir {
