@@ -6,7 +6,7 @@ mod common;
 use std::path::Path;
 use std::process::Command;
 
-use common::{assert_same, paper_optimum, plan_json, read_data};
+use common::{assert_mission_files_agree, assert_same, paper_optimum, plan_json, read_data};
 use mavplan::formats::{self, mission_json};
 use mavplan::mission::{Mission, MissionItem};
 
@@ -42,7 +42,7 @@ fn mission_writes_four_files_that_agree() {
         "{text}"
     );
     let read = |name: &str| std::fs::read_to_string(out.join(name)).unwrap();
-    let file = mission_json::parse(&read("mission.json")).unwrap();
+    let file = assert_mission_files_agree(read);
     let fidelity = file.fidelity.expect("fidelity section");
     assert!(fidelity.max_position_error_m > 0.0 && fidelity.run_up_m > 0.0);
     let converter = file
@@ -57,15 +57,6 @@ fn mission_writes_four_files_that_agree() {
             converter.end.as_str()
         ),
         (0.5, 500, "loiter")
-    );
-    assert_same(
-        &formats::import("waypoints", &read("mission.waypoints")).unwrap(),
-        &file.mission,
-    );
-    // .plan does not carry `current`; the converter sets none.
-    assert_same(
-        &formats::import("plan", &read("mission.plan")).unwrap(),
-        &file.mission,
     );
     let geo: serde_json::Value = serde_json::from_str(&read("mission.geojson")).unwrap();
     assert_eq!(geo["type"], "FeatureCollection");

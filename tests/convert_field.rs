@@ -5,9 +5,8 @@
 
 mod common;
 
-use common::assert_same;
+use common::assert_mission_files_agree;
 use mavplan::convert::{self, resample::Tolerances, Input, Options};
-use mavplan::formats::{self, mission_json};
 use mavplan::geo::Geodetic;
 
 fn read(name: &str) -> String {
@@ -66,15 +65,7 @@ fn field_plan_replays_within_2_m_and_1_s() {
 
 #[test]
 fn committed_field_files_agree() {
-    let file = mission_json::parse(&read("mission.json")).unwrap();
-    assert_same(
-        &formats::import("waypoints", &read("mission.waypoints")).unwrap(),
-        &file.mission,
-    );
-    assert_same(
-        &formats::import("plan", &read("mission.plan")).unwrap(),
-        &file.mission,
-    );
+    let file = assert_mission_files_agree(read);
     let f = file.fidelity.expect("fidelity");
     assert!(
         f.max_position_error_m < 2.0 && f.arrival_error_s.abs() < 1.0,

@@ -195,3 +195,22 @@ pub fn paper_optimum() -> Vec<[f64; 2]> {
     serde_json::from_value::<Vec<[f64; 2]>>(v["plans"]["joint_sca_from_line"]["q"].clone())
         .expect("q")
 }
+
+/// Reads mission.json, mission.waypoints and mission.plan through `read` (by file name),
+/// asserts that the three hold the same items (a .plan carries no `current`, which the
+/// converter never sets), and returns mission.json.
+pub fn assert_mission_files_agree(
+    read: impl Fn(&str) -> String,
+) -> mavplan::formats::mission_json::MissionFile {
+    use mavplan::formats::{self, mission_json};
+    let file = mission_json::parse(&read("mission.json")).expect("mission.json");
+    assert_same(
+        &formats::import("waypoints", &read("mission.waypoints")).expect("waypoints"),
+        &file.mission,
+    );
+    assert_same(
+        &formats::import("plan", &read("mission.plan")).expect("plan"),
+        &file.mission,
+    );
+    file
+}
