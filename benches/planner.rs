@@ -10,11 +10,11 @@ mod random_scenarios;
 
 use std::time::Instant;
 
-use random_scenarios::{scenario, Shape};
 use mavplan::planner::{
     allocate, alternating::alternating, baselines, bound, joint::joint, Options, PlannedRun,
 };
 use mavplan::scenario::Scenario;
+use random_scenarios::{scenario, Shape};
 
 fn solver_s(run: &PlannedRun) -> f64 {
     run.iterations.iter().map(|r| r.solver_time_s).sum()

@@ -3,13 +3,13 @@
 //! plan is below the certified bound.
 mod random_scenarios;
 
-use random_scenarios::{scenario, Shape};
 use mavplan::planner::{
     allocate, alternating::alternating, baselines, bound, joint::joint, Options, PlannedRun,
     FEASIBILITY_TOL,
 };
 use mavplan::scenario::Scenario;
 use mavplan::system;
+use random_scenarios::{scenario, Shape};
 
 fn feasible(s: &Scenario, run: &PlannedRun) -> bool {
     system::check(s, &run.trajectory, &run.allocation)

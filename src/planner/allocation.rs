@@ -13,8 +13,8 @@
 //! explicit lexicographic term `ε Σ (user energy)` was tried and dropped: it made the
 //! program worse conditioned (2.6× the solve time, and f_u 100× less accurate at the
 //! same tolerances). The harvest in C2 is tightened by a relative 1e-9 so that solver
-//! tolerance never shows as a violation (`program::PLAN_MARGINS`).
-use super::program::{solve_program, Alloc, Link, Path, Spec, PLAN_MARGINS};
+//! tolerance never shows as a violation (`program::Purpose`).
+use super::program::{solve_program, Alloc, Link, Path, Purpose, Spec};
 use super::solve;
 use super::{verified, PlannerError};
 use crate::scenario::Scenario;
@@ -52,7 +52,7 @@ pub fn allocate(s: &Scenario, trajectory: &Trajectory) -> Result<Allocated, Plan
             links: &links,
             path: Path::Fixed,
             alloc: Alloc::Free,
-            margins: PLAN_MARGINS,
+            purpose: Purpose::Plan,
             tolerance: solve::TIGHT,
             with_propulsion: false,
         },

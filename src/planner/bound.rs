@@ -31,7 +31,7 @@
 //! (B) minimises propulsion + UAV computing in the final disks, the bound
 //! `min(E_inc, B)`. Each value is Clarabel's dual objective (a dual-feasible point's value) less
 //! [`DUAL_MARGIN`] relative, and a reduced-accuracy solve is never used.
-use super::program::{solve_program, straight_line, Alloc, Link, Margins, Path, Spec};
+use super::program::{solve_program, straight_line, Alloc, Link, Path, Purpose, Spec};
 use super::solve;
 use super::solve::Accuracy;
 use super::{Observer, PlannerError};
@@ -138,7 +138,7 @@ fn simple_parts(s: &Scenario) -> Result<(f64, f64, f64), PlannerError> {
             links: &above,
             path: Path::Fixed,
             alloc: Alloc::Free,
-            margins: Margins::NONE,
+            purpose: Purpose::Relaxation,
             tolerance: solve::STANDARD,
             with_propulsion: false,
         },
@@ -167,7 +167,7 @@ fn spec<'a>(links: &'a [Vec<Link>], radii_m: &'a [f64], with_propulsion: bool) -
             disks_m: Some(radii_m),
         },
         alloc: Alloc::Free,
-        margins: Margins::NONE,
+        purpose: Purpose::Relaxation,
         tolerance: solve::STANDARD,
         with_propulsion,
     }

@@ -23,8 +23,7 @@
 //! Hence every iterate is feasible for P1, the previous iterate is feasible for the next
 //! step, and the objective (propulsion + UAV computing) cannot rise: the trace is
 //! monotone. The step is one conic program with O(N K) non-zeros.
-use super::program::PLAN_MARGINS;
-use super::program::{solve_program, Alloc, Link, Path, Spec};
+use super::program::{solve_program, Alloc, Link, Path, Purpose, Spec};
 use super::solve;
 use super::{verified, Observer, Options, PlannedRun, PlannerError, Stop};
 use crate::scenario::Scenario;
@@ -80,7 +79,7 @@ fn step(
             links: &links,
             path: Path::Free { disks_m: None },
             alloc: Alloc::Free,
-            margins: PLAN_MARGINS,
+            purpose: Purpose::Plan,
             tolerance: solve::STANDARD,
             with_propulsion: true,
         },

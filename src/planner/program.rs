@@ -10,22 +10,27 @@
 //! `system.rs`), or call Clarabel directly.
 //!
 //! # Formulation (0-based slots n = 0..N−1, points 0..N)
-//! Scaled units, so that Clarabel sees numbers near 1: length `L` (metres); per user k,
+//! Scaled units, so that Clarabel sees numbers near 1: deviations from the line in
+//! `D = Vmax δ` (one slot's longest step; the largest disk radius when there are disks),
+//! so speed cones and propulsion weights are O(1) at any N; per user k,
 //! bits `U_b = R_k / N` (its bits of one slot), frequency `U_f = M U_b / δ` (computes `U_b`
 //! bits in one slot), energy `U_e` (its mean harvest model per slot); for the UAV the same
 //! with the mean of R_k. Hats are scaled variables; below, `U_b`, `U_f`, `U_e` are the
 //! user's own.
 //!
-//! Trajectory (when free): `q[n] = p[n] + L d̂[n]`, `p[n]` the straight line at constant
+//! Trajectory (when free): `q[n] = p[n] + D d̂[n]`, `p[n]` the straight line at constant
 //! speed, `d̂[0] = d̂[N] = 0`. Because `Σ Δp·Δd = Δp·(d[N] − d[0]) = 0`, propulsion is
-//! `Σ κ‖Δq‖²/δ² = E_line + (κ L²/δ²) Σ ‖d̂[n+1] − d̂[n]‖²`, the quadratic objective `P`;
+//! `Σ κ‖Δq‖²/δ² = E_line + (κ D²/δ²) Σ ‖d̂[n+1] − d̂[n]‖²`, the quadratic objective `P`;
 //! the solver never sees the 241 J constant. Rows:
 //! - speed `((1 − m_v) V δ / D, d̂[n+1] − d̂[n] + Δp/D) ∈ SOC₃` (D the deviation unit);
-//! - distance epigraph `ζ̂_kn ≥ ‖p̂[n] + d̂[n] − q̂_k‖²` as `(ζ̂+1, ζ̂−1, 2(p̂+d̂−q̂_k)) ∈ SOC₄`;
-//! - optional disks `(r_n / L, d̂[n]) ∈ SOC₃` (the lower bound's trust region).
+//! - one squared-norm epigraph per point, `η̂[n] ≥ ‖d̂[n]‖²` as
+//!   `(η̂+1, η̂−1, 2d̂) ∈ SOC₄`, which serves every user: since
+//!   `‖p + D d̂ − q_k‖² = ‖p − q_k‖² + 2D (p − q_k)·d̂ + D²‖d̂‖²`, the affine
+//!   `ζ_kn = ‖p[n] − q_k‖² + 2D (p[n] − q_k)·d̂[n] + D² η̂[n] ≥ ‖q[n] − q_k‖²`;
+//! - optional disks `(r_n / D, d̂[n]) ∈ SOC₃` (the lower bound's trust region).
 //!
-//! With the trajectory fixed, `ζ_kn` is the constant `z_ref`; below `Δζ = L²ζ̂ − z_ref`
-//! (m²), zero when fixed and at n = 0.
+//! Below `Δζ = ζ_kn − z_ref` (m²), affine in (d̂, η̂); it is 0 when the trajectory is fixed
+//! (then `ζ_kn` is the constant `z_ref`) and at n = 0.
 //!
 //! Allocation (when free), per user and slot: `l̂ ≥ 0` (n ≤ N−2; `l[N−1] = 0` is not a
 //! variable), `F̂ ≥ 0`, `(t̂, 1, F̂) ∈ Pow(1/3)` so `t̂ ≥ F̂³` and local energy
@@ -36,17 +41,17 @@
 //!
 //! - C1 `Σ_n F̂_k[n] + Σ_{n≤N−2} l̂_k[n] = N` (a slot at `U_f` computes one `U_b`);
 //! - C2 battery `b̂_k[n] = b̂_k[n−1] + ((1−m) E_h − E_loc − E_off)/U_e ≥ 0`, `b̂_k[−1] = 0`,
-//!   with harvest model `E_h = harvest_j − slope Δζ` and safety margin `m` (see [`Margins`]);
+//!   with harvest model `E_h = harvest_j − slope Δζ` and safety margin `m` (see [`Purpose`]);
 //! - C3/C4 backlog `D̂[n] = D̂[n−1] + Σ_k (U_b,k/U_b,u) l̂_k[n−1] − F̂_u[n] ≥ 0`
 //!   (n = 1..N−2, `D̂[0] = 0`),
 //!   and `= 0` at n = N−1;
 //! - objective `γc δ U_f³ Σ t̂_u` (+ propulsion when the trajectory is free).
 //!
 //! With the allocation fixed (P4), `E_loc` is a constant and `E_off = C (2^(l/Bλ) − 1)(g + Δζ)`,
-//! linear in `ζ̂` (Theorem 2's convex form). Every block has O(1) non-zeros per (k, n), so
+//! linear in `Δζ` (Theorem 2's convex form). Every block has O(1) non-zeros per (k, n), so
 //! the matrix has O(N K) non-zeros.
 use super::conic::{Builder, Cone, Expr, Var};
-use super::solve::{solve, Solution};
+use super::solve::{solve, Solution, Stalled};
 use super::PlannerError;
 use crate::scenario::Scenario;
 use crate::system::{self, Allocation, Trajectory};
@@ -83,30 +88,28 @@ pub(crate) enum Alloc<'a> {
     Fixed(&'a Allocation),
 }
 
-/// Relative tightenings that keep solver tolerance from showing as violations.
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct Margins {
-    /// On the harvest in C2: `(1 − m) E_h`.
-    pub harvest: f64,
-    /// On the speed limit C6: `(1 − m) Vmax δ`.
-    pub speed: f64,
+/// What a program is for; it decides the safety margins and whether a stalled solve
+/// may be returned.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Purpose {
+    /// A plan: constraints tightened so that solver tolerance never shows as a violation
+    /// (harvest in C2 by a relative 1e-9, the speed limit C6 by 1e-5: second-order-cone
+    /// residuals scale with the norm of the whole right-hand side); a stalled solve is a
+    /// candidate for the checker.
+    Plan,
+    /// A relaxation for a bound: never tightened; a stalled solve is an error.
+    Relaxation,
 }
 
-impl Margins {
-    /// For relaxations, which must not be tightened.
-    pub const NONE: Margins = Margins {
-        harvest: 0.0,
-        speed: 0.0,
-    };
+impl Purpose {
+    /// Relative margins on the harvest (C2) and on the speed limit (C6).
+    fn margins(self) -> (f64, f64) {
+        match self {
+            Purpose::Plan => (1e-9, 1e-5),
+            Purpose::Relaxation => (0.0, 0.0),
+        }
+    }
 }
-
-/// Margins of every plan-producing program. Second-order-cone residuals scale with the
-/// norm of the whole right-hand side, so the speed limit needs more room than the
-/// harvest rows.
-pub(crate) const PLAN_MARGINS: Margins = Margins {
-    harvest: 1e-9,
-    speed: 1e-5,
-};
 
 /// What to build.
 #[derive(Debug, Clone, Copy)]
@@ -117,8 +120,8 @@ pub(crate) struct Spec<'a> {
     pub path: Path<'a>,
     /// Allocation free or fixed.
     pub alloc: Alloc<'a>,
-    /// Safety margins (none for relaxations).
-    pub margins: Margins,
+    /// Plan or relaxation.
+    pub purpose: Purpose,
     /// Clarabel's gap and feasibility tolerance (`solve::STANDARD` or `solve::TIGHT`).
     pub tolerance: f64,
     /// Whether propulsion is in the objective (a free trajectory only; the lower bound's
@@ -127,7 +130,6 @@ pub(crate) struct Spec<'a> {
 }
 
 struct Units {
-    length_m: f64,
     /// The UAV's bit and frequency units.
     bits: f64,
     freq_hz: f64,
@@ -166,11 +168,9 @@ fn units(s: &Scenario, links: &[Vec<Link>]) -> Units {
     let k = s.users.len() as f64;
     let n = s.slots as f64;
     let bits = s.users.iter().map(|u| u.bits).sum::<f64>() / k / n;
-    let span = ((s.end_m[0] - s.start_m[0]).powi(2) + (s.end_m[1] - s.start_m[1]).powi(2)).sqrt();
     let freq = |bits: f64| s.cycles_per_bit * bits / s.slot_s();
     let user_bits: Vec<f64> = s.users.iter().map(|u| u.bits / n).collect();
     Units {
-        length_m: span.max(s.max_speed_mps * s.slot_s()).max(s.altitude_m),
         bits,
         freq_hz: freq(bits),
         user_freq_hz: user_bits.iter().map(|&b| freq(b)).collect(),
@@ -198,7 +198,11 @@ pub(crate) fn solve_program(
     what: &'static str,
 ) -> Result<Outcome, PlannerError> {
     let (builder, layout, u) = build(s, spec);
-    let solution = solve(&builder.assemble(), spec.tolerance, what)?;
+    let stalled = match spec.purpose {
+        Purpose::Plan => Stalled::Accept,
+        Purpose::Relaxation => Stalled::Refuse,
+    };
+    let solution = solve(&builder.assemble(), spec.tolerance, stalled, what)?;
     let x = &solution.x;
     let line = straight_line(s);
     let trajectory = match spec.path {
@@ -260,25 +264,25 @@ fn build(s: &Scenario, spec: &Spec<'_>) -> (Builder, Layout, Units) {
     let delta = s.slot_s();
     let lambda = s.subslot_s();
     let h2 = s.altitude_m * s.altitude_m;
-    let big_l = u.length_m;
     let c_off = lambda * s.noise_w / s.gain_1m;
     // γc δ U³ for the UAV's and each user's frequency unit; ln2/(Bλ) per bit.
     let cube_j = |unit_hz: f64| s.switched_capacitance * delta * unit_hz.powi(3);
     let exp_per_bit = std::f64::consts::LN_2 / (s.bandwidth_hz * lambda);
     let line = straight_line(s);
+    let (margin_harvest, margin_speed) = spec.purpose.margins();
     let mut b = Builder::new();
 
     // Trajectory: deviations d̂[1..N−1] (unit D) and their squared norms η̂ ≥ ‖d̂‖².
     // ‖p + D d̂ − q_k‖² = ‖p − q_k‖² + 2D (p − q_k)·d̂ + D²‖d̂‖² ≤ ‖p − q_k‖² + 2D (p − q_k)·d̂ + D² η̂,
     // so Δζ_kn = ζ_kn − z_ref is affine in (d̂, η̂) and one cone per point serves all users.
     let mut d = Vec::new();
-    let mut layout_dev_m = big_l;
+    let mut layout_dev_m = s.max_speed_mps * delta;
     let mut dzeta: Vec<Vec<Expr>> = vec![vec![Expr::default(); n_slots]; k_users];
     if let Path::Free { disks_m } = spec.path {
         let dev_m = disks_m
             .map(|r| r.iter().cloned().fold(0.0, f64::max))
             .filter(|&r| r > 0.0)
-            .unwrap_or(big_l);
+            .unwrap_or(s.max_speed_mps * delta);
         d = (1..n_slots).map(|_| [b.var(), b.var()]).collect();
         let dev = |i: usize, c: usize| -> Expr {
             if i == 0 || i == n_slots {
@@ -304,7 +308,7 @@ fn build(s: &Scenario, spec: &Spec<'_>) -> (Builder, Layout, Units) {
             b.constrain(
                 Cone::SecondOrder,
                 &[
-                    Expr::constant((1.0 - spec.margins.speed) * s.max_speed_mps * delta / dev_m),
+                    Expr::constant((1.0 - margin_speed) * s.max_speed_mps * delta / dev_m),
                     sx,
                     sy,
                 ],
@@ -443,7 +447,7 @@ fn build(s: &Scenario, spec: &Spec<'_>) -> (Builder, Layout, Units) {
             // b̂[n] = b̂[n−1] + ((1−m)E_h − use)/U_e
             let bn = b.var();
             let mut e = harvest
-                .scaled((1.0 - spec.margins.harvest) / u.user_energy_j[k])
+                .scaled((1.0 - margin_harvest) / u.user_energy_j[k])
                 .add_scaled(&use_j, -1.0 / u.user_energy_j[k])
                 .plus(bn, -1.0);
             if let Some(p) = prev {

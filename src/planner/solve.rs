@@ -9,8 +9,12 @@
 //! What `AlmostSolved` means here: Clarabel stopped at its reduced tolerances. The
 //! solution is returned flagged [`Accuracy::Reduced`]; callers that turn it into a plan
 //! accept it only if the independent checker passes it at 1e-6 (after the same
-//! conservative polish as a full solve), and the lower bound refuses it outright,
-//! because a reduced-accuracy dual objective certifies nothing.
+//! conservative polish as a full solve) and, in an iteration, only if it lowers the
+//! objective; the lower bound refuses it outright, because a reduced-accuracy dual
+//! objective certifies nothing. `InsufficientProgress` (the interior-point method stalled,
+//! which happens in late SCA steps whose optimum sits on many cone boundaries at once) is
+//! treated the same way when the caller allows it ([`Stalled::Accept`]): its last iterate
+//! is only a candidate that the checker judges. Every other status is an error.
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 
@@ -22,7 +26,8 @@ use super::PlannerError;
 pub enum Accuracy {
     /// `Solved`: full tolerances met.
     Full,
-    /// `AlmostSolved`: only the reduced tolerances met.
+    /// `AlmostSolved` (only the reduced tolerances met), or an accepted
+    /// `InsufficientProgress` (see [`Stalled`]).
     Reduced,
 }
 
@@ -59,11 +64,22 @@ fn to_clarabel(m: &Csc) -> CscMatrix<f64> {
     )
 }
 
+/// Whether a stalled solve (`InsufficientProgress`) may be returned as a reduced-accuracy
+/// candidate.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stalled {
+    /// Yes: the caller checks the candidate independently (plans).
+    Accept,
+    /// No: it is an error (bounds, which read the dual).
+    Refuse,
+}
+
 /// Solves `program` to `tolerance` (gap and feasibility); `what` names it in errors
 /// ("P2", "joint step", …).
 pub fn solve(
     program: &Assembled,
     tolerance: f64,
+    stalled: Stalled,
     what: &'static str,
 ) -> Result<Solution, PlannerError> {
     let cones: Vec<SupportedConeT<f64>> = program
@@ -99,6 +115,7 @@ pub fn solve(
     let accuracy = match sol.status {
         SolverStatus::Solved => Accuracy::Full,
         SolverStatus::AlmostSolved => Accuracy::Reduced,
+        SolverStatus::InsufficientProgress if stalled == Stalled::Accept => Accuracy::Reduced,
         SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
             return Err(PlannerError::Infeasible {
                 reason: format!("{what}: Clarabel certified the program infeasible"),

@@ -5,8 +5,7 @@
 //! since `1/(H²+ζ)` is convex) and the offloading energy `C(2^(l/Bλ) − 1)(H² + ζ)` kept
 //! exactly (linear in ζ, convex in q); see `program.rs` for the rows.
 //! Must not: decide when to stop or whether to keep the step (that is `alternating.rs`).
-use super::program::PLAN_MARGINS;
-use super::program::{solve_program, Alloc, Link, Path, Spec};
+use super::program::{solve_program, Alloc, Link, Path, Purpose, Spec};
 use super::solve;
 use super::PlannerError;
 use crate::scenario::Scenario;
@@ -34,7 +33,7 @@ pub fn step(
             links: &links,
             path: Path::Free { disks_m: None },
             alloc: Alloc::Fixed(allocation),
-            margins: PLAN_MARGINS,
+            purpose: Purpose::Plan,
             tolerance: solve::STANDARD,
             with_propulsion: true,
         },
