@@ -243,3 +243,31 @@ pub fn certified(
         solver_time_s,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The radius is attained: a deviation that steps `a` for n slots and `−b` after, with
+    /// `n a = (N − n) b`, uses exactly the propulsion budget and reaches `r_n`.
+    #[test]
+    fn disk_radius_is_the_largest_deviation_the_budget_allows() {
+        let text = std::fs::read_to_string("tests/data/paper.toml").expect("paper.toml");
+        let s = Scenario::from_toml(&text).expect("valid");
+        let excess_j = 1e-3;
+        let radii = radii_m(&s, excess_j);
+        let big_n = s.slots;
+        for n in [1, 10, 25, 49] {
+            let a = radii[n] / n as f64;
+            let b = radii[n] / (big_n - n) as f64;
+            let budget: f64 = (0..big_n).map(|i| if i < n { a * a } else { b * b }).sum();
+            let propulsion_j = s.kappa() * budget / (s.slot_s() * s.slot_s());
+            assert!(
+                (propulsion_j - excess_j).abs() < 1e-12 * excess_j.max(1.0),
+                "n = {n}"
+            );
+        }
+        assert_eq!(radii[0], 0.0);
+        assert_eq!(radii[big_n], 0.0);
+    }
+}

@@ -281,3 +281,49 @@ impl Builder {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn assembly_groups_cones_and_sums_duplicates() {
+        let mut b = Builder::new();
+        let (x, y) = (b.var(), b.var());
+        b.constrain(
+            Cone::SecondOrder,
+            &[Expr::constant(1.0), Expr::term(x, 1.0), Expr::term(y, 1.0)],
+        );
+        b.nonneg(Expr::term(x, 1.0).plus(x, 2.0).plus_const(4.0));
+        b.equal_zero(Expr::term(y, 1.0).plus_const(-1.0));
+        b.nonneg(Expr::term(y, 1.0));
+        let a = b.assemble();
+        assert_eq!(
+            a.cones,
+            vec![
+                (Cone::Zero, 1),
+                (Cone::Nonnegative, 2),
+                (Cone::SecondOrder, 3)
+            ]
+        );
+        // Rows: zero (y), nonneg (3x + 4, y), SOC (1, x, y); A = −coefficients.
+        assert_eq!(a.b, vec![-1.0, 4.0, 0.0, 1.0, 0.0, 0.0]);
+        assert_eq!(a.a.colptr, vec![0, 2, 5]);
+        assert_eq!(a.a.rowval, vec![1, 4, 0, 2, 5]);
+        assert_eq!(a.a.nzval, vec![-3.0, -1.0, -1.0, -1.0, -1.0]);
+    }
+
+    #[test]
+    fn squares_land_in_the_upper_triangle() {
+        // 3 (x − 2y + 1)² = 3x² − 12xy + 12y² + 6x − 12y + 3, so P = [[6, −12], [−12, 24]].
+        let mut b = Builder::new();
+        let (x, y) = (b.var(), b.var());
+        b.minimize_square(3.0, &Expr::term(x, 1.0).plus(y, -2.0).plus_const(1.0));
+        let a = b.assemble();
+        assert_eq!(a.p.colptr, vec![0, 1, 3]);
+        assert_eq!(a.p.rowval, vec![0, 0, 1]);
+        assert_eq!(a.p.nzval, vec![6.0, -12.0, 24.0]);
+        assert_eq!(a.c, vec![6.0, -12.0]);
+        assert_eq!(a.c0, 3.0);
+    }
+}

@@ -490,3 +490,39 @@ impl Link {
             .collect()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn paper(slots: usize) -> Scenario {
+        let text = std::fs::read_to_string("tests/data/paper.toml").expect("paper.toml");
+        let mut file = Scenario::from_toml(&text).expect("valid").file().clone();
+        file.slots = slots;
+        Scenario::from_file(file).expect("valid")
+    }
+
+    /// The joint step's matrix grows linearly in N (running totals, not cumulative sums).
+    #[test]
+    fn nonzeros_grow_linearly_in_slots() {
+        let per_slot = |slots: usize| {
+            let s = paper(slots);
+            let links = Link::along(&s, &straight_line(&s));
+            let spec = Spec {
+                links: &links,
+                path: Path::Free { disks_m: None },
+                alloc: Alloc::Free,
+                purpose: Purpose::Plan,
+                tolerance: super::super::solve::STANDARD,
+                with_propulsion: true,
+            };
+            let (b, _, _) = build(&s, &spec);
+            b.assemble().a.nzval.len() as f64 / slots as f64
+        };
+        let (small, large) = (per_slot(50), per_slot(400));
+        assert!(
+            (large - small).abs() < 0.05 * small,
+            "{small} vs {large} per slot"
+        );
+    }
+}
