@@ -80,7 +80,7 @@ fn step(
             path: Path::Free { disks_m: None },
             alloc: Alloc::Free,
             purpose: Purpose::Plan,
-            tolerance: solve::STANDARD,
+            tolerance: solve::STEP,
             with_propulsion: true,
         },
         "joint step",

@@ -28,6 +28,9 @@ use crate::scenario::Scenario;
 use crate::system::{self, Allocation, Energies, Trajectory};
 
 pub use allocation::{allocate, Allocated};
+pub use alternating::alternating;
+pub use bound::{certified, Bound};
+pub use joint::joint;
 
 /// Largest relative violation (MODEL.md's scales) a returned plan may have.
 pub const FEASIBILITY_TOL: f64 = 1e-6;

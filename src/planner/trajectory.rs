@@ -34,7 +34,7 @@ pub fn step(
             path: Path::Free { disks_m: None },
             alloc: Alloc::Fixed(allocation),
             purpose: Purpose::Plan,
-            tolerance: solve::STANDARD,
+            tolerance: solve::STEP,
             with_propulsion: true,
         },
         "P4",
