@@ -31,7 +31,7 @@
 //! (B) minimises propulsion + UAV computing in the final disks, the bound
 //! `min(E_inc, B)`. Each value is Clarabel's dual objective (a dual-feasible point's value) less
 //! [`DUAL_MARGIN`] relative, and a reduced-accuracy solve is never used.
-use super::program::{solve_program, straight_line, Alloc, Link, Margins, Path, Spec};
+use super::program::{solve_program, straight_line, Alloc, Link, Path, Purpose, Spec};
 use super::solve;
 use super::solve::Accuracy;
 use super::{Observer, PlannerError};
@@ -138,7 +138,7 @@ fn simple_parts(s: &Scenario) -> Result<(f64, f64, f64), PlannerError> {
             links: &above,
             path: Path::Fixed,
             alloc: Alloc::Free,
-            margins: Margins::NONE,
+            purpose: Purpose::Relaxation,
             tolerance: solve::STANDARD,
             with_propulsion: false,
         },
@@ -167,7 +167,7 @@ fn spec<'a>(links: &'a [Vec<Link>], radii_m: &'a [f64], with_propulsion: bool) -
             disks_m: Some(radii_m),
         },
         alloc: Alloc::Free,
-        margins: Margins::NONE,
+        purpose: Purpose::Relaxation,
         tolerance: solve::STANDARD,
         with_propulsion,
     }
@@ -242,4 +242,32 @@ pub fn certified(
         rounds,
         solver_time_s,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The radius is attained: a deviation that steps `a` for n slots and `−b` after, with
+    /// `n a = (N − n) b`, uses exactly the propulsion budget and reaches `r_n`.
+    #[test]
+    fn disk_radius_is_the_largest_deviation_the_budget_allows() {
+        let text = std::fs::read_to_string("tests/data/paper.toml").expect("paper.toml");
+        let s = Scenario::from_toml(&text).expect("valid");
+        let excess_j = 1e-3;
+        let radii = radii_m(&s, excess_j);
+        let big_n = s.slots;
+        for n in [1, 10, 25, 49] {
+            let a = radii[n] / n as f64;
+            let b = radii[n] / (big_n - n) as f64;
+            let budget: f64 = (0..big_n).map(|i| if i < n { a * a } else { b * b }).sum();
+            let propulsion_j = s.kappa() * budget / (s.slot_s() * s.slot_s());
+            assert!(
+                (propulsion_j - excess_j).abs() < 1e-12 * excess_j.max(1.0),
+                "n = {n}"
+            );
+        }
+        assert_eq!(radii[0], 0.0);
+        assert_eq!(radii[big_n], 0.0);
+    }
 }
