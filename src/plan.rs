@@ -108,6 +108,36 @@ pub struct PlanFile {
     pub baselines: Option<Baselines>,
 }
 
+impl PlanFile {
+    /// A plan.json for `trajectory` and `allocation` with energies and violations computed
+    /// here; the optional sections are empty, for the caller to fill.
+    pub fn new(
+        s: &Scenario,
+        algorithm: &str,
+        trajectory: &[[f64; 2]],
+        allocation: &Allocation,
+    ) -> Result<Self, ShapeError> {
+        let violations = system::check(s, trajectory, allocation)?;
+        Ok(Self {
+            kind: "plan".into(),
+            schema_version: SCHEMA_VERSION,
+            scenario: s.file().clone(),
+            algorithm: algorithm.into(),
+            trajectory: timed(s, trajectory),
+            offload_bits: allocation.offload_bits.clone(),
+            user_cpu_hz: allocation.user_cpu_hz.clone(),
+            uav_cpu_hz: allocation.uav_cpu_hz.clone(),
+            energy_j: system::energies(s, trajectory, allocation),
+            lower_bound_j: None,
+            gap: None,
+            iterations: Vec::new(),
+            max_violation: violations.max(),
+            violations,
+            baselines: None,
+        })
+    }
+}
+
 /// Timed points of a trajectory: point i at t = i·δ.
 pub fn timed(s: &Scenario, trajectory: &[[f64; 2]]) -> Vec<TimedPoint> {
     trajectory

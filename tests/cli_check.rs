@@ -3,9 +3,9 @@
 
 use std::process::Command;
 
-use mavplan::plan::{self, PlanFile, SCHEMA_VERSION};
+use mavplan::plan::{self, PlanFile};
 use mavplan::scenario::Scenario;
-use mavplan::system::{self, Allocation};
+use mavplan::system::Allocation;
 use serde_json::Value;
 
 fn reference_plan() -> (Scenario, PlanFile) {
@@ -23,24 +23,7 @@ fn reference_plan() -> (Scenario, PlanFile) {
         user_cpu_hz: m("fk_Hz"),
         uav_cpu_hz: serde_json::from_value(p["fu_Hz"].clone()).unwrap(),
     };
-    let violations = system::check(&s, &q, &alloc).unwrap();
-    let file = PlanFile {
-        kind: "plan".into(),
-        schema_version: SCHEMA_VERSION,
-        scenario: s.file().clone(),
-        algorithm: "joint".into(),
-        trajectory: plan::timed(&s, &q),
-        offload_bits: alloc.offload_bits.clone(),
-        user_cpu_hz: alloc.user_cpu_hz.clone(),
-        uav_cpu_hz: alloc.uav_cpu_hz.clone(),
-        energy_j: system::energies(&s, &q, &alloc),
-        lower_bound_j: None,
-        gap: None,
-        iterations: Vec::new(),
-        max_violation: violations.max(),
-        violations,
-        baselines: None,
-    };
+    let file = PlanFile::new(&s, "joint", &q, &alloc).unwrap();
     (s, file)
 }
 

@@ -9,7 +9,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use super::plots::{self, Chart, Marker, Series};
 use super::{io, InputError};
-use crate::plan::{self, BaselineEntry, Baselines, IterationRecord, PlanFile, SCHEMA_VERSION};
+use crate::plan::{self, BaselineEntry, Baselines, IterationRecord, PlanFile};
 use crate::planner::{self, bound, Observer, Options, PlannedRun, PlannerError};
 use crate::scenario::Scenario;
 use crate::system::{self, Trajectory};
@@ -287,9 +287,8 @@ fn max_violation(s: &Scenario, run: &PlannedRun) -> f64 {
 pub fn plan_file(s: &Scenario, algorithm: Algorithm, job: &Job) -> PlanFile {
     let run = &job.chosen.run;
     // Planner output always has the scenario's shapes (PlannedRun is checked on return).
-    let violations = system::check(s, &run.trajectory, &run.allocation)
+    let mut file = PlanFile::new(s, algorithm.name(), &run.trajectory, &run.allocation)
         .expect("planner output has the scenario's shapes");
-    let lower_bound_j = job.lower_bound_j();
     let entry = |o: &Outcome| match &o.result {
         Ok(t) => BaselineEntry::Planned {
             trajectory: plan::timed(s, &t.run.trajectory),
@@ -300,36 +299,24 @@ pub fn plan_file(s: &Scenario, algorithm: Algorithm, job: &Job) -> PlanFile {
             infeasible: e.to_string(),
         },
     };
-    PlanFile {
-        kind: "plan".into(),
-        schema_version: SCHEMA_VERSION,
-        scenario: s.file().clone(),
-        algorithm: algorithm.name().into(),
-        trajectory: plan::timed(s, &run.trajectory),
-        offload_bits: run.allocation.offload_bits.clone(),
-        user_cpu_hz: run.allocation.user_cpu_hz.clone(),
-        uav_cpu_hz: run.allocation.uav_cpu_hz.clone(),
-        energy_j: run.energies,
-        lower_bound_j,
-        gap: gap(run.energies.objective, lower_bound_j),
-        iterations: run
-            .iterations
-            .iter()
-            .zip(&job.chosen.iteration_wall_ms)
-            .map(|(it, &wall_ms)| IterationRecord {
-                objective_j: it.objective_j,
-                wall_ms,
-            })
-            .collect(),
-        max_violation: violations.max(),
-        violations,
-        baselines: job.baselines.as_ref().map(|b| Baselines {
-            straight: entry(&b[0]),
-            semicircle: entry(&b[1]),
-            alternating_straight: entry(&b[2]),
-            alternating_semicircle: entry(&b[3]),
-        }),
-    }
+    file.lower_bound_j = job.lower_bound_j();
+    file.gap = gap(run.energies.objective, file.lower_bound_j);
+    file.iterations = run
+        .iterations
+        .iter()
+        .zip(&job.chosen.iteration_wall_ms)
+        .map(|(it, &wall_ms)| IterationRecord {
+            objective_j: it.objective_j,
+            wall_ms,
+        })
+        .collect();
+    file.baselines = job.baselines.as_ref().map(|b| Baselines {
+        straight: entry(&b[0]),
+        semicircle: entry(&b[1]),
+        alternating_straight: entry(&b[2]),
+        alternating_semicircle: entry(&b[3]),
+    });
+    file
 }
 
 /// The comparison table `plan` prints.

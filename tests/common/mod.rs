@@ -158,9 +158,9 @@ pub fn golden(name: &str, got: &str) {
 /// A plan.json for `scenario_toml` flying `q` (N+1 points, t = i·δ), with an all-zero
 /// allocation: enough for the converter, which reads the scenario and the trajectory.
 pub fn plan_json(scenario_toml: &str, q: &[[f64; 2]]) -> String {
-    use mavplan::plan::{self, PlanFile, SCHEMA_VERSION};
+    use mavplan::plan::{self, PlanFile};
     use mavplan::scenario::Scenario;
-    use mavplan::system::{self, Allocation};
+    use mavplan::system::Allocation;
     let s = Scenario::from_toml(scenario_toml).expect("scenario");
     let (k, n) = (s.users.len(), s.slots);
     let alloc = Allocation {
@@ -168,24 +168,7 @@ pub fn plan_json(scenario_toml: &str, q: &[[f64; 2]]) -> String {
         user_cpu_hz: vec![vec![0.0; n]; k],
         uav_cpu_hz: vec![0.0; n],
     };
-    let violations = system::check(&s, q, &alloc).expect("shapes");
-    plan::write_plan_json(&PlanFile {
-        kind: "plan".into(),
-        schema_version: SCHEMA_VERSION,
-        scenario: s.file().clone(),
-        algorithm: "test".into(),
-        trajectory: plan::timed(&s, q),
-        offload_bits: alloc.offload_bits.clone(),
-        user_cpu_hz: alloc.user_cpu_hz.clone(),
-        uav_cpu_hz: alloc.uav_cpu_hz.clone(),
-        energy_j: system::energies(&s, q, &alloc),
-        lower_bound_j: None,
-        gap: None,
-        iterations: Vec::new(),
-        max_violation: violations.max(),
-        violations,
-        baselines: None,
-    })
+    plan::write_plan_json(&PlanFile::new(&s, "test", q, &alloc).expect("shapes"))
 }
 
 /// The paper scenario's optimal trajectory at T = 2 s (tests/data/reference).
