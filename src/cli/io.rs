@@ -6,9 +6,10 @@ use std::path::Path;
 
 use anyhow::Context;
 
-/// Reads a whole text file; the error names the path.
+/// Reads a whole text file the user named; a failure is an input error naming the path.
 pub fn read_text(path: &Path) -> anyhow::Result<String> {
-    std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))
+    std::fs::read_to_string(path)
+        .map_err(|e| super::InputError(format!("cannot read {}: {e}", path.display())).into())
 }
 
 /// Writes `contents` to `path` atomically: a temporary file beside it, then a rename.
