@@ -3,6 +3,8 @@
 //! Owns every file and terminal interaction of the tool; the library modules it calls stay
 //! pure. Errors are `anyhow` with context here and only here, printed with `{:#}`.
 
+pub mod link;
+
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
@@ -20,7 +22,18 @@ pub struct Cli {
 
 /// The subcommands.
 #[derive(Debug, Subcommand)]
-pub enum Command {}
+pub enum Command {
+    /// Upload a mission file to a vehicle, then download it back and compare.
+    Upload(link::UploadArgs),
+    /// Download the vehicle's mission to a file.
+    Download(link::DownloadArgs),
+    /// Clear the vehicle's mission.
+    Clear(link::ClearArgs),
+    /// Make a mission item the vehicle's current one.
+    SetCurrent(link::SetCurrentArgs),
+    /// Run a mock autopilot on UDP (ArduCopter behaviour; --px4 for PX4's).
+    Mock(link::MockArgs),
+}
 
 /// Exit code for bad input (scenario, mission file, arguments).
 pub const EXIT_INPUT: u8 = 2;
@@ -42,7 +55,13 @@ pub fn main() -> ExitCode {
 
 /// Runs one parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
-    match cli.command {}
+    match cli.command {
+        Command::Upload(args) => link::upload(args),
+        Command::Download(args) => link::download(args),
+        Command::Clear(args) => link::clear(args),
+        Command::SetCurrent(args) => link::set_current(args),
+        Command::Mock(args) => link::mock(args),
+    }
 }
 
 /// Input errors (anything that is the user's file or argument) exit with [`EXIT_INPUT`].

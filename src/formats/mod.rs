@@ -41,3 +41,15 @@ pub fn import(extension: &str, text: &str) -> Result<Mission, FormatError> {
         other => Err(FormatError::Extension(other.to_string())),
     }
 }
+
+/// Writes `mission` as text in the format the file `extension` (no dot) names.
+pub fn export(extension: &str, mission: &Mission) -> Result<String, FormatError> {
+    match extension {
+        "json" => Ok(mission_json::write(&mission_json::MissionFile {
+            mission: mission.clone(),
+            fidelity: None,
+            options: None,
+        })),
+        other => Err(FormatError::Extension(other.to_string())),
+    }
+}

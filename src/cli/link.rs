@@ -1,0 +1,600 @@
+//! The link subcommands: `upload`, `download`, `clear`, `set-current` and `mock`.
+//!
+//! Owns their arguments, the mission files they read and write (atomically), the progress
+//! bar (on a terminal only), Ctrl-C, and the final report line. The protocol, sockets and
+//! mock live in [`crate::link`]; this module only wires them to files and the terminal.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use anyhow::{bail, Context};
+use clap::Args;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use mavlink::dialects::common::{MavMissionResult, MavMissionType};
+use mavlink::MavlinkVersion;
+
+use super::InputError;
+use crate::formats;
+use crate::link::address::Address;
+use crate::link::autopilot::{self, Autopilot};
+use crate::link::mock::{self, Faults, MockConfig};
+use crate::link::proto::client::Client;
+use crate::link::proto::server::{Behaviour, Config, Home};
+use crate::link::proto::{parse_mission_result, Done, Event, Outcome, Peer, ProtoError, Settings};
+use crate::link::transport::{self, Found, Link};
+use crate::mission::{Mission, MissionItem};
+
+const MISSION: MavMissionType = MavMissionType::MAV_MISSION_TYPE_MISSION;
+
+/// How to reach the vehicle and pace the protocol (shared by the vehicle commands).
+#[derive(Debug, Clone, Args)]
+pub struct LinkArgs {
+    /// Connection string: udpin:HOST:PORT, udpout:HOST:PORT, tcpout:HOST:PORT,
+    /// serial:PATH:BAUD, or MAVProxy's udp:, tcp:, PATH,BAUD.
+    #[arg(long, default_value = "udpin:0.0.0.0:14550", value_parser = parse_address)]
+    pub url: Address,
+    /// The vehicle as SYS:COMP; by default the first autopilot that heartbeats.
+    #[arg(long, value_parser = parse_peer)]
+    pub target: Option<Peer>,
+    /// Our system id.
+    #[arg(long, default_value_t = 255)]
+    pub sysid: u8,
+    /// Our component id (190 = MAV_COMP_ID_MISSIONPLANNER).
+    #[arg(long, default_value_t = 190)]
+    pub compid: u8,
+    /// Protocol timeout: each this long without progress costs a retry.
+    #[arg(long, default_value_t = 1500)]
+    pub timeout_ms: u64,
+    /// Timeouts in a row without progress before giving up.
+    #[arg(long, default_value_t = 5)]
+    pub retries: u32,
+    /// Items streamed ahead of the vehicle's requests (0: only answer requests).
+    #[arg(long, default_value_t = 32)]
+    pub window: u16,
+    /// Resend only on protocol timeouts, not after a few measured round trips.
+    #[arg(long)]
+    pub no_fast_resend: bool,
+    /// How long to wait for the vehicle's HEARTBEAT.
+    #[arg(long, default_value_t = 10_000)]
+    pub heartbeat_wait_ms: u64,
+}
+
+impl LinkArgs {
+    fn me(&self) -> Peer {
+        Peer {
+            system: self.sysid,
+            component: self.compid,
+        }
+    }
+
+    fn settings(&self) -> Settings {
+        Settings {
+            timeout: Duration::from_millis(self.timeout_ms),
+            retries: self.retries,
+            window_items: self.window,
+            fast_resend: !self.no_fast_resend,
+            ..Settings::default()
+        }
+    }
+}
+
+/// `mavplan upload FILE`.
+#[derive(Debug, Args)]
+pub struct UploadArgs {
+    /// Mission file: mission.json, .waypoints or .plan.
+    pub file: PathBuf,
+    #[command(flatten)]
+    pub link: LinkArgs,
+    /// Skip downloading the mission back and comparing it.
+    #[arg(long)]
+    pub no_verify: bool,
+}
+
+/// `mavplan download -o FILE`.
+#[derive(Debug, Args)]
+pub struct DownloadArgs {
+    /// Where to write the mission; the extension picks the format (.json: mission.json).
+    #[arg(short, long)]
+    pub output: PathBuf,
+    #[command(flatten)]
+    pub link: LinkArgs,
+}
+
+/// `mavplan clear`.
+#[derive(Debug, Args)]
+pub struct ClearArgs {
+    #[command(flatten)]
+    pub link: LinkArgs,
+}
+
+/// `mavplan set-current SEQ`.
+#[derive(Debug, Args)]
+pub struct SetCurrentArgs {
+    /// The item to make current.
+    pub seq: u16,
+    #[command(flatten)]
+    pub link: LinkArgs,
+}
+
+/// `mavplan mock`: a mock autopilot (ArduCopter behaviour by default).
+#[derive(Debug, Args)]
+pub struct MockArgs {
+    /// Where to listen (udpin:HOST:PORT; port 0 picks one and prints it).
+    #[arg(long, default_value = "udpin:127.0.0.1:14550", value_parser = parse_address)]
+    pub listen: Address,
+    /// Fraction of messages lost, each direction.
+    #[arg(long, default_value_t = 0.0, value_parser = parse_fraction)]
+    pub loss: f64,
+    /// Fraction of messages delivered twice, each direction.
+    #[arg(long, default_value_t = 0.0, value_parser = parse_fraction)]
+    pub duplicate: f64,
+    /// Fraction of messages held back and overtaken, each direction.
+    #[arg(long, default_value_t = 0.0, value_parser = parse_fraction)]
+    pub reorder: f64,
+    /// Delay added to everything the mock sends, in milliseconds.
+    #[arg(long, default_value_t = 0)]
+    pub delay_ms: u64,
+    /// Seed of the fault RNG.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Most items a mission may have (NO_SPACE beyond); unlimited by default.
+    #[arg(long)]
+    pub capacity: Option<u16>,
+    /// Reject item SEQ with CODE (a MAV_MISSION_RESULT name or number), e.g. 5:NO_SPACE.
+    #[arg(long, value_parser = parse_nack)]
+    pub nack_at: Option<(u16, MavMissionResult)>,
+    /// Speak MAVLink 1 only, and request items with MISSION_REQUEST.
+    #[arg(long)]
+    pub mavlink1: bool,
+    /// Behave like PX4 (no home row, plan ids, keeps the old mission on failure).
+    #[arg(long)]
+    pub px4: bool,
+    /// Heartbeat but never answer the mission protocol.
+    #[arg(long)]
+    pub silent: bool,
+    /// Home as LAT,LON,ALT (degrees, degrees, metres AMSL).
+    #[arg(long, value_parser = parse_home)]
+    pub home: Option<Home>,
+    /// Write the stored mission as mission.json here after every change.
+    #[arg(long)]
+    pub dump: Option<PathBuf>,
+    /// The mock's system id.
+    #[arg(long, default_value_t = 1)]
+    pub sysid: u8,
+}
+
+fn parse_address(text: &str) -> Result<Address, String> {
+    text.parse::<Address>().map_err(|e| e.to_string())
+}
+
+fn parse_peer(text: &str) -> Result<Peer, String> {
+    let bad = || format!("{text:?} is not SYS:COMP (two numbers 0..=255, e.g. 1:1)");
+    let (s, c) = text.split_once(':').ok_or_else(bad)?;
+    Ok(Peer {
+        system: s.parse().map_err(|_| bad())?,
+        component: c.parse().map_err(|_| bad())?,
+    })
+}
+
+fn parse_fraction(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(p) if (0.0..=1.0).contains(&p) => Ok(p),
+        _ => Err(format!("{text:?} is not a fraction between 0 and 1")),
+    }
+}
+
+fn parse_nack(text: &str) -> Result<(u16, MavMissionResult), String> {
+    let (seq, code) = text
+        .split_once(':')
+        .ok_or_else(|| format!("{text:?} is not SEQ:CODE (e.g. 5:NO_SPACE or 5:4)"))?;
+    let seq = seq
+        .parse::<u16>()
+        .map_err(|_| format!("{text:?}: seq {seq:?} is not a number 0..=65535"))?;
+    let code = parse_mission_result(code).map_err(|e| format!("{text:?}: {e}"))?;
+    if code == MavMissionResult::MAV_MISSION_ACCEPTED {
+        return Err(format!("{text:?}: ACCEPTED is not a rejection"));
+    }
+    Ok((seq, code))
+}
+
+fn parse_home(text: &str) -> Result<Home, String> {
+    let bad = |why: &str| format!("{text:?} is not LAT,LON,ALT ({why})");
+    let parts: Vec<&str> = text.split(',').collect();
+    let [lat, lon, alt] = parts.as_slice() else {
+        return Err(bad("three comma-separated numbers"));
+    };
+    let num = |s: &str| s.trim().parse::<f64>().map_err(|_| bad("numbers"));
+    let (lat, lon, alt) = (num(lat)?, num(lon)?, num(alt)?);
+    if !(-90.0..=90.0).contains(&lat) || !(-180.0..=180.0).contains(&lon) || !alt.is_finite() {
+        return Err(bad(
+            "latitude -90..90, longitude -180..180, finite altitude",
+        ));
+    }
+    // In range by the check above, so the degE7 values fit an i32.
+    Ok(Home {
+        lat_e7: (lat * 1e7).round() as i32,
+        lon_e7: (lon * 1e7).round() as i32,
+        alt_amsl_m: alt as f32,
+    })
+}
+
+fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {
+    tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .context("cannot start the async runtime")
+}
+
+/// Writes `text` to `path` atomically: a temp file in the same directory, then a rename.
+fn write_atomically(path: &Path, text: &str) -> anyhow::Result<()> {
+    use std::io::Write;
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let mut tmp = tempfile::NamedTempFile::new_in(dir)
+        .with_context(|| format!("cannot create a temp file in {}", dir.display()))?;
+    tmp.write_all(text.as_bytes())
+        .and_then(|()| tmp.as_file().sync_all())
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    tmp.persist(path)
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    Ok(())
+}
+
+fn extension(path: &Path) -> String {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase()
+}
+
+/// A progress bar on a terminal, hidden otherwise.
+fn progress_bar(what: &str) -> ProgressBar {
+    let bar = ProgressBar::with_draw_target(Some(0), ProgressDrawTarget::stderr());
+    if !std::io::stderr().is_terminal() {
+        bar.set_draw_target(ProgressDrawTarget::hidden());
+    }
+    let style = ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} items {msg}")
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> ");
+    bar.set_style(style);
+    bar.set_prefix(what.to_string());
+    bar
+}
+
+fn observe(bar: &ProgressBar) -> impl FnMut(&Event) + '_ {
+    move |event| match event {
+        Event::Progress { done, total } => {
+            bar.set_length(u64::from(*total));
+            bar.set_position(u64::from(*done));
+        }
+        Event::Resent { resends, .. } => bar.set_message(format!("{resends} resends")),
+        Event::VehicleText(text) => {
+            tracing::info!("vehicle: {text}");
+            bar.println(format!("vehicle: {text}"));
+        }
+    }
+}
+
+/// A connected vehicle.
+struct Vehicle {
+    link: Link,
+    found: Found,
+}
+
+async fn connect(args: &LinkArgs) -> anyhow::Result<Vehicle> {
+    let mut link = Link::open(&args.url, args.me()).await?;
+    let found = transport::find_target(
+        &mut link,
+        args.target,
+        Duration::from_millis(args.heartbeat_wait_ms),
+    )
+    .await?;
+    tracing::info!(target = %found.target, autopilot = ?found.autopilot, version = ?found.version, "vehicle found");
+    Ok(Vehicle { link, found })
+}
+
+/// Runs `client` to its outcome with a progress bar, Ctrl-C cancelling it.
+async fn run_client(
+    vehicle: &mut Vehicle,
+    client: &mut Client,
+    what: &str,
+) -> anyhow::Result<Outcome> {
+    let bar = progress_bar(what);
+    let mut observer = observe(&bar);
+    let cancel = async {
+        if tokio::signal::ctrl_c().await.is_err() {
+            std::future::pending::<()>().await;
+        }
+    };
+    let outcome = transport::drive(
+        &mut vehicle.link,
+        vehicle.found.target,
+        client,
+        &mut observer,
+        cancel,
+    )
+    .await;
+    bar.finish_and_clear();
+    Ok(outcome?)
+}
+
+async fn download_items(
+    vehicle: &mut Vehicle,
+    args: &LinkArgs,
+) -> anyhow::Result<(Vec<MissionItem>, Option<u32>)> {
+    let mut client = Client::download(
+        args.me(),
+        vehicle.found.target,
+        MISSION,
+        args.settings(),
+        Instant::now(),
+    );
+    match run_client(vehicle, &mut client, "download").await? {
+        Outcome::Done(Done::Downloaded { items, opaque_id }) => Ok((items, opaque_id)),
+        Outcome::Failed(err) => Err(err).context("download failed"),
+        other => bail!("download ended unexpectedly: {other:?}"),
+    }
+}
+
+fn plan_id_text(opaque_id: Option<u32>) -> String {
+    opaque_id.map_or_else(
+        || "vehicle sends no plan id".to_string(),
+        |id| format!("plan id {id:#010x}"),
+    )
+}
+
+/// `mavplan upload`.
+pub fn upload(args: UploadArgs) -> anyhow::Result<()> {
+    let text = std::fs::read_to_string(&args.file)
+        .with_context(|| format!("cannot read {}", args.file.display()))
+        .map_err(|e| InputError(format!("{e:#}")))?;
+    let mission = formats::import(&extension(&args.file), &text)
+        .map_err(|e| InputError(format!("{}: {e}", args.file.display())))?;
+    runtime()?.block_on(upload_async(args, mission))
+}
+
+async fn upload_async(args: UploadArgs, mission: Mission) -> anyhow::Result<()> {
+    let mut vehicle = connect(&args.link).await?;
+    let found = vehicle.found;
+    let prepared = autopilot::prepare(&mission, found.autopilot).map_err(|e| {
+        InputError(format!(
+            "cannot prepare the mission for {:?}: {e}",
+            found.autopilot
+        ))
+    })?;
+    let start = Instant::now();
+    let mut client = Client::upload(
+        args.link.me(),
+        found.target,
+        &prepared,
+        args.link.settings(),
+        found.version,
+        start,
+    )
+    .map_err(|e| InputError(e.to_string()))?;
+    let outcome = run_client(&mut vehicle, &mut client, "upload").await?;
+    let elapsed_s = start.elapsed().as_secs_f64();
+    let resends = client.resends();
+    let n = prepared.len();
+    let summary = |opaque_id| {
+        format!(
+            "{n} items in {elapsed_s:.2} s, {resends} resends, {}",
+            plan_id_text(opaque_id)
+        )
+    };
+    let mixed = || {
+        if found.autopilot == Autopilot::ArduPilot {
+            " (ArduPilot overwrites its mission in place: the vehicle may now hold a mix of old and new items)"
+        } else {
+            ""
+        }
+    };
+    let opaque_id = match outcome {
+        Outcome::Done(Done::Uploaded { opaque_id }) => opaque_id,
+        Outcome::Unknown { reason } if args.no_verify => {
+            bail!(
+                "upload outcome unknown: {reason}; run `mavplan download` (or upload without --no-verify) to settle it"
+            )
+        }
+        Outcome::Unknown { reason } => {
+            eprintln!("upload outcome unknown ({reason}); downloading to settle it");
+            let (items, opaque_id) = download_items(&mut vehicle, &args.link).await?;
+            autopilot::compare(&prepared, &items, found.autopilot).with_context(|| {
+                format!(
+                    "the final ACK was lost and the vehicle does not hold the mission{}",
+                    mixed()
+                )
+            })?;
+            println!(
+                "uploaded {}; the final ACK was lost, the download shows the vehicle holds it",
+                summary(opaque_id)
+            );
+            return Ok(());
+        }
+        Outcome::Failed(ProtoError::Cancelled) => bail!("upload cancelled{}", mixed()),
+        Outcome::Failed(err) => return Err(err).context(format!("upload failed{}", mixed())),
+        Outcome::Done(other) => bail!("upload ended unexpectedly: {other:?}"),
+    };
+    if args.no_verify {
+        println!("uploaded {} (not verified)", summary(opaque_id));
+        return Ok(());
+    }
+    let (items, _) = download_items(&mut vehicle, &args.link).await?;
+    autopilot::compare(&prepared, &items, found.autopilot)
+        .context("the vehicle acknowledged the upload but holds something else")?;
+    println!("uploaded {}, verified by download", summary(opaque_id));
+    Ok(())
+}
+
+/// `mavplan download`.
+pub fn download(args: DownloadArgs) -> anyhow::Result<()> {
+    let ext = extension(&args.output);
+    // Fail on an unknown extension before talking to the vehicle.
+    formats::export(
+        &ext,
+        &Mission::new(Vec::new()).context("an empty mission is valid")?,
+    )
+    .map_err(|e| InputError(format!("{}: {e}", args.output.display())))?;
+    runtime()?.block_on(async {
+        let mut vehicle = connect(&args.link).await?;
+        let start = Instant::now();
+        let (items, opaque_id) = download_items(&mut vehicle, &args.link).await?;
+        let n = items.len();
+        let mission =
+            Mission::new(items).context("the vehicle's mission breaks the mission rules")?;
+        let text = formats::export(&ext, &mission)?;
+        write_atomically(&args.output, &text)?;
+        println!(
+            "downloaded {n} items in {:.2} s to {}, {}",
+            start.elapsed().as_secs_f64(),
+            args.output.display(),
+            plan_id_text(opaque_id)
+        );
+        Ok(())
+    })
+}
+
+/// `mavplan clear`.
+pub fn clear(args: ClearArgs) -> anyhow::Result<()> {
+    runtime()?.block_on(async {
+        let mut vehicle = connect(&args.link).await?;
+        let mut client = Client::clear(
+            args.link.me(),
+            vehicle.found.target,
+            MISSION,
+            args.link.settings(),
+            Instant::now(),
+        );
+        match run_client(&mut vehicle, &mut client, "clear").await? {
+            Outcome::Done(Done::Cleared) => {
+                println!("cleared the mission of {}", vehicle.found.target);
+                Ok(())
+            }
+            Outcome::Failed(err) => Err(err).context("clear failed"),
+            other => bail!("clear ended unexpectedly: {other:?}"),
+        }
+    })
+}
+
+/// `mavplan set-current`.
+pub fn set_current(args: SetCurrentArgs) -> anyhow::Result<()> {
+    runtime()?.block_on(async {
+        let mut vehicle = connect(&args.link).await?;
+        let mut client = Client::set_current(
+            args.link.me(),
+            vehicle.found.target,
+            args.seq,
+            args.link.settings(),
+            Instant::now(),
+        );
+        match run_client(&mut vehicle, &mut client, "set-current").await? {
+            Outcome::Done(Done::CurrentSet { seq }) => {
+                println!("item {seq} is now current on {}", vehicle.found.target);
+                Ok(())
+            }
+            Outcome::Failed(err) => Err(err).context("set-current failed"),
+            other => bail!("set-current ended unexpectedly: {other:?}"),
+        }
+    })
+}
+
+/// `mavplan mock`.
+pub fn mock(args: MockArgs) -> anyhow::Result<()> {
+    let config = MockConfig {
+        listen: args.listen.clone(),
+        autopilot: Config {
+            behaviour: if args.px4 {
+                Behaviour::Px4
+            } else {
+                Behaviour::ArduPilot
+            },
+            me: Peer {
+                system: args.sysid,
+                component: 1,
+            },
+            home: args.home.unwrap_or_default(),
+            capacity: args.capacity,
+            nack_at: args.nack_at,
+            request_with_v1_message: args.mavlink1,
+            silent: args.silent,
+        },
+        version: if args.mavlink1 {
+            MavlinkVersion::V1
+        } else {
+            MavlinkVersion::V2
+        },
+        faults: Faults {
+            loss: args.loss,
+            duplicate: args.duplicate,
+            reorder: args.reorder,
+            delay: Duration::from_millis(args.delay_ms),
+            seed: args.seed,
+        },
+    };
+    runtime()?.block_on(async {
+        let handle = mock::start(config).await?;
+        println!("mock autopilot listening on udpin:{}", handle.local_addr());
+        if let Some(path) = args.dump.clone() {
+            let mut changes = handle.changes();
+            tokio::spawn(async move {
+                while changes.changed().await.is_ok() {
+                    let items = changes.borrow_and_update().clone();
+                    if let Err(err) = dump(&path, items) {
+                        tracing::error!("{err:#}");
+                    }
+                }
+            });
+        }
+        let stop = async {
+            if tokio::signal::ctrl_c().await.is_err() {
+                std::future::pending::<()>().await;
+            }
+        };
+        handle.run_until(stop).await?;
+        Ok(())
+    })
+}
+
+fn dump(path: &Path, items: Vec<MissionItem>) -> anyhow::Result<()> {
+    let mission = Mission::new(items).context("the mock's mission breaks the mission rules")?;
+    write_atomically(path, &formats::export("json", &mission)?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn argument_parsers_name_the_value_and_what_was_expected() {
+        assert_eq!(
+            parse_nack("5:NO_SPACE").unwrap(),
+            (5, MavMissionResult::MAV_MISSION_NO_SPACE)
+        );
+        assert_eq!(
+            parse_nack("7:6").unwrap(),
+            (7, MavMissionResult::MAV_MISSION_INVALID_PARAM1)
+        );
+        for bad in ["5", "x:NO_SPACE", "5:NOPE", "5:ACCEPTED", "5:99"] {
+            let err = parse_nack(bad).unwrap_err();
+            assert!(err.contains(bad), "{err}");
+        }
+        assert!(parse_fraction("1.5").unwrap_err().contains("1.5"));
+        assert!(parse_peer("1").unwrap_err().contains("SYS:COMP"));
+        let home = parse_home("-35.3632610,149.1652300,584").unwrap();
+        assert_eq!(home.lat_e7, -353_632_610);
+        assert!(parse_home("1,2").unwrap_err().contains("LAT,LON,ALT"));
+    }
+
+    #[test]
+    fn atomic_write_replaces_the_file_whole() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("m.json");
+        write_atomically(&path, "one").unwrap();
+        write_atomically(&path, "two").unwrap();
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), "two");
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+    }
+}

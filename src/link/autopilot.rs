@@ -1,0 +1,269 @@
+//! What autopilots do to a mission's spelling, and how to compare by meaning.
+//!
+//! Owns: telling ArduPilot from PX4 by HEARTBEAT, preparing a mission for one (PX4 takes no
+//! home row, as QGroundControl sends it), the frame rewrites ArduPilot applies on download,
+//! and the item-by-item comparison of what was sent with what came back. Mission files
+//! follow ArduPilot's and QGC WPL's convention: seq 0 is the home row. Must not: do I/O or
+//! know the protocol's messages beyond HEARTBEAT's autopilot field.
+
+use mavlink::dialects::common::{MavAutopilot, MavCmd, MavFrame};
+
+use crate::mission::{is_do_command, Mission, MissionError, MissionItem};
+
+/// The autopilot family, which decides how missions are spelled.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Autopilot {
+    /// ArduPilot: seq 0 is home, frames rewritten on download, overwrites in place.
+    ArduPilot,
+    /// PX4: no home row, keeps the old mission on failure, sends a plan id.
+    Px4,
+    /// Anything else: items compared as sent.
+    Other,
+}
+
+impl Autopilot {
+    /// The family a HEARTBEAT's autopilot field names.
+    pub fn from_heartbeat(autopilot: MavAutopilot) -> Self {
+        match autopilot {
+            MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA => Self::ArduPilot,
+            MavAutopilot::MAV_AUTOPILOT_PX4 => Self::Px4,
+            _ => Self::Other,
+        }
+    }
+}
+
+/// True for frames whose x/y are latitude/longitude.
+#[allow(deprecated)]
+pub fn is_global(frame: MavFrame) -> bool {
+    use MavFrame as F;
+    matches!(
+        frame,
+        F::MAV_FRAME_GLOBAL
+            | F::MAV_FRAME_GLOBAL_INT
+            | F::MAV_FRAME_GLOBAL_RELATIVE_ALT
+            | F::MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
+            | F::MAV_FRAME_GLOBAL_TERRAIN_ALT
+            | F::MAV_FRAME_GLOBAL_TERRAIN_ALT_INT
+    )
+}
+
+/// The frame ArduPilot hands back for `frame`: the `_INT` spellings become their plain
+/// twins (5→0, 6→3, 11→10); they mean the same in MISSION_ITEM_INT.
+#[allow(deprecated)]
+pub fn ardupilot_frame(frame: MavFrame) -> MavFrame {
+    use MavFrame as F;
+    match frame {
+        F::MAV_FRAME_GLOBAL_INT => F::MAV_FRAME_GLOBAL,
+        F::MAV_FRAME_GLOBAL_RELATIVE_ALT_INT => F::MAV_FRAME_GLOBAL_RELATIVE_ALT,
+        F::MAV_FRAME_GLOBAL_TERRAIN_ALT_INT => F::MAV_FRAME_GLOBAL_TERRAIN_ALT,
+        other => other,
+    }
+}
+
+/// True for items whose frame autopilots ignore and rewrite: DO_* actions and RTL.
+pub fn frame_is_free(item: &MissionItem) -> bool {
+    is_do_command(item.command) || item.command == MavCmd::MAV_CMD_NAV_RETURN_TO_LAUNCH
+}
+
+/// The mission as `autopilot` wants it uploaded: PX4 gets no home row (seq 0 dropped,
+/// the rest renumbered) and its DO_* items in MAV_FRAME_MISSION, which it requires.
+pub fn prepare(mission: &Mission, autopilot: Autopilot) -> Result<Mission, MissionError> {
+    match autopilot {
+        Autopilot::ArduPilot | Autopilot::Other => Ok(mission.clone()),
+        Autopilot::Px4 => {
+            let items = mission
+                .items()
+                .iter()
+                .skip(1)
+                .zip(0u16..)
+                .map(|(item, seq)| {
+                    let mut item = *item;
+                    item.seq = seq;
+                    if is_do_command(item.command) && is_global(item.frame) {
+                        item.frame = MavFrame::MAV_FRAME_MISSION;
+                    }
+                    item
+                })
+                .collect();
+            Mission::new(items)
+        }
+    }
+}
+
+/// A downloaded mission that does not mean what was uploaded.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("the vehicle's mission differs from the one sent: {}", describe(.differences, *.sent, *.got))]
+pub struct Mismatch {
+    /// Items sent and items the vehicle returned.
+    pub sent: usize,
+    pub got: usize,
+    /// Each differing item's seq and what differs.
+    pub differences: Vec<(u16, String)>,
+}
+
+fn describe(differences: &[(u16, String)], sent: usize, got: usize) -> String {
+    let mut parts: Vec<String> = Vec::new();
+    if sent != got {
+        parts.push(format!("{sent} items sent, {got} returned"));
+    }
+    const SHOWN: usize = 8;
+    for (seq, what) in differences.iter().take(SHOWN) {
+        parts.push(format!("item {seq}: {what}"));
+    }
+    if differences.len() > SHOWN {
+        parts.push(format!("and {} more items", differences.len() - SHOWN));
+    }
+    parts.join("; ")
+}
+
+/// Compares what `autopilot` returned (`got`) with what was uploaded (`sent`, as prepared)
+/// by meaning: ArduPilot's seq 0 is its own home, so it is skipped; frames compare by what
+/// they mean (6 = 3, 5 = 0, 11 = 10) and not at all for DO_* and RTL; NaN parameters
+/// ("autopilot default") match NaN or 0; altitudes within 1 cm; `current` is the
+/// vehicle's business.
+pub fn compare(sent: &Mission, got: &[MissionItem], autopilot: Autopilot) -> Result<(), Mismatch> {
+    let skip_home = usize::from(autopilot == Autopilot::ArduPilot);
+    let differences: Vec<(u16, String)> = sent
+        .items()
+        .iter()
+        .zip(got)
+        .skip(skip_home)
+        .filter_map(|(a, b)| difference(a, b).map(|d| (a.seq, d)))
+        .collect();
+    if differences.is_empty() && sent.len() == got.len() {
+        return Ok(());
+    }
+    Err(Mismatch {
+        sent: sent.len(),
+        got: got.len(),
+        differences,
+    })
+}
+
+fn param_same(a: f32, b: f32) -> bool {
+    let default = |v: f32| v.is_nan() || v == 0.0;
+    (a.is_nan() || b.is_nan()) && default(a) && default(b)
+        || (a - b).abs() <= 1e-4 * a.abs().max(1.0)
+}
+
+/// What differs between two items in meaning, if anything.
+fn difference(a: &MissionItem, b: &MissionItem) -> Option<String> {
+    let mut what = Vec::new();
+    if a.seq != b.seq {
+        what.push(format!("seq {} vs {}", a.seq, b.seq));
+    }
+    if a.command != b.command {
+        what.push(format!("command {:?} vs {:?}", a.command, b.command));
+    }
+    if a.autocontinue != b.autocontinue {
+        what.push(format!(
+            "autocontinue {} vs {}",
+            a.autocontinue, b.autocontinue
+        ));
+    }
+    for (i, (p, q)) in a.params().into_iter().zip(b.params()).enumerate() {
+        if !param_same(p, q) {
+            what.push(format!("param{} {p} vs {q}", i + 1));
+        }
+    }
+    if !frame_is_free(a) {
+        if ardupilot_frame(a.frame) != ardupilot_frame(b.frame) {
+            what.push(format!("frame {:?} vs {:?}", a.frame, b.frame));
+        }
+        if a.x != b.x {
+            what.push(format!("x {} vs {}", a.x, b.x));
+        }
+        if a.y != b.y {
+            what.push(format!("y {} vs {}", a.y, b.y));
+        }
+        if (a.z - b.z).abs() > 0.01 {
+            what.push(format!("z {} m vs {} m", a.z, b.z));
+        }
+    }
+    (!what.is_empty()).then(|| what.join(", "))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mission::FRAME_RELATIVE_ALT_INT;
+    use mavlink::dialects::common::MavMissionType;
+
+    fn item(seq: u16, command: MavCmd, frame: MavFrame) -> MissionItem {
+        MissionItem {
+            seq,
+            frame,
+            command,
+            current: 0,
+            autocontinue: 1,
+            param1: 0.0,
+            param2: 2.0,
+            param3: 0.0,
+            param4: f32::NAN,
+            x: 473_977_420 + i32::from(seq),
+            y: 85_455_940,
+            z: 20.0,
+            mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+        }
+    }
+
+    fn mission() -> Mission {
+        let mut speed = item(2, MavCmd::MAV_CMD_DO_CHANGE_SPEED, FRAME_RELATIVE_ALT_INT);
+        speed.param4 = 0.0;
+        Mission::new(vec![
+            item(0, MavCmd::MAV_CMD_NAV_WAYPOINT, FRAME_RELATIVE_ALT_INT),
+            item(1, MavCmd::MAV_CMD_NAV_WAYPOINT, FRAME_RELATIVE_ALT_INT),
+            speed,
+            item(
+                3,
+                MavCmd::MAV_CMD_NAV_RETURN_TO_LAUNCH,
+                FRAME_RELATIVE_ALT_INT,
+            ),
+        ])
+        .unwrap()
+    }
+
+    #[test]
+    fn ardupilot_spelling_compares_equal() {
+        let sent = mission();
+        let mut got: Vec<_> = sent.items().to_vec();
+        got[0].x = 0; // the vehicle's own home
+        got[0].frame = MavFrame::MAV_FRAME_GLOBAL;
+        got[1].frame = MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT;
+        got[1].param4 = 0.0;
+        got[2].frame = MavFrame::MAV_FRAME_GLOBAL;
+        got[3].frame = MavFrame::MAV_FRAME_GLOBAL;
+        assert_eq!(compare(&sent, &got, Autopilot::ArduPilot), Ok(()));
+    }
+
+    #[test]
+    fn a_mismatch_names_the_items() {
+        let sent = mission();
+        let mut got: Vec<_> = sent.items().to_vec();
+        got[1].x += 1;
+        got[2].param1 = 5.0;
+        got.pop();
+        let err = compare(&sent, &got, Autopilot::ArduPilot)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("item 1: x") && err.contains("item 2: param1"),
+            "{err}"
+        );
+        assert!(err.contains("4 items sent, 3 returned"), "{err}");
+    }
+
+    #[test]
+    fn px4_gets_no_home_row_and_do_items_in_mission_frame() {
+        let px4 = prepare(&mission(), Autopilot::Px4).unwrap();
+        assert_eq!(px4.len(), 3);
+        assert_eq!(px4.items()[0].x, mission().items()[1].x);
+        assert_eq!(px4.items()[1].frame, MavFrame::MAV_FRAME_MISSION);
+        let same = prepare(&mission(), Autopilot::ArduPilot).unwrap();
+        assert!(same
+            .items()
+            .iter()
+            .zip(mission().items())
+            .all(|(a, b)| crate::mission::same_bits(a, b)));
+    }
+}
