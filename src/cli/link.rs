@@ -8,24 +8,20 @@ use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use anyhow::{bail, Context};
+use anyhow::Context;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use mavlink::dialects::common::{MavMissionResult, MavMissionType};
+use mavlink::dialects::common::MavMissionResult;
 use mavlink::MavlinkVersion;
 
 use super::InputError;
 use crate::formats;
 use crate::link::address::Address;
-use crate::link::autopilot::{self, Autopilot};
 use crate::link::mock::{self, Faults, MockConfig};
-use crate::link::proto::client::Client;
 use crate::link::proto::server::{Behaviour, Config, Home};
-use crate::link::proto::{parse_mission_result, Done, Event, Outcome, Peer, ProtoError, Settings};
-use crate::link::transport::{self, Found, Link};
+use crate::link::proto::{parse_mission_result, Event, Peer, ProtoError, Settings};
+use crate::link::session::{Cancel, SessionError, Vehicle, Verified};
 use crate::mission::{Mission, MissionItem};
-
-const MISSION: MavMissionType = MavMissionType::MAV_MISSION_TYPE_MISSION;
 
 /// How to reach the vehicle and pace the protocol (shared by the vehicle commands).
 #[derive(Debug, Clone, Args)]
@@ -278,65 +274,26 @@ fn observe(bar: &ProgressBar) -> impl FnMut(&Event) + '_ {
     }
 }
 
-/// A connected vehicle.
-struct Vehicle {
-    link: Link,
-    found: Found,
+/// Sets up Ctrl-C to cancel: the operation in progress tells the vehicle and stops.
+fn ctrl_c_cancels() -> Cancel {
+    let (tx, rx) = tokio::sync::watch::channel(false);
+    tokio::spawn(async move {
+        if tokio::signal::ctrl_c().await.is_ok() {
+            let _ = tx.send(true);
+        }
+    });
+    rx
 }
 
 async fn connect(args: &LinkArgs) -> anyhow::Result<Vehicle> {
-    let mut link = Link::open(&args.url, args.me()).await?;
-    let found = transport::find_target(
-        &mut link,
+    Ok(Vehicle::connect(
+        &args.url,
+        args.me(),
         args.target,
         Duration::from_millis(args.heartbeat_wait_ms),
-    )
-    .await?;
-    tracing::info!(target = %found.target, autopilot = ?found.autopilot, version = ?found.version, "vehicle found");
-    Ok(Vehicle { link, found })
-}
-
-/// Runs `client` to its outcome with a progress bar, Ctrl-C cancelling it.
-async fn run_client(
-    vehicle: &mut Vehicle,
-    client: &mut Client,
-    what: &str,
-) -> anyhow::Result<Outcome> {
-    let bar = progress_bar(what);
-    let mut observer = observe(&bar);
-    let cancel = async {
-        if tokio::signal::ctrl_c().await.is_err() {
-            std::future::pending::<()>().await;
-        }
-    };
-    let outcome = transport::drive(
-        &mut vehicle.link,
-        vehicle.found.target,
-        client,
-        &mut observer,
-        cancel,
-    )
-    .await;
-    bar.finish_and_clear();
-    Ok(outcome?)
-}
-
-async fn download_items(
-    vehicle: &mut Vehicle,
-    args: &LinkArgs,
-) -> anyhow::Result<(Vec<MissionItem>, Option<u32>)> {
-    let mut client = Client::download(
-        args.me(),
-        vehicle.found.target,
-        MISSION,
         args.settings(),
-        Instant::now(),
-    );
-    match run_client(vehicle, &mut client, "download").await? {
-        Outcome::Done(Done::Downloaded { items, opaque_id }) => Ok((items, opaque_id)),
-        Outcome::Failed(err) => Err(err).context("download failed"),
-        other => bail!("download ended unexpectedly: {other:?}"),
-    }
+    )
+    .await?)
 }
 
 fn plan_id_text(opaque_id: Option<u32>) -> String {
@@ -353,80 +310,37 @@ pub fn upload(args: UploadArgs) -> anyhow::Result<()> {
         .map_err(|e| InputError(format!("{e:#}")))?;
     let mission = formats::import(&extension(&args.file), &text)
         .map_err(|e| InputError(format!("{}: {e}", args.file.display())))?;
-    runtime()?.block_on(upload_async(args, mission))
-}
-
-async fn upload_async(args: UploadArgs, mission: Mission) -> anyhow::Result<()> {
-    let mut vehicle = connect(&args.link).await?;
-    let found = vehicle.found;
-    let prepared = autopilot::prepare(&mission, found.autopilot).map_err(|e| {
-        InputError(format!(
-            "cannot prepare the mission for {:?}: {e}",
-            found.autopilot
-        ))
-    })?;
-    let start = Instant::now();
-    let mut client = Client::upload(
-        args.link.me(),
-        found.target,
-        &prepared,
-        args.link.settings(),
-        found.version,
-        start,
-    )
-    .map_err(|e| InputError(e.to_string()))?;
-    let outcome = run_client(&mut vehicle, &mut client, "upload").await?;
-    let elapsed_s = start.elapsed().as_secs_f64();
-    let resends = client.resends();
-    let n = prepared.len();
-    let summary = |opaque_id| {
-        format!(
-            "{n} items in {elapsed_s:.2} s, {resends} resends, {}",
-            plan_id_text(opaque_id)
-        )
-    };
-    let mixed = || {
-        if found.autopilot == Autopilot::ArduPilot {
-            " (ArduPilot overwrites its mission in place: the vehicle may now hold a mix of old and new items)"
-        } else {
-            ""
-        }
-    };
-    let opaque_id = match outcome {
-        Outcome::Done(Done::Uploaded { opaque_id }) => opaque_id,
-        Outcome::Unknown { reason } if args.no_verify => {
-            bail!(
-                "upload outcome unknown: {reason}; run `mavplan download` (or upload without --no-verify) to settle it"
-            )
-        }
-        Outcome::Unknown { reason } => {
-            eprintln!("upload outcome unknown ({reason}); downloading to settle it");
-            let (items, opaque_id) = download_items(&mut vehicle, &args.link).await?;
-            autopilot::compare(&prepared, &items, found.autopilot).with_context(|| {
-                format!(
-                    "the final ACK was lost and the vehicle does not hold the mission{}",
-                    mixed()
-                )
-            })?;
-            println!(
-                "uploaded {}; the final ACK was lost, the download shows the vehicle holds it",
-                summary(opaque_id)
-            );
-            return Ok(());
-        }
-        Outcome::Failed(ProtoError::Cancelled) => bail!("upload cancelled{}", mixed()),
-        Outcome::Failed(err) => return Err(err).context(format!("upload failed{}", mixed())),
-        Outcome::Done(other) => bail!("upload ended unexpectedly: {other:?}"),
-    };
-    if args.no_verify {
-        println!("uploaded {} (not verified)", summary(opaque_id));
-        return Ok(());
-    }
-    let (items, _) = download_items(&mut vehicle, &args.link).await?;
-    autopilot::compare(&prepared, &items, found.autopilot)
-        .context("the vehicle acknowledged the upload but holds something else")?;
-    println!("uploaded {}, verified by download", summary(opaque_id));
-    Ok(())
+    runtime()?.block_on(async {
+        let cancel = ctrl_c_cancels();
+        let mut vehicle = connect(&args.link).await?;
+        let bar = progress_bar("upload");
+        let result = vehicle
+            .upload(&mission, !args.no_verify, &mut observe(&bar), &cancel)
+            .await;
+        bar.finish_and_clear();
+        let report = match result {
+            Err(SessionError::Protocol {
+                source: ProtoError::DoesNotFit(why),
+                ..
+            }) => return Err(InputError(format!("{}: {why}", args.file.display())).into()),
+            other => other?,
+        };
+        let how = match report.verified {
+            Verified::AckOnly => "not verified",
+            Verified::Downloaded => "verified by download",
+            Verified::AckLostButDownloaded => {
+                "the final ACK was lost; the download shows the vehicle holds it"
+            }
+        };
+        println!(
+            "uploaded {} items in {:.2} s, {} resends, {}; {how}",
+            report.items,
+            report.elapsed.as_secs_f64(),
+            report.resends,
+            plan_id_text(report.opaque_id),
+        );
+        Ok(())
+    })
 }
 
 /// `mavplan download`.
@@ -439,14 +353,17 @@ pub fn download(args: DownloadArgs) -> anyhow::Result<()> {
     )
     .map_err(|e| InputError(format!("{}: {e}", args.output.display())))?;
     runtime()?.block_on(async {
+        let cancel = ctrl_c_cancels();
         let mut vehicle = connect(&args.link).await?;
         let start = Instant::now();
-        let (items, opaque_id) = download_items(&mut vehicle, &args.link).await?;
+        let bar = progress_bar("download");
+        let result = vehicle.download(&mut observe(&bar), &cancel).await;
+        bar.finish_and_clear();
+        let (items, opaque_id) = result?;
         let n = items.len();
         let mission =
             Mission::new(items).context("the vehicle's mission breaks the mission rules")?;
-        let text = formats::export(&ext, &mission)?;
-        write_atomically(&args.output, &text)?;
+        write_atomically(&args.output, &formats::export(&ext, &mission)?)?;
         println!(
             "downloaded {n} items in {:.2} s to {}, {}",
             start.elapsed().as_secs_f64(),
@@ -460,44 +377,25 @@ pub fn download(args: DownloadArgs) -> anyhow::Result<()> {
 /// `mavplan clear`.
 pub fn clear(args: ClearArgs) -> anyhow::Result<()> {
     runtime()?.block_on(async {
+        let cancel = ctrl_c_cancels();
         let mut vehicle = connect(&args.link).await?;
-        let mut client = Client::clear(
-            args.link.me(),
-            vehicle.found.target,
-            MISSION,
-            args.link.settings(),
-            Instant::now(),
-        );
-        match run_client(&mut vehicle, &mut client, "clear").await? {
-            Outcome::Done(Done::Cleared) => {
-                println!("cleared the mission of {}", vehicle.found.target);
-                Ok(())
-            }
-            Outcome::Failed(err) => Err(err).context("clear failed"),
-            other => bail!("clear ended unexpectedly: {other:?}"),
-        }
+        vehicle.clear(&mut |_| {}, &cancel).await?;
+        println!("cleared the mission of {}", vehicle.found.target);
+        Ok(())
     })
 }
 
 /// `mavplan set-current`.
 pub fn set_current(args: SetCurrentArgs) -> anyhow::Result<()> {
     runtime()?.block_on(async {
+        let cancel = ctrl_c_cancels();
         let mut vehicle = connect(&args.link).await?;
-        let mut client = Client::set_current(
-            args.link.me(),
-            vehicle.found.target,
-            args.seq,
-            args.link.settings(),
-            Instant::now(),
+        vehicle.set_current(args.seq, &mut |_| {}, &cancel).await?;
+        println!(
+            "item {} is now current on {}",
+            args.seq, vehicle.found.target
         );
-        match run_client(&mut vehicle, &mut client, "set-current").await? {
-            Outcome::Done(Done::CurrentSet { seq }) => {
-                println!("item {seq} is now current on {}", vehicle.found.target);
-                Ok(())
-            }
-            Outcome::Failed(err) => Err(err).context("set-current failed"),
-            other => bail!("set-current ended unexpectedly: {other:?}"),
-        }
+        Ok(())
     })
 }
 

@@ -43,15 +43,26 @@ use crate::mission::{is_do_command, Mission, MissionItem};
 
 /// The resend interval before any round trip has been measured.
 const INITIAL_RESEND: Duration = Duration::from_millis(250);
+/// Resends without progress double the interval at most this often: losses on a radio
+/// link are random rather than congestion, and waiting longer only loses time.
+const MAX_DOUBLINGS: u32 = 2;
+
+/// Round-trip samples kept for the estimate.
+const SAMPLES: usize = 8;
 
 /// Resend pacing: the measured round trip, the back-off, and the time of last progress.
+///
+/// The round trip is estimated low on purpose: the second smallest of the last
+/// [`SAMPLES`] samples. Many samples are inflated by things that are not the path (a
+/// vehicle's own re-request timer answering for a lost request, a reordered packet), and an
+/// inflated estimate would make us wait for the vehicle's pace, which is what pipelining is
+/// there to avoid.
 #[derive(Debug, Clone)]
 struct Pace {
     last_progress: Instant,
     next_resend: Instant,
     backoff: u32,
-    srtt: Option<Duration>,
-    rttvar: Duration,
+    samples: VecDeque<Duration>,
 }
 
 impl Pace {
@@ -60,40 +71,43 @@ impl Pace {
             last_progress: now,
             next_resend: now,
             backoff: 0,
-            srtt: None,
-            rttvar: Duration::ZERO,
+            samples: VecDeque::with_capacity(SAMPLES),
         };
         pace.next_resend = now + pace.interval(settings);
         pace
     }
 
-    /// The current resend interval: about two round trips plus jitter, backed off by
-    /// doubling after each resend without progress, never beyond the protocol timeout.
+    /// The round-trip estimate, once there is a sample.
+    fn rtt(&self) -> Option<Duration> {
+        let mut sorted: Vec<Duration> = self.samples.iter().copied().collect();
+        sorted.sort();
+        sorted.get(1).or(sorted.first()).copied()
+    }
+
+    /// The resend interval: four estimated round trips (at least `min_resend`), doubled
+    /// (at most [`MAX_DOUBLINGS`] times) after resends without progress, never beyond the
+    /// protocol timeout.
     fn interval(&self, settings: &Settings) -> Duration {
         if !settings.fast_resend {
             return settings.timeout;
         }
-        let base = self
-            .srtt
-            .map_or(INITIAL_RESEND, |s| s * 2 + self.rttvar * 4);
+        let base = self.rtt().map_or(INITIAL_RESEND, |r| r * 4);
         let base = base.clamp(settings.min_resend, settings.timeout);
-        base.saturating_mul(1 << self.backoff.min(16))
+        base.saturating_mul(1 << self.backoff.min(MAX_DOUBLINGS))
             .min(settings.timeout)
     }
 
-    /// A round-trip sample (only from messages sent once, so the answer is unambiguous).
-    fn sample(&mut self, rtt: Duration) {
-        match self.srtt {
-            None => {
-                self.srtt = Some(rtt);
-                self.rttvar = rtt / 2;
-            }
-            Some(srtt) => {
-                let diff = srtt.abs_diff(rtt);
-                self.rttvar = (self.rttvar * 3 + diff) / 4;
-                self.srtt = Some((srtt * 7 + rtt) / 8);
-            }
+    /// Takes the time from the last send of a message to its answer as a round-trip
+    /// sample. Karn's rule would drop every resent message's sample, which on a lossy link
+    /// leaves only the inflated ones (answers from the vehicle's own re-request timer);
+    /// an answer to an earlier copy makes a sample too short instead, which the low
+    /// quantile tolerates once and `min_resend` bounds.
+    fn observe(&mut self, last_sent_at: Instant, now: Instant) {
+        if self.samples.len() == SAMPLES {
+            self.samples.pop_front();
         }
+        self.samples
+            .push_back(now.saturating_duration_since(last_sent_at));
     }
 
     fn progress(&mut self, now: Instant, settings: &Settings) {
@@ -111,9 +125,17 @@ impl Pace {
         self.last_progress + settings.give_up_after()
     }
 
-    /// True when a message sent at `sent_at` may still be on its way: sent less than one
-    /// un-backed-off resend interval ago.
-    fn in_flight(&self, sent_at: Option<Instant>, now: Instant, settings: &Settings) -> bool {
+    /// True when a message sent at `sent_at` went out less than one estimated round trip
+    /// ago (at most `min_resend`): a request arriving now crossed it.
+    fn just_sent(&self, sent_at: Option<Instant>, now: Instant, settings: &Settings) -> bool {
+        let window = self
+            .rtt()
+            .map_or(settings.min_resend, |r| r.min(settings.min_resend));
+        sent_at.is_some_and(|t| now.saturating_duration_since(t) < window)
+    }
+
+    /// True when a message sent at `sent_at` went out less than a resend interval ago.
+    fn recently(&self, sent_at: Option<Instant>, now: Instant, settings: &Settings) -> bool {
         let fresh = Self {
             backoff: 0,
             ..self.clone()
@@ -433,6 +455,7 @@ impl Client {
             }
             Op::Upload(u) if !u.counted => self.send_count(now),
             Op::Upload(u) => {
+                tracing::debug!(acked = u.acked, next = u.next, rtt = ?self.pace.rtt(), "no progress: going back");
                 u.next = u.acked;
                 if self.settings.window_items == 0 {
                     let seq = u.acked;
@@ -606,18 +629,13 @@ impl Client {
         let mut moved = false;
         if !u.counted {
             u.counted = true;
-            if u.count_sends == 1 {
-                self.pace
-                    .sample(now.saturating_duration_since(u.count_sent_at));
-            }
+            self.pace.observe(u.count_sent_at, now);
             u.acked = seq;
             moved = true;
         } else if seq > u.acked {
             let before = usize::from(seq - 1);
-            if u.sends[before] == 1 {
-                if let Some(t) = u.sent_at[before] {
-                    self.pace.sample(now.saturating_duration_since(t));
-                }
+            if let Some(t) = u.sent_at[before] {
+                self.pace.observe(t, now);
             }
             u.acked = seq;
             moved = true;
@@ -630,15 +648,34 @@ impl Client {
             self.events.push_back(Event::Progress { done, total });
         }
         let Op::Upload(u) = &mut self.op else { return };
-        let sent_at = u.sent_at[usize::from(seq)];
-        if !self.pace.in_flight(sent_at, now, &settings) {
-            if seq < u.acked {
-                // Not a late copy of an old request (the answer to that would still be in
-                // flight): the vehicle went back, e.g. a duplicated MISSION_COUNT made
-                // ArduPilot restart at 0. Stream again from where it is.
+        let i = usize::from(seq);
+        let sent_at = u.sent_at[i];
+        let answer = if seq < u.acked {
+            // A late copy of an old request if its item went out not long ago; otherwise
+            // the vehicle went back (e.g. a duplicated MISSION_COUNT made ArduPilot
+            // restart at 0).
+            let went_back = !self.pace.recently(sent_at, now, &settings);
+            if went_back {
                 tracing::debug!(seq, acked = u.acked, "vehicle went back");
                 u.acked = seq;
             }
+            went_back
+        } else if moved {
+            // The vehicle's first request for `seq`: it has just taken `seq - 1`. If
+            // `seq` went out after the last copy of `seq - 1`, it is on its way.
+            let before = i.checked_sub(1).and_then(|b| u.sent_at[b]);
+            match (sent_at, before) {
+                (Some(at), Some(before)) => at < before,
+                (Some(_), None) => false,
+                (None, _) => true,
+            }
+        } else {
+            // A repeated request: the vehicle's own timer says it still lacks `seq`, and
+            // everything streamed after it was wasted. Answer, unless this is a network
+            // copy of a request just answered.
+            !self.pace.just_sent(sent_at, now, &settings)
+        };
+        if answer {
             u.next = seq + 1;
             self.send_item(seq, now);
         }
@@ -719,7 +756,6 @@ impl Client {
         let Op::Download(d) = &mut self.op else {
             return;
         };
-        let answered_once = d.asks == 1;
         let asked_at = d.asked_at;
         match msg {
             MavMessage::MISSION_COUNT(c)
@@ -736,6 +772,17 @@ impl Client {
                 d.items.push(MissionItem::from_mavlink(item));
             }
             MavMessage::MISSION_ACK(ack) if ack.mission_type == d.mission_type => {
+                // ERROR and INVALID_SEQUENCE are what ArduPilot answers late copies of an
+                // upload's items with, so they cannot end a download; the timeout will
+                // name them if nothing else comes.
+                if matches!(
+                    ack.mavtype,
+                    MavMissionResult::MAV_MISSION_ERROR
+                        | MavMissionResult::MAV_MISSION_INVALID_SEQUENCE
+                ) {
+                    self.vehicle_said = Some(format!("MISSION_ACK {:?}", ack.mavtype));
+                    return;
+                }
                 let at = d
                     .count
                     .map(|_| u16::try_from(d.items.len()).unwrap_or(u16::MAX));
@@ -744,9 +791,7 @@ impl Client {
             }
             _ => return,
         }
-        if answered_once {
-            self.pace.sample(now.saturating_duration_since(asked_at));
-        }
+        self.pace.observe(asked_at, now);
         self.pace.progress(now, &settings);
         let Op::Download(d) = &mut self.op else {
             return;

@@ -376,7 +376,7 @@ fn mission_is_checked_before_the_first_byte() {
 
 #[test]
 fn cancel_tells_the_vehicle() {
-    let (mut client, now) = started_upload(5);
+    let (mut client, _) = started_upload(5);
     client.cancel();
     assert!(matches!(
         client.poll_transmit(),
@@ -565,3 +565,4 @@ proptest! {
         }
     }
 }
+

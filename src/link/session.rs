@@ -1,0 +1,291 @@
+//! One vehicle, end to end: connect and find it, then upload (prepared for its autopilot,
+//! verified by download), download, clear or set-current, with typed results.
+//!
+//! Owns the sequencing of protocol operations over one [`Link`] and what their outcomes
+//! mean together (an unknown upload outcome settled by a download; a failed ArduPilot
+//! upload that may have left a mix). Must not: touch files or the terminal (progress
+//! leaves as events to the caller's observer) or decide protocol steps (that is
+//! [`crate::link::proto`]).
+
+use std::time::{Duration, Instant};
+
+use mavlink::dialects::common::MavMissionType;
+use tokio::sync::watch;
+
+use super::address::Address;
+use super::autopilot::{self, Autopilot, Mismatch};
+use super::proto::client::Client;
+use super::proto::{Done, Event, Outcome, Peer, ProtoError, Settings};
+use super::transport::{self, Found, Link, TransportError};
+use crate::mission::{Mission, MissionError, MissionItem};
+
+const MISSION: MavMissionType = MavMissionType::MAV_MISSION_TYPE_MISSION;
+
+/// Why a vehicle operation failed.
+#[derive(Debug, thiserror::Error)]
+pub enum SessionError {
+    #[error(transparent)]
+    Transport(#[from] TransportError),
+    /// The mission cannot be prepared for this autopilot (e.g. PX4 without a home row).
+    #[error("cannot prepare the mission for {autopilot:?}: {source}")]
+    Prepare {
+        autopilot: Autopilot,
+        #[source]
+        source: MissionError,
+    },
+    /// The protocol failed; `may_be_mixed` when the vehicle (ArduPilot) overwrites in place.
+    #[error("{operation} failed{}: {source}", if *.may_be_mixed {
+        " (ArduPilot overwrites its mission in place: the vehicle may now hold a mix of old and new items)"
+    } else { "" })]
+    Protocol {
+        operation: &'static str,
+        may_be_mixed: bool,
+        #[source]
+        source: ProtoError,
+    },
+    /// Every item went out but the final answer did not come, and no download was asked for.
+    #[error("upload outcome unknown: {reason}; a download settles it")]
+    Unknown { reason: String },
+    /// The download after the upload does not mean what was sent.
+    #[error("{}: {source}", if *.ack_lost {
+        "the final ACK was lost and the vehicle does not hold the mission"
+    } else {
+        "the vehicle acknowledged the upload but holds something else"
+    })]
+    Mismatch {
+        ack_lost: bool,
+        #[source]
+        source: Mismatch,
+    },
+    /// The vehicle's answer was not what the operation asks for.
+    #[error("{operation} ended with an unexpected outcome: {outcome:?}")]
+    Unexpected {
+        operation: &'static str,
+        outcome: Box<Outcome>,
+    },
+}
+
+/// How an upload was confirmed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Verified {
+    /// ACKed; not downloaded back (`--no-verify`).
+    AckOnly,
+    /// ACKed, downloaded back and equal in meaning.
+    Downloaded,
+    /// The final ACK was lost; the download shows the vehicle holds the mission.
+    AckLostButDownloaded,
+}
+
+/// What an upload achieved.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UploadReport {
+    /// Items sent (after preparing for the autopilot).
+    pub items: usize,
+    /// From the first byte of MISSION_COUNT to the final ACK (not the verification).
+    pub elapsed: Duration,
+    pub resends: u32,
+    /// The vehicle's plan id, where it sends one.
+    pub opaque_id: Option<u32>,
+    pub verified: Verified,
+    /// The mission as sent.
+    pub sent: Mission,
+}
+
+/// A cancel signal: operations stop (telling the vehicle) once it turns `true`.
+pub type Cancel = watch::Receiver<bool>;
+
+/// A cancel signal that never fires (tests, benches): its sender is gone, which
+/// operations read as "no cancel will come".
+pub fn never_cancel() -> Cancel {
+    watch::channel(false).1
+}
+
+/// A found vehicle on an open link.
+pub struct Vehicle {
+    pub link: Link,
+    pub found: Found,
+    pub me: Peer,
+    pub settings: Settings,
+}
+
+impl Vehicle {
+    /// Opens `address` as `me` and waits up to `wait` for `target`'s (or any autopilot's)
+    /// HEARTBEAT.
+    pub async fn connect(
+        address: &Address,
+        me: Peer,
+        target: Option<Peer>,
+        wait: Duration,
+        settings: Settings,
+    ) -> Result<Self, SessionError> {
+        let mut link = Link::open(address, me).await?;
+        let found = transport::find_target(&mut link, target, wait).await?;
+        tracing::info!(target = %found.target, autopilot = ?found.autopilot, version = ?found.version, "vehicle found");
+        Ok(Self {
+            link,
+            found,
+            me,
+            settings,
+        })
+    }
+
+    async fn run(
+        &mut self,
+        client: &mut Client,
+        observer: &mut dyn FnMut(&Event),
+        cancel: &Cancel,
+    ) -> Result<Outcome, SessionError> {
+        let mut cancel = cancel.clone();
+        let cancelled = async move {
+            if cancel.wait_for(|c| *c).await.is_err() {
+                std::future::pending::<()>().await;
+            }
+        };
+        let target = self.found.target;
+        Ok(transport::drive(&mut self.link, target, client, observer, cancelled).await?)
+    }
+
+    /// Uploads `mission` (prepared for the autopilot found), then, if `verify`, downloads it
+    /// back and compares by meaning. A lost final ACK is settled by the download.
+    pub async fn upload(
+        &mut self,
+        mission: &Mission,
+        verify: bool,
+        observer: &mut dyn FnMut(&Event),
+        cancel: &Cancel,
+    ) -> Result<UploadReport, SessionError> {
+        let autopilot = self.found.autopilot;
+        let sent = autopilot::prepare(mission, autopilot)
+            .map_err(|source| SessionError::Prepare { autopilot, source })?;
+        let start = Instant::now();
+        let mut client = Client::upload(
+            self.me,
+            self.found.target,
+            &sent,
+            self.settings,
+            self.found.version,
+            start,
+        )
+        .map_err(|source| SessionError::Protocol {
+            operation: "upload",
+            may_be_mixed: false,
+            source,
+        })?;
+        let outcome = self.run(&mut client, observer, cancel).await?;
+        let elapsed = start.elapsed();
+        let (opaque_id, ack_lost) = match outcome {
+            Outcome::Done(Done::Uploaded { opaque_id }) => (opaque_id, false),
+            Outcome::Unknown { reason } if !verify => return Err(SessionError::Unknown { reason }),
+            Outcome::Unknown { reason } => {
+                tracing::warn!("upload outcome unknown ({reason}); downloading to settle it");
+                (None, true)
+            }
+            Outcome::Failed(source) => {
+                return Err(SessionError::Protocol {
+                    operation: "upload",
+                    may_be_mixed: autopilot == Autopilot::ArduPilot,
+                    source,
+                })
+            }
+            other => {
+                return Err(SessionError::Unexpected {
+                    operation: "upload",
+                    outcome: Box::new(other),
+                })
+            }
+        };
+        let mut report = UploadReport {
+            items: sent.len(),
+            elapsed,
+            resends: client.resends(),
+            opaque_id,
+            verified: Verified::AckOnly,
+            sent,
+        };
+        if !verify {
+            return Ok(report);
+        }
+        let (items, download_id) = self.download(observer, cancel).await?;
+        autopilot::compare(&report.sent, &items, autopilot)
+            .map_err(|source| SessionError::Mismatch { ack_lost, source })?;
+        report.opaque_id = report.opaque_id.or(download_id);
+        report.verified = if ack_lost {
+            Verified::AckLostButDownloaded
+        } else {
+            Verified::Downloaded
+        };
+        Ok(report)
+    }
+
+    /// Downloads the vehicle's mission: its items and plan id (where it sends one).
+    pub async fn download(
+        &mut self,
+        observer: &mut dyn FnMut(&Event),
+        cancel: &Cancel,
+    ) -> Result<(Vec<MissionItem>, Option<u32>), SessionError> {
+        let mut client = Client::download(
+            self.me,
+            self.found.target,
+            MISSION,
+            self.settings,
+            Instant::now(),
+        );
+        match self.run(&mut client, observer, cancel).await? {
+            Outcome::Done(Done::Downloaded { items, opaque_id }) => Ok((items, opaque_id)),
+            other => Err(unexpected("download", other)),
+        }
+    }
+
+    /// Clears the vehicle's mission.
+    pub async fn clear(
+        &mut self,
+        observer: &mut dyn FnMut(&Event),
+        cancel: &Cancel,
+    ) -> Result<(), SessionError> {
+        let mut client = Client::clear(
+            self.me,
+            self.found.target,
+            MISSION,
+            self.settings,
+            Instant::now(),
+        );
+        match self.run(&mut client, observer, cancel).await? {
+            Outcome::Done(Done::Cleared) => Ok(()),
+            other => Err(unexpected("clear", other)),
+        }
+    }
+
+    /// Makes item `seq` current.
+    pub async fn set_current(
+        &mut self,
+        seq: u16,
+        observer: &mut dyn FnMut(&Event),
+        cancel: &Cancel,
+    ) -> Result<(), SessionError> {
+        let mut client = Client::set_current(
+            self.me,
+            self.found.target,
+            seq,
+            self.settings,
+            Instant::now(),
+        );
+        match self.run(&mut client, observer, cancel).await? {
+            Outcome::Done(Done::CurrentSet { .. }) => Ok(()),
+            other => Err(unexpected("set-current", other)),
+        }
+    }
+}
+
+fn unexpected(operation: &'static str, outcome: Outcome) -> SessionError {
+    match outcome {
+        Outcome::Failed(source) => SessionError::Protocol {
+            operation,
+            may_be_mixed: false,
+            source,
+        },
+        other => SessionError::Unexpected {
+            operation,
+            outcome: Box::new(other),
+        },
+    }
+}

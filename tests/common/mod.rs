@@ -1,0 +1,87 @@
+//! Shared helpers of the link integration tests: missions, the in-process mock on
+//! 127.0.0.1:0, and a bound on every network test.
+#![allow(dead_code)] // each test binary uses its own subset
+
+use std::future::Future;
+use std::time::Duration;
+
+use mavlink::dialects::common::{MavCmd, MavMissionType};
+use mavlink::MavlinkVersion;
+use mavplan::link::address::Address;
+use mavplan::link::mock::{self, Faults, MockConfig, MockHandle};
+use mavplan::link::proto::server::Config;
+use mavplan::link::proto::{Peer, Settings};
+use mavplan::link::session::Vehicle;
+use mavplan::mission::{Mission, MissionItem, FRAME_RELATIVE_ALT_INT};
+
+pub const MISSION: MavMissionType = MavMissionType::MAV_MISSION_TYPE_MISSION;
+
+/// A mission of `n` items: seq 0 the home row, waypoints, a DO_CHANGE_SPEED at 2 and an
+/// RTL last, as the converter writes them.
+pub fn mission(n: u16) -> Mission {
+    let items = (0..n)
+        .map(|seq| {
+            let command = match seq {
+                2 => MavCmd::MAV_CMD_DO_CHANGE_SPEED,
+                s if s + 1 == n && n > 3 => MavCmd::MAV_CMD_NAV_RETURN_TO_LAUNCH,
+                _ => MavCmd::MAV_CMD_NAV_WAYPOINT,
+            };
+            let is_do = command == MavCmd::MAV_CMD_DO_CHANGE_SPEED;
+            MissionItem {
+                seq,
+                frame: FRAME_RELATIVE_ALT_INT,
+                command,
+                current: u8::from(seq == 0),
+                autocontinue: 1,
+                param1: if is_do { 1.0 } else { 0.0 },
+                param2: if is_do { 8.5 } else { f32::NAN },
+                param3: if is_do { -1.0 } else { 0.0 },
+                param4: if is_do { 0.0 } else { f32::NAN },
+                x: -353_632_610 + i32::from(seq) * 1000,
+                y: 1_491_652_300 - i32::from(seq) * 700,
+                z: 15.0 + f32::from(seq % 11),
+                mission_type: MISSION,
+            }
+        })
+        .collect();
+    Mission::new(items).expect("a valid test mission")
+}
+
+/// Starts a mock on an ephemeral loopback port.
+pub async fn start_mock(autopilot: Config, version: MavlinkVersion, faults: Faults) -> MockHandle {
+    mock::start(MockConfig {
+        listen: Address::UdpIn {
+            host: "127.0.0.1".into(),
+            port: 0,
+        },
+        autopilot,
+        version,
+        faults,
+    })
+    .await
+    .expect("mock starts on 127.0.0.1:0")
+}
+
+/// Connects a ground station to `addr` (udpout) with `settings`.
+pub async fn connect_to(addr: std::net::SocketAddr, settings: Settings) -> Vehicle {
+    let url: Address = format!("udpout:{addr}").parse().expect("valid url");
+    Vehicle::connect(
+        &url,
+        Peer::GROUND_STATION,
+        Some(Peer {
+            system: 1,
+            component: 1,
+        }),
+        Duration::from_secs(20),
+        settings,
+    )
+    .await
+    .expect("the mock heartbeats")
+}
+
+/// Runs `f` under a safety bound (not a speed check).
+pub async fn bounded<T>(seconds: u64, f: impl Future<Output = T>) -> T {
+    tokio::time::timeout(Duration::from_secs(seconds), f)
+        .await
+        .expect("the test finished within its safety bound")
+}
