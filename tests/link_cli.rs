@@ -1,0 +1,208 @@
+//! The link subcommands as a user runs them: the binary against `mavplan mock` on
+//! 127.0.0.1 port 0, and bad input giving errors that name the value.
+
+use std::io::{BufRead, BufReader};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+const BIN: &str = env!("CARGO_BIN_EXE_mavplan");
+
+/// A `mavplan mock` child on an ephemeral port, killed on drop.
+struct MockProcess {
+    child: Child,
+    port: u16,
+}
+
+impl MockProcess {
+    fn start(args: &[&str]) -> Self {
+        let mut child = Command::new(BIN)
+            .args(["mock", "--listen", "udpin:127.0.0.1:0"])
+            .args(args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("mavplan mock starts");
+        let stdout = child.stdout.take().expect("piped");
+        let mut line = String::new();
+        BufReader::new(stdout)
+            .read_line(&mut line)
+            .expect("the mock prints its address");
+        let port = line
+            .trim()
+            .rsplit(':')
+            .next()
+            .and_then(|p| p.parse().ok())
+            .unwrap_or_else(|| panic!("no port in {line:?}"));
+        Self { child, port }
+    }
+
+    fn url(&self) -> String {
+        format!("udpout:127.0.0.1:{}", self.port)
+    }
+}
+
+impl Drop for MockProcess {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// Runs mavplan with `args` under a safety bound; returns (exit code, stdout, stderr).
+fn mavplan(args: &[&str]) -> (i32, String, String) {
+    let mut child = Command::new(BIN)
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("mavplan runs");
+    let start = Instant::now();
+    loop {
+        if let Some(status) = child.try_wait().expect("wait") {
+            let out = child.wait_with_output().expect("output");
+            return (
+                status.code().unwrap_or(-1),
+                String::from_utf8_lossy(&out.stdout).into_owned(),
+                String::from_utf8_lossy(&out.stderr).into_owned(),
+            );
+        }
+        if start.elapsed() > Duration::from_secs(60) {
+            let _ = child.kill();
+            panic!("mavplan {args:?} exceeded its safety bound");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+fn mission_file(dir: &std::path::Path, n: u16) -> std::path::PathBuf {
+    let items: Vec<String> = (0..n)
+        .map(|seq| {
+            format!(
+                r#"{{"seq":{seq},"frame":6,"command":16,"current":0,"autocontinue":1,"param1":0,"param2":null,"param3":0,"param4":null,"x":{},"y":1491652300,"z":20,"mission_type":0}}"#,
+                -353_632_610 + i32::from(seq) * 100
+            )
+        })
+        .collect();
+    let path = dir.join("mission.json");
+    std::fs::write(
+        &path,
+        format!(
+            r#"{{"kind":"mission","schema_version":1,"items":[{}]}}"#,
+            items.join(",")
+        ),
+    )
+    .unwrap();
+    path
+}
+
+#[test]
+fn upload_download_round_trip_through_the_binary() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = mission_file(dir.path(), 40);
+    let dump = dir.path().join("dump.json");
+    let mock = MockProcess::start(&["--loss", "0.1", "--dump", dump.to_str().unwrap()]);
+    let (code, out, err) = mavplan(&["upload", file.to_str().unwrap(), "--url", &mock.url()]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("uploaded 40 items in"), "{out}");
+    assert!(out.contains("resends"), "{out}");
+    assert!(
+        out.contains("verified by download") || out.contains("final ACK was lost"),
+        "{out}"
+    );
+    let back = dir.path().join("back.json");
+    let (code, out, err) = mavplan(&[
+        "download",
+        "--url",
+        &mock.url(),
+        "-o",
+        back.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("downloaded 40 items"), "{out}");
+    let text = std::fs::read_to_string(&back).unwrap();
+    let parsed = mavplan::formats::mission_json::parse(&text).unwrap();
+    assert_eq!(parsed.mission.len(), 40);
+    // The mock's dump is the same mission.json the download wrote.
+    let start = Instant::now();
+    while std::fs::read_to_string(&dump).ok().as_deref() != Some(text.as_str()) {
+        assert!(
+            start.elapsed() < Duration::from_secs(10),
+            "dump never matched"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let (code, out, _) = mavplan(&["set-current", "3", "--url", &mock.url()]);
+    assert_eq!(code, 0);
+    assert!(out.contains("item 3 is now current"), "{out}");
+    let (code, out, _) = mavplan(&["clear", "--url", &mock.url()]);
+    assert_eq!(code, 0);
+    assert!(out.contains("cleared"), "{out}");
+}
+
+#[test]
+fn nack_names_the_result_and_warns_of_a_mix() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = mission_file(dir.path(), 10);
+    let mock = MockProcess::start(&["--nack-at", "4:INVALID_PARAM7"]);
+    let (code, _, err) = mavplan(&["upload", file.to_str().unwrap(), "--url", &mock.url()]);
+    assert_eq!(code, 1);
+    assert!(
+        err.contains("MAV_MISSION_INVALID_PARAM7") && err.contains("at item 4"),
+        "{err}"
+    );
+    assert!(err.contains("mix"), "{err}");
+}
+
+#[test]
+fn bad_input_names_the_value_and_what_was_expected() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = mission_file(dir.path(), 3);
+    let f = file.to_str().unwrap();
+    for (args, needle) in [
+        (vec!["upload", f, "--url", "udpout:127.0.0.1"], "no :PORT"),
+        (
+            vec!["upload", f, "--url", "pigeon:1:2"],
+            "expected udpin:HOST:PORT",
+        ),
+        (vec!["mock", "--nack-at", "4:BOGUS"], "BOGUS"),
+        (vec!["mock", "--nack-at", "four"], "SEQ:CODE"),
+        (vec!["mock", "--loss", "1.5"], "between 0 and 1"),
+        (vec!["mock", "--home", "1,2"], "LAT,LON,ALT"),
+        (
+            vec!["download", "--url", "udpout:127.0.0.1:9", "-o", "x.txt"],
+            "extension",
+        ),
+    ] {
+        let (code, _, err) = mavplan(&args);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: {err}");
+    }
+    let missing = dir.path().join("nope.json");
+    let (code, _, err) = mavplan(&[
+        "upload",
+        missing.to_str().unwrap(),
+        "--url",
+        "udpout:127.0.0.1:9",
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("nope.json"), "{err}");
+}
+
+#[test]
+fn no_vehicle_is_a_clear_timeout() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = mission_file(dir.path(), 3);
+    // Nothing listens on this port: no HEARTBEAT comes.
+    let socket = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+    let url = format!("udpout:{}", socket.local_addr().unwrap());
+    let (code, _, err) = mavplan(&[
+        "upload",
+        file.to_str().unwrap(),
+        "--url",
+        &url,
+        "--heartbeat-wait-ms",
+        "500",
+    ]);
+    assert_eq!(code, 1);
+    assert!(err.contains("no HEARTBEAT"), "{err}");
+}
