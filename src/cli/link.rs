@@ -285,15 +285,19 @@ fn ctrl_c_cancels() -> Cancel {
     rx
 }
 
-async fn connect(args: &LinkArgs) -> anyhow::Result<Vehicle> {
-    Ok(Vehicle::connect(
-        &args.url,
-        args.me(),
-        args.target,
-        Duration::from_millis(args.heartbeat_wait_ms),
-        args.settings(),
-    )
-    .await?)
+/// Opens the link and finds the vehicle; Ctrl-C while waiting ends the command.
+async fn connect(args: &LinkArgs, cancel: &Cancel) -> anyhow::Result<Vehicle> {
+    let mut cancel = cancel.clone();
+    tokio::select! {
+        vehicle = Vehicle::connect(
+            &args.url,
+            args.me(),
+            args.target,
+            Duration::from_millis(args.heartbeat_wait_ms),
+            args.settings(),
+        ) => Ok(vehicle?),
+        _ = cancel.wait_for(|c| *c) => anyhow::bail!("cancelled while waiting for the vehicle"),
+    }
 }
 
 fn plan_id_text(opaque_id: Option<u32>) -> String {
@@ -312,7 +316,7 @@ pub fn upload(args: UploadArgs) -> anyhow::Result<()> {
         .map_err(|e| InputError(format!("{}: {e}", args.file.display())))?;
     runtime()?.block_on(async {
         let cancel = ctrl_c_cancels();
-        let mut vehicle = connect(&args.link).await?;
+        let mut vehicle = connect(&args.link, &cancel).await?;
         let bar = progress_bar("upload");
         let result = vehicle
             .upload(&mission, !args.no_verify, &mut observe(&bar), &cancel)
@@ -354,7 +358,7 @@ pub fn download(args: DownloadArgs) -> anyhow::Result<()> {
     .map_err(|e| InputError(format!("{}: {e}", args.output.display())))?;
     runtime()?.block_on(async {
         let cancel = ctrl_c_cancels();
-        let mut vehicle = connect(&args.link).await?;
+        let mut vehicle = connect(&args.link, &cancel).await?;
         let start = Instant::now();
         let bar = progress_bar("download");
         let result = vehicle.download(&mut observe(&bar), &cancel).await;
@@ -378,7 +382,7 @@ pub fn download(args: DownloadArgs) -> anyhow::Result<()> {
 pub fn clear(args: ClearArgs) -> anyhow::Result<()> {
     runtime()?.block_on(async {
         let cancel = ctrl_c_cancels();
-        let mut vehicle = connect(&args.link).await?;
+        let mut vehicle = connect(&args.link, &cancel).await?;
         vehicle.clear(&mut |_| {}, &cancel).await?;
         println!("cleared the mission of {}", vehicle.found.target);
         Ok(())
@@ -389,7 +393,7 @@ pub fn clear(args: ClearArgs) -> anyhow::Result<()> {
 pub fn set_current(args: SetCurrentArgs) -> anyhow::Result<()> {
     runtime()?.block_on(async {
         let cancel = ctrl_c_cancels();
-        let mut vehicle = connect(&args.link).await?;
+        let mut vehicle = connect(&args.link, &cancel).await?;
         vehicle.set_current(args.seq, &mut |_| {}, &cancel).await?;
         println!(
             "item {} is now current on {}",

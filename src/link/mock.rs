@@ -121,11 +121,6 @@ impl MockHandle {
         self.addr
     }
 
-    /// Connection string a ground station uses to reach it.
-    pub fn url(&self) -> String {
-        format!("udpout:{}", self.addr)
-    }
-
     /// The stored mission of `mission_type`, as a download would return it.
     pub fn mission(&self, mission_type: MavMissionType) -> Vec<MissionItem> {
         lock(&self.state).mission(mission_type)

@@ -168,11 +168,6 @@ impl Autopilot {
         }
     }
 
-    /// The configuration it runs with.
-    pub fn config(&self) -> &Config {
-        &self.config
-    }
-
     /// The mission of `mission_type` as a download returns it (ArduPilot: home at seq 0,
     /// frames rewritten, NaN stored as 0).
     pub fn mission(&self, mission_type: MavMissionType) -> Vec<MissionItem> {

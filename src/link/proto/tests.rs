@@ -294,6 +294,45 @@ fn download_clear_and_set_current_against_the_server() {
     assert_eq!(clear.server.mission(MISSION).len(), 1, "home only");
 }
 
+#[test]
+fn set_current_falls_back_to_mission_set_current() {
+    use mavlink::dialects::common::{MavCmd, MavResult, COMMAND_ACK_DATA, MISSION_CURRENT_DATA};
+    let now = Instant::now();
+    let mut client = Client::set_current(GCS, VEHICLE, 3, Settings::default(), now);
+    assert!(matches!(
+        client.poll_transmit(),
+        Some(MavMessage::COMMAND_LONG(c)) if c.command == MavCmd::MAV_CMD_DO_SET_MISSION_CURRENT && c.param1 == 3.0
+    ));
+    let unsupported = MavMessage::COMMAND_ACK(COMMAND_ACK_DATA {
+        command: MavCmd::MAV_CMD_DO_SET_MISSION_CURRENT,
+        result: MavResult::MAV_RESULT_UNSUPPORTED,
+        progress: 0,
+        result_param2: 0,
+        target_system: GCS.system,
+        target_component: GCS.component,
+    });
+    client.handle_message(VEHICLE, &unsupported, now);
+    #[allow(deprecated)]
+    let fallback = matches!(
+        client.poll_transmit(),
+        Some(MavMessage::MISSION_SET_CURRENT(m)) if m.seq == 3
+    );
+    assert!(fallback);
+    let current = |seq| {
+        MavMessage::MISSION_CURRENT(MISSION_CURRENT_DATA {
+            seq,
+            ..MISSION_CURRENT_DATA::DEFAULT
+        })
+    };
+    client.handle_message(VEHICLE, &current(0), now);
+    assert!(client.outcome().is_none(), "not yet the wanted item");
+    client.handle_message(VEHICLE, &current(3), now);
+    assert_eq!(
+        client.outcome(),
+        Some(&Outcome::Done(Done::CurrentSet { seq: 3 }))
+    );
+}
+
 /// A client that has sent its MISSION_COUNT for an `n`-item mission.
 fn started_upload(n: u16) -> (Client, Instant) {
     let now = Instant::now();
