@@ -2,11 +2,11 @@
 //! per behaviour, driven by a raw ground station over real loopback UDP.
 #![allow(deprecated)] // MISSION_REQUEST is what ArduPilot and MAVLink 1 autopilots send
 
-mod common;
+mod link_common;
 
 use std::time::Duration;
 
-use common::{start_mock, MISSION};
+use link_common::{start_mock, MISSION};
 use mavlink::dialects::common::{
     MavAutopilot, MavCmd, MavFrame, MavMessage, MavMissionResult, MavType, MISSION_COUNT_DATA,
     MISSION_REQUEST_INT_DATA, MISSION_REQUEST_LIST_DATA,

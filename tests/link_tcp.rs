@@ -2,11 +2,11 @@
 //! machine on a loopback TCP socket framed with our wire module (which so gets tested on a
 //! byte stream: frames split and joined arbitrarily).
 
-mod common;
+mod link_common;
 
 use std::time::{Duration, Instant};
 
-use common::{bounded, mission, MISSION};
+use link_common::{bounded, mission, MISSION};
 use mavlink::{MavHeader, MavlinkVersion};
 use mavplan::link::address::Address;
 use mavplan::link::autopilot::{compare, Autopilot as Family};

@@ -1,11 +1,11 @@
 //! Uploads over real loopback UDP against the in-process mock (127.0.0.1, port 0), each
 //! under a safety bound. Speed is the bench's business, not these tests'.
 
-mod common;
+mod link_common;
 
 use std::time::Duration;
 
-use common::{bounded, connect_to, mission, start_mock, MISSION};
+use link_common::{bounded, connect_to, mission, start_mock, MISSION};
 use mavlink::dialects::common::{
     MavMessage, MavMissionResult, MISSION_ACK_DATA, MISSION_REQUEST_INT_DATA,
 };
