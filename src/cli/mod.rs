@@ -3,11 +3,16 @@
 //! Owns every file and terminal interaction of the tool; the library modules it calls stay
 //! pure. Errors are `anyhow` with context here and only here, printed with `{:#}`.
 
-pub mod link;
-
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
+
+pub mod check;
+pub mod io;
+pub mod link;
+pub mod mission;
+pub mod plan;
+pub mod plots;
 
 /// Plan energy-minimal UAV edge-computing missions and hand them to autopilots.
 #[derive(Debug, Parser)]
@@ -23,6 +28,16 @@ pub struct Cli {
 /// The subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// Plan a scenario: the chosen algorithm, the paper's baselines and a certified bound.
+    Plan(plan::PlanArgs),
+    /// Plan a scenario for several durations T: the paper's Fig. 3 as CSV and SVG.
+    Sweep(plan::SweepArgs),
+    /// Check a plan.json against every constraint C1–C8 and print its energies.
+    Check(check::CheckArgs),
+    /// Convert a plan.json into mission.waypoints, .plan, .geojson and .json, replayed.
+    Mission(mission::MissionArgs),
+    /// Convert a mission file between .waypoints, .plan and .json (by extension).
+    Convert(mission::ConvertArgs),
     /// Upload a mission file to a vehicle, then download it back and compare.
     Upload(link::UploadArgs),
     /// Download the vehicle's mission to a file.
@@ -56,6 +71,11 @@ pub fn main() -> ExitCode {
 /// Runs one parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
+        Command::Plan(args) => plan::run_plan(args),
+        Command::Sweep(args) => plan::run_sweep(args),
+        Command::Check(args) => check::run(args),
+        Command::Mission(args) => mission::run_mission(args),
+        Command::Convert(args) => mission::run_convert(args),
         Command::Upload(args) => link::upload(args),
         Command::Download(args) => link::download(args),
         Command::Clear(args) => link::clear(args),
