@@ -9,6 +9,7 @@ use clap::{Parser, Subcommand};
 
 pub mod check;
 pub mod io;
+pub mod link;
 pub mod mission;
 pub mod plan;
 pub mod plots;
@@ -37,6 +38,16 @@ pub enum Command {
     Mission(mission::MissionArgs),
     /// Convert a mission file between .waypoints, .plan and .json (by extension).
     Convert(mission::ConvertArgs),
+    /// Upload a mission file to a vehicle, then download it back and compare.
+    Upload(link::UploadArgs),
+    /// Download the vehicle's mission to a file.
+    Download(link::DownloadArgs),
+    /// Clear the vehicle's mission.
+    Clear(link::ClearArgs),
+    /// Make a mission item the vehicle's current one.
+    SetCurrent(link::SetCurrentArgs),
+    /// Run a mock autopilot on UDP (ArduCopter behaviour; --px4 for PX4's).
+    Mock(link::MockArgs),
 }
 
 /// Exit code for bad input (scenario, mission file, arguments).
@@ -65,6 +76,11 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Check(args) => check::run(args),
         Command::Mission(args) => mission::run_mission(args),
         Command::Convert(args) => mission::run_convert(args),
+        Command::Upload(args) => link::upload(args),
+        Command::Download(args) => link::download(args),
+        Command::Clear(args) => link::clear(args),
+        Command::SetCurrent(args) => link::set_current(args),
+        Command::Mock(args) => link::mock(args),
     }
 }
 
