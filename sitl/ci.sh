@@ -5,6 +5,11 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 python3 -m pip install --quiet --disable-pip-version-check pymavlink
-cargo build --locked --quiet --bin mavplan
-export MAVPLAN=target/debug/mavplan
+# .ci/run passes its release binary; run alone, this builds a debug one.
+if [ $# -ge 1 ]; then
+  export MAVPLAN="$1"
+else
+  cargo build --locked --quiet --bin mavplan
+  export MAVPLAN=target/debug/mavplan
+fi
 timeout 600 sitl/interop.sh
