@@ -116,6 +116,8 @@ fn main() {
     let only: Vec<usize> = std::env::args()
         .filter_map(|a| a.strip_prefix("--k=").and_then(|k| k.parse().ok()))
         .collect();
+    let only_n: Option<usize> =
+        std::env::args().find_map(|a| a.strip_prefix("--n=").and_then(|n| n.parse().ok()));
     let rows = [
         (10, 50),
         (10, 100),
@@ -129,7 +131,7 @@ fn main() {
         (16, 1000),
     ];
     for (users, slots) in rows {
-        if only.is_empty() || only.contains(&users) {
+        if (only.is_empty() || only.contains(&users)) && only_n.is_none_or(|n| n == slots) {
             joint_row(users, slots);
         }
     }

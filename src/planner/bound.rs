@@ -31,7 +31,7 @@
 //! (B) minimises propulsion + UAV computing in the final disks, the bound
 //! `min(E_inc, B)`. Each value is Clarabel's dual objective (a dual-feasible point's value) less
 //! [`DUAL_MARGIN`] relative, and a reduced-accuracy solve is never used.
-use super::program::{solve_program, straight_line, Alloc, Link, Path, Purpose, Spec};
+use super::program::{solve_program, straight_line, Alloc, Disks, Link, Path, Purpose, Spec};
 use super::solve;
 use super::solve::Accuracy;
 use super::{Observer, PlannerError};
@@ -159,12 +159,21 @@ pub fn simple(s: &Scenario) -> Result<f64, PlannerError> {
     Ok(line_j + computing_j)
 }
 
-/// The relaxation over disks `radii_m` with secant `links`; `with_propulsion`: (B), else (A).
-fn spec<'a>(links: &'a [Vec<Link>], radii_m: &'a [f64], with_propulsion: bool) -> Spec<'a> {
+/// The relaxation over disks of `radius_m` around the `line` with secant `links`;
+/// `with_propulsion`: (B), else (A).
+fn spec<'a>(
+    links: &'a [Vec<Link>],
+    line: &'a [[f64; 2]],
+    radius_m: &'a [f64],
+    with_propulsion: bool,
+) -> Spec<'a> {
     Spec {
         links,
         path: Path::Free {
-            disks_m: Some(radii_m),
+            disks: Some(Disks {
+                centre: line,
+                radius_m,
+            }),
         },
         alloc: Alloc::Free,
         purpose: Purpose::Relaxation,
@@ -195,6 +204,7 @@ pub fn certified(
     obs: &mut dyn Observer,
 ) -> Result<Bound, PlannerError> {
     let (line_j, mut computing_lb_j, mut solver_time_s) = simple_parts(s)?;
+    let line = straight_line(s);
     let simple_j = (line_j + computing_lb_j).min(incumbent_j);
     obs.on_iteration(0, simple_j);
     let mut rounds = Vec::new();
@@ -207,7 +217,7 @@ pub fn certified(
         }
         // (A) UAV computing alone in the disks: a new c_lb, hence smaller disks.
         let links = secant_links(s, &radii);
-        let a = solve_program(s, &spec(&links, &radii, false), "bound (computing)")?;
+        let a = solve_program(s, &spec(&links, &line, &radii, false), "bound (computing)")?;
         solver_time_s += a.solution.solver_time_s;
         let Some(c_lb) = certified_value(&a.solution) else {
             break;
@@ -229,7 +239,7 @@ pub fn certified(
     } else {
         // (B) the full objective in the final disks.
         let links = secant_links(s, &radii);
-        let b = solve_program(s, &spec(&links, &radii, true), "bound (total)")?;
+        let b = solve_program(s, &spec(&links, &line, &radii, true), "bound (total)")?;
         solver_time_s += b.solution.solver_time_s;
         certified_value(&b.solution)
             .map_or(simple_j, |total_j| total_j.min(incumbent_j).max(simple_j))

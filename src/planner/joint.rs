@@ -23,7 +23,7 @@
 //! Hence every iterate is feasible for P1, the previous iterate is feasible for the next
 //! step, and the objective (propulsion + UAV computing) cannot rise: the trace is
 //! monotone. The step is one conic program with O(N K) non-zeros.
-use super::program::{solve_program, Alloc, Link, Path, Purpose, Spec};
+use super::program::{solve_program, Alloc, Disks, Link, Path, Purpose, Spec};
 use super::solve;
 use super::{verified, Observer, Options, PlannedRun, PlannerError, Stop};
 use crate::scenario::Scenario;
@@ -45,7 +45,7 @@ pub fn joint(
 ) -> Result<PlannedRun, PlannerError> {
     let mut run = PlannedRun::start(s, init, obs)?;
     for _ in 0..opts.max_iterations {
-        let (next_q, next_a, next_e, solver_time_s) = match step(s, &run.trajectory) {
+        let (next_q, next_a, next_e, solver_time_s) = match step_with_retries(s, &run.trajectory) {
             Ok(next) => next,
             Err(e) => {
                 run.stop = Stop::StepFailed(e.to_string());
@@ -67,17 +67,34 @@ pub fn joint(
     Ok(run)
 }
 
-/// One joint step from `current`: the checked plan, its energies and Clarabel's time.
-fn step(
-    s: &Scenario,
-    current: &Trajectory,
-) -> Result<(Trajectory, Allocation, Energies, f64), PlannerError> {
+type Step = (Trajectory, Allocation, Energies, f64);
+
+/// A joint step from `current`; when its program fails (a long step can push the
+/// exponential cones far from their tangent point and stall the interior-point method),
+/// the same step again inside trust regions `‖q[n] − q^j[n]‖ ≤ ρ`, ρ = Vmax δ, then Vmax δ/8.
+/// A trust region keeps every property of the step (the current point stays feasible, so
+/// the objective cannot rise) and is inactive at a limit point, which stays a KKT point.
+fn step_with_retries(s: &Scenario, current: &Trajectory) -> Result<Step, PlannerError> {
+    let reach_m = s.max_speed_mps * s.slot_s();
+    step(s, current, None)
+        .or_else(|_| step(s, current, Some(reach_m)))
+        .or_else(|_| step(s, current, Some(reach_m / 8.0)))
+}
+
+/// One joint step from `current`, optionally in a trust region of radius `trust_m`: the
+/// checked plan, its energies and Clarabel's time.
+fn step(s: &Scenario, current: &Trajectory, trust_m: Option<f64>) -> Result<Step, PlannerError> {
     let links = Link::along(s, current);
+    let radius_m = trust_m.map(|r| vec![r; current.len()]);
+    let disks = radius_m.as_deref().map(|radius_m| Disks {
+        centre: current,
+        radius_m,
+    });
     let out = solve_program(
         s,
         &Spec {
             links: &links,
-            path: Path::Free { disks_m: None },
+            path: Path::Free { disks },
             alloc: Alloc::Free,
             purpose: Purpose::Plan,
             tolerance: solve::STEP,

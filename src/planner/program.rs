@@ -11,7 +11,7 @@
 //!
 //! # Formulation (0-based slots n = 0..N−1, points 0..N)
 //! Scaled units, so that Clarabel sees numbers near 1: deviations from the line in
-//! `D = Vmax δ` (one slot's longest step; the largest disk radius when there are disks),
+//! `D = Vmax δ` (one slot's longest step; the largest disk radius when it is smaller),
 //! so speed cones and propulsion weights are O(1) at any N; per user k,
 //! bits `U_b = R_k / N` (its bits of one slot), frequency `U_f = M U_b / δ` (computes `U_b`
 //! bits in one slot), energy `U_e` (its mean harvest model per slot); for the UAV the same
@@ -27,7 +27,8 @@
 //!   `(η̂+1, η̂−1, 2d̂) ∈ SOC₄`, which serves every user: since
 //!   `‖p + D d̂ − q_k‖² = ‖p − q_k‖² + 2D (p − q_k)·d̂ + D²‖d̂‖²`, the affine
 //!   `ζ_kn = ‖p[n] − q_k‖² + 2D (p[n] − q_k)·d̂[n] + D² η̂[n] ≥ ‖q[n] − q_k‖²`;
-//! - optional disks `(r_n / D, d̂[n]) ∈ SOC₃` (the lower bound's trust region).
+//! - optional disks `‖q[n] − c[n]‖ ≤ r_n` as `(r_n / D, d̂[n] − (c[n] − p[n])/D) ∈ SOC₃`
+//!   (the lower bound's region around the line, a joint step's trust region).
 //!
 //! Below `Δζ = ζ_kn − z_ref` (m²), affine in (d̂, η̂); it is 0 when the trajectory is fixed
 //! (then `ζ_kn` is the constant `z_ref`) and at n = 0.
@@ -74,9 +75,18 @@ pub(crate) struct Link {
 pub(crate) enum Path<'a> {
     /// Fixed: `ζ_kn = z_ref` (the links carry the geometry).
     Fixed,
-    /// Free, optionally confined to disks of these radii (metres, one per point 0..N)
-    /// around the straight line.
-    Free { disks_m: Option<&'a [f64]> },
+    /// Free, optionally confined to disks (the bound's trust region around the line, or
+    /// a joint step's trust region around the current point).
+    Free { disks: Option<Disks<'a>> },
+}
+
+/// Disks `‖q[n] − centre[n]‖ ≤ radius[n]`, points 0..N.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Disks<'a> {
+    /// Centres, metres.
+    pub centre: &'a [[f64; 2]],
+    /// Radii, metres.
+    pub radius_m: &'a [f64],
 }
 
 /// Whether the allocation is a variable.
@@ -278,11 +288,11 @@ fn build(s: &Scenario, spec: &Spec<'_>) -> (Builder, Layout, Units) {
     let mut d = Vec::new();
     let mut layout_dev_m = s.max_speed_mps * delta;
     let mut dzeta: Vec<Vec<Expr>> = vec![vec![Expr::default(); n_slots]; k_users];
-    if let Path::Free { disks_m } = spec.path {
-        let dev_m = disks_m
-            .map(|r| r.iter().cloned().fold(0.0, f64::max))
+    if let Path::Free { disks } = spec.path {
+        let dev_m = disks
+            .map(|d| d.radius_m.iter().cloned().fold(0.0, f64::max))
             .filter(|&r| r > 0.0)
-            .unwrap_or(s.max_speed_mps * delta);
+            .map_or(s.max_speed_mps * delta, |r| r.min(s.max_speed_mps * delta));
         d = (1..n_slots).map(|_| [b.var(), b.var()]).collect();
         let dev = |i: usize, c: usize| -> Expr {
             if i == 0 || i == n_slots {
@@ -316,13 +326,15 @@ fn build(s: &Scenario, spec: &Spec<'_>) -> (Builder, Layout, Units) {
         }
         for i in 1..n_slots {
             let [dx, dy] = d[i - 1];
-            if let Some(radii) = disks_m {
+            if let Some(disks) = disks {
+                // ‖p + D d̂ − c‖ ≤ r  ⇔  (r/D, d̂ − (c − p)/D) ∈ SOC₃
+                let off = |c: usize| (disks.centre[i][c] - line[i][c]) / dev_m;
                 b.constrain(
                     Cone::SecondOrder,
                     &[
-                        Expr::constant(radii[i] / dev_m),
-                        Expr::term(dx, 1.0),
-                        Expr::term(dy, 1.0),
+                        Expr::constant(disks.radius_m[i] / dev_m),
+                        Expr::term(dx, 1.0).plus_const(-off(0)),
+                        Expr::term(dy, 1.0).plus_const(-off(1)),
                     ],
                 );
             }
@@ -510,7 +522,7 @@ mod tests {
             let links = Link::along(&s, &straight_line(&s));
             let spec = Spec {
                 links: &links,
-                path: Path::Free { disks_m: None },
+                path: Path::Free { disks: None },
                 alloc: Alloc::Free,
                 purpose: Purpose::Plan,
                 tolerance: super::super::solve::STANDARD,

@@ -31,7 +31,7 @@ pub fn step(
         s,
         &Spec {
             links: &links,
-            path: Path::Free { disks_m: None },
+            path: Path::Free { disks: None },
             alloc: Alloc::Fixed(allocation),
             purpose: Purpose::Plan,
             tolerance: solve::STEP,
