@@ -97,7 +97,7 @@ fn step(s: &Scenario, current: &Trajectory, trust_m: Option<f64>) -> Result<Step
             path: Path::Free { disks },
             alloc: Alloc::Free,
             purpose: Purpose::Plan,
-            tolerance: solve::STEP,
+            tolerance: solve::STANDARD,
             with_propulsion: true,
         },
         "joint step",

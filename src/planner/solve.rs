@@ -45,13 +45,10 @@ pub struct Solution {
     pub solver_time_s: f64,
 }
 
-/// Clarabel's default gap and feasibility tolerance, for the bound's relaxations.
+/// Clarabel's default gap and feasibility tolerance, for SCA steps and the bound's
+/// relaxations. (1e-7 for SCA steps was tried: C1's residual then reaches the checker's
+/// 1e-6 on K = 32.)
 pub const STANDARD: f64 = 1e-8;
-
-/// The tolerance of an SCA step (joint, P4). Each step is only a candidate that the
-/// checker and the objective test judge, so it needs no more; at 1e-8 large steps
-/// (N·K ≥ 10⁴) stall with InsufficientProgress.
-pub const STEP: f64 = 1e-7;
 
 /// The tolerance for P2. At 1e-8, P2's f_u is fixed only to about 1e-4 on the plateaus
 /// where the UAV's backlog is positive (the objective is flat to second order there), too

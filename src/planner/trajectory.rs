@@ -34,7 +34,7 @@ pub fn step(
             path: Path::Free { disks: None },
             alloc: Alloc::Fixed(allocation),
             purpose: Purpose::Plan,
-            tolerance: solve::STEP,
+            tolerance: solve::STANDARD,
             with_propulsion: true,
         },
         "P4",
