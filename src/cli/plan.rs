@@ -195,27 +195,62 @@ fn initial(s: &Scenario, init: &str) -> anyhow::Result<Trajectory> {
 }
 
 /// Runs the chosen algorithm and, unless `--no-baselines`, the four baselines and the bound.
+///
+/// The baselines run on a second thread beside the chosen algorithm and its bound (the
+/// solves are independent and single-threaded); the bound takes the chosen plan as its
+/// incumbent and is recomputed only if a baseline turns out better.
 pub fn run_job(s: &Scenario, args: &AlgorithmArgs, bar: &ProgressBar) -> anyhow::Result<Job> {
     let opts = Options {
         max_iterations: args.max_iterations,
     };
     let init = initial(s, &args.init)?;
     let label = args.algorithm.name();
-    let chosen = timed_run(label, bar, |obs| {
-        run_algorithm(s, args.algorithm, &init, &opts, obs)
-    })
-    .with_context(|| format!("{label} from --init {}", args.init))?;
+    let run_chosen = || {
+        timed_run(label, bar, |obs| {
+            run_algorithm(s, args.algorithm, &init, &opts, obs)
+        })
+        .with_context(|| format!("{label} from --init {}", args.init))
+    };
     if args.no_baselines {
         return Ok(Job {
-            chosen,
+            chosen: run_chosen()?,
             baselines: None,
             bound: None,
         });
     }
+    let (chosen, baselines, mut certified) = std::thread::scope(|scope| {
+        let side = scope.spawn(|| baselines(s, &opts, bar));
+        let chosen = run_chosen();
+        let certified = chosen
+            .as_ref()
+            .ok()
+            .map(|c| certify(s, c.run.energies.objective, bar));
+        // A panic on the side thread is a bug: pass it on as one.
+        let baselines = side.join().unwrap_or_else(|e| std::panic::resume_unwind(e));
+        (chosen, baselines, certified)
+    });
+    let chosen = chosen?;
+    let best_baseline_j = baselines
+        .iter()
+        .filter_map(|o| o.result.as_ref().ok())
+        .map(|t| t.run.energies.objective)
+        .fold(f64::INFINITY, f64::min);
+    if best_baseline_j < chosen.run.energies.objective {
+        certified = Some(certify(s, best_baseline_j, bar));
+    }
+    Ok(Job {
+        chosen,
+        baselines: Some(baselines),
+        bound: certified,
+    })
+}
+
+/// The four baselines: Schemes 1 and 2 with their P2 allocations, Algorithm 1 from each.
+fn baselines(s: &Scenario, opts: &Options, bar: &ProgressBar) -> [Outcome; 4] {
     let alternate = |init: Result<Trajectory, PlannerError>, obs: &mut dyn Observer| {
-        planner::alternating::alternating(s, &init?, &opts, obs)
+        planner::alternating::alternating(s, &init?, opts, obs)
     };
-    let baselines = [
+    [
         Outcome {
             name: "straight",
             result: timed_run("scheme 1", bar, |obs| {
@@ -240,12 +275,15 @@ pub fn run_job(s: &Scenario, args: &AlgorithmArgs, bar: &ProgressBar) -> anyhow:
                 alternate(planner::baselines::semicircle(s), obs)
             }),
         },
-    ];
-    let incumbent_j = baselines
-        .iter()
-        .filter_map(|o| o.result.as_ref().ok())
-        .map(|t| t.run.energies.objective)
-        .fold(chosen.run.energies.objective, f64::min);
+    ]
+}
+
+/// The certified lower bound for `incumbent_j`, with its wall time.
+fn certify(
+    s: &Scenario,
+    incumbent_j: f64,
+    bar: &ProgressBar,
+) -> (Result<bound::Bound, PlannerError>, Duration) {
     let start = Instant::now();
     let mut clock = Clock {
         start,
@@ -254,11 +292,7 @@ pub fn run_job(s: &Scenario, args: &AlgorithmArgs, bar: &ProgressBar) -> anyhow:
         label: "bound",
     };
     let certified = bound::certified(s, incumbent_j, &mut clock);
-    Ok(Job {
-        chosen,
-        baselines: Some(baselines),
-        bound: Some((certified, start.elapsed())),
-    })
+    (certified, start.elapsed())
 }
 
 impl Job {
