@@ -17,20 +17,20 @@ pub type Trajectory = Vec<[f64; 2]>;
 /// the UAV's CPU frequency.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Allocation {
-    /// l_k[n], bits, `[K][N]`.
+    /// `l_k[n]`, bits, `[K][N]`.
     pub offload_bits: Vec<Vec<f64>>,
-    /// f_k[n], cycles/s, `[K][N]`.
+    /// `f_k[n]`, cycles/s, `[K][N]`.
     pub user_cpu_hz: Vec<Vec<f64>>,
-    /// f_u[n], cycles/s, `[N]`.
+    /// `f_u[n]`, cycles/s, `[N]`.
     pub uav_cpu_hz: Vec<f64>,
 }
 
 /// The UAV's energies in joules; `objective` = propulsion + UAV computing (without T·Pu).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Energies {
-    /// Σ κ v[n]² (the paper's term, J·s in truth: see MODEL.md).
+    /// `Σ κ v[n]²` (the paper's term, J·s in truth: see MODEL.md).
     pub propulsion: f64,
-    /// Σ_{n≥1} γc δ f_u[n]³.
+    /// `Σ_{n≥1} γc δ f_u[n]³`.
     pub uav_computing: f64,
     /// propulsion + uav_computing: what the planner minimises.
     pub objective: f64,
@@ -114,7 +114,7 @@ pub fn offload_j(s: &Scenario, bits: f64, gain: f64) -> f64 {
     lambda * s.noise_w * (rate * std::f64::consts::LN_2).exp_m1() / gain
 }
 
-/// Σ κ v[n]², v[n] = ‖q[n+1] − q[n]‖/δ: the paper's propulsion term, joules.
+/// `Σ κ v[n]²`, `v[n] = ‖q[n+1] − q[n]‖/δ`: the paper's propulsion term, joules.
 pub fn propulsion_j(s: &Scenario, trajectory: &[[f64; 2]]) -> f64 {
     let delta = s.slot_s();
     trajectory

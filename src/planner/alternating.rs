@@ -1,6 +1,6 @@
 //! The paper's Algorithm 1: alternate P2 (allocation) and an SCA loop of P4 (trajectory).
 //!
-//! Owns: the two loops, their stopping tests (MODEL.md: Σ_n ‖q^{j+1}[n] − q^j[n]‖ ≤ ξ for
+//! Owns: the two loops, their stopping tests (MODEL.md: `Σ_n ‖q^{j+1}[n] − q^j[n]‖ ≤ ξ` for
 //! the inner loop, |E^i − E^{i−1}| ≤ ξ1 for the outer loop) and the acceptance of a P4 step.
 //! Must not: build programs (that is `allocation.rs`, `trajectory.rs`).
 //!

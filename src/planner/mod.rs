@@ -12,8 +12,8 @@
 //! - `conic`: a small builder over Clarabel's CSC form and cones.
 //! - `solve`: the only file that imports clarabel; status → error.
 //! - `program`: the P1-shaped conic program with per-slot models, shared by every step.
-//! - [`allocation`]: P2; [`trajectory`]: P4; [`alternating`]: Algorithm 1;
-//!   [`joint`]: the default SCA; [`baselines`]: Schemes 1 and 2; [`bound`]: lower bounds.
+//! - [`allocation`]: P2; [`trajectory`]: P4; [`alternating`](mod@alternating): Algorithm 1;
+//!   [`joint`](mod@joint): the default SCA; [`baselines`]: Schemes 1 and 2; [`bound`]: lower bounds.
 pub mod allocation;
 pub mod alternating;
 pub mod baselines;
