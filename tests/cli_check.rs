@@ -1,8 +1,9 @@
 //! `mavplan check` end to end: a reference plan written as plan.json passes; a perturbed
 //! one fails with the constraint named; a wrong file is an input error (exit 2).
 
-use std::process::Command;
+mod common;
 
+use common::mavplan;
 use mavplan::plan::{self, PlanFile};
 use mavplan::scenario::Scenario;
 use mavplan::system::Allocation;
@@ -31,14 +32,7 @@ fn check(text: &str) -> (i32, String) {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("plan.json");
     std::fs::write(&path, text).unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_mavplan"))
-        .arg("check")
-        .arg(&path)
-        .output()
-        .unwrap();
-    let all =
-        String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
-    (out.status.code().unwrap_or(-1), all)
+    mavplan(&["check", path.to_str().unwrap()])
 }
 
 #[test]

@@ -4,21 +4,12 @@
 mod common;
 
 use std::path::Path;
-use std::process::Command;
 
-use common::{assert_mission_files_agree, assert_same, paper_optimum, plan_json, read_data};
+use common::{
+    assert_mission_files_agree, assert_same, mavplan, paper_optimum, plan_json, read_data,
+};
 use mavplan::formats::{self, mission_json};
 use mavplan::mission::{Mission, MissionItem};
-
-fn mavplan(args: &[&str]) -> (i32, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_mavplan"))
-        .args(args)
-        .output()
-        .unwrap();
-    let all =
-        String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
-    (out.status.code().unwrap_or(-1), all)
-}
 
 fn write_plan(dir: &Path, scenario: &str) -> String {
     let path = dir.join("plan.json");

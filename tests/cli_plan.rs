@@ -1,20 +1,12 @@
 //! `mavplan plan` and `mavplan sweep` end to end on the paper scenario: the files they
 //! write, what plan.json holds (schema, baselines, bound), and what --no-baselines leaves out.
 
+mod common;
+
 use std::path::Path;
-use std::process::Command;
 
+use common::mavplan;
 use serde_json::Value;
-
-fn mavplan(args: &[&str]) -> (i32, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_mavplan"))
-        .args(args)
-        .output()
-        .unwrap();
-    let text =
-        String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
-    (out.status.code().unwrap_or(-1), text)
-}
 
 fn scenario() -> String {
     format!("{}/tests/data/paper.toml", env!("CARGO_MANIFEST_DIR"))

@@ -171,6 +171,17 @@ pub fn plan_json(scenario_toml: &str, q: &[[f64; 2]]) -> String {
     plan::write_plan_json(&PlanFile::new(&s, "test", q, &alloc).expect("shapes"))
 }
 
+/// Runs the mavplan binary; its exit code and stdout followed by stderr.
+pub fn mavplan(args: &[&str]) -> (i32, String) {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_mavplan"))
+        .args(args)
+        .output()
+        .expect("the mavplan binary runs");
+    let all =
+        String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
+    (out.status.code().unwrap_or(-1), all)
+}
+
 /// The paper scenario's optimal trajectory at T = 2 s (tests/data/reference).
 pub fn paper_optimum() -> Vec<[f64; 2]> {
     let v: serde_json::Value =
