@@ -9,11 +9,12 @@ use std::time::Duration;
 use mavlink::dialects::common::{MavCmd, MavMissionType};
 use mavlink::MavlinkVersion;
 use mavplan::link::address::Address;
-use mavplan::link::autopilot::{compare, Autopilot};
+use mavplan::link::autopilot::compare;
 use mavplan::link::mock::{self, Faults, MockConfig};
 use mavplan::link::proto::server::Config;
 use mavplan::link::proto::{Peer, Settings};
 use mavplan::link::session::{never_cancel, SessionError, Vehicle};
+use mavplan::mission::Autopilot;
 use mavplan::mission::{Mission, MissionItem, FRAME_RELATIVE_ALT_INT};
 
 const MISSION: MavMissionType = MavMissionType::MAV_MISSION_TYPE_MISSION;
@@ -89,7 +90,7 @@ async fn run_once(n: u16, loss: f64, seed: u64) -> Option<(Duration, u32)> {
     };
     let held = handle.mission(MISSION);
     let _ = handle.stop().await;
-    compare(&mission(n), &held, Autopilot::ArduPilot).ok()?;
+    compare(&mission(n), &held, Some(Autopilot::ArduPilot)).ok()?;
     Some((elapsed, resends))
 }
 

@@ -2,9 +2,10 @@
 # Upload and verify missions on an ArduPilot SITL that you run yourself, on loopback.
 #   ARDUPILOT_URL=udpin:127.0.0.1:14550 sitl/ardupilot.sh [MISSION_FILE...]
 # ARDUPILOT_URL is required (e.g. udpin:127.0.0.1:14550 for SITL's --out 127.0.0.1:14550,
-# or tcpout:127.0.0.1:5760 for its first serial port). Without files it uploads the
-# paper's and the field scenario's missions (MISSIONS, default the two example outputs in
-# missions/). Each is uploaded, downloaded back and compared by meaning; nothing is flown.
+# or tcpout:127.0.0.1:5760 for its first serial port). Without files it plans the paper's
+# and the field scenario's missions (missions/paper.toml, missions/field.toml, with
+# `mavplan plan --mission`) and uploads their mission.json and mission.waypoints. Each is
+# uploaded, downloaded back and compared by meaning; nothing is armed or flown.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 : "${ARDUPILOT_URL:?set ARDUPILOT_URL to the SITL connection string, e.g. udpin:127.0.0.1:14550}"
@@ -19,12 +20,18 @@ fi
 if [ "$#" -gt 0 ]; then
     files=("$@")
 else
-    read -r -a files <<< "${MISSIONS:-missions/paper.mission.json missions/field.mission.json}"
+    out=$(mktemp -d)
+    trap 'rm -rf "$out"' EXIT
+    files=()
+    for scenario in paper field; do
+        timeout 600 "$MAVPLAN" plan "missions/$scenario.toml" --out "$out/$scenario" --mission
+        files+=("$out/$scenario/mission.json" "$out/$scenario/mission.waypoints")
+    done
 fi
 status=0
 for file in "${files[@]}"; do
     if [ ! -f "$file" ]; then
-        echo "missing mission file $file (make it with the converter, or pass files)" >&2
+        echo "missing mission file $file" >&2
         status=1
         continue
     fi

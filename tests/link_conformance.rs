@@ -14,9 +14,10 @@ use mavlink::dialects::common::{
 use mavlink::MavlinkVersion;
 use mavplan::link::address::Address;
 use mavplan::link::mock::{Faults, MockHandle};
-use mavplan::link::proto::server::{Behaviour, Config, Home};
+use mavplan::link::proto::server::{Behaviour, Config};
 use mavplan::link::proto::Peer;
 use mavplan::link::transport::Link;
+use mavplan::mission::Home;
 use mavplan::mission::{MissionItem, FRAME_RELATIVE_ALT_INT};
 
 const VEHICLE: Peer = Peer {

@@ -9,11 +9,12 @@ use std::time::{Duration, Instant};
 use link_common::{bounded, mission, MISSION};
 use mavlink::{MavHeader, MavlinkVersion};
 use mavplan::link::address::Address;
-use mavplan::link::autopilot::{compare, Autopilot as Family};
-use mavplan::link::proto::server::{Autopilot, Config};
+use mavplan::link::autopilot::compare;
+use mavplan::link::proto::server::{Config, Server};
 use mavplan::link::proto::wire::{self, Decoded};
 use mavplan::link::proto::{Peer, Settings};
 use mavplan::link::session::{never_cancel, Vehicle};
+use mavplan::mission::Autopilot;
 use tokio::io::{AsyncReadExt, AsyncWriteExt};
 
 #[tokio::test]
@@ -23,7 +24,7 @@ async fn upload_over_tcpout_verifies() {
         let port = listener.local_addr().unwrap().port();
         let vehicle = tokio::spawn(async move {
             let (mut stream, _) = listener.accept().await.unwrap();
-            let mut ap = Autopilot::new(Config::default(), Instant::now());
+            let mut ap = Server::new(Config::default(), Instant::now());
             let mut inbox: Vec<u8> = Vec::new();
             let mut buf = vec![0u8; 4096];
             let mut sequence = 0u8;
@@ -81,7 +82,12 @@ async fn upload_over_tcpout_verifies() {
             .expect("upload over TCP verifies");
         drop(gcs);
         let ap = vehicle.await.unwrap();
-        compare(&mission(50), &ap.mission(MISSION), Family::ArduPilot).unwrap();
+        compare(
+            &mission(50),
+            &ap.mission(MISSION),
+            Some(Autopilot::ArduPilot),
+        )
+        .unwrap();
     })
     .await;
 }

@@ -10,12 +10,13 @@ use mavlink::dialects::common::{
     MavMessage, MavMissionResult, MISSION_ACK_DATA, MISSION_REQUEST_INT_DATA,
 };
 use mavlink::{MavHeader, MavlinkVersion};
-use mavplan::link::autopilot::{compare, Autopilot};
+use mavplan::link::autopilot::compare;
 use mavplan::link::mock::Faults;
 use mavplan::link::proto::server::{Behaviour, Config};
 use mavplan::link::proto::wire;
 use mavplan::link::proto::{ProtoError, Settings};
 use mavplan::link::session::{never_cancel, SessionError, Verified};
+use mavplan::mission::Autopilot;
 
 fn px4() -> Config {
     Config {
@@ -38,7 +39,12 @@ async fn upload_then_download_equal_for_10_100_1000_items() {
             assert_eq!(report.items, usize::from(n));
             assert_eq!(report.opaque_id, None, "ArduPilot sends no plan id");
             // And the mock's own store agrees, independently of our download.
-            compare(&mission(n), &mock.mission(MISSION), Autopilot::ArduPilot).unwrap();
+            compare(
+                &mission(n),
+                &mock.mission(MISSION),
+                Some(Autopilot::ArduPilot),
+            )
+            .unwrap();
             mock.stop().await.unwrap();
         }
     })
@@ -71,7 +77,13 @@ async fn lossy_upload(loss: f64, settings: Settings, seeds: std::ops::Range<u64>
                 Ok(_) | Err(SessionError::Unknown { .. }) if !download => {}
                 other => panic!("loss {loss} seed {seed} {autopilot:?}: {other:?}"),
             }
-            let sent = mavplan::link::autopilot::prepare(&mission(100), autopilot).unwrap();
+            let sent = mavplan::link::autopilot::prepare(
+                &mission(100),
+                Autopilot::ArduPilot,
+                None,
+                autopilot,
+            )
+            .unwrap();
             compare(&sent, &mock.mission(MISSION), autopilot).unwrap();
             mock.stop().await.unwrap();
         }
@@ -99,7 +111,7 @@ async fn px4_upload_leaves_the_home_row_out_and_gets_a_plan_id() {
     bounded(30, async {
         let mock = start_mock(px4(), MavlinkVersion::V2, Faults::default()).await;
         let mut gcs = connect_to(mock.local_addr(), Settings::default()).await;
-        assert_eq!(gcs.found.autopilot, Autopilot::Px4);
+        assert_eq!(gcs.found.autopilot, Some(Autopilot::Px4));
         let report = gcs
             .upload(&mission(20), true, &mut |_| {}, &never_cancel())
             .await
@@ -221,7 +233,12 @@ async fn packets_from_another_system_change_nothing() {
             gcs.link.malformed() > 0,
             "garbage was seen, counted and skipped"
         );
-        compare(&mission(200), &mock.mission(MISSION), Autopilot::ArduPilot).unwrap();
+        compare(
+            &mission(200),
+            &mock.mission(MISSION),
+            Some(Autopilot::ArduPilot),
+        )
+        .unwrap();
         mock.stop().await.unwrap();
     })
     .await;

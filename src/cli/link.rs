@@ -14,14 +14,15 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use mavlink::dialects::common::MavMissionResult;
 use mavlink::MavlinkVersion;
 
+use super::io::{extension, read_text, write_atomic};
 use super::InputError;
 use crate::formats;
 use crate::link::address::Address;
 use crate::link::mock::{self, Faults, MockConfig};
-use crate::link::proto::server::{Behaviour, Config, Home};
+use crate::link::proto::server::{Behaviour, Config, SITL_HOME};
 use crate::link::proto::{parse_mission_result, Event, Peer, ProtoError, Settings};
 use crate::link::session::{Cancel, SessionError, Vehicle, Verified};
-use crate::mission::{Mission, MissionItem};
+use crate::mission::{Autopilot, Home, Mission, MissionItem};
 
 /// How to reach the vehicle and pace the protocol (shared by the vehicle commands).
 #[derive(Debug, Clone, Args)]
@@ -222,30 +223,6 @@ fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {
         .context("cannot start the async runtime")
 }
 
-/// Writes `text` to `path` atomically: a temp file in the same directory, then a rename.
-fn write_atomically(path: &Path, text: &str) -> anyhow::Result<()> {
-    use std::io::Write;
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    let mut tmp = tempfile::NamedTempFile::new_in(dir)
-        .with_context(|| format!("cannot create a temp file in {}", dir.display()))?;
-    tmp.write_all(text.as_bytes())
-        .and_then(|()| tmp.as_file().sync_all())
-        .with_context(|| format!("cannot write {}", path.display()))?;
-    tmp.persist(path)
-        .with_context(|| format!("cannot write {}", path.display()))?;
-    Ok(())
-}
-
-fn extension(path: &Path) -> String {
-    path.extension()
-        .and_then(|e| e.to_str())
-        .unwrap_or("")
-        .to_ascii_lowercase()
-}
-
 /// A progress bar on a terminal, hidden otherwise.
 fn progress_bar(what: &str) -> ProgressBar {
     let bar = ProgressBar::with_draw_target(Some(0), ProgressDrawTarget::stderr());
@@ -309,17 +286,22 @@ fn plan_id_text(opaque_id: Option<u32>) -> String {
 
 /// `mavplan upload`.
 pub fn upload(args: UploadArgs) -> anyhow::Result<()> {
-    let text = std::fs::read_to_string(&args.file)
-        .with_context(|| format!("cannot read {}", args.file.display()))
-        .map_err(|e| InputError(format!("{e:#}")))?;
-    let mission = formats::import(&extension(&args.file), &text)
+    let text = read_text(&args.file).map_err(|e| InputError(format!("{e:#}")))?;
+    let doc = formats::import_document(&extension(&args.file), &text, None)
         .map_err(|e| InputError(format!("{}: {e}", args.file.display())))?;
     runtime()?.block_on(async {
         let cancel = ctrl_c_cancels();
         let mut vehicle = connect(&args.link, &cancel).await?;
         let bar = progress_bar("upload");
         let result = vehicle
-            .upload(&mission, !args.no_verify, &mut observe(&bar), &cancel)
+            .upload_written_for(
+                &doc.mission,
+                doc.autopilot,
+                doc.home,
+                !args.no_verify,
+                &mut observe(&bar),
+                &cancel,
+            )
             .await;
         bar.finish_and_clear();
         let report = match result {
@@ -367,7 +349,16 @@ pub fn download(args: DownloadArgs) -> anyhow::Result<()> {
         let n = items.len();
         let mission =
             Mission::new(items).context("the vehicle's mission breaks the mission rules")?;
-        write_atomically(&args.output, &formats::export(&ext, &mission)?)?;
+        // As the vehicle spells it: a PX4 mission has no home row.
+        let doc = formats::Document {
+            mission,
+            autopilot: vehicle.found.autopilot.unwrap_or_default(),
+            home: None,
+        };
+        write_atomic(
+            &args.output,
+            formats::export_document(&ext, &doc)?.as_bytes(),
+        )?;
         println!(
             "downloaded {n} items in {:.2} s to {}, {}",
             start.elapsed().as_secs_f64(),
@@ -417,7 +408,7 @@ pub fn mock(args: MockArgs) -> anyhow::Result<()> {
                 system: args.sysid,
                 component: 1,
             },
-            home: args.home.unwrap_or_default(),
+            home: args.home.unwrap_or(SITL_HOME),
             capacity: args.capacity,
             nack_at: args.nack_at,
             request_with_v1_message: args.mavlink1,
@@ -441,10 +432,15 @@ pub fn mock(args: MockArgs) -> anyhow::Result<()> {
         println!("mock autopilot listening on udpin:{}", handle.local_addr());
         if let Some(path) = args.dump.clone() {
             let mut changes = handle.changes();
+            let convention = if args.px4 {
+                Autopilot::Px4
+            } else {
+                Autopilot::ArduPilot
+            };
             tokio::spawn(async move {
                 while changes.changed().await.is_ok() {
                     let items = changes.borrow_and_update().clone();
-                    if let Err(err) = dump(&path, items) {
+                    if let Err(err) = dump(&path, items, convention) {
                         tracing::error!("{err:#}");
                     }
                 }
@@ -460,9 +456,14 @@ pub fn mock(args: MockArgs) -> anyhow::Result<()> {
     })
 }
 
-fn dump(path: &Path, items: Vec<MissionItem>) -> anyhow::Result<()> {
+fn dump(path: &Path, items: Vec<MissionItem>, autopilot: Autopilot) -> anyhow::Result<()> {
     let mission = Mission::new(items).context("the mock's mission breaks the mission rules")?;
-    write_atomically(path, &formats::export("json", &mission)?)
+    let doc = formats::Document {
+        mission,
+        autopilot,
+        home: None,
+    };
+    write_atomic(path, formats::export_document("json", &doc)?.as_bytes())
 }
 
 #[cfg(test)]
@@ -488,15 +489,5 @@ mod tests {
         let home = parse_home("-35.3632610,149.1652300,584").unwrap();
         assert_eq!(home.lat_e7, -353_632_610);
         assert!(parse_home("1,2").unwrap_err().contains("LAT,LON,ALT"));
-    }
-
-    #[test]
-    fn atomic_write_replaces_the_file_whole() {
-        let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("m.json");
-        write_atomically(&path, "one").unwrap();
-        write_atomically(&path, "two").unwrap();
-        assert_eq!(std::fs::read_to_string(&path).unwrap(), "two");
-        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
     }
 }

@@ -1,50 +1,25 @@
 //! What autopilots do to a mission's spelling, and how to compare by meaning.
 //!
-//! Owns: telling ArduPilot from PX4 by HEARTBEAT, preparing a mission for one (PX4 takes no
-//! home row, as QGroundControl sends it), the frame rewrites ArduPilot applies on download,
-//! and the item-by-item comparison of what was sent with what came back. Mission files
-//! follow ArduPilot's and QGC WPL's convention: seq 0 is the home row. Must not: do I/O or
-//! know the protocol's messages beyond HEARTBEAT's autopilot field.
+//! Owns: telling ArduPilot from PX4 by HEARTBEAT, preparing a mission written for one
+//! convention ([`Autopilot`]: ArduPilot's home row at seq 0, or PX4's none) for the vehicle
+//! at hand, the frame rewrites ArduPilot applies on download, and the item-by-item
+//! comparison of what was sent with what came back. Must not: do I/O or know the
+//! protocol's messages beyond HEARTBEAT's autopilot field.
 
 use mavlink::dialects::common::{MavAutopilot, MavCmd, MavFrame};
 
-use crate::mission::{is_do_command, Mission, MissionError, MissionItem};
+use crate::mission::{
+    is_do_command, is_global_frame, Autopilot, Home, Mission, MissionError, MissionItem,
+};
 
-/// The autopilot family, which decides how missions are spelled.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Autopilot {
-    /// ArduPilot: seq 0 is home, frames rewritten on download, overwrites in place.
-    ArduPilot,
-    /// PX4: no home row, keeps the old mission on failure, sends a plan id.
-    Px4,
-    /// Anything else: items compared as sent.
-    Other,
-}
-
-impl Autopilot {
-    /// The family a HEARTBEAT's autopilot field names.
-    pub fn from_heartbeat(autopilot: MavAutopilot) -> Self {
-        match autopilot {
-            MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA => Self::ArduPilot,
-            MavAutopilot::MAV_AUTOPILOT_PX4 => Self::Px4,
-            _ => Self::Other,
-        }
+/// The autopilot family a HEARTBEAT's autopilot field names; `None` for any other, whose
+/// missions are sent and compared exactly as written.
+pub fn family(autopilot: MavAutopilot) -> Option<Autopilot> {
+    match autopilot {
+        MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA => Some(Autopilot::ArduPilot),
+        MavAutopilot::MAV_AUTOPILOT_PX4 => Some(Autopilot::Px4),
+        _ => None,
     }
-}
-
-/// True for frames whose x/y are latitude/longitude.
-#[allow(deprecated)]
-pub fn is_global(frame: MavFrame) -> bool {
-    use MavFrame as F;
-    matches!(
-        frame,
-        F::MAV_FRAME_GLOBAL
-            | F::MAV_FRAME_GLOBAL_INT
-            | F::MAV_FRAME_GLOBAL_RELATIVE_ALT
-            | F::MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
-            | F::MAV_FRAME_GLOBAL_TERRAIN_ALT
-            | F::MAV_FRAME_GLOBAL_TERRAIN_ALT_INT
-    )
 }
 
 /// The frame ArduPilot hands back for `frame`: the `_INT` spellings become their plain
@@ -65,28 +40,65 @@ pub fn frame_is_free(item: &MissionItem) -> bool {
     is_do_command(item.command) || item.command == MavCmd::MAV_CMD_NAV_RETURN_TO_LAUNCH
 }
 
-/// The mission as `autopilot` wants it uploaded: PX4 gets no home row (seq 0 dropped,
-/// the rest renumbered) and its DO_* items in MAV_FRAME_MISSION, which it requires.
-pub fn prepare(mission: &Mission, autopilot: Autopilot) -> Result<Mission, MissionError> {
-    match autopilot {
-        Autopilot::ArduPilot | Autopilot::Other => Ok(mission.clone()),
-        Autopilot::Px4 => {
-            let items = mission
+/// The mission as the `vehicle` wants it uploaded, from a mission written for
+/// `convention` (with its `home` when the file carries one): PX4 gets no home row (seq 0
+/// dropped, the rest renumbered, as QGroundControl sends it) and its DO_* items in
+/// MAV_FRAME_MISSION, which it requires; ArduPilot gets a home row at seq 0 if the mission
+/// has none (it overwrites it with its own home anyway). Other autopilots get it as written.
+pub fn prepare(
+    mission: &Mission,
+    convention: Autopilot,
+    home: Option<Home>,
+    vehicle: Option<Autopilot>,
+) -> Result<Mission, MissionError> {
+    let renumber = |items: Vec<MissionItem>| {
+        Mission::new(
+            items
+                .into_iter()
+                .zip(0u16..)
+                .map(|(mut item, seq)| {
+                    item.seq = seq;
+                    item
+                })
+                .collect(),
+        )
+    };
+    match (convention, vehicle) {
+        (Autopilot::ArduPilot, Some(Autopilot::Px4)) => renumber(
+            mission
                 .items()
                 .iter()
                 .skip(1)
-                .zip(0u16..)
-                .map(|(item, seq)| {
+                .map(|item| {
                     let mut item = *item;
-                    item.seq = seq;
-                    if is_do_command(item.command) && is_global(item.frame) {
+                    if is_do_command(item.command) && is_global_frame(item.frame) {
                         item.frame = MavFrame::MAV_FRAME_MISSION;
                     }
                     item
                 })
-                .collect();
-            Mission::new(items)
+                .collect(),
+        ),
+        (Autopilot::Px4, Some(Autopilot::ArduPilot)) => {
+            let first = mission.items().iter().find(|i| is_global_frame(i.frame));
+            let home = home
+                .or_else(|| {
+                    first.map(|i| Home {
+                        alt_amsl_m: 0.0,
+                        ..Home::of_item(i)
+                    })
+                })
+                .unwrap_or(Home {
+                    lat_e7: 0,
+                    lon_e7: 0,
+                    alt_amsl_m: 0.0,
+                });
+            renumber(
+                std::iter::once(home.item())
+                    .chain(mission.items().iter().copied())
+                    .collect(),
+            )
         }
+        _ => Ok(mission.clone()),
     }
 }
 
@@ -121,8 +133,12 @@ fn describe(differences: &[(u16, String)], sent: usize, got: usize) -> String {
 /// they mean (6 = 3, 5 = 0, 11 = 10) and not at all for DO_* and RTL; NaN parameters
 /// ("autopilot default") match NaN or 0; altitudes within 1 cm; `current` is the
 /// vehicle's business.
-pub fn compare(sent: &Mission, got: &[MissionItem], autopilot: Autopilot) -> Result<(), Mismatch> {
-    let skip_home = usize::from(autopilot == Autopilot::ArduPilot);
+pub fn compare(
+    sent: &Mission,
+    got: &[MissionItem],
+    vehicle: Option<Autopilot>,
+) -> Result<(), Mismatch> {
+    let skip_home = usize::from(vehicle == Some(Autopilot::ArduPilot));
     let differences: Vec<(u16, String)> = sent
         .items()
         .iter()
@@ -233,7 +249,7 @@ mod tests {
         got[1].param4 = 0.0;
         got[2].frame = MavFrame::MAV_FRAME_GLOBAL;
         got[3].frame = MavFrame::MAV_FRAME_GLOBAL;
-        assert_eq!(compare(&sent, &got, Autopilot::ArduPilot), Ok(()));
+        assert_eq!(compare(&sent, &got, Some(Autopilot::ArduPilot)), Ok(()));
     }
 
     #[test]
@@ -243,7 +259,7 @@ mod tests {
         got[1].x += 1;
         got[2].param1 = 5.0;
         got.pop();
-        let err = compare(&sent, &got, Autopilot::ArduPilot)
+        let err = compare(&sent, &got, Some(Autopilot::ArduPilot))
             .unwrap_err()
             .to_string();
         assert!(
@@ -255,15 +271,33 @@ mod tests {
 
     #[test]
     fn px4_gets_no_home_row_and_do_items_in_mission_frame() {
-        let px4 = prepare(&mission(), Autopilot::Px4).unwrap();
+        let ap = Autopilot::ArduPilot;
+        let px4 = prepare(&mission(), ap, None, Some(Autopilot::Px4)).unwrap();
         assert_eq!(px4.len(), 3);
         assert_eq!(px4.items()[0].x, mission().items()[1].x);
         assert_eq!(px4.items()[1].frame, MavFrame::MAV_FRAME_MISSION);
-        let same = prepare(&mission(), Autopilot::ArduPilot).unwrap();
-        assert!(same
-            .items()
-            .iter()
-            .zip(mission().items())
-            .all(|(a, b)| crate::mission::same_bits(a, b)));
+        for vehicle in [Some(ap), None] {
+            let same = prepare(&mission(), ap, None, vehicle).unwrap();
+            assert!(same
+                .items()
+                .iter()
+                .zip(mission().items())
+                .all(|(a, b)| crate::mission::same_bits(a, b)));
+        }
+    }
+
+    #[test]
+    fn a_px4_mission_gets_a_home_row_for_ardupilot() {
+        let px4 = prepare(&mission(), Autopilot::ArduPilot, None, Some(Autopilot::Px4)).unwrap();
+        let home = Home {
+            lat_e7: 1,
+            lon_e7: 2,
+            alt_amsl_m: 3.0,
+        };
+        let ap = prepare(&px4, Autopilot::Px4, Some(home), Some(Autopilot::ArduPilot)).unwrap();
+        assert_eq!(ap.len(), 4);
+        assert_eq!((ap.items()[0].x, ap.items()[0].z), (1, 3.0));
+        assert_eq!(ap.items()[1].x, mission().items()[1].x);
+        assert_eq!(ap.items()[3].seq, 3);
     }
 }

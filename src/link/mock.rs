@@ -1,4 +1,4 @@
-//! The mock autopilot: [`proto::server::Autopilot`](super::proto::server::Autopilot) on a
+//! The mock autopilot: [`proto::server::Server`](super::proto::server::Server) on a
 //! real UDP socket, with seeded fault injection, startable in-process on port 0.
 //!
 //! Behaves like ArduCopter 4.7 by default: seq 0 is home (returned in frame 0, AMSL),
@@ -26,7 +26,7 @@ use tokio::sync::{oneshot, watch};
 use tokio::task::JoinHandle;
 
 use super::address::Address;
-use super::proto::server::{Autopilot, Config, Out};
+use super::proto::server::{Config, Out, Server};
 use super::proto::wire::Frame;
 use super::transport::{Link, TransportError};
 use crate::mission::MissionItem;
@@ -109,7 +109,7 @@ pub enum MockError {
 /// A running mock: its address, its state, and a way to stop it.
 pub struct MockHandle {
     addr: SocketAddr,
-    state: Arc<Mutex<Autopilot>>,
+    state: Arc<Mutex<Server>>,
     changes: watch::Receiver<Vec<MissionItem>>,
     stop: Option<oneshot::Sender<()>>,
     task: JoinHandle<Result<(), MockError>>,
@@ -160,7 +160,7 @@ impl MockHandle {
     }
 }
 
-fn lock(state: &Mutex<Autopilot>) -> std::sync::MutexGuard<'_, Autopilot> {
+fn lock(state: &Mutex<Server>) -> std::sync::MutexGuard<'_, Server> {
     // The state is plain data; a panic elsewhere cannot leave it half-updated in a way
     // that matters to a mock, so a poisoned lock is still usable.
     state.lock().unwrap_or_else(|p| p.into_inner())
@@ -174,7 +174,7 @@ pub async fn start(config: MockConfig) -> Result<MockHandle, MockError> {
     let addr = link
         .local_addr()
         .ok_or_else(|| TransportError::Io(std::io::Error::other("the mock listens on UDP only")))?;
-    let state = Arc::new(Mutex::new(Autopilot::new(
+    let state = Arc::new(Mutex::new(Server::new(
         config.autopilot.clone(),
         Instant::now(),
     )));
@@ -251,7 +251,7 @@ fn inject<T: Clone>(
 
 async fn run(
     mut link: Link,
-    state: Arc<Mutex<Autopilot>>,
+    state: Arc<Mutex<Server>>,
     config: MockConfig,
     changes: watch::Sender<Vec<MissionItem>>,
     mut stop: oneshot::Receiver<()>,

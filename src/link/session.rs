@@ -13,11 +13,11 @@ use mavlink::dialects::common::MavMissionType;
 use tokio::sync::watch;
 
 use super::address::Address;
-use super::autopilot::{self, Autopilot, Mismatch};
+use super::autopilot::{self, Mismatch};
 use super::proto::client::Client;
 use super::proto::{Done, Event, Outcome, Peer, ProtoError, Settings};
 use super::transport::{self, Found, Link, TransportError};
-use crate::mission::{Mission, MissionError, MissionItem};
+use crate::mission::{Autopilot, Home, Mission, MissionError, MissionItem};
 
 const MISSION: MavMissionType = MavMissionType::MAV_MISSION_TYPE_MISSION;
 
@@ -29,7 +29,7 @@ pub enum SessionError {
     /// The mission cannot be prepared for this autopilot (e.g. PX4 without a home row).
     #[error("cannot prepare the mission for {autopilot:?}: {source}")]
     Prepare {
-        autopilot: Autopilot,
+        autopilot: Option<Autopilot>,
         #[source]
         source: MissionError,
     },
@@ -145,8 +145,8 @@ impl Vehicle {
         Ok(transport::drive(&mut self.link, target, client, observer, cancelled).await?)
     }
 
-    /// Uploads `mission` (prepared for the autopilot found), then, if `verify`, downloads it
-    /// back and compares by meaning. A lost final ACK is settled by the download.
+    /// Uploads `mission`, written the ArduPilot way (home row at seq 0), as
+    /// [`Vehicle::upload_written_for`] does.
     pub async fn upload(
         &mut self,
         mission: &Mission,
@@ -154,8 +154,31 @@ impl Vehicle {
         observer: &mut dyn FnMut(&Event),
         cancel: &Cancel,
     ) -> Result<UploadReport, SessionError> {
+        self.upload_written_for(
+            mission,
+            Autopilot::ArduPilot,
+            None,
+            verify,
+            observer,
+            cancel,
+        )
+        .await
+    }
+
+    /// Uploads `mission`, written for `convention` (with the file's `home`, if any) and
+    /// prepared for the autopilot found, then, if `verify`, downloads it back and compares
+    /// by meaning. A lost final ACK is settled by the download.
+    pub async fn upload_written_for(
+        &mut self,
+        mission: &Mission,
+        convention: Autopilot,
+        home: Option<Home>,
+        verify: bool,
+        observer: &mut dyn FnMut(&Event),
+        cancel: &Cancel,
+    ) -> Result<UploadReport, SessionError> {
         let autopilot = self.found.autopilot;
-        let sent = autopilot::prepare(mission, autopilot)
+        let sent = autopilot::prepare(mission, convention, home, autopilot)
             .map_err(|source| SessionError::Prepare { autopilot, source })?;
         let start = Instant::now();
         let mut client = Client::upload(
@@ -183,7 +206,7 @@ impl Vehicle {
             Outcome::Failed(source) => {
                 return Err(SessionError::Protocol {
                     operation: "upload",
-                    may_be_mixed: autopilot == Autopilot::ArduPilot,
+                    may_be_mixed: autopilot == Some(Autopilot::ArduPilot),
                     source,
                 })
             }

@@ -20,10 +20,10 @@ use mavlink::{AsyncMavConnection, MavHeader, MavlinkVersion};
 use tokio::net::UdpSocket;
 
 use super::address::Address;
-use super::autopilot::Autopilot;
 use super::proto::client::Client;
 use super::proto::wire::{self, Frame, WireError};
 use super::proto::{Event, Outcome, Peer};
+use crate::mission::Autopilot;
 
 /// Why the link itself failed.
 #[derive(Debug, thiserror::Error)]
@@ -291,7 +291,8 @@ pub struct Found {
     pub target: Peer,
     /// The framing it heartbeats in, which we answer in.
     pub version: MavlinkVersion,
-    pub autopilot: Autopilot,
+    /// Its family; `None` for an autopilot that is neither ArduPilot nor PX4.
+    pub autopilot: Option<Autopilot>,
 }
 
 /// Waits up to `wait` for a HEARTBEAT from `wanted` (or from any autopilot, if `None`),
@@ -320,7 +321,7 @@ pub async fn find_target(
                     return Ok(Found {
                         target: frame.from,
                         version: frame.version,
-                        autopilot: Autopilot::from_heartbeat(hb.autopilot),
+                        autopilot: super::autopilot::family(hb.autopilot),
                     });
                 }
             }

@@ -239,7 +239,7 @@ pub fn check_fits(mission: &Mission, version: MavlinkVersion) -> Result<(), Prot
         ));
     }
     for item in mission.items() {
-        if is_do_command(item.command) || !crate::link::autopilot::is_global(item.frame) {
+        if is_do_command(item.command) || !crate::mission::is_global_frame(item.frame) {
             continue;
         }
         if !(-900_000_000..=900_000_000).contains(&item.x) {

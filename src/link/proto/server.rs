@@ -20,8 +20,8 @@ use mavlink::dialects::common::{
 };
 
 use super::Peer;
-use crate::link::autopilot::{ardupilot_frame, frame_is_free, is_global};
-use crate::mission::{is_do_command, mission_type_id, MissionItem};
+use crate::link::autopilot::{ardupilot_frame, frame_is_free};
+use crate::mission::{is_do_command, is_global_frame, mission_type_id, Home, MissionItem};
 
 /// Which autopilot to behave like.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -32,24 +32,12 @@ pub enum Behaviour {
     Px4,
 }
 
-/// Home position: latitude and longitude in degE7, altitude AMSL in metres.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Home {
-    pub lat_e7: i32,
-    pub lon_e7: i32,
-    pub alt_amsl_m: f32,
-}
-
-impl Default for Home {
-    /// ArduPilot SITL's default home (CMAC, Canberra).
-    fn default() -> Self {
-        Self {
-            lat_e7: -353_632_610,
-            lon_e7: 1_491_652_300,
-            alt_amsl_m: 584.0,
-        }
-    }
-}
+/// ArduPilot SITL's default home (CMAC, Canberra), the mock's unless told otherwise.
+pub const SITL_HOME: Home = Home {
+    lat_e7: -353_632_610,
+    lon_e7: 1_491_652_300,
+    alt_amsl_m: 584.0,
+};
 
 /// How the autopilot behaves; faults on the wire are the mock's business.
 #[derive(Debug, Clone, PartialEq)]
@@ -76,7 +64,7 @@ impl Default for Config {
                 system: 1,
                 component: 1,
             },
-            home: Home::default(),
+            home: SITL_HOME,
             capacity: None,
             nack_at: None,
             request_with_v1_message: false,
@@ -118,7 +106,7 @@ const STREAM_PERIOD: Duration = Duration::from_secs(1);
 
 /// The autopilot: its missions, its upload state, and what it has to say.
 #[derive(Debug, Clone)]
-pub struct Autopilot {
+pub struct Server {
     config: Config,
     /// Items per mission type id, as uploaded (ArduPilot's seq 0 is replaced by home on
     /// the way out).
@@ -152,7 +140,7 @@ pub fn plan_id(items: &[MissionItem]) -> u32 {
     crc.get_crc().max(1)
 }
 
-impl Autopilot {
+impl Server {
     /// A fresh autopilot with no mission.
     pub fn new(config: Config, now: Instant) -> Self {
         Self {
@@ -184,7 +172,7 @@ impl Autopilot {
                 (0..n)
                     .map(|i| {
                         if with_home && i == 0 {
-                            self.home_item()
+                            self.config.home.item()
                         } else {
                             ardupilot_view(&stored[i])
                         }
@@ -209,7 +197,7 @@ impl Autopilot {
         self.outbox.pop_front()
     }
 
-    /// When [`Autopilot::handle_timeout`] must next run.
+    /// When [`Server::handle_timeout`] must next run.
     pub fn deadline(&self) -> Instant {
         let mut at = self.next_stream_at;
         if let Some(r) = &self.receiving {
@@ -232,25 +220,6 @@ impl Autopilot {
         self.store
             .get(&mission_type_id(mission_type))
             .map_or(&[], Vec::as_slice)
-    }
-
-    fn home_item(&self) -> MissionItem {
-        let home = self.config.home;
-        MissionItem {
-            seq: 0,
-            frame: MavFrame::MAV_FRAME_GLOBAL,
-            command: MavCmd::MAV_CMD_NAV_WAYPOINT,
-            current: 0,
-            autocontinue: 1,
-            param1: 0.0,
-            param2: 0.0,
-            param3: 0.0,
-            param4: 0.0,
-            x: home.lat_e7,
-            y: home.lon_e7,
-            z: home.alt_amsl_m,
-            mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
-        }
     }
 
     fn send(&mut self, to: Option<Peer>, msg: MavMessage) {
@@ -558,7 +527,7 @@ impl Autopilot {
             Some((seq, result)) if seq == item.seq => Some(result),
             _ if behaviour == Behaviour::Px4
                 && is_do_command(item.command)
-                && is_global(item.frame) =>
+                && is_global_frame(item.frame) =>
             {
                 Some(MavMissionResult::MAV_MISSION_UNSUPPORTED)
             }

@@ -1,4 +1,4 @@
-//! Test-only: a [`Client`] and a server [`Autopilot`] joined by an in-memory link with
+//! Test-only: a [`Client`] and a [`Server`] joined by an in-memory link with
 //! latency, loss, duplication and reordering, on a fake clock.
 
 use std::collections::BTreeMap;
@@ -7,7 +7,7 @@ use std::time::{Duration, Instant};
 use mavlink::dialects::common::{MavCmd, MavMessage, MavMissionType};
 
 use super::client::Client;
-use super::server::{Autopilot, Config};
+use super::server::{Config, Server};
 use super::{Outcome, Peer};
 use crate::mission::{Mission, MissionItem, FRAME_RELATIVE_ALT_INT};
 
@@ -31,7 +31,7 @@ enum Packet {
 /// The pair and the wire between them.
 pub struct Sim {
     pub client: Client,
-    pub server: Autopilot,
+    pub server: Server,
     pub now: Instant,
     link: Link,
     rng: u64,
@@ -82,7 +82,7 @@ impl Sim {
     pub fn new(client: Client, config: Config, link: Link, seed: u64, now: Instant) -> Self {
         Self {
             client,
-            server: Autopilot::new(config, now),
+            server: Server::new(config, now),
             now,
             link,
             rng: seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1,

@@ -14,7 +14,8 @@ use super::client::Client;
 use super::server::{Behaviour, Config};
 use super::sim::{mission, Link, Sim, GCS, VEHICLE};
 use super::{Done, Outcome, ProtoError, Settings};
-use crate::link::autopilot::{compare, prepare, Autopilot};
+use crate::link::autopilot::{compare, prepare};
+use crate::mission::Autopilot;
 
 const MISSION: MavMissionType = MavMissionType::MAV_MISSION_TYPE_MISSION;
 
@@ -24,7 +25,7 @@ fn sent(n: u16, config: &Config) -> crate::mission::Mission {
         Behaviour::ArduPilot => Autopilot::ArduPilot,
         Behaviour::Px4 => Autopilot::Px4,
     };
-    prepare(&mission(n), autopilot).expect("valid")
+    prepare(&mission(n), Autopilot::ArduPilot, None, Some(autopilot)).expect("valid")
 }
 
 fn upload_sim(n: u16, config: Config, link: Link, settings: Settings, seed: u64) -> Sim {
@@ -64,9 +65,15 @@ fn uploads_verify_against_both_autopilots_without_loss() {
             Some(Outcome::Done(Done::Uploaded { opaque_id: None }))
         );
         let held = sim.server.mission(MISSION);
-        compare(&mission(n), &held, Autopilot::ArduPilot).unwrap();
+        compare(&mission(n), &held, Some(Autopilot::ArduPilot)).unwrap();
     }
-    let px4_sent = prepare(&mission(50), Autopilot::Px4).unwrap();
+    let px4_sent = prepare(
+        &mission(50),
+        Autopilot::ArduPilot,
+        None,
+        Some(Autopilot::Px4),
+    )
+    .unwrap();
     let now = Instant::now();
     let client = Client::upload(
         GCS,
@@ -85,7 +92,12 @@ fn uploads_verify_against_both_autopilots_without_loss() {
         panic!("PX4 upload must succeed with a plan id");
     };
     assert_eq!(id, super::server::plan_id(&sim.server.mission(MISSION)));
-    compare(&px4_sent, &sim.server.mission(MISSION), Autopilot::Px4).unwrap();
+    compare(
+        &px4_sent,
+        &sim.server.mission(MISSION),
+        Some(Autopilot::Px4),
+    )
+    .unwrap();
 }
 
 #[test]
@@ -129,7 +141,7 @@ fn lossy_links_complete_or_say_unknown_only_when_an_ack_was_lost() {
                 let held = sim.server.mission(MISSION);
                 match outcome {
                     Outcome::Done(Done::Uploaded { .. }) => {
-                        compare(&sent(100, &config), &held, Autopilot::ArduPilot).unwrap()
+                        compare(&sent(100, &config), &held, Some(Autopilot::ArduPilot)).unwrap()
                     }
                     Outcome::Unknown { .. } => assert!(sim.dropped_ack, "seed {seed}"),
                     other => panic!("loss {loss} seed {seed} {:?}: {other:?}", config.behaviour),
@@ -203,7 +215,7 @@ fn lost_final_ack_is_unknown_on_ardupilot_and_reacked_by_px4() {
     compare(
         &mission(20),
         &sim.server.mission(MISSION),
-        Autopilot::ArduPilot,
+        Some(Autopilot::ArduPilot),
     )
     .unwrap();
 
@@ -596,7 +608,7 @@ proptest! {
         prop_assert!(outcome.is_some(), "no outcome within the step bound");
         match outcome.expect("checked") {
             Outcome::Done(_) => {
-                prop_assert!(compare(&expected, &sim.server.mission(MISSION), Autopilot::ArduPilot).is_ok());
+                prop_assert!(compare(&expected, &sim.server.mission(MISSION), Some(Autopilot::ArduPilot)).is_ok());
             }
             Outcome::Unknown { .. } => prop_assert!(sim.dropped_ack),
             Outcome::Failed(ProtoError::Timeout { .. }) => {}
