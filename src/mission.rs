@@ -403,6 +403,26 @@ impl Home {
         )
     }
 
+    /// `home` if known, else the first item of `mission` with a global position, at ground
+    /// level (0 m AMSL: unknown), else null island.
+    pub fn or_fallback(home: Option<Home>, mission: &Mission) -> Home {
+        home.or_else(|| {
+            mission
+                .items()
+                .iter()
+                .find(|i| is_global_frame(i.frame))
+                .map(|i| Home {
+                    alt_amsl_m: 0.0,
+                    ..Home::of_item(i)
+                })
+        })
+        .unwrap_or(Home {
+            lat_e7: 0,
+            lon_e7: 0,
+            alt_amsl_m: 0.0,
+        })
+    }
+
     /// The home position an item stands at (an ArduPilot mission's item 0).
     pub fn of_item(item: &MissionItem) -> Self {
         Self {

@@ -68,22 +68,7 @@ impl Document {
     /// ArduPilot, else the first item with a global position at ground level (0 m AMSL
     /// unknown), else null island.
     pub fn home_or_fallback(&self) -> Home {
-        self.home
-            .or_else(|| {
-                self.mission
-                    .items()
-                    .iter()
-                    .find(|i| crate::mission::is_global_frame(i.frame))
-                    .map(|i| Home {
-                        alt_amsl_m: 0.0,
-                        ..Home::of_item(i)
-                    })
-            })
-            .unwrap_or(Home {
-                lat_e7: 0,
-                lon_e7: 0,
-                alt_amsl_m: 0.0,
-            })
+        Home::or_fallback(self.home, &self.mission)
     }
 }
 

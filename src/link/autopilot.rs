@@ -79,19 +79,7 @@ pub fn prepare(
                 .collect(),
         ),
         (Autopilot::Px4, Some(Autopilot::ArduPilot)) => {
-            let first = mission.items().iter().find(|i| is_global_frame(i.frame));
-            let home = home
-                .or_else(|| {
-                    first.map(|i| Home {
-                        alt_amsl_m: 0.0,
-                        ..Home::of_item(i)
-                    })
-                })
-                .unwrap_or(Home {
-                    lat_e7: 0,
-                    lon_e7: 0,
-                    alt_amsl_m: 0.0,
-                });
+            let home = Home::or_fallback(home, mission);
             renumber(
                 std::iter::once(home.item())
                     .chain(mission.items().iter().copied())
