@@ -31,7 +31,7 @@
 //! (B) minimises propulsion + UAV computing in the final disks, the bound
 //! `min(E_inc, B)`. Each value is Clarabel's dual objective (a dual-feasible point's value) less
 //! [`DUAL_MARGIN`] relative, and a reduced-accuracy solve is never used.
-use super::program::{solve_program, straight_line, Alloc, Link, Margins, Path, Spec};
+use super::program::{solve_program, straight_line, Alloc, Disks, Link, Path, Purpose, Spec};
 use super::solve;
 use super::solve::Accuracy;
 use super::{Observer, PlannerError};
@@ -138,7 +138,7 @@ fn simple_parts(s: &Scenario) -> Result<(f64, f64, f64), PlannerError> {
             links: &above,
             path: Path::Fixed,
             alloc: Alloc::Free,
-            margins: Margins::NONE,
+            purpose: Purpose::Relaxation,
             tolerance: solve::STANDARD,
             with_propulsion: false,
         },
@@ -159,15 +159,24 @@ pub fn simple(s: &Scenario) -> Result<f64, PlannerError> {
     Ok(line_j + computing_j)
 }
 
-/// The relaxation over disks `radii_m` with secant `links`; `with_propulsion`: (B), else (A).
-fn spec<'a>(links: &'a [Vec<Link>], radii_m: &'a [f64], with_propulsion: bool) -> Spec<'a> {
+/// The relaxation over disks of `radius_m` around the `line` with secant `links`;
+/// `with_propulsion`: (B), else (A).
+fn spec<'a>(
+    links: &'a [Vec<Link>],
+    line: &'a [[f64; 2]],
+    radius_m: &'a [f64],
+    with_propulsion: bool,
+) -> Spec<'a> {
     Spec {
         links,
         path: Path::Free {
-            disks_m: Some(radii_m),
+            disks: Some(Disks {
+                centre: line,
+                radius_m,
+            }),
         },
         alloc: Alloc::Free,
-        margins: Margins::NONE,
+        purpose: Purpose::Relaxation,
         tolerance: solve::STANDARD,
         with_propulsion,
     }
@@ -195,6 +204,7 @@ pub fn certified(
     obs: &mut dyn Observer,
 ) -> Result<Bound, PlannerError> {
     let (line_j, mut computing_lb_j, mut solver_time_s) = simple_parts(s)?;
+    let line = straight_line(s);
     let simple_j = (line_j + computing_lb_j).min(incumbent_j);
     obs.on_iteration(0, simple_j);
     let mut rounds = Vec::new();
@@ -207,7 +217,7 @@ pub fn certified(
         }
         // (A) UAV computing alone in the disks: a new c_lb, hence smaller disks.
         let links = secant_links(s, &radii);
-        let a = solve_program(s, &spec(&links, &radii, false), "bound (computing)")?;
+        let a = solve_program(s, &spec(&links, &line, &radii, false), "bound (computing)")?;
         solver_time_s += a.solution.solver_time_s;
         let Some(c_lb) = certified_value(&a.solution) else {
             break;
@@ -229,7 +239,7 @@ pub fn certified(
     } else {
         // (B) the full objective in the final disks.
         let links = secant_links(s, &radii);
-        let b = solve_program(s, &spec(&links, &radii, true), "bound (total)")?;
+        let b = solve_program(s, &spec(&links, &line, &radii, true), "bound (total)")?;
         solver_time_s += b.solution.solver_time_s;
         certified_value(&b.solution)
             .map_or(simple_j, |total_j| total_j.min(incumbent_j).max(simple_j))
@@ -242,4 +252,32 @@ pub fn certified(
         rounds,
         solver_time_s,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The radius is attained: a deviation that steps `a` for n slots and `−b` after, with
+    /// `n a = (N − n) b`, uses exactly the propulsion budget and reaches `r_n`.
+    #[test]
+    fn disk_radius_is_the_largest_deviation_the_budget_allows() {
+        let text = std::fs::read_to_string("tests/data/paper.toml").expect("paper.toml");
+        let s = Scenario::from_toml(&text).expect("valid");
+        let excess_j = 1e-3;
+        let radii = radii_m(&s, excess_j);
+        let big_n = s.slots;
+        for n in [1, 10, 25, 49] {
+            let a = radii[n] / n as f64;
+            let b = radii[n] / (big_n - n) as f64;
+            let budget: f64 = (0..big_n).map(|i| if i < n { a * a } else { b * b }).sum();
+            let propulsion_j = s.kappa() * budget / (s.slot_s() * s.slot_s());
+            assert!(
+                (propulsion_j - excess_j).abs() < 1e-12 * excess_j.max(1.0),
+                "n = {n}"
+            );
+        }
+        assert_eq!(radii[0], 0.0);
+        assert_eq!(radii[big_n], 0.0);
+    }
 }

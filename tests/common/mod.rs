@@ -158,9 +158,9 @@ pub fn golden(name: &str, got: &str) {
 /// A plan.json for `scenario_toml` flying `q` (N+1 points, t = i·δ), with an all-zero
 /// allocation: enough for the converter, which reads the scenario and the trajectory.
 pub fn plan_json(scenario_toml: &str, q: &[[f64; 2]]) -> String {
-    use mavplan::plan::{self, PlanFile, SCHEMA_VERSION};
+    use mavplan::plan::{self, PlanFile};
     use mavplan::scenario::Scenario;
-    use mavplan::system::{self, Allocation};
+    use mavplan::system::Allocation;
     let s = Scenario::from_toml(scenario_toml).expect("scenario");
     let (k, n) = (s.users.len(), s.slots);
     let alloc = Allocation {
@@ -168,24 +168,7 @@ pub fn plan_json(scenario_toml: &str, q: &[[f64; 2]]) -> String {
         user_cpu_hz: vec![vec![0.0; n]; k],
         uav_cpu_hz: vec![0.0; n],
     };
-    let violations = system::check(&s, q, &alloc).expect("shapes");
-    plan::write_plan_json(&PlanFile {
-        kind: "plan".into(),
-        schema_version: SCHEMA_VERSION,
-        scenario: s.file().clone(),
-        algorithm: "test".into(),
-        trajectory: plan::timed(&s, q),
-        offload_bits: alloc.offload_bits.clone(),
-        user_cpu_hz: alloc.user_cpu_hz.clone(),
-        uav_cpu_hz: alloc.uav_cpu_hz.clone(),
-        energy_j: system::energies(&s, q, &alloc),
-        lower_bound_j: None,
-        gap: None,
-        iterations: Vec::new(),
-        max_violation: violations.max(),
-        violations,
-        baselines: None,
-    })
+    plan::write_plan_json(&PlanFile::new(&s, "test", q, &alloc).expect("shapes"))
 }
 
 /// The paper scenario's optimal trajectory at T = 2 s (tests/data/reference).
@@ -194,4 +177,23 @@ pub fn paper_optimum() -> Vec<[f64; 2]> {
         serde_json::from_str(&read_data("reference/paper_T2.0.json")).expect("reference json");
     serde_json::from_value::<Vec<[f64; 2]>>(v["plans"]["joint_sca_from_line"]["q"].clone())
         .expect("q")
+}
+
+/// Reads mission.json, mission.waypoints and mission.plan through `read` (by file name),
+/// asserts that the three hold the same items (a .plan carries no `current`, which the
+/// converter never sets), and returns mission.json.
+pub fn assert_mission_files_agree(
+    read: impl Fn(&str) -> String,
+) -> mavplan::formats::mission_json::MissionFile {
+    use mavplan::formats::{self, mission_json};
+    let file = mission_json::parse(&read("mission.json")).expect("mission.json");
+    assert_same(
+        &formats::import("waypoints", &read("mission.waypoints")).expect("waypoints"),
+        &file.mission,
+    );
+    assert_same(
+        &formats::import("plan", &read("mission.plan")).expect("plan"),
+        &file.mission,
+    );
+    file
 }
