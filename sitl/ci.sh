@@ -5,7 +5,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 python3 -m pip install --quiet --disable-pip-version-check pymavlink
-# .ci/run passes its release binary; run alone, this builds a debug one.
+# .ci/run passes the binary cargo test built; run alone, this builds a debug one.
 if [ $# -ge 1 ]; then
   export MAVPLAN="$1"
 else
