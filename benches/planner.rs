@@ -1,18 +1,21 @@
 //! Planner scaling on a release build: `cargo bench --bench planner`.
 //!
-//! Prints two tables: the whole default job on the paper scenario (joint, Schemes 1 and 2,
-//! Algorithm 1 from the line and from the half circle, the certified bound), and `joint`
-//! alone on seeded random scenarios against N and K. Wall time is measured here, at the
-//! edge; "solver" is the time Clarabel reports for itself (setup + solve), so
-//! "outside" is this crate's own share: building programs, checking plans.
+//! Prints two tables: the whole default job on the paper scenario, exactly as `mavplan
+//! plan` runs it (joint, Schemes 1 and 2, Algorithm 1 from the line and from the half
+//! circle, the certified bound, on two threads), and `joint` alone on seeded random
+//! scenarios against N and K (`--k=K`, `--n=N` pick rows; `--paper-only` stops after the
+//! first table). Wall time is measured here, at the edge; Clarabel's time is what it
+//! reports for itself (setup + solve). In the second table the start's P2 runs beside the
+//! first step, so the steps are the critical path: "share" is their Clarabel time over
+//! the wall time, and the rest is this crate's own (building programs, checking plans).
 #[path = "../tests/random_scenarios/mod.rs"]
 mod random_scenarios;
 
 use std::time::Instant;
 
-use mavplan::planner::{
-    allocate, alternating::alternating, baselines, bound, joint::joint, Options, PlannedRun,
-};
+use indicatif::ProgressBar;
+use mavplan::cli::plan::{run_job, Algorithm, AlgorithmArgs};
+use mavplan::planner::{baselines, joint, Options, PlannedRun, Stop};
 use mavplan::scenario::Scenario;
 use random_scenarios::{scenario, Shape};
 
@@ -25,34 +28,43 @@ fn paper() -> Scenario {
     Scenario::from_toml(&text).expect("paper.toml is valid")
 }
 
-/// The whole default `plan` job; returns (wall s, solver s).
+/// The whole default `plan` job as the CLI runs it (two threads; no files written);
+/// returns (wall s, Clarabel s summed over both threads).
 fn default_job(s: &Scenario) -> (f64, f64) {
-    let opts = Options::default();
+    let args = AlgorithmArgs {
+        algorithm: Algorithm::Joint,
+        init: "straight".into(),
+        no_baselines: false,
+        max_iterations: 100,
+    };
     let t0 = Instant::now();
-    let line = baselines::straight(s).expect("line");
-    let semi = baselines::semicircle(s).expect("half circle");
-    let best = joint(s, &line, &opts, &mut ()).expect("joint");
-    let scheme1 = allocate(s, &line).expect("scheme 1");
-    let scheme2 = allocate(s, &semi).expect("scheme 2");
-    let alt_line = alternating(s, &line, &opts, &mut ()).expect("alternating, line");
-    let alt_semi = alternating(s, &semi, &opts, &mut ()).expect("alternating, half circle");
-    let t1 = Instant::now();
-    let b = bound::certified(s, best.energies.objective, &mut ()).expect("bound");
+    let job = run_job(s, &args, &ProgressBar::hidden()).expect("the paper job runs");
     let wall = t0.elapsed().as_secs_f64();
-    if std::env::var_os("BENCH_DETAIL").is_some() {
-        eprintln!(
-            "joint {:.3} ({} it) s1 {:.3} s2 {:.3} alt-line {:.3} ({} it) alt-semi {:.3} ({} it) bound {:.3} solver / {:.3} wall ({} rounds)",
-            solver_s(&best), best.iterations.len(), scheme1.solver_time_s, scheme2.solver_time_s,
-            solver_s(&alt_line), alt_line.iterations.len(), solver_s(&alt_semi), alt_semi.iterations.len(),
-            b.solver_time_s, t1.elapsed().as_secs_f64(), b.rounds.len()
-        );
-    }
-    let solver = solver_s(&best)
-        + scheme1.solver_time_s
-        + scheme2.solver_time_s
-        + solver_s(&alt_line)
-        + solver_s(&alt_semi)
-        + b.solver_time_s;
+    let bound = job
+        .bound
+        .as_ref()
+        .and_then(|(b, _)| b.as_ref().ok())
+        .expect("the bound is certified");
+    // Runs from a shared start repeat its P2 in their trace: count it once, from
+    // Schemes 1 and 2 (the first two baselines).
+    let runs: Vec<&PlannedRun> = std::iter::once(&job.chosen.run)
+        .chain(
+            job.baselines
+                .iter()
+                .flatten()
+                .filter_map(|o| o.result.as_ref().ok().map(|t| &t.run)),
+        )
+        .collect();
+    let after_start = |r: &PlannedRun| {
+        r.iterations[1..]
+            .iter()
+            .map(|i| i.solver_time_s)
+            .sum::<f64>()
+    };
+    let solver = runs.iter().map(|r| after_start(r)).sum::<f64>()
+        + runs[1].iterations[0].solver_time_s
+        + runs[2].iterations[0].solver_time_s
+        + bound.solver_time_s;
     (wall, solver)
 }
 
@@ -71,16 +83,17 @@ fn joint_row(users: usize, slots: usize) {
     let t0 = Instant::now();
     let run = joint(&s, &line, &Options::default(), &mut ()).expect("joint");
     let wall = t0.elapsed().as_secs_f64();
-    let solver = solver_s(&run);
-    // Programs solved: the starting P2 plus one per accepted step, plus the final
-    // (rejected or converged) step when the run did not hit the limit.
-    let programs = run.iterations.len() + usize::from(run.stop.converged());
-    let per_program = wall / programs as f64;
+    // The start's P2 runs on a second thread beside the first step; the steps are the
+    // critical path. Steps solved: one per accepted iterate, plus the rejected last one
+    // when the run stopped at solver precision.
+    let start_s = run.iterations[0].solver_time_s;
+    let steps_s = solver_s(&run) - start_s;
+    let steps = run.iterations.len() - 1 + usize::from(run.stop == Stop::NoImprovement);
+    let per_step = steps_s / steps as f64;
     println!(
-        "| {users:>3} | {slots:>5} | {wall:>8.3} | {solver:>8.3} | {:>5.1}% | {:>5} | {per_program:>9.4} | {:>11.3} |",
-        100.0 * solver / wall,
-        run.iterations.len() - 1,
-        1e6 * per_program / (users * slots) as f64,
+        "| {users:>3} | {slots:>5} | {wall:>8.3} | {steps:>5} | {steps_s:>8.3} | {:>5.1}% | {per_step:>7.3} | {:>11.1} | {start_s:>7.3} |",
+        100.0 * steps_s / wall,
+        1e6 * per_step / (users * slots) as f64,
     );
     if !run.stop.converged() {
         println!("  (K = {users}, N = {slots} stopped: {:?})", run.stop);
@@ -88,31 +101,40 @@ fn joint_row(users: usize, slots: usize) {
 }
 
 fn main() {
+    // `RUST_LOG=mavplan=debug` shows every Clarabel solve.
+    tracing_subscriber::fmt()
+        .with_env_filter(tracing_subscriber::EnvFilter::from_default_env())
+        .with_writer(std::io::stderr)
+        .init();
     let s = paper();
     let _ = default_job(&s); // warm-up
+    let runs = 9;
+    let mut walls = Vec::new();
+    let mut solver = 0.0;
+    for _ in 0..runs {
+        let (w, so) = default_job(&s);
+        walls.push(w);
+        solver += so / runs as f64;
+    }
+    walls.sort_by(f64::total_cmp);
+    println!("Paper scenario, whole default job as `mavplan plan` runs it ({runs} runs):");
+    println!("| wall s, median | wall s, min–max | Clarabel s (both threads) |");
+    println!("|---|---|---|");
+    println!(
+        "| {:.3} | {:.3}–{:.3} | {solver:.3} |",
+        walls[runs / 2],
+        walls[0],
+        walls[runs - 1]
+    );
     if std::env::args().any(|a| a == "--paper-only") {
         return;
     }
-    let runs = 5;
-    let (mut wall, mut solver) = (0.0, 0.0);
-    for _ in 0..runs {
-        let (w, so) = default_job(&s);
-        wall += w / runs as f64;
-        solver += so / runs as f64;
-    }
-    println!("Paper scenario, whole default job (mean of {runs}):");
-    println!("| wall s | solver s | solver share |");
-    println!("|---|---|---|");
-    println!(
-        "| {wall:.3} | {solver:.3} | {:.1}% |",
-        100.0 * solver / wall
-    );
     println!();
-    println!("joint alone, seeded random scenarios (W = 1 kg, T = 4 s, load 2):");
+    println!("joint --no-baselines, seeded random scenarios (W = 1 kg, T = 4 s, load 2):");
     println!(
-        "|   K |     N |   wall s | solver s | share | iters | s/program | µs/program/(N·K) |"
+        "|   K |     N |   wall s | steps | steps' Clarabel s | share | s/step | µs/step/(N·K) | start P2 s |"
     );
-    println!("|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|");
     let only: Vec<usize> = std::env::args()
         .filter_map(|a| a.strip_prefix("--k=").and_then(|k| k.parse().ok()))
         .collect();

@@ -10,7 +10,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use super::plots::{self, Chart, Marker, Series};
 use super::{io, InputError};
 use crate::plan::{self, BaselineEntry, Baselines, IterationRecord, PlanFile};
-use crate::planner::{self, bound, Observer, Options, PlannedRun, PlannerError};
+use crate::planner::{self, bound, Observer, Options, PlannedRun, PlannerError, Start};
 use crate::scenario::Scenario;
 use crate::system::{self, Trajectory};
 
@@ -105,6 +105,8 @@ pub struct Job {
 /// Times iterations as the core reports them and ticks a progress spinner.
 struct Clock<'a> {
     start: Instant,
+    /// Wall time already spent before `start` (a shared start's P2).
+    offset: Duration,
     wall_ms: Vec<f64>,
     bar: &'a ProgressBar,
     label: &'static str,
@@ -112,7 +114,8 @@ struct Clock<'a> {
 
 impl Observer for Clock<'_> {
     fn on_iteration(&mut self, k: usize, objective_j: f64) {
-        self.wall_ms.push(self.start.elapsed().as_secs_f64() * 1e3);
+        self.wall_ms
+            .push((self.offset + self.start.elapsed()).as_secs_f64() * 1e3);
         self.bar
             .set_message(format!("{}: iteration {k}, {objective_j:.9} J", self.label));
         self.bar.tick();
@@ -129,13 +132,16 @@ fn spinner() -> ProgressBar {
     bar
 }
 
+/// Runs `f` and times it; `offset` (a shared start's time) counts as already spent.
 fn timed_run(
     label: &'static str,
     bar: &ProgressBar,
+    offset: Duration,
     f: impl FnOnce(&mut dyn Observer) -> Result<PlannedRun, PlannerError>,
 ) -> Result<Timed, PlannerError> {
     let mut clock = Clock {
         start: Instant::now(),
+        offset,
         wall_ms: Vec::new(),
         bar,
         label,
@@ -143,8 +149,35 @@ fn timed_run(
     let run = f(&mut clock)?;
     Ok(Timed {
         run,
-        wall: clock.start.elapsed(),
+        wall: offset + clock.start.elapsed(),
         iteration_wall_ms: clock.wall_ms,
+    })
+}
+
+/// A start solved once for several runs, with the wall time of its P2.
+struct Begun {
+    start: Result<Start, PlannerError>,
+    wall: Duration,
+}
+
+fn begin(s: &Scenario, path: Result<Trajectory, PlannerError>) -> Begun {
+    let t0 = Instant::now();
+    let start = path.and_then(|q| Start::new(s, &q));
+    Begun {
+        start,
+        wall: t0.elapsed(),
+    }
+}
+
+/// A run from a shared start, timed as if it had solved the start itself.
+fn timed_from(
+    label: &'static str,
+    bar: &ProgressBar,
+    begun: &Begun,
+    f: impl FnOnce(&Start, &mut dyn Observer) -> PlannedRun,
+) -> Result<Timed, PlannerError> {
+    timed_run(label, bar, begun.wall, |obs| {
+        Ok(f(begun.start.as_ref().map_err(Clone::clone)?, obs))
     })
 }
 
@@ -156,18 +189,22 @@ fn run_algorithm(
     obs: &mut dyn Observer,
 ) -> Result<PlannedRun, PlannerError> {
     match algorithm {
-        Algorithm::Joint => planner::joint::joint(s, init, opts, obs),
-        Algorithm::Alternating => planner::alternating::alternating(s, init, opts, obs),
+        Algorithm::Joint => planner::joint(s, init, opts, obs),
+        Algorithm::Alternating => planner::alternating(s, init, opts, obs),
     }
 }
 
-/// A fixed trajectory with its optimal (P2) allocation, as a one-iteration run.
-fn fixed(
+fn run_from(
     s: &Scenario,
-    path: Result<Trajectory, PlannerError>,
+    algorithm: Algorithm,
+    start: &Start,
+    opts: &Options,
     obs: &mut dyn Observer,
-) -> Result<PlannedRun, PlannerError> {
-    PlannedRun::start(s, &path?, obs)
+) -> PlannedRun {
+    match algorithm {
+        Algorithm::Joint => planner::joint_from(s, start, opts, obs),
+        Algorithm::Alternating => planner::alternating_from(s, start, opts, obs),
+    }
 }
 
 /// The initial trajectory named by `--init`.
@@ -194,88 +231,134 @@ fn initial(s: &Scenario, init: &str) -> anyhow::Result<Trajectory> {
     }
 }
 
+/// A certificate at least this tight (relative gap) is not redone from a better incumbent.
+const TIGHT_GAP: f64 = 1e-6;
+
+/// A panic on a helper thread is a bug: pass it on as one.
+fn join<T>(handle: std::thread::ScopedJoinHandle<'_, T>) -> T {
+    handle
+        .join()
+        .unwrap_or_else(|e| std::panic::resume_unwind(e))
+}
+
 /// Runs the chosen algorithm and, unless `--no-baselines`, the four baselines and the bound.
 ///
-/// The baselines run on a second thread beside the chosen algorithm and its bound (the
-/// solves are independent and single-threaded); the bound takes the chosen plan as its
-/// incumbent and is recomputed only if a baseline turns out better.
+/// Two threads, in two phases. First P2 on the line and on the half circle, each solved
+/// once: they are Schemes 1 and 2 and the starts of Algorithm 1 (and of the chosen
+/// algorithm from `--init straight|semicircle`). Then the chosen algorithm and
+/// Algorithm 1 from both starts on one thread, and the bound on the other, from the best
+/// scheme as incumbent (any incumbent is sound; a better one only shrinks its disks).
+/// When a better plan is then known and the certificate's gap on it exceeds
+/// [`TIGHT_GAP`], the bound is certified again from that plan and the higher bound kept.
 pub fn run_job(s: &Scenario, args: &AlgorithmArgs, bar: &ProgressBar) -> anyhow::Result<Job> {
     let opts = Options {
         max_iterations: args.max_iterations,
     };
     let init = initial(s, &args.init)?;
     let label = args.algorithm.name();
-    let run_chosen = || {
-        timed_run(label, bar, |obs| {
+    let context = || format!("{label} from --init {}", args.init);
+    if args.no_baselines {
+        let chosen = timed_run(label, bar, Duration::ZERO, |obs| {
             run_algorithm(s, args.algorithm, &init, &opts, obs)
         })
-        .with_context(|| format!("{label} from --init {}", args.init))
-    };
-    if args.no_baselines {
+        .with_context(context)?;
         return Ok(Job {
-            chosen: run_chosen()?,
+            chosen,
             baselines: None,
             bound: None,
         });
     }
-    let (chosen, baselines, mut certified) = std::thread::scope(|scope| {
-        let side = scope.spawn(|| baselines(s, &opts, bar));
-        let chosen = run_chosen();
-        let certified = chosen
-            .as_ref()
-            .ok()
-            .map(|c| certify(s, c.run.energies.objective, bar));
-        // A panic on the side thread is a bug: pass it on as one.
-        let baselines = side.join().unwrap_or_else(|e| std::panic::resume_unwind(e));
-        (chosen, baselines, certified)
+    let (line, semi) = std::thread::scope(|scope| {
+        let semi = scope.spawn(|| begin(s, planner::baselines::semicircle(s)));
+        let line = begin(s, planner::baselines::straight(s));
+        (line, join(semi))
     });
-    let chosen = chosen?;
-    let best_baseline_j = baselines
-        .iter()
-        .filter_map(|o| o.result.as_ref().ok())
-        .map(|t| t.run.energies.objective)
-        .fold(f64::INFINITY, f64::min);
-    if best_baseline_j < chosen.run.energies.objective {
-        certified = Some(certify(s, best_baseline_j, bar));
-    }
-    Ok(Job {
-        chosen,
-        baselines: Some(baselines),
-        bound: certified,
-    })
-}
-
-/// The four baselines: Schemes 1 and 2 with their P2 allocations, Algorithm 1 from each.
-fn baselines(s: &Scenario, opts: &Options, bar: &ProgressBar) -> [Outcome; 4] {
-    let alternate = |init: Result<Trajectory, PlannerError>, obs: &mut dyn Observer| {
-        planner::alternating::alternating(s, &init?, opts, obs)
+    let objective = |b: &Begun| {
+        b.start
+            .as_ref()
+            .map_or(f64::INFINITY, |st| st.allocated.energies.objective)
     };
-    [
+    let incumbent_j = objective(&line).min(objective(&semi));
+    let (chosen, alternating, certified) = std::thread::scope(|scope| {
+        let side = incumbent_j
+            .is_finite()
+            .then(|| scope.spawn(|| certify(s, incumbent_j, bar)));
+        let given;
+        let begun = match args.init.as_str() {
+            "straight" => &line,
+            "semicircle" => &semi,
+            _ => {
+                given = begin(s, Ok(init.clone()));
+                &given
+            }
+        };
+        let chosen = timed_from(label, bar, begun, |start, obs| {
+            run_from(s, args.algorithm, start, &opts, obs)
+        });
+        let alternate = |label, begun: &Begun| {
+            timed_from(label, bar, begun, |start, obs| {
+                planner::alternating_from(s, start, &opts, obs)
+            })
+        };
+        let alternating = [
+            alternate("alternating (straight)", &line),
+            alternate("alternating (semicircle)", &semi),
+        ];
+        (chosen, alternating, side.map(join))
+    });
+    let chosen = chosen.with_context(context)?;
+    let fixed = |label, begun: &Begun| {
+        timed_from(label, bar, begun, |start, obs| {
+            PlannedRun::from_start(start, obs)
+        })
+    };
+    let [alt_line, alt_semi] = alternating;
+    let baselines = [
         Outcome {
             name: "straight",
-            result: timed_run("scheme 1", bar, |obs| {
-                fixed(s, planner::baselines::straight(s), obs)
-            }),
+            result: fixed("scheme 1", &line),
         },
         Outcome {
             name: "semicircle",
-            result: timed_run("scheme 2", bar, |obs| {
-                fixed(s, planner::baselines::semicircle(s), obs)
-            }),
+            result: fixed("scheme 2", &semi),
         },
         Outcome {
             name: "alternating_straight",
-            result: timed_run("alternating (straight)", bar, |obs| {
-                alternate(planner::baselines::straight(s), obs)
-            }),
+            result: alt_line,
         },
         Outcome {
             name: "alternating_semicircle",
-            result: timed_run("alternating (semicircle)", bar, |obs| {
-                alternate(planner::baselines::semicircle(s), obs)
-            }),
+            result: alt_semi,
         },
-    ]
+    ];
+    let best_j = baselines
+        .iter()
+        .filter_map(|o| o.result.as_ref().ok())
+        .map(|t| t.run.energies.objective)
+        .fold(chosen.run.energies.objective, f64::min);
+    let tight = |c: &(Result<bound::Bound, PlannerError>, Duration)| {
+        c.0.as_ref()
+            .is_ok_and(|b| gap(best_j, Some(b.lower_bound_j)).is_some_and(|g| g <= TIGHT_GAP))
+    };
+    let certified = match certified {
+        Some(first) if best_j >= incumbent_j || tight(&first) => first,
+        first => {
+            let (again, wall) = certify(s, best_j, bar);
+            let earlier = first.as_ref().map_or(Duration::ZERO, |f| f.1);
+            // Both are sound: keep the higher, or the one that succeeded.
+            let better = match (again, first.map(|f| f.0)) {
+                (Ok(a), Some(Ok(f))) if f.lower_bound_j > a.lower_bound_j => Ok(f),
+                (Err(_), Some(Ok(f))) => Ok(f),
+                (again, _) => again,
+            };
+            (better, earlier + wall)
+        }
+    };
+    Ok(Job {
+        chosen,
+        baselines: Some(baselines),
+        bound: Some(certified),
+    })
 }
 
 /// The certified lower bound for `incumbent_j`, with its wall time.
@@ -286,6 +369,7 @@ fn certify(
 ) -> (Result<bound::Bound, PlannerError>, Duration) {
     let start = Instant::now();
     let mut clock = Clock {
+        offset: Duration::ZERO,
         start,
         wall_ms: Vec::new(),
         bar,

@@ -20,7 +20,7 @@
 //! causality allows, and stalls far from the optimum (see the tests).
 use super::allocation::allocate;
 use super::trajectory::step;
-use super::{movement_m, Observer, Options, PlannedRun, PlannerError, Stop};
+use super::{movement_m, Observer, Options, PlannedRun, PlannerError, Start, Stop};
 use crate::scenario::Scenario;
 use crate::system::{self, Trajectory};
 
@@ -36,7 +36,18 @@ pub fn alternating(
     opts: &Options,
     obs: &mut dyn Observer,
 ) -> Result<PlannedRun, PlannerError> {
-    let mut run = PlannedRun::start(s, init, obs)?;
+    Ok(alternating_from(s, &Start::new(s, init)?, opts, obs))
+}
+
+/// Runs Algorithm 1 from a solved start; a failing P2 later ends the run at the last
+/// checked iterate ([`Stop::StepFailed`]).
+pub fn alternating_from(
+    s: &Scenario,
+    start: &Start,
+    opts: &Options,
+    obs: &mut dyn Observer,
+) -> PlannedRun {
+    let mut run = PlannedRun::from_start(start, obs);
     for _ in 0..opts.max_iterations {
         let mut solver_time_s = 0.0;
         // Repeat 2: SCA on P4 with the allocation fixed.
@@ -73,7 +84,7 @@ pub fn alternating(
             Ok(next) => next,
             Err(e) => {
                 run.stop = Stop::StepFailed(e.to_string());
-                return Ok(run);
+                return run;
             }
         };
         solver_time_s += next.solver_time_s;
@@ -84,5 +95,5 @@ pub fn alternating(
             break;
         }
     }
-    Ok(run)
+    run
 }

@@ -170,6 +170,7 @@ fn spec<'a>(
     Spec {
         links,
         path: Path::Free {
+            reference: line,
             disks: Some(Disks {
                 centre: line,
                 radius_m,

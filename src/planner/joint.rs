@@ -25,7 +25,7 @@
 //! monotone. The step is one conic program with O(N K) non-zeros.
 use super::program::{solve_program, Alloc, Disks, Link, Path, Purpose, Spec};
 use super::solve;
-use super::{verified, Observer, Options, PlannedRun, PlannerError, Stop};
+use super::{verified, Observer, Options, PlannedRun, PlannerError, Start, Stop};
 use crate::scenario::Scenario;
 use crate::system::{Allocation, Energies, Trajectory};
 
@@ -37,34 +37,69 @@ use crate::system::{Allocation, Energies, Trajectory};
 /// `opts.max_iterations` iterations; see [`PlannedRun::stop`]. A step whose program fails
 /// ends the run at the last checked iterate ([`Stop::StepFailed`]); only the start (P2 on
 /// `init`) can make it an error.
+///
+/// The first step needs only the trajectory, not P2's allocation, so the two are solved
+/// on two threads; [`joint_from`] takes a start that is already solved.
 pub fn joint(
     s: &Scenario,
     init: &Trajectory,
     opts: &Options,
     obs: &mut dyn Observer,
 ) -> Result<PlannedRun, PlannerError> {
-    let mut run = PlannedRun::start(s, init, obs)?;
+    let (start, first) = std::thread::scope(|scope| {
+        let first = (opts.max_iterations > 0).then(|| scope.spawn(|| step_with_retries(s, init)));
+        let start = Start::new(s, init);
+        // A panic on the other thread is a bug: pass it on as one.
+        let first = first.map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)));
+        (start, first)
+    });
+    let run = PlannedRun::from_start(&start?, obs);
+    Ok(iterate(s, run, first, opts, obs))
+}
+
+/// Runs the joint SCA from a solved start, as [`joint`] does.
+pub fn joint_from(
+    s: &Scenario,
+    start: &Start,
+    opts: &Options,
+    obs: &mut dyn Observer,
+) -> PlannedRun {
+    let run = PlannedRun::from_start(start, obs);
+    iterate(s, run, None, opts, obs)
+}
+
+/// The iteration from `run`'s start; `first` is the first step when already solved.
+fn iterate(
+    s: &Scenario,
+    mut run: PlannedRun,
+    mut first: Option<Result<Step, PlannerError>>,
+    opts: &Options,
+    obs: &mut dyn Observer,
+) -> PlannedRun {
     for _ in 0..opts.max_iterations {
-        let (next_q, next_a, next_e, solver_time_s) = match step_with_retries(s, &run.trajectory) {
+        let (next_q, next_a, next_e, solver_time_s) = match first
+            .take()
+            .unwrap_or_else(|| step_with_retries(s, &run.trajectory))
+        {
             Ok(next) => next,
             Err(e) => {
                 run.stop = Stop::StepFailed(e.to_string());
-                return Ok(run);
+                return run;
             }
         };
         if next_e.objective >= run.energies.objective {
             // The step cannot improve at solver precision: the current plan is the limit.
             run.stop = Stop::NoImprovement;
-            return Ok(run);
+            return run;
         }
         let gain_j = run.energies.objective - next_e.objective;
         run.accept(next_q, next_a, next_e, solver_time_s, obs);
         if gain_j <= s.tolerance_j {
             run.stop = Stop::Converged;
-            return Ok(run);
+            return run;
         }
     }
-    Ok(run)
+    run
 }
 
 type Step = (Trajectory, Allocation, Energies, f64);
@@ -94,7 +129,10 @@ fn step(s: &Scenario, current: &Trajectory, trust_m: Option<f64>) -> Result<Step
         s,
         &Spec {
             links: &links,
-            path: Path::Free { disks },
+            path: Path::Free {
+                reference: current,
+                disks,
+            },
             alloc: Alloc::Free,
             purpose: Purpose::Plan,
             tolerance: solve::STANDARD,

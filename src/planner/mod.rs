@@ -28,15 +28,15 @@ use crate::scenario::Scenario;
 use crate::system::{self, Allocation, Energies, Trajectory};
 
 pub use allocation::{allocate, Allocated};
-pub use alternating::alternating;
+pub use alternating::{alternating, alternating_from};
 pub use bound::{certified, Bound};
-pub use joint::joint;
+pub use joint::{joint, joint_from};
 
 /// Largest relative violation (MODEL.md's scales) a returned plan may have.
 pub const FEASIBILITY_TOL: f64 = 1e-6;
 
 /// Why planning failed.
-#[derive(Debug, thiserror::Error)]
+#[derive(Debug, Clone, thiserror::Error)]
 pub enum PlannerError {
     /// No plan exists (or none of the asked shape), with the reason.
     #[error("infeasible: {reason}")]
@@ -123,27 +123,41 @@ impl Stop {
     }
 }
 
+/// A trajectory with its P2 allocation: iteration 0 of every run from it, solved once
+/// and shared (Scheme 1 is the start of `joint` and of Algorithm 1 from the line).
+#[derive(Debug, Clone)]
+pub struct Start {
+    /// N + 1 points, metres.
+    pub trajectory: Trajectory,
+    /// P2's answer on it.
+    pub allocated: Allocated,
+}
+
+impl Start {
+    /// Solves P2 on `trajectory`.
+    pub fn new(s: &Scenario, trajectory: &Trajectory) -> Result<Start, PlannerError> {
+        Ok(Start {
+            allocated: allocate(s, trajectory)?,
+            trajectory: trajectory.clone(),
+        })
+    }
+}
+
 impl PlannedRun {
-    /// The starting plan of an iterative run: `init` with P2's allocation, reported to
-    /// `obs` as iteration 0.
-    pub(crate) fn start(
-        s: &Scenario,
-        init: &Trajectory,
-        obs: &mut dyn Observer,
-    ) -> Result<PlannedRun, PlannerError> {
-        let first = allocate(s, init)?;
-        let energies = first.energies;
+    /// The run that has only its start, reported to `obs` as iteration 0.
+    pub fn from_start(start: &Start, obs: &mut dyn Observer) -> PlannedRun {
+        let energies = start.allocated.energies;
         obs.on_iteration(0, energies.objective);
-        Ok(PlannedRun {
-            trajectory: init.clone(),
-            allocation: first.allocation,
+        PlannedRun {
+            trajectory: start.trajectory.clone(),
+            allocation: start.allocated.allocation.clone(),
             energies,
             iterations: vec![IterationRecord {
                 objective_j: energies.objective,
-                solver_time_s: first.solver_time_s,
+                solver_time_s: start.allocated.solver_time_s,
             }],
             stop: Stop::IterationLimit,
-        })
+        }
     }
 
     /// Makes a checked plan the current iterate, records it and reports it to `obs`.

@@ -10,18 +10,23 @@
 //! `system.rs`), or call Clarabel directly.
 //!
 //! # Formulation (0-based slots n = 0..N−1, points 0..N)
-//! Scaled units, so that Clarabel sees numbers near 1: deviations from the line in
-//! `D = Vmax δ` (one slot's longest step; the largest disk radius when it is smaller),
+//! Scaled units, so that Clarabel sees numbers near 1: deviations from a reference
+//! trajectory in `D = Vmax δ` (one slot's longest step; the largest disk radius when it is smaller),
 //! so speed cones and propulsion weights are O(1) at any N; per user k,
 //! bits `U_b = R_k / N` (its bits of one slot), frequency `U_f = M U_b / δ` (computes `U_b`
 //! bits in one slot), energy `U_e` (its mean harvest model per slot); for the UAV the same
 //! with the mean of R_k. Hats are scaled variables; below, `U_b`, `U_f`, `U_e` are the
 //! user's own.
 //!
-//! Trajectory (when free): `q[n] = p[n] + D d̂[n]`, `p[n]` the straight line at constant
-//! speed, `d̂[0] = d̂[N] = 0`. Because `Σ Δp·Δd = Δp·(d[N] − d[0]) = 0`, propulsion is
-//! `Σ κ‖Δq‖²/δ² = E_line + (κ D²/δ²) Σ ‖d̂[n+1] − d̂[n]‖²`, the quadratic objective `P`;
-//! the solver never sees the 241 J constant. Rows:
+//! Trajectory (when free): `q[n] = p[n] + D d̂[n]`, `p[n]` the reference ([`Path::Free`]:
+//! the current iterate in an SCA step, the straight line in a bound), `d̂[0] = d̂[N] = 0`.
+//! Propulsion is `Σ κ‖Δq‖²/δ² = (κ D²/δ²) Σ ‖d̂[n+1] − d̂[n] + Δp[n]/D‖²`, the quadratic
+//! objective `P` plus a linear term, whose constant (the reference's own propulsion, 241 J
+//! on the paper's line) goes to c₀, which the solver never sees. Centring on the current
+//! iterate matters at large N: a late SCA step then solves for deviations near 0, where
+//! deviations from the line were hundreds of `D` with `η̂` in the tens of thousands, and
+//! Clarabel stalled (`InsufficientProgress`) on every such step at K = 16, N = 1000.
+//! Rows:
 //! - speed `((1 − m_v) V δ / D, d̂[n+1] − d̂[n] + Δp/D) ∈ SOC₃` (D the deviation unit);
 //! - one squared-norm epigraph per point, `η̂[n] ≥ ‖d̂[n]‖²` as
 //!   `(η̂+1, η̂−1, 2d̂) ∈ SOC₄`, which serves every user: since
@@ -75,9 +80,16 @@ pub(crate) struct Link {
 pub(crate) enum Path<'a> {
     /// Fixed: `ζ_kn = z_ref` (the links carry the geometry).
     Fixed,
-    /// Free, optionally confined to disks (the bound's trust region around the line, or
-    /// a joint step's trust region around the current point).
-    Free { disks: Option<Disks<'a>> },
+    /// Free, as deviations from `reference` (N + 1 points; its ends are taken as q0 and
+    /// qF), optionally confined to disks (the bound's region around the line, or a joint
+    /// step's trust region around the current point).
+    Free {
+        /// The trajectory deviations are measured from: the current iterate in an SCA
+        /// step, so that late steps solve for deviations near 0; the line for bounds.
+        reference: &'a [[f64; 2]],
+        /// Optional disks.
+        disks: Option<Disks<'a>>,
+    },
 }
 
 /// Disks `‖q[n] − centre[n]‖ ≤ radius[n]`, points 0..N.
@@ -174,6 +186,14 @@ pub(crate) fn straight_line(s: &Scenario) -> Trajectory {
         .collect()
 }
 
+/// `reference` with its ends replaced by q0 and qF exactly (C7).
+fn pinned(s: &Scenario, reference: &[[f64; 2]]) -> Trajectory {
+    let mut p = reference.to_vec();
+    p[0] = s.start_m;
+    p[s.slots] = s.end_m;
+    p
+}
+
 fn units(s: &Scenario, links: &[Vec<Link>]) -> Units {
     let k = s.users.len() as f64;
     let n = s.slots as f64;
@@ -214,11 +234,11 @@ pub(crate) fn solve_program(
     };
     let solution = solve(&builder.assemble(), spec.tolerance, stalled, what)?;
     let x = &solution.x;
-    let line = straight_line(s);
     let trajectory = match spec.path {
         Path::Fixed => None,
-        Path::Free { .. } => Some(
-            line.iter()
+        Path::Free { reference, .. } => Some(
+            pinned(s, reference)
+                .iter()
                 .enumerate()
                 .map(|(i, p)| {
                     if i == 0 || i == s.slots {
@@ -278,17 +298,18 @@ fn build(s: &Scenario, spec: &Spec<'_>) -> (Builder, Layout, Units) {
     // γc δ U³ for the UAV's and each user's frequency unit; ln2/(Bλ) per bit.
     let cube_j = |unit_hz: f64| s.switched_capacitance * delta * unit_hz.powi(3);
     let exp_per_bit = std::f64::consts::LN_2 / (s.bandwidth_hz * lambda);
-    let line = straight_line(s);
     let (margin_harvest, margin_speed) = spec.purpose.margins();
     let mut b = Builder::new();
 
-    // Trajectory: deviations d̂[1..N−1] (unit D) and their squared norms η̂ ≥ ‖d̂‖².
+    // Trajectory: deviations d̂[1..N−1] (unit D) from the reference p and their squared
+    // norms η̂ ≥ ‖d̂‖².
     // ‖p + D d̂ − q_k‖² = ‖p − q_k‖² + 2D (p − q_k)·d̂ + D²‖d̂‖² ≤ ‖p − q_k‖² + 2D (p − q_k)·d̂ + D² η̂,
     // so Δζ_kn = ζ_kn − z_ref is affine in (d̂, η̂) and one cone per point serves all users.
     let mut d = Vec::new();
     let mut layout_dev_m = s.max_speed_mps * delta;
     let mut dzeta: Vec<Vec<Expr>> = vec![vec![Expr::default(); n_slots]; k_users];
-    if let Path::Free { disks } = spec.path {
+    if let Path::Free { reference, disks } = spec.path {
+        let p = pinned(s, reference);
         let dev_m = disks
             .map(|d| d.radius_m.iter().cloned().fold(0.0, f64::max))
             .filter(|&r| r > 0.0)
@@ -301,18 +322,18 @@ fn build(s: &Scenario, spec: &Spec<'_>) -> (Builder, Layout, Units) {
                 Expr::term(d[i - 1][c], 1.0)
             }
         };
+        // κ‖Δq‖²/δ² = (κD²/δ²) ‖Δd̂ + Δp/D‖²: its constant (the reference's propulsion)
+        // goes to c₀, so the solver sees only the change.
         let w_prop = s.kappa() * dev_m * dev_m / (delta * delta);
-        if spec.with_propulsion {
-            b.minimize_linear(&Expr::constant(system::propulsion_j(s, &line)));
-        }
         for i in 0..n_slots {
             let mut step = [Expr::default(), Expr::default()];
             for (c, st) in step.iter_mut().enumerate() {
-                let e = dev(i + 1, c).add_scaled(&dev(i, c), -1.0);
+                *st = dev(i + 1, c)
+                    .add_scaled(&dev(i, c), -1.0)
+                    .plus_const((p[i + 1][c] - p[i][c]) / dev_m);
                 if spec.with_propulsion {
-                    b.minimize_square(w_prop, &e);
+                    b.minimize_square(w_prop, st);
                 }
-                *st = e.plus_const((line[i + 1][c] - line[i][c]) / dev_m);
             }
             let [sx, sy] = step;
             b.constrain(
@@ -328,7 +349,7 @@ fn build(s: &Scenario, spec: &Spec<'_>) -> (Builder, Layout, Units) {
             let [dx, dy] = d[i - 1];
             if let Some(disks) = disks {
                 // ‖p + D d̂ − c‖ ≤ r  ⇔  (r/D, d̂ − (c − p)/D) ∈ SOC₃
-                let off = |c: usize| (disks.centre[i][c] - line[i][c]) / dev_m;
+                let off = |c: usize| (disks.centre[i][c] - p[i][c]) / dev_m;
                 b.constrain(
                     Cone::SecondOrder,
                     &[
@@ -349,8 +370,8 @@ fn build(s: &Scenario, spec: &Spec<'_>) -> (Builder, Layout, Units) {
                 ],
             );
             for (k, user) in s.users.iter().enumerate() {
-                let rx = line[i][0] - user.position_m[0];
-                let ry = line[i][1] - user.position_m[1];
+                let rx = p[i][0] - user.position_m[0];
+                let ry = p[i][1] - user.position_m[1];
                 dzeta[k][i] = Expr::term(eta, dev_m * dev_m)
                     .plus(dx, 2.0 * dev_m * rx)
                     .plus(dy, 2.0 * dev_m * ry)
@@ -522,7 +543,10 @@ mod tests {
             let links = Link::along(&s, &straight_line(&s));
             let spec = Spec {
                 links: &links,
-                path: Path::Free { disks: None },
+                path: Path::Free {
+                    reference: &straight_line(&s),
+                    disks: None,
+                },
                 alloc: Alloc::Free,
                 purpose: Purpose::Plan,
                 tolerance: super::super::solve::STANDARD,

@@ -114,6 +114,16 @@ pub fn solve(
         })?;
     solver.solve();
     let sol = &solver.solution;
+    tracing::debug!(
+        program = what,
+        status = ?sol.status,
+        iterations = sol.iterations,
+        variables = program.c.len(),
+        rows = program.b.len(),
+        nonzeros = program.a.nzval.len(),
+        solve_ms = 1e3 * sol.solve_time,
+        "clarabel"
+    );
     let accuracy = match sol.status {
         SolverStatus::Solved => Accuracy::Full,
         SolverStatus::AlmostSolved => Accuracy::Reduced,

@@ -31,7 +31,10 @@ pub fn step(
         s,
         &Spec {
             links: &links,
-            path: Path::Free { disks: None },
+            path: Path::Free {
+                reference: current,
+                disks: None,
+            },
             alloc: Alloc::Fixed(allocation),
             purpose: Purpose::Plan,
             tolerance: solve::STANDARD,
