@@ -1,8 +1,8 @@
 //! The planner on the paper scenario, T = 2.0..3.0 s, against the independent reference
 //! plans in `tests/data/reference/` (see its README).
 use mavplan::planner::{
-    allocate, alternating::alternating, baselines, bound, joint::joint, Options, PlannedRun,
-    FEASIBILITY_TOL,
+    allocate, alternating::alternating, alternating_from, baselines, bound, joint::joint,
+    joint_from, Options, PlannedRun, Start, FEASIBILITY_TOL,
 };
 use mavplan::scenario::Scenario;
 use mavplan::system::{self, Trajectory};
@@ -184,4 +184,35 @@ fn semicircle_bulges_toward_the_users_and_can_be_infeasible() {
     let short = paper("2.0").with_duration(1.2).expect("line still fits");
     assert!(baselines::semicircle(&short).is_err());
     assert!(baselines::straight(&short).is_ok());
+}
+
+/// A run from a shared, already solved start is the run that solves its own start: the
+/// same plan and the same trace, bit for bit (joint solves its start beside its first
+/// step on a second thread; Clarabel is deterministic).
+#[test]
+fn runs_from_a_shared_start_equal_runs_that_solve_it() {
+    let s = paper("2.0");
+    let opts = Options::default();
+    for init in [baselines::straight(&s), baselines::semicircle(&s)] {
+        let init = init.expect("both paths exist at T = 2 s");
+        let start = Start::new(&s, &init).expect("P2 on the start");
+        let trace =
+            |r: &PlannedRun| -> Vec<f64> { r.iterations.iter().map(|i| i.objective_j).collect() };
+        let pairs = [
+            (
+                joint(&s, &init, &opts, &mut ()).expect("joint"),
+                joint_from(&s, &start, &opts, &mut ()),
+            ),
+            (
+                alternating(&s, &init, &opts, &mut ()).expect("alternating"),
+                alternating_from(&s, &start, &opts, &mut ()),
+            ),
+        ];
+        for (own, shared) in pairs {
+            assert_eq!(own.trajectory, shared.trajectory);
+            assert_eq!(own.allocation, shared.allocation);
+            assert_eq!(trace(&own), trace(&shared));
+            assert_eq!(own.stop, shared.stop);
+        }
+    }
 }

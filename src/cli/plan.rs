@@ -336,22 +336,12 @@ pub fn run_job(s: &Scenario, args: &AlgorithmArgs, bar: &ProgressBar) -> anyhow:
         .filter_map(|o| o.result.as_ref().ok())
         .map(|t| t.run.energies.objective)
         .fold(chosen.run.energies.objective, f64::min);
-    let tight = |c: &(Result<bound::Bound, PlannerError>, Duration)| {
-        c.0.as_ref()
-            .is_ok_and(|b| gap(best_j, Some(b.lower_bound_j)).is_some_and(|g| g <= TIGHT_GAP))
-    };
     let certified = match certified {
-        Some(first) if best_j >= incumbent_j || tight(&first) => first,
+        Some(first) if !redo_bound(&first.0, incumbent_j, best_j) => first,
         first => {
             let (again, wall) = certify(s, best_j, bar);
             let earlier = first.as_ref().map_or(Duration::ZERO, |f| f.1);
-            // Both are sound: keep the higher, or the one that succeeded.
-            let better = match (again, first.map(|f| f.0)) {
-                (Ok(a), Some(Ok(f))) if f.lower_bound_j > a.lower_bound_j => Ok(f),
-                (Err(_), Some(Ok(f))) => Ok(f),
-                (again, _) => again,
-            };
-            (better, earlier + wall)
+            (higher(again, first.map(|f| f.0)), earlier + wall)
         }
     };
     Ok(Job {
@@ -359,6 +349,28 @@ pub fn run_job(s: &Scenario, args: &AlgorithmArgs, bar: &ProgressBar) -> anyhow:
         baselines: Some(baselines),
         bound: Some(certified),
     })
+}
+
+/// Whether a bound certified from `incumbent_j` is worth certifying again from the best
+/// plan, `best_j`: only when that plan is better and the bound failed or leaves a gap
+/// above [`TIGHT_GAP`] on it.
+fn redo_bound(first: &Result<bound::Bound, PlannerError>, incumbent_j: f64, best_j: f64) -> bool {
+    best_j < incumbent_j
+        && first.as_ref().map_or(true, |b| {
+            gap(best_j, Some(b.lower_bound_j)).is_none_or(|g| g > TIGHT_GAP)
+        })
+}
+
+/// Of two certified bounds (both sound), the higher, or the one that succeeded.
+fn higher(
+    again: Result<bound::Bound, PlannerError>,
+    first: Option<Result<bound::Bound, PlannerError>>,
+) -> Result<bound::Bound, PlannerError> {
+    match (again, first) {
+        (Ok(a), Some(Ok(f))) if f.lower_bound_j > a.lower_bound_j => Ok(f),
+        (Err(_), Some(Ok(f))) => Ok(f),
+        (again, _) => again,
+    }
 }
 
 /// The certified lower bound for `incumbent_j`, with its wall time.
@@ -671,4 +683,52 @@ pub fn run_sweep(args: SweepArgs) -> anyhow::Result<()> {
     print!("{csv}");
     println!("wrote {}", args.out.join("sweep.csv").display());
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn bound_at(lower_bound_j: f64) -> Result<bound::Bound, PlannerError> {
+        Ok(bound::Bound {
+            lower_bound_j,
+            simple_j: 0.0,
+            rounds: Vec::new(),
+            final_radius_m: 0.0,
+            solver_time_s: 0.0,
+        })
+    }
+
+    fn failed() -> Result<bound::Bound, PlannerError> {
+        Err(PlannerError::Solver {
+            program: "bound (total)",
+            status: "NumericalError".into(),
+        })
+    }
+
+    #[test]
+    fn a_bound_is_redone_only_for_a_better_plan_it_leaves_loose() {
+        // The incumbent is already the best plan: nothing to gain.
+        assert!(!redo_bound(&bound_at(90.0), 100.0, 100.0));
+        // A better plan, but the certificate is tight on it (gap 1e-7).
+        assert!(!redo_bound(
+            &bound_at(99.99999),
+            100.0,
+            99.99999 / (1.0 - 1e-7)
+        ));
+        // A better plan with a loose certificate, or a failed one.
+        assert!(redo_bound(&bound_at(90.0), 100.0, 95.0));
+        assert!(redo_bound(&failed(), 100.0, 95.0));
+    }
+
+    #[test]
+    fn of_two_bounds_the_higher_or_the_successful_one_is_kept() {
+        let lb = |b: Result<bound::Bound, PlannerError>| b.map(|b| b.lower_bound_j).ok();
+        assert_eq!(lb(higher(bound_at(90.0), Some(bound_at(91.0)))), Some(91.0));
+        assert_eq!(lb(higher(bound_at(92.0), Some(bound_at(91.0)))), Some(92.0));
+        assert_eq!(lb(higher(failed(), Some(bound_at(91.0)))), Some(91.0));
+        assert_eq!(lb(higher(bound_at(92.0), Some(failed()))), Some(92.0));
+        assert_eq!(lb(higher(bound_at(92.0), None)), Some(92.0));
+        assert_eq!(lb(higher(failed(), None)), None);
+    }
 }

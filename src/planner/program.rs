@@ -23,9 +23,9 @@
 //! Propulsion is `Σ κ‖Δq‖²/δ² = (κ D²/δ²) Σ ‖d̂[n+1] − d̂[n] + Δp[n]/D‖²`, the quadratic
 //! objective `P` plus a linear term, whose constant (the reference's own propulsion, 241 J
 //! on the paper's line) goes to c₀, which the solver never sees. Centring on the current
-//! iterate matters at large N: a late SCA step then solves for deviations near 0, where
-//! deviations from the line were hundreds of `D` with `η̂` in the tens of thousands, and
-//! Clarabel stalled (`InsufficientProgress`) on every such step at K = 16, N = 1000.
+//! iterate matters at large N: a late SCA step then solves for deviations near 0. Measured
+//! from the line they were up to 145 `D` (2.7 m) at K = 16, N = 1000, with `η̂` near
+//! 2·10⁴, and Clarabel stalled (`InsufficientProgress`) on almost every step there.
 //! Rows:
 //! - speed `((1 − m_v) V δ / D, d̂[n+1] − d̂[n] + Δp/D) ∈ SOC₃` (D the deviation unit);
 //! - one squared-norm epigraph per point, `η̂[n] ≥ ‖d̂[n]‖²` as
@@ -57,7 +57,7 @@
 //! linear in `Δζ` (Theorem 2's convex form). Every block has O(1) non-zeros per (k, n), so
 //! the matrix has O(N K) non-zeros.
 use super::conic::{Builder, Cone, Expr, Var};
-use super::solve::{solve, Solution, Stalled};
+use super::solve::{solve, Solution, Use};
 use super::PlannerError;
 use crate::scenario::Scenario;
 use crate::system::{self, Allocation, Trajectory};
@@ -110,16 +110,15 @@ pub(crate) enum Alloc<'a> {
     Fixed(&'a Allocation),
 }
 
-/// What a program is for; it decides the safety margins and whether a stalled solve
-/// may be returned.
+/// What a program is for; it decides the safety margins and how Clarabel is run
+/// ([`Use`]: stalls, refinement).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum Purpose {
     /// A plan: constraints tightened so that solver tolerance never shows as a violation
     /// (harvest in C2 by a relative 1e-9, the speed limit C6 by 1e-5: second-order-cone
-    /// residuals scale with the norm of the whole right-hand side); a stalled solve is a
-    /// candidate for the checker.
+    /// residuals scale with the norm of the whole right-hand side); solved as [`Use::Plan`].
     Plan,
-    /// A relaxation for a bound: never tightened; a stalled solve is an error.
+    /// A relaxation for a bound: never tightened; solved as [`Use::Bound`].
     Relaxation,
 }
 
@@ -228,11 +227,11 @@ pub(crate) fn solve_program(
     what: &'static str,
 ) -> Result<Outcome, PlannerError> {
     let (builder, layout, u) = build(s, spec);
-    let stalled = match spec.purpose {
-        Purpose::Plan => Stalled::Accept,
-        Purpose::Relaxation => Stalled::Refuse,
+    let role = match spec.purpose {
+        Purpose::Plan => Use::Plan,
+        Purpose::Relaxation => Use::Bound,
     };
-    let solution = solve(&builder.assemble(), spec.tolerance, stalled, what)?;
+    let solution = solve(&builder.assemble(), spec.tolerance, role, what)?;
     let x = &solution.x;
     let trajectory = match spec.path {
         Path::Fixed => None,

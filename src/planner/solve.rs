@@ -1,7 +1,7 @@
 //! Runs Clarabel on an assembled program; the only file that imports clarabel.
 //!
 //! Owns: the translation of [`Assembled`] into Clarabel's types, the settings
-//! (`verbose(false)`, default tolerances) and the mapping of every `SolverStatus`
+//! (`verbose(false)`, the tolerances asked for, refinement per [`Use`]) and the mapping of every `SolverStatus`
 //! onto either a [`Solution`] or a [`PlannerError::Solver`].
 //! Must not: interpret the variables (the callers do), or read the clock — the solve
 //! time reported is Clarabel's own measurement, passed on as data.
@@ -13,7 +13,7 @@
 //! objective; the lower bound refuses it outright, because a reduced-accuracy dual
 //! objective certifies nothing. `InsufficientProgress` (the interior-point method stalled,
 //! which happens in late SCA steps whose optimum sits on many cone boundaries at once) is
-//! treated the same way when the caller allows it ([`Stalled::Accept`]): its last iterate
+//! treated the same way for a plan ([`Use::Plan`]): its last iterate
 //! is only a candidate that the checker judges. Every other status is an error.
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
@@ -66,22 +66,29 @@ fn to_clarabel(m: &Csc) -> CscMatrix<f64> {
     )
 }
 
-/// Whether a stalled solve (`InsufficientProgress`) may be returned as a reduced-accuracy
-/// candidate.
+/// What a solve's answer is for; it decides how a stall is taken and how hard Clarabel
+/// works on each linear system.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Stalled {
-    /// Yes: the caller checks the candidate independently (plans).
-    Accept,
-    /// No: it is an error (bounds, which read the dual).
-    Refuse,
+pub enum Use {
+    /// A plan, which the independent checker judges afterwards: a stalled solve
+    /// (`InsufficientProgress`) is returned as a reduced-accuracy candidate, and iterative
+    /// refinement of the KKT solves is off. Refinement was a fifth of the work (callgrind:
+    /// joint on K = 10, N = 100, 13.8e9 instructions with Clarabel's default of up to 10
+    /// refinement steps, 10.8e9 without) and made no outcome worse: the same SCA trace to
+    /// 2e-9 relative, and at K = 32, N = 200 every step `Solved` where one had stalled.
+    Plan,
+    /// A bound read from the dual objective: a stall is an error, and refinement stays
+    /// on (without it a round of the paper's bound ended `AlmostSolved`, which certifies
+    /// nothing, and the gap rose from 5.1e-8 to 4.9e-7).
+    Bound,
 }
 
-/// Solves `program` to `tolerance` (gap and feasibility); `what` names it in errors
-/// ("P2", "joint step", …).
+/// Solves `program` to `tolerance` (gap and feasibility) for `purpose`; `what` names it
+/// in errors ("P2", "joint step", …).
 pub fn solve(
     program: &Assembled,
     tolerance: f64,
-    stalled: Stalled,
+    purpose: Use,
     what: &'static str,
 ) -> Result<Solution, PlannerError> {
     let cones: Vec<SupportedConeT<f64>> = program
@@ -101,6 +108,7 @@ pub fn solve(
         tol_gap_abs: tolerance,
         tol_gap_rel: tolerance,
         tol_feas: tolerance,
+        iterative_refinement_enable: purpose == Use::Bound,
         ..DefaultSettings::default()
     };
     let p = to_clarabel(&program.p);
@@ -127,7 +135,7 @@ pub fn solve(
     let accuracy = match sol.status {
         SolverStatus::Solved => Accuracy::Full,
         SolverStatus::AlmostSolved => Accuracy::Reduced,
-        SolverStatus::InsufficientProgress if stalled == Stalled::Accept => Accuracy::Reduced,
+        SolverStatus::InsufficientProgress if purpose == Use::Plan => Accuracy::Reduced,
         SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
             return Err(PlannerError::Infeasible {
                 reason: format!("{what}: Clarabel certified the program infeasible"),
