@@ -5,9 +5,12 @@
 //! circle, the certified bound, on two threads), and `joint` alone on seeded random
 //! scenarios against N and K (`--k=K`, `--n=N` pick rows; `--paper-only` stops after the
 //! first table). Wall time is measured here, at the edge; Clarabel's time is what it
-//! reports for itself (setup + solve). In the second table the start's P2 runs beside the
-//! first step, so the steps are the critical path: "share" is their Clarabel time over
-//! the wall time, and the rest is this crate's own (building programs, checking plans).
+//! reports for itself (setup + solve). In the second table "wall" is `joint` as
+//! `--no-baselines` runs it (the start's P2 beside the first step, on two threads); the
+//! same run is then repeated in its parts on one thread, the start's P2 and the steps,
+//! and "Clarabel" is the share of the steps' wall time spent in Clarabel over every
+//! program solved, retried ones included; the rest is this crate's own (building
+//! programs, checking plans).
 #[path = "../tests/random_scenarios/mod.rs"]
 mod random_scenarios;
 
@@ -15,13 +18,15 @@ use std::time::Instant;
 
 use indicatif::ProgressBar;
 use mavplan::cli::plan::{run_job, Algorithm, AlgorithmArgs};
-use mavplan::planner::{baselines, joint, Options, PlannedRun, Stop};
+use mavplan::planner::{baselines, joint, joint_from, Options, Start};
 use mavplan::scenario::Scenario;
 use random_scenarios::{scenario, Shape};
-
-fn solver_s(run: &PlannedRun) -> f64 {
-    run.iterations.iter().map(|r| r.solver_time_s).sum()
-}
+use std::sync::{Arc, Mutex};
+use tracing::field::{Field, Visit};
+use tracing::{Event, Subscriber};
+use tracing_subscriber::layer::{self, Layer, SubscriberExt};
+use tracing_subscriber::util::SubscriberInitExt;
+use tracing_subscriber::EnvFilter;
 
 fn paper() -> Scenario {
     let text = std::fs::read_to_string("missions/paper.toml").expect("missions/paper.toml");
@@ -30,45 +35,60 @@ fn paper() -> Scenario {
 
 /// The whole default `plan` job as the CLI runs it (two threads; no files written);
 /// returns (wall s, Clarabel s summed over both threads).
-fn default_job(s: &Scenario) -> (f64, f64) {
+fn default_job(s: &Scenario, tally: &Tally) -> (f64, f64) {
     let args = AlgorithmArgs {
         algorithm: Algorithm::Joint,
         init: "straight".into(),
         no_baselines: false,
         max_iterations: 100,
     };
+    tally.take();
     let t0 = Instant::now();
     let job = run_job(s, &args, &ProgressBar::hidden()).expect("the paper job runs");
     let wall = t0.elapsed().as_secs_f64();
-    let bound = job
-        .bound
-        .as_ref()
-        .and_then(|(b, _)| b.as_ref().ok())
-        .expect("the bound is certified");
-    // Runs from a shared start repeat its P2 in their trace: count it once, from
-    // Schemes 1 and 2 (the first two baselines).
-    let runs: Vec<&PlannedRun> = std::iter::once(&job.chosen.run)
-        .chain(
-            job.baselines
-                .iter()
-                .flatten()
-                .filter_map(|o| o.result.as_ref().ok().map(|t| &t.run)),
-        )
-        .collect();
-    let after_start = |r: &PlannedRun| {
-        r.iterations[1..]
-            .iter()
-            .map(|i| i.solver_time_s)
-            .sum::<f64>()
-    };
-    let solver = runs.iter().map(|r| after_start(r)).sum::<f64>()
-        + runs[1].iterations[0].solver_time_s
-        + runs[2].iterations[0].solver_time_s
-        + bound.solver_time_s;
-    (wall, solver)
+    assert!(job.lower_bound_j().is_some(), "the bound is certified");
+    (wall, tally.take().0)
 }
 
-fn joint_row(users: usize, slots: usize) {
+/// Sums what Clarabel reports for every solve, failed and retried ones included (the
+/// planner's `clarabel` debug event), so the bench sees all of Clarabel's time.
+#[derive(Clone, Default)]
+struct Tally(Arc<Mutex<(f64, usize)>>);
+
+impl Tally {
+    /// (Clarabel seconds, programs) since the last call.
+    fn take(&self) -> (f64, usize) {
+        let mut t = self.0.lock().expect("tally");
+        let out = (t.0 / 1e3, t.1);
+        *t = (0.0, 0);
+        out
+    }
+}
+
+struct SolveMs(Option<f64>);
+
+impl Visit for SolveMs {
+    fn record_f64(&mut self, field: &Field, value: f64) {
+        if field.name() == "solve_ms" {
+            self.0 = Some(value);
+        }
+    }
+    fn record_debug(&mut self, _: &Field, _: &dyn std::fmt::Debug) {}
+}
+
+impl<S: Subscriber> Layer<S> for Tally {
+    fn on_event(&self, event: &Event<'_>, _: layer::Context<'_, S>) {
+        let mut ms = SolveMs(None);
+        event.record(&mut ms);
+        if let Some(ms) = ms.0 {
+            let mut t = self.0.lock().expect("tally");
+            t.0 += ms;
+            t.1 += 1;
+        }
+    }
+}
+
+fn joint_row(users: usize, slots: usize, tally: &Tally) {
     let s = scenario(
         &Shape {
             users,
@@ -80,20 +100,27 @@ fn joint_row(users: usize, slots: usize) {
         7,
     );
     let line = baselines::straight(&s).expect("line");
+    let opts = Options::default();
+    // What `mavplan plan --no-baselines` runs: the start's P2 beside the first step.
     let t0 = Instant::now();
-    let run = joint(&s, &line, &Options::default(), &mut ()).expect("joint");
+    let run = joint(&s, &line, &opts, &mut ()).expect("joint");
     let wall = t0.elapsed().as_secs_f64();
-    // The start's P2 runs on a second thread beside the first step; the steps are the
-    // critical path. Steps solved: one per accepted iterate, plus the rejected last one
-    // when the run stopped at solver precision.
-    let start_s = run.iterations[0].solver_time_s;
-    let steps_s = solver_s(&run) - start_s;
-    let steps = run.iterations.len() - 1 + usize::from(run.stop == Stop::NoImprovement);
-    let per_step = steps_s / steps as f64;
+    // The same run again in its parts, on one thread: the start, then the steps.
+    let t0 = Instant::now();
+    let start = Start::new(&s, &line).expect("P2 on the line");
+    let start_s = t0.elapsed().as_secs_f64();
+    tally.take();
+    let t0 = Instant::now();
+    let again = joint_from(&s, &start, &opts, &mut ());
+    let steps_wall = t0.elapsed().as_secs_f64();
+    let (clarabel_s, programs) = tally.take();
+    assert_eq!(again.trajectory, run.trajectory, "the two runs agree");
+    let per_program = clarabel_s / programs as f64;
     println!(
-        "| {users:>3} | {slots:>5} | {wall:>8.3} | {steps:>5} | {steps_s:>8.3} | {:>5.1}% | {per_step:>7.3} | {:>11.1} | {start_s:>7.3} |",
-        100.0 * steps_s / wall,
-        1e6 * per_step / (users * slots) as f64,
+        "| {users:>3} | {slots:>5} | {wall:>8.3} | {start_s:>7.3} | {:>5} | {programs:>8} | {steps_wall:>8.3} | {:>5.1}% | {per_program:>9.3} | {:>11.1} |",
+        run.iterations.len() - 1,
+        100.0 * clarabel_s / steps_wall,
+        1e6 * per_program / (users * slots) as f64,
     );
     if !run.stop.converged() {
         println!("  (K = {users}, N = {slots} stopped: {:?})", run.stop);
@@ -101,18 +128,23 @@ fn joint_row(users: usize, slots: usize) {
 }
 
 fn main() {
-    // `RUST_LOG=mavplan=debug` shows every Clarabel solve.
-    tracing_subscriber::fmt()
-        .with_env_filter(tracing_subscriber::EnvFilter::from_default_env())
-        .with_writer(std::io::stderr)
+    // `RUST_LOG=mavplan=debug` shows every Clarabel solve; the tally counts them all.
+    let tally = Tally::default();
+    tracing_subscriber::registry()
+        .with(
+            tracing_subscriber::fmt::layer()
+                .with_writer(std::io::stderr)
+                .with_filter(EnvFilter::from_default_env()),
+        )
+        .with(tally.clone())
         .init();
     let s = paper();
-    let _ = default_job(&s); // warm-up
+    let _ = default_job(&s, &tally); // warm-up
     let runs = 9;
     let mut walls = Vec::new();
     let mut solver = 0.0;
     for _ in 0..runs {
-        let (w, so) = default_job(&s);
+        let (w, so) = default_job(&s, &tally);
         walls.push(w);
         solver += so / runs as f64;
     }
@@ -132,9 +164,9 @@ fn main() {
     println!();
     println!("joint --no-baselines, seeded random scenarios (W = 1 kg, T = 4 s, load 2):");
     println!(
-        "|   K |     N |   wall s | steps | steps' Clarabel s | share | s/step | µs/step/(N·K) | start P2 s |"
+        "|   K |     N |   wall s | start P2 s | accepted steps | programs | steps s | Clarabel | s/program | µs/program/(N·K) |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|");
     let only: Vec<usize> = std::env::args()
         .filter_map(|a| a.strip_prefix("--k=").and_then(|k| k.parse().ok()))
         .collect();
@@ -154,7 +186,7 @@ fn main() {
     ];
     for (users, slots) in rows {
         if (only.is_empty() || only.contains(&users)) && only_n.is_none_or(|n| n == slots) {
-            joint_row(users, slots);
+            joint_row(users, slots, &tally);
         }
     }
 }

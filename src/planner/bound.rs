@@ -30,7 +30,9 @@
 //! the disks, a new `c_lb`, hence smaller disks, repeated while the disks shrink fast;
 //! (B) minimises propulsion + UAV computing in the final disks, the bound
 //! `min(E_inc, B)`. Each value is Clarabel's dual objective (a dual-feasible point's value) less
-//! [`DUAL_MARGIN`] relative, and a reduced-accuracy solve is never used.
+//! the solve's tolerance, relative, and a reduced-accuracy solve is never used. (B) is
+//! solved to Clarabel's default 1e-8; the simple bound and the rounds of (A) to
+//! [`SIZING_TOL`], because their values only size the disks.
 use super::program::{solve_program, straight_line, Alloc, Disks, Link, Path, Purpose, Spec};
 use super::solve;
 use super::solve::Accuracy;
@@ -38,9 +40,13 @@ use super::{Observer, PlannerError};
 use crate::scenario::Scenario;
 use crate::system;
 
-/// Relative margin taken off every dual objective for the solver's tolerance (Clarabel's
-/// feasibility and gap tolerances are 1e-8).
-pub const DUAL_MARGIN: f64 = 1e-8;
+/// Tolerance (gap and feasibility) of the simple bound and of the shrinking rounds (A),
+/// and the relative margin taken off their values. Those values only size the disks: the
+/// radii scale with √(E_inc − c_lb − E_line), and on the paper scenario 1e-6 of c_lb
+/// moves that excess by 2e-4 relative, a radius by 1e-4. Solving them to 1e-8 instead
+/// took a third more interior-point iterations there (148 against 109) for the same
+/// bound to 1e-11.
+pub const SIZING_TOL: f64 = 1e-6;
 
 /// Upper limit on tightening rounds.
 const MAX_ROUNDS: usize = 12;
@@ -73,10 +79,11 @@ pub struct BoundRound {
     pub computing_lb_j: f64,
 }
 
-/// A dual objective less the margin, or `None` when the solve was of reduced accuracy.
-fn certified_value(sol: &super::solve::Solution) -> Option<f64> {
+/// A dual objective less `tolerance` relative (the solve's own tolerance), or `None` when
+/// the solve was of reduced accuracy.
+fn certified_value(sol: &super::solve::Solution, tolerance: f64) -> Option<f64> {
     match sol.accuracy {
-        Accuracy::Full => Some(sol.dual_objective - DUAL_MARGIN * (1.0 + sol.dual_objective.abs())),
+        Accuracy::Full => Some(sol.dual_objective - tolerance * (1.0 + sol.dual_objective.abs())),
         Accuracy::Reduced => None,
     }
 }
@@ -139,13 +146,15 @@ fn simple_parts(s: &Scenario) -> Result<(f64, f64, f64), PlannerError> {
             path: Path::Fixed,
             alloc: Alloc::Free,
             purpose: Purpose::Relaxation,
-            tolerance: solve::STANDARD,
+            tolerance: SIZING_TOL,
             with_propulsion: false,
         },
         "simple bound",
     )?;
     // UAV computing is never negative: 0 is the fallback when the solve is not certified.
-    let computing_j = certified_value(&out.solution).unwrap_or(0.0).max(0.0);
+    let computing_j = certified_value(&out.solution, SIZING_TOL)
+        .unwrap_or(0.0)
+        .max(0.0);
     Ok((
         line_propulsion_j(s),
         computing_j,
@@ -160,7 +169,7 @@ pub fn simple(s: &Scenario) -> Result<f64, PlannerError> {
 }
 
 /// The relaxation over disks of `radius_m` around the `line` with secant `links`;
-/// `with_propulsion`: (B), else (A).
+/// `with_propulsion`: (B), else (A), each with its tolerance.
 fn spec<'a>(
     links: &'a [Vec<Link>],
     line: &'a [[f64; 2]],
@@ -178,8 +187,17 @@ fn spec<'a>(
         },
         alloc: Alloc::Free,
         purpose: Purpose::Relaxation,
-        tolerance: solve::STANDARD,
+        tolerance: tolerance(with_propulsion),
         with_propulsion,
+    }
+}
+
+/// The tolerance of (B) (`with_propulsion`) or of a round of (A).
+fn tolerance(with_propulsion: bool) -> f64 {
+    if with_propulsion {
+        solve::STANDARD
+    } else {
+        SIZING_TOL
     }
 }
 
@@ -220,7 +238,7 @@ pub fn certified(
         let links = secant_links(s, &radii);
         let a = solve_program(s, &spec(&links, &line, &radii, false), "bound (computing)")?;
         solver_time_s += a.solution.solver_time_s;
-        let Some(c_lb) = certified_value(&a.solution) else {
+        let Some(c_lb) = certified_value(&a.solution, tolerance(false)) else {
             break;
         };
         computing_lb_j = computing_lb_j.max(c_lb);
@@ -242,7 +260,7 @@ pub fn certified(
         let links = secant_links(s, &radii);
         let b = solve_program(s, &spec(&links, &line, &radii, true), "bound (total)")?;
         solver_time_s += b.solution.solver_time_s;
-        certified_value(&b.solution)
+        certified_value(&b.solution, tolerance(true))
             .map_or(simple_j, |total_j| total_j.min(incumbent_j).max(simple_j))
     };
     obs.on_iteration(rounds.len() + 1, lower_bound_j);

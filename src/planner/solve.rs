@@ -72,10 +72,12 @@ fn to_clarabel(m: &Csc) -> CscMatrix<f64> {
 pub enum Use {
     /// A plan, which the independent checker judges afterwards: a stalled solve
     /// (`InsufficientProgress`) is returned as a reduced-accuracy candidate, and iterative
-    /// refinement of the KKT solves is off. Refinement was a fifth of the work (callgrind:
-    /// joint on K = 10, N = 100, 13.8e9 instructions with Clarabel's default of up to 10
-    /// refinement steps, 10.8e9 without) and made no outcome worse: the same SCA trace to
-    /// 2e-9 relative, and at K = 32, N = 200 every step `Solved` where one had stalled.
+    /// refinement of the KKT solves is off at the [`STANDARD`] tolerance. Refinement was a
+    /// fifth of the work there (callgrind: joint steps on K = 10, N = 100, 13.8e9
+    /// instructions with Clarabel's default of up to 10 refinement steps, 10.8e9 without)
+    /// and made no outcome worse: the same SCA trace to 2e-9 relative, and at K = 32,
+    /// N = 200 every step `Solved` where one had stalled. P2 at [`TIGHT`] keeps it: without,
+    /// the paper's P2 took 58–65 iterations instead of 36.
     Plan,
     /// A bound read from the dual objective: a stall is an error, and refinement stays
     /// on (without it a round of the paper's bound ended `AlmostSolved`, which certifies
@@ -108,7 +110,7 @@ pub fn solve(
         tol_gap_abs: tolerance,
         tol_gap_rel: tolerance,
         tol_feas: tolerance,
-        iterative_refinement_enable: purpose == Use::Bound,
+        iterative_refinement_enable: purpose == Use::Bound || tolerance < STANDARD,
         ..DefaultSettings::default()
     };
     let p = to_clarabel(&program.p);
