@@ -47,30 +47,47 @@ fn default_job(s: &Scenario, tally: &Tally) -> (f64, f64) {
     let job = run_job(s, &args, &ProgressBar::hidden()).expect("the paper job runs");
     let wall = t0.elapsed().as_secs_f64();
     assert!(job.lower_bound_j().is_some(), "the bound is certified");
-    (wall, tally.take().0)
+    (wall, tally.take().seconds)
 }
 
 /// Sums what Clarabel reports for every solve, failed and retried ones included (the
 /// planner's `clarabel` debug event), so the bench sees all of Clarabel's time.
 #[derive(Clone, Default)]
-struct Tally(Arc<Mutex<(f64, usize)>>);
+struct Tally(Arc<Mutex<Solves>>);
+
+/// Clarabel's solves since the last [`Tally::take`].
+#[derive(Clone, Copy, Default)]
+struct Solves {
+    /// Seconds Clarabel reported.
+    seconds: f64,
+    /// Programs solved.
+    programs: usize,
+    /// Interior-point iterations over all of them.
+    iterations: u64,
+}
 
 impl Tally {
-    /// (Clarabel seconds, programs) since the last call.
-    fn take(&self) -> (f64, usize) {
-        let mut t = self.0.lock().expect("tally");
-        let out = (t.0 / 1e3, t.1);
-        *t = (0.0, 0);
-        out
+    fn take(&self) -> Solves {
+        std::mem::take(&mut *self.0.lock().expect("tally"))
     }
 }
 
-struct SolveMs(Option<f64>);
+/// The fields of one `clarabel` event.
+#[derive(Default)]
+struct SolveFields {
+    solve_ms: Option<f64>,
+    iterations: u64,
+}
 
-impl Visit for SolveMs {
+impl Visit for SolveFields {
     fn record_f64(&mut self, field: &Field, value: f64) {
         if field.name() == "solve_ms" {
-            self.0 = Some(value);
+            self.solve_ms = Some(value);
+        }
+    }
+    fn record_u64(&mut self, field: &Field, value: u64) {
+        if field.name() == "iterations" {
+            self.iterations = value;
         }
     }
     fn record_debug(&mut self, _: &Field, _: &dyn std::fmt::Debug) {}
@@ -78,12 +95,13 @@ impl Visit for SolveMs {
 
 impl<S: Subscriber> Layer<S> for Tally {
     fn on_event(&self, event: &Event<'_>, _: layer::Context<'_, S>) {
-        let mut ms = SolveMs(None);
-        event.record(&mut ms);
-        if let Some(ms) = ms.0 {
+        let mut fields = SolveFields::default();
+        event.record(&mut fields);
+        if let Some(ms) = fields.solve_ms {
             let mut t = self.0.lock().expect("tally");
-            t.0 += ms;
-            t.1 += 1;
+            t.seconds += ms / 1e3;
+            t.programs += 1;
+            t.iterations += fields.iterations;
         }
     }
 }
@@ -113,14 +131,17 @@ fn joint_row(users: usize, slots: usize, tally: &Tally) {
     let t0 = Instant::now();
     let again = joint_from(&s, &start, &opts, &mut ());
     let steps_wall = t0.elapsed().as_secs_f64();
-    let (clarabel_s, programs) = tally.take();
+    let steps = tally.take();
     assert_eq!(again.trajectory, run.trajectory, "the two runs agree");
-    let per_program = clarabel_s / programs as f64;
+    let per_program = steps.seconds / steps.programs as f64;
+    let per_iteration = steps.seconds / steps.iterations as f64;
     println!(
-        "| {users:>3} | {slots:>5} | {wall:>8.3} | {start_s:>7.3} | {:>5} | {programs:>8} | {steps_wall:>8.3} | {:>5.1}% | {per_program:>9.3} | {:>11.1} |",
+        "| {users:>3} | {slots:>5} | {wall:>8.3} | {start_s:>7.3} | {:>5} | {:>8} | {steps_wall:>8.3} | {:>5.1}% | {per_program:>9.3} | {:>5.1} | {:>11.2} |",
         run.iterations.len() - 1,
-        100.0 * clarabel_s / steps_wall,
-        1e6 * per_program / (users * slots) as f64,
+        steps.programs,
+        100.0 * steps.seconds / steps_wall,
+        steps.iterations as f64 / steps.programs as f64,
+        1e6 * per_iteration / (users * slots) as f64,
     );
     if !run.stop.converged() {
         println!("  (K = {users}, N = {slots} stopped: {:?})", run.stop);
@@ -164,9 +185,9 @@ fn main() {
     println!();
     println!("joint --no-baselines, seeded random scenarios (W = 1 kg, T = 4 s, load 2):");
     println!(
-        "|   K |     N |   wall s | start P2 s | accepted steps | programs | steps s | Clarabel | s/program | µs/program/(N·K) |"
+        "|   K |     N |   wall s | start P2 s | accepted steps | programs | steps s | Clarabel | s/program | Clarabel iterations/program | µs per Clarabel iteration per N·K |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|");
     let only: Vec<usize> = std::env::args()
         .filter_map(|a| a.strip_prefix("--k=").and_then(|k| k.parse().ok()))
         .collect();

@@ -249,7 +249,7 @@ fn join<T>(handle: std::thread::ScopedJoinHandle<'_, T>) -> T {
 /// Algorithm 1 from both starts on one thread, and the bound on the other, from the best
 /// scheme as incumbent (any incumbent is sound; a better one only shrinks its disks).
 /// When a better plan is then known and the certificate's gap on it exceeds
-/// [`TIGHT_GAP`], the bound is certified again from that plan and the higher bound kept.
+/// 1e-6 (`TIGHT_GAP`), the bound is certified again from that plan and the higher bound kept.
 pub fn run_job(s: &Scenario, args: &AlgorithmArgs, bar: &ProgressBar) -> anyhow::Result<Job> {
     let opts = Options {
         max_iterations: args.max_iterations,

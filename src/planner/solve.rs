@@ -27,7 +27,7 @@ pub enum Accuracy {
     /// `Solved`: full tolerances met.
     Full,
     /// `AlmostSolved` (only the reduced tolerances met), or an accepted
-    /// `InsufficientProgress` (see [`Stalled`]).
+    /// `InsufficientProgress` (a plan's, see [`Use`]).
     Reduced,
 }
 
