@@ -4,41 +4,19 @@
 //! mock with its own seed. The time is from MISSION_COUNT to the final ACK; each run is
 //! then checked against the mock's store. Run with `cargo bench --bench upload`.
 
+#[path = "../tests/link_common/mod.rs"]
+mod link_common;
+
 use std::time::Duration;
 
-use mavlink::dialects::common::{MavCmd, MavMissionType};
+use link_common::{connect_to, mission, start_mock, MISSION};
 use mavlink::MavlinkVersion;
-use mavplan::link::address::Address;
 use mavplan::link::autopilot::compare;
-use mavplan::link::mock::{self, Faults, MockConfig};
+use mavplan::link::mock::Faults;
 use mavplan::link::proto::server::Config;
-use mavplan::link::proto::{Peer, Settings};
-use mavplan::link::session::{never_cancel, SessionError, Vehicle};
+use mavplan::link::proto::Settings;
+use mavplan::link::session::{never_cancel, SessionError};
 use mavplan::mission::Autopilot;
-use mavplan::mission::{Mission, MissionItem, FRAME_RELATIVE_ALT_INT};
-
-const MISSION: MavMissionType = MavMissionType::MAV_MISSION_TYPE_MISSION;
-
-fn mission(n: u16) -> Mission {
-    let items = (0..n)
-        .map(|seq| MissionItem {
-            seq,
-            frame: FRAME_RELATIVE_ALT_INT,
-            command: MavCmd::MAV_CMD_NAV_WAYPOINT,
-            current: 0,
-            autocontinue: 1,
-            param1: 0.0,
-            param2: f32::NAN,
-            param3: 0.0,
-            param4: f32::NAN,
-            x: -353_632_610 + i32::from(seq) * 100,
-            y: 1_491_652_300,
-            z: 20.0,
-            mission_type: MISSION,
-        })
-        .collect();
-    Mission::new(items).expect("valid bench mission")
-}
 
 /// One upload; `None` when it failed or the mock does not hold the mission.
 async fn run_once(n: u16, loss: f64, seed: u64) -> Option<(Duration, u32)> {
@@ -47,33 +25,9 @@ async fn run_once(n: u16, loss: f64, seed: u64) -> Option<(Duration, u32)> {
         seed,
         ..Faults::default()
     };
-    let listen = Address::UdpIn {
-        host: "127.0.0.1".into(),
-        port: 0,
-    };
-    let handle = mock::start(MockConfig {
-        listen,
-        autopilot: Config::default(),
-        version: MavlinkVersion::V2,
-        faults,
-    })
-    .await
-    .ok()?;
-    let url: Address = format!("udpout:{}", handle.local_addr()).parse().ok()?;
-    let target = Peer {
-        system: 1,
-        component: 1,
-    };
-    let settings = Settings::default();
-    let mut gcs = Vehicle::connect(
-        &url,
-        Peer::GROUND_STATION,
-        Some(target),
-        Duration::from_secs(30),
-        settings,
-    )
-    .await
-    .ok()?;
+    // The mock and the connection are the tests' own; their failures are bugs, not runs.
+    let handle = start_mock(Config::default(), MavlinkVersion::V2, faults).await;
+    let mut gcs = connect_to(handle.local_addr(), Settings::default()).await;
     let started = std::time::Instant::now();
     let result = gcs
         .upload(&mission(n), false, &mut |_| {}, &never_cancel())
