@@ -12,6 +12,17 @@ fn scenario() -> String {
     format!("{}/tests/data/paper.toml", env!("CARGO_MANIFEST_DIR"))
 }
 
+/// `mavplan plan` on the paper scenario into `dir` with `extra` arguments; its plan.json.
+fn plan_paper(dir: &Path, extra: &[&str]) -> Value {
+    let scenario = scenario();
+    let out = dir.to_str().unwrap();
+    let mut args = vec!["plan", &scenario, "--out", out];
+    args.extend_from_slice(extra);
+    let (code, text) = mavplan(&args);
+    assert_eq!(code, 0, "{text}");
+    read_json(&dir.join("plan.json"))
+}
+
 fn read_json(path: &Path) -> Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
@@ -99,20 +110,16 @@ fn default_plan_job_writes_a_valid_plan_with_baselines_and_bound() {
 #[test]
 fn no_baselines_runs_the_chosen_algorithm_alone() {
     let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().to_str().unwrap();
-    let (code, text) = mavplan(&[
-        "plan",
-        &scenario(),
-        "--out",
-        out,
-        "--no-baselines",
-        "--algorithm",
-        "alternating",
-        "--init",
-        "semicircle",
-    ]);
-    assert_eq!(code, 0, "{text}");
-    let plan = read_json(&dir.path().join("plan.json"));
+    let plan = plan_paper(
+        dir.path(),
+        &[
+            "--no-baselines",
+            "--algorithm",
+            "alternating",
+            "--init",
+            "semicircle",
+        ],
+    );
     assert_eq!(plan["algorithm"], "alternating");
     for key in ["baselines", "lower_bound_j", "gap"] {
         assert!(plan.get(key).is_none(), "{key} present");
@@ -120,6 +127,19 @@ fn no_baselines_runs_the_chosen_algorithm_alone() {
     // Algorithm 1 from the half circle stalls far above the optimum (about 510 J).
     let e = plan["energy_j"]["objective"].as_f64().unwrap();
     assert!(e > 400.0 && e < 596.0, "{e}");
+}
+
+/// Algorithm 1 chosen from the half circle is the baseline of that name, reported as both.
+#[test]
+fn a_chosen_baseline_is_the_baseline() {
+    let dir = tempfile::tempdir().unwrap();
+    let plan = plan_paper(
+        dir.path(),
+        &["--algorithm", "alternating", "--init", "semicircle"],
+    );
+    let baseline = &plan["baselines"]["alternating_semicircle"];
+    assert_eq!(plan["trajectory"], baseline["trajectory"]);
+    assert_eq!(plan["energy_j"], baseline["energy_j"]);
 }
 
 #[test]

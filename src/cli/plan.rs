@@ -88,6 +88,7 @@ pub struct Outcome {
 }
 
 /// A run with the wall times the edge measured.
+#[derive(Clone)]
 pub struct Timed {
     pub run: PlannedRun,
     pub wall: Duration,
@@ -283,18 +284,6 @@ pub fn run_job(s: &Scenario, args: &AlgorithmArgs, bar: &ProgressBar) -> anyhow:
         let side = incumbent_j
             .is_finite()
             .then(|| scope.spawn(|| certify(s, incumbent_j, bar)));
-        let given;
-        let begun = match args.init.as_str() {
-            "straight" => &line,
-            "semicircle" => &semi,
-            _ => {
-                given = begin(s, Ok(init.clone()));
-                &given
-            }
-        };
-        let chosen = timed_from(label, bar, begun, |start, obs| {
-            run_from(s, args.algorithm, start, &opts, obs)
-        });
         let alternate = |label, begun: &Begun| {
             timed_from(label, bar, begun, |start, obs| {
                 planner::alternating_from(s, start, &opts, obs)
@@ -304,6 +293,25 @@ pub fn run_job(s: &Scenario, args: &AlgorithmArgs, bar: &ProgressBar) -> anyhow:
             alternate("alternating (straight)", &line),
             alternate("alternating (semicircle)", &semi),
         ];
+        // Algorithm 1 from the line or the half circle is one of those runs already.
+        let given;
+        let chosen = match (args.algorithm, args.init.as_str()) {
+            (Algorithm::Alternating, "straight") => alternating[0].clone(),
+            (Algorithm::Alternating, "semicircle") => alternating[1].clone(),
+            (algorithm, init_name) => {
+                let begun = match init_name {
+                    "straight" => &line,
+                    "semicircle" => &semi,
+                    _ => {
+                        given = begin(s, Ok(init.clone()));
+                        &given
+                    }
+                };
+                timed_from(label, bar, begun, |start, obs| {
+                    run_from(s, algorithm, start, &opts, obs)
+                })
+            }
+        };
         (chosen, alternating, side.map(join))
     });
     let chosen = chosen.with_context(context)?;
