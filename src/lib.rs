@@ -2,6 +2,7 @@
 //!
 //! # Layout
 //! - [`mission`]: mission items (MISSION_ITEM_INT fields) and the mission invariants.
+//! - [`plane`]: plane geometry on the local frame's east/north metres.
 //! - [`geo`]: WGS-84 latitude/longitude ↔ ECEF ↔ the plan's local east/north metres.
 //! - [`convert`]: timed trajectory → waypoints and speed commands, shaped by a kinematic replay.
 //! - [`formats`]: mission files (mission.json, .waypoints, .plan, GeoJSON) as text.
@@ -19,6 +20,7 @@ pub mod geo;
 pub mod link;
 pub mod mission;
 pub mod plan;
+pub mod plane;
 pub mod planner;
 pub mod scenario;
 pub mod system;

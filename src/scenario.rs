@@ -5,14 +5,15 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::system;
+use crate::plane::dist;
 
 /// A scenario that cannot be used, naming the key and what was expected.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ScenarioError {
-    /// Malformed TOML, an unknown or missing key, or a value of the wrong type.
-    #[error("{0}")]
-    Toml(String),
+    /// Malformed TOML, an unknown or missing key, or a value of the wrong type (the parser's
+    /// message names the line and the key).
+    #[error(transparent)]
+    Toml(#[from] toml::de::Error),
     /// A value outside its range.
     #[error("`{key}` = {value}: expected {expected}")]
     Range {
@@ -151,8 +152,7 @@ pub struct Scenario {
 impl Scenario {
     /// Parses and validates a scenario TOML text.
     pub fn from_toml(text: &str) -> Result<Self, ScenarioError> {
-        let file: ScenarioFile =
-            toml::from_str(text).map_err(|e| ScenarioError::Toml(e.to_string()))?;
+        let file: ScenarioFile = toml::from_str(text)?;
         Self::from_file(file)
     }
 
@@ -266,7 +266,7 @@ impl Scenario {
             file,
         };
         // Hovering straight above gives every user the same best gain β0/H².
-        let max_bits = system::max_bits_hovering(&scenario);
+        let max_bits = scenario.max_bits_hovering();
         for (index, user) in scenario.users.iter().enumerate() {
             if user.bits > max_bits {
                 return Err(ScenarioError::Workload {
@@ -316,11 +316,71 @@ impl Scenario {
     pub fn total_bits(&self) -> f64 {
         self.users.iter().map(|u| u.bits).sum()
     }
-}
 
-/// Euclidean distance between two horizontal points, metres.
-pub fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
-    (a[0] - b[0]).hypot(a[1] - b[1])
+    /// h_k = β0 / (H² + ‖q − q_k‖²): the channel power gain from a UAV at `q_m` to `user_m`.
+    pub fn channel_gain(&self, q_m: [f64; 2], user_m: [f64; 2]) -> f64 {
+        let d = dist(q_m, user_m);
+        self.gain_1m / (self.altitude_m * self.altitude_m + d * d)
+    }
+
+    /// δ η Pu h: energy a user harvests in one slot at gain `gain`, joules.
+    pub fn harvested_j(&self, gain: f64) -> f64 {
+        self.slot_s() * self.harvest_efficiency * self.transmit_power_w * gain
+    }
+
+    /// δ f / M: bits computed in one slot at CPU frequency `f_hz` (users and UAV alike).
+    pub fn computed_bits(&self, f_hz: f64) -> f64 {
+        self.slot_s() * f_hz / self.cycles_per_bit
+    }
+
+    /// γc δ f³: energy of computing one slot at `f_hz`, joules (users and UAV alike).
+    pub fn computing_j(&self, f_hz: f64) -> f64 {
+        self.switched_capacitance * self.slot_s() * f_hz.powi(3)
+    }
+
+    /// λ σ² (2^(l/(Bλ)) − 1) / h: energy to offload `bits` in one sub-slot at gain `gain`.
+    pub fn offload_j(&self, bits: f64, gain: f64) -> f64 {
+        let lambda = self.subslot_s();
+        let rate = bits / (self.bandwidth_hz * lambda);
+        lambda * self.noise_w * (rate * std::f64::consts::LN_2).exp_m1() / gain
+    }
+
+    /// Upper bound on the bits any one user can process: it harvests at the best gain β0/H²
+    /// in every slot, spends the total freely (causality relaxed), computes locally at a
+    /// constant frequency over N slots and offloads evenly over the N−1 slots C5 leaves.
+    /// A user whose workload exceeds this cannot be served by any trajectory.
+    pub fn max_bits_hovering(&self) -> f64 {
+        let gain = self.gain_1m / (self.altitude_m * self.altitude_m);
+        let energy_j = self.slots as f64 * self.harvested_j(gain);
+        let n = self.slots as f64;
+        let lambda = self.subslot_s();
+        // Bits computed locally with energy e: f = (e/(γc T))^(1/3) over T seconds.
+        let local = |e: f64| {
+            self.duration_s / self.cycles_per_bit
+                * (e / (self.switched_capacitance * self.duration_s)).cbrt()
+        };
+        // Bits offloaded with energy e spread over N−1 sub-slots.
+        let offload = |e: f64| {
+            (n - 1.0)
+                * self.bandwidth_hz
+                * lambda
+                * (1.0 + e / (n - 1.0) * gain / (lambda * self.noise_w)).log2()
+        };
+        // The split is a concave maximisation in one variable: golden-section search.
+        let total = |x: f64| local(energy_j - x) + offload(x);
+        let (mut lo, mut hi) = (0.0, energy_j);
+        let phi = (5f64.sqrt() - 1.0) / 2.0;
+        for _ in 0..200 {
+            let a = hi - phi * (hi - lo);
+            let b = lo + phi * (hi - lo);
+            if total(a) < total(b) {
+                lo = a;
+            } else {
+                hi = b;
+            }
+        }
+        total(0.5 * (lo + hi)).max(total(0.0)).max(total(energy_j))
+    }
 }
 
 fn range(key: &str, value: impl std::fmt::Display, expected: &'static str) -> ScenarioError {

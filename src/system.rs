@@ -8,7 +8,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::scenario::{dist, Scenario};
+use crate::plane::dist;
+use crate::scenario::Scenario;
 
 /// Horizontal UAV positions q[0..=N] in metres (east, north); point i is at t = i·δ.
 pub type Trajectory = Vec<[f64; 2]>;
@@ -86,34 +87,6 @@ impl Violations {
     }
 }
 
-/// h_k = β0 / (H² + ‖q − q_k‖²): the channel power gain from a UAV at `q_m` to `user_m`.
-pub fn channel_gain(s: &Scenario, q_m: [f64; 2], user_m: [f64; 2]) -> f64 {
-    let d = dist(q_m, user_m);
-    s.gain_1m / (s.altitude_m * s.altitude_m + d * d)
-}
-
-/// δ η Pu h: energy a user harvests in one slot at gain `gain`, joules.
-pub fn harvested_j(s: &Scenario, gain: f64) -> f64 {
-    s.slot_s() * s.harvest_efficiency * s.transmit_power_w * gain
-}
-
-/// δ f / M: bits computed in one slot at CPU frequency `f_hz` (users and UAV alike).
-pub fn computed_bits(s: &Scenario, f_hz: f64) -> f64 {
-    s.slot_s() * f_hz / s.cycles_per_bit
-}
-
-/// γc δ f³: energy of computing one slot at `f_hz`, joules (users and UAV alike).
-pub fn computing_j(s: &Scenario, f_hz: f64) -> f64 {
-    s.switched_capacitance * s.slot_s() * f_hz.powi(3)
-}
-
-/// λ σ² (2^(l/(Bλ)) − 1) / h: energy to offload `bits` in one sub-slot at gain `gain`.
-pub fn offload_j(s: &Scenario, bits: f64, gain: f64) -> f64 {
-    let lambda = s.subslot_s();
-    let rate = bits / (s.bandwidth_hz * lambda);
-    lambda * s.noise_w * (rate * std::f64::consts::LN_2).exp_m1() / gain
-}
-
 /// `Σ κ v[n]²`, `v[n] = ‖q[n+1] − q[n]‖/δ`: the paper's propulsion term, joules.
 pub fn propulsion_j(s: &Scenario, trajectory: &[[f64; 2]]) -> f64 {
     let delta = s.slot_s();
@@ -133,7 +106,7 @@ pub fn energies(s: &Scenario, trajectory: &[[f64; 2]], alloc: &Allocation) -> En
         .uav_cpu_hz
         .iter()
         .skip(1)
-        .map(|&f| computing_j(s, f))
+        .map(|&f| s.computing_j(f))
         .sum::<f64>();
     Energies {
         propulsion,
@@ -198,29 +171,29 @@ pub fn check(
         let (l, f) = (&alloc.offload_bits[k], &alloc.user_cpu_hz[k]);
         let r = user.bits;
         // C1: local bits over all N slots plus offloaded bits over slots 0..N−2.
-        let done: f64 = f.iter().map(|&x| computed_bits(s, x)).sum::<f64>()
+        let done: f64 = f.iter().map(|&x| s.computed_bits(x)).sum::<f64>()
             + l[..n_slots - 1].iter().sum::<f64>();
         worst(&mut v.c1, (done - r).abs() / r);
         // C2: cumulative use never exceeds cumulative harvest.
         let (mut used, mut harvested) = (0.0, 0.0);
         for n in 0..n_slots {
-            let h = channel_gain(s, trajectory[n], user.position_m);
-            used += computing_j(s, f[n]) + offload_j(s, l[n], h);
-            harvested += harvested_j(s, h);
+            let h = s.channel_gain(trajectory[n], user.position_m);
+            used += s.computing_j(f[n]) + s.offload_j(l[n], h);
+            harvested += s.harvested_j(h);
             worst(&mut v.c2, (used - harvested).max(0.0) / harvested);
         }
         // C5 (user part) and C8 (user part).
         worst(&mut v.c5, l[n_slots - 1].abs() / r);
         for n in 0..n_slots {
             worst(&mut v.c8, (-l[n]).max(0.0) / r);
-            worst(&mut v.c8, (-computed_bits(s, f[n])).max(0.0) / r);
+            worst(&mut v.c8, (-s.computed_bits(f[n])).max(0.0) / r);
         }
     }
     // C3/C4: the UAV computes only bits already offloaded, and all of them by the end.
     let (mut offloaded, mut computed) = (0.0, 0.0);
     for m in 1..n_slots {
         offloaded += alloc.offload_bits.iter().map(|row| row[m - 1]).sum::<f64>();
-        computed += computed_bits(s, alloc.uav_cpu_hz[m]);
+        computed += s.computed_bits(alloc.uav_cpu_hz[m]);
         if m < n_slots - 1 {
             worst(&mut v.c3, (computed - offloaded).max(0.0) / total_bits);
         } else {
@@ -229,10 +202,10 @@ pub fn check(
     }
     worst(
         &mut v.c5,
-        computed_bits(s, alloc.uav_cpu_hz[0]).abs() / total_bits,
+        s.computed_bits(alloc.uav_cpu_hz[0]).abs() / total_bits,
     );
     for &f in &alloc.uav_cpu_hz {
-        worst(&mut v.c8, (-computed_bits(s, f)).max(0.0) / total_bits);
+        worst(&mut v.c8, (-s.computed_bits(f)).max(0.0) / total_bits);
     }
     // C6: speed limit on every segment.
     let step_max = s.max_speed_mps * s.slot_s();
@@ -250,40 +223,4 @@ pub fn check(
 fn worst(slot: &mut f64, value: f64) {
     let value = if value.is_nan() { f64::INFINITY } else { value };
     *slot = slot.max(value);
-}
-
-/// Upper bound on the bits any one user can process: it harvests at the best gain β0/H²
-/// in every slot, spends the total freely (causality relaxed), computes locally at a
-/// constant frequency over N slots and offloads evenly over the N−1 slots C5 leaves.
-/// A user whose workload exceeds this cannot be served by any trajectory.
-pub fn max_bits_hovering(s: &Scenario) -> f64 {
-    let gain = s.gain_1m / (s.altitude_m * s.altitude_m);
-    let energy_j = s.slots as f64 * harvested_j(s, gain);
-    let n = s.slots as f64;
-    let lambda = s.subslot_s();
-    // Bits computed locally with energy e: f = (e/(γc T))^(1/3) over T seconds.
-    let local = |e: f64| {
-        s.duration_s / s.cycles_per_bit * (e / (s.switched_capacitance * s.duration_s)).cbrt()
-    };
-    // Bits offloaded with energy e spread over N−1 sub-slots.
-    let offload = |e: f64| {
-        (n - 1.0)
-            * s.bandwidth_hz
-            * lambda
-            * (1.0 + e / (n - 1.0) * gain / (lambda * s.noise_w)).log2()
-    };
-    // The split is a concave maximisation in one variable: golden-section search.
-    let total = |x: f64| local(energy_j - x) + offload(x);
-    let (mut lo, mut hi) = (0.0, energy_j);
-    let phi = (5f64.sqrt() - 1.0) / 2.0;
-    for _ in 0..200 {
-        let a = hi - phi * (hi - lo);
-        let b = lo + phi * (hi - lo);
-        if total(a) < total(b) {
-            lo = a;
-        } else {
-            hi = b;
-        }
-    }
-    total(0.5 * (lo + hi)).max(total(0.0)).max(total(energy_j))
 }

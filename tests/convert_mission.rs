@@ -3,7 +3,7 @@
 //! further than the shaped one on the same waypoints.
 
 use mavlink::dialects::common::{MavCmd, MavFrame};
-use mavplan::convert::{self, fidelity, resample, EndAction, Input, Options};
+use mavplan::convert::{self, deviation, fidelity, resample, EndAction, Input, Options};
 use mavplan::geo::{e7_to_deg, Geodetic, LocalFrame};
 use mavplan::mission::{Autopilot, FRAME_RELATIVE_ALT_INT};
 use mavplan::plan::TimedPoint;
@@ -159,7 +159,7 @@ fn shaping_beats_the_naive_mission() {
     let options = Options::default();
     let marks = resample::waypoints(&plan, &options.tolerances, &options.vehicle, 1.0);
     let route = resample::initial_route(&plan, &marks, 8.0);
-    let naive = fidelity::compare(&fidelity::replay(&route, &options.vehicle), &plan);
+    let naive = deviation::compare(&fidelity::replay(&route, &options.vehicle), &plan);
     let (_, shaped) = resample::shape(route, &marks, &plan, &options.vehicle, 40);
     println!("naive {naive:?}\nshaped {shaped:?}");
     assert!(
@@ -215,7 +215,7 @@ fn three_leg_plan_naive_versus_converted() {
             .collect(),
         run_up: false,
     };
-    let naive = fidelity::compare(&fidelity::replay(&naive_route, &vehicle), &plan);
+    let naive = deviation::compare(&fidelity::replay(&naive_route, &vehicle), &plan);
     let c = convert(&plan, &Options::default());
     println!(
         "three legs: naive {naive:?}\nconverted {:?} {:?}",

@@ -3,7 +3,8 @@
 //! it claims: the trade-off is real, and a real vehicle can start and end it.
 
 use mavplan::plan::parse_plan_json;
-use mavplan::scenario::{dist, Scenario};
+use mavplan::plane::dist;
+use mavplan::scenario::Scenario;
 use mavplan::system;
 
 fn load() -> (Scenario, mavplan::plan::LoadedPlan) {

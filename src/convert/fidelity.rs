@@ -11,7 +11,7 @@
 //! path that follows the commanded speed with jerk-limited acceleration and braking, and
 //! slows to each corner's speed and stops at hold waypoints and at the last one.
 
-use crate::plan::TimedPoint;
+use crate::plane::{along, norm, sub, turn, unit};
 
 /// The replayed multirotor.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -115,7 +115,7 @@ pub struct Route {
     pub run_up: bool,
 }
 
-/// When the replayed vehicle was at each waypoint (time zero as the issue defines it).
+/// When the replayed vehicle was at each waypoint (times from time zero: passing q0 after a run-up, else leaving the start).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Passage {
     /// Passing a fly-through waypoint (closest point of the corner arc), or stopping at a
@@ -141,21 +141,8 @@ impl Flight {
     }
 }
 
-/// The figures a replay is judged by.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Errors {
-    /// Largest distance between flown and planned positions at the same instant.
-    pub max_position_m: f64,
-    /// When that happened (s from time zero).
-    pub max_position_at_s: f64,
-    /// Root mean square of the same over the compared span.
-    pub rms_position_m: f64,
-    /// Flown arrival at qF minus the planned T (positive: late).
-    pub arrival_s: f64,
-}
-
 /// Replay time step.
-const DT_S: f64 = 0.01;
+pub(crate) const DT_S: f64 = 0.01;
 /// Speed of the last nudge onto a stop waypoint when braking ended short of it.
 const CRAWL_MPS: f64 = 0.2;
 
@@ -192,37 +179,6 @@ struct Mark {
     s_limit_end: f64,
     limit_mps: f64,
     stop: bool,
-}
-
-fn sub(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
-    [a[0] - b[0], a[1] - b[1]]
-}
-
-fn norm(a: [f64; 2]) -> f64 {
-    a[0].hypot(a[1])
-}
-
-fn along(p: [f64; 2], d: [f64; 2], k: f64) -> [f64; 2] {
-    [p[0] + k * d[0], p[1] + k * d[1]]
-}
-
-fn unit(a: [f64; 2]) -> [f64; 2] {
-    let n = norm(a);
-    if n > 0.0 {
-        [a[0] / n, a[1] / n]
-    } else {
-        [1.0, 0.0]
-    }
-}
-
-/// Turn angle (0..π) between two directions and its sign (+1 left).
-pub(crate) fn turn(u: [f64; 2], v: [f64; 2]) -> (f64, f64) {
-    let cross = u[0] * v[1] - u[1] * v[0];
-    let dot = u[0] * v[0] + u[1] * v[1];
-    (
-        cross.atan2(dot).abs(),
-        if cross >= 0.0 { 1.0 } else { -1.0 },
-    )
 }
 
 impl Path {
@@ -513,79 +469,10 @@ pub fn replay(route: &Route, vehicle: &Vehicle) -> Flight {
     Flight { samples, passages }
 }
 
-/// The planned position at `t_s` (linear between points, held at the ends).
-pub fn planned_at(plan: &[TimedPoint], t_s: f64, hint: &mut usize) -> [f64; 2] {
-    let (Some(first), Some(last)) = (plan.first(), plan.last()) else {
-        return [0.0, 0.0];
-    };
-    if t_s <= first.t_s {
-        return [first.x_m, first.y_m];
-    }
-    if t_s >= last.t_s {
-        return [last.x_m, last.y_m];
-    }
-    while *hint + 2 < plan.len() && plan[*hint + 1].t_s <= t_s {
-        *hint += 1;
-    }
-    let (p, q) = (plan[*hint], plan[*hint + 1]);
-    let w = if q.t_s > p.t_s {
-        (t_s - p.t_s) / (q.t_s - p.t_s)
-    } else {
-        0.0
-    };
-    [p.x_m + w * (q.x_m - p.x_m), p.y_m + w * (q.y_m - p.y_m)]
-}
-
-/// Compares a flight with the plan at the same instants, from time zero until both the
-/// plan and the vehicle have reached qF.
-pub fn compare(flight: &Flight, plan: &[TimedPoint]) -> Errors {
-    let t_end = plan.last().map_or(0.0, |p| p.t_s);
-    let arrival = flight.arrival_s();
-    let mut hint = 0;
-    let (mut worst, mut worst_at, mut sum_sq, mut count) = (0.0_f64, 0.0, 0.0, 0usize);
-    let mut last = None;
-    for sample in &flight.samples {
-        if sample[0] < 0.0 {
-            continue;
-        }
-        let q = planned_at(plan, sample[0], &mut hint);
-        let d = (sample[1] - q[0]).hypot(sample[2] - q[1]);
-        if d > worst {
-            (worst, worst_at) = (d, sample[0]);
-        }
-        sum_sq += d * d;
-        count += 1;
-        last = Some(*sample);
-    }
-    // A vehicle that arrived early waits at qF while the plan is still moving.
-    if let Some(end) = last {
-        let mut t = end[0];
-        while t < t_end {
-            t += DT_S;
-            let q = planned_at(plan, t, &mut hint);
-            let d = (end[1] - q[0]).hypot(end[2] - q[1]);
-            if d > worst {
-                (worst, worst_at) = (d, t);
-            }
-            sum_sq += d * d;
-            count += 1;
-        }
-    }
-    Errors {
-        max_position_m: worst,
-        max_position_at_s: worst_at,
-        rms_position_m: if count > 0 {
-            (sum_sq / count as f64).sqrt()
-        } else {
-            0.0
-        },
-        arrival_s: arrival - t_end,
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::plan::TimedPoint;
 
     const V: Vehicle = Vehicle::ARDUCOPTER;
 
@@ -713,7 +600,7 @@ mod tests {
                 y_m: 0.0,
             })
             .collect();
-        let e = compare(&flight, &plan);
+        let e = super::super::deviation::compare(&flight, &plan);
         // Cruising matches; braking to a stop at qF costs about half the braking time.
         assert!(e.max_position_m < 3.0 && e.arrival_s > 0.5, "{e:?}");
     }

@@ -7,6 +7,7 @@
 //! waypoints and shapes the speeds, [`fidelity`] replays. Must not: read files, print, or
 //! know about file formats.
 
+pub mod deviation;
 pub mod fidelity;
 pub mod resample;
 
@@ -17,7 +18,8 @@ use crate::mission::{
     is_global_frame, Autopilot, Home, Mission, MissionError, MissionItem, FRAME_RELATIVE_ALT_INT,
 };
 use crate::plan::TimedPoint;
-use fidelity::{Errors, Route, Vehicle};
+use deviation::Deviation;
+use fidelity::{Route, Vehicle};
 use resample::Tolerances;
 
 /// The replay must stay within this distance of the plan at every instant.
@@ -138,7 +140,7 @@ pub struct Input<'a> {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Report {
     /// The replay of the mission items (decoded back from degE7) against the plan.
-    pub errors: Errors,
+    pub errors: Deviation,
     /// Largest distance of a planned point from the mission's straight legs.
     pub path_deviation_m: f64,
     /// Length of the run-up before q0 (0 without one).
@@ -262,7 +264,7 @@ pub fn convert(input: &Input<'_>, options: &Options) -> Result<Converted, Conver
     let mission = build_mission(&route, &frame, input.altitude_m, home, options)?;
     // The honest figures: replay what the items say, not the route they came from.
     let flown = route_from_mission(&mission, &frame, route.run_up, vehicle)?;
-    let errors = fidelity::compare(&fidelity::replay(&flown, vehicle), plan);
+    let errors = deviation::compare(&fidelity::replay(&flown, vehicle), plan);
     let path_deviation_m = resample::path_deviation_m(plan, plan_start(plan), &marks);
     let mut report = Report {
         errors,

@@ -9,8 +9,10 @@
 //! speed and each hold's time against the replay of [`super::fidelity`], so that the
 //! vehicle passes the waypoints when the plan does. Must not: read files, know about formats or geodesy.
 
-use super::fidelity::{self, turn, Errors, Leg, Route, Vehicle};
+use super::deviation::{self, Deviation};
+use super::fidelity::{self, Leg, Route, Vehicle};
 use crate::plan::TimedPoint;
+use crate::plane::{dist, lerp, segment_distance, sub, turn};
 
 /// How closely the waypoints must follow the plan.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -43,25 +45,6 @@ fn xy(p: &TimedPoint) -> [f64; 2] {
     [p.x_m, p.y_m]
 }
 
-fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
-    (a[0] - b[0]).hypot(a[1] - b[1])
-}
-
-fn dir(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
-    [b[0] - a[0], b[1] - a[1]]
-}
-
-/// Distance of `p` from the segment a–b.
-fn segment_distance(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
-    let d = dir(a, b);
-    let len2 = d[0] * d[0] + d[1] * d[1];
-    if len2 == 0.0 {
-        return dist(p, a);
-    }
-    let w = (((p[0] - a[0]) * d[0] + (p[1] - a[1]) * d[1]) / len2).clamp(0.0, 1.0);
-    dist(p, [a[0] + w * d[0], a[1] + w * d[1]])
-}
-
 /// Distance between planned point m and where a constant-speed leg from point a to point b
 /// is at the same instant: the deviation in time as well as in space, which is what the
 /// replay is judged by (a leg whose planned speed drifts by Δv over T seconds is off by
@@ -69,10 +52,7 @@ fn segment_distance(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
 fn synchronized_distance(plan: &[TimedPoint], m: usize, a: usize, b: usize) -> f64 {
     let (pa, pb) = (xy(&plan[a]), xy(&plan[b]));
     let w = (plan[m].t_s - plan[a].t_s) / (plan[b].t_s - plan[a].t_s);
-    dist(
-        xy(&plan[m]),
-        [pa[0] + w * (pb[0] - pa[0]), pa[1] + w * (pb[1] - pa[1])],
-    )
+    dist(xy(&plan[m]), lerp(pa, pb, w))
 }
 
 /// Planned speed in slot i (between points i and i+1).
@@ -151,7 +131,7 @@ pub fn waypoints(
                 }
                 if let Some(d) = prev_dir {
                     let limit = vehicle.max_turn_rad(corner_speed_at_a) * scale;
-                    if turn(d, dir(pa, pb)).0 > limit {
+                    if turn(d, sub(pb, pa)).0 > limit {
                         break;
                     }
                 }
@@ -160,7 +140,7 @@ pub fn waypoints(
             let pb = xy(&plan[b]);
             let ok_end = b == n || slow(b) || {
                 let limit = vehicle.max_turn_rad(0.5 * (speeds[b - 1] + speeds[b])) * scale;
-                turn(dir(pa, pb), dir(pb, xy(&plan[b + 1]))).0 <= limit
+                turn(sub(pb, pa), sub(xy(&plan[b + 1]), pb)).0 <= limit
             };
             if ok_end || b == a + 1 {
                 best = b;
@@ -173,7 +153,7 @@ pub fn waypoints(
             hold: false,
             lead_in: false,
         });
-        prev_dir = Some(dir(pa, xy(&plan[best])));
+        prev_dir = Some(sub(xy(&plan[best]), pa));
         i = best;
     }
     // The last waypoint is qF itself (a final dwell already ends there).
@@ -295,7 +275,7 @@ fn targets(route: &Route, marks: &[Mark], vehicle: &Vehicle) -> Vec<(f64, f64)> 
 
 /// The score shaping minimises: the worse of the two goals, each as a fraction of its
 /// bound (2 m, 1 s).
-pub fn score(e: &Errors) -> f64 {
+pub fn score(e: &Deviation) -> f64 {
     (e.max_position_m / super::GOAL_POSITION_M).max(e.arrival_s.abs() / super::GOAL_ARRIVAL_S)
 }
 
@@ -317,14 +297,14 @@ pub fn shape(
     plan: &[TimedPoint],
     vehicle: &Vehicle,
     iterations: usize,
-) -> (Route, Errors) {
+) -> (Route, Deviation) {
     let offset = usize::from(route.run_up);
     let n = route.legs.len();
-    let mut best: Option<(Route, Errors)> = None;
+    let mut best: Option<(Route, Deviation)> = None;
     let mut since_best = 0;
     for _ in 0..iterations.max(1) {
         let flight = fidelity::replay(&route, vehicle);
-        let errors = fidelity::compare(&flight, plan);
+        let errors = deviation::compare(&flight, plan);
         if best.as_ref().is_none_or(|(_, e)| score(&errors) < score(e)) {
             best = Some((route.clone(), errors));
             since_best = 0;
@@ -381,7 +361,7 @@ pub fn shape(
     }
     // At least one iteration ran, so `best` is set.
     best.unwrap_or_else(|| {
-        let errors = fidelity::compare(&fidelity::replay(&route, vehicle), plan);
+        let errors = deviation::compare(&fidelity::replay(&route, vehicle), plan);
         (route, errors)
     })
 }
@@ -412,7 +392,7 @@ pub fn initial_route(plan: &[TimedPoint], marks: &[Mark], run_up_m: f64) -> Rout
             run_up: false,
         };
     }
-    let u = dir(q0, legs[0].to_m);
+    let u = sub(legs[0].to_m, q0);
     let len = dist(q0, legs[0].to_m).max(1e-9);
     let start = [q0[0] - run_up_m * u[0] / len, q0[1] - run_up_m * u[1] / len];
     legs.insert(
@@ -517,7 +497,7 @@ mod tests {
         let mut prev = [0.0, 0.0];
         let mut dirs = Vec::new();
         for m in &marks {
-            dirs.push(dir(prev, m.at_m));
+            dirs.push(sub(m.at_m, prev));
             prev = m.at_m;
         }
         for w in dirs.windows(2) {

@@ -4,11 +4,12 @@
 //! Must not: allocate (callers pair them with [`super::allocate`]).
 use super::program::straight_line;
 use super::PlannerError;
+use crate::plane::{dist, dot, sub};
 use crate::scenario::Scenario;
 use crate::system::Trajectory;
 
 fn span_m(s: &Scenario) -> f64 {
-    ((s.end_m[0] - s.start_m[0]).powi(2) + (s.end_m[1] - s.start_m[1]).powi(2)).sqrt()
+    dist(s.start_m, s.end_m)
 }
 
 /// Scheme 1: q0 → qF on a straight line at constant speed.
@@ -67,7 +68,7 @@ pub fn semicircle(s: &Scenario) -> Result<Trajectory, PlannerError> {
             c[1] + u.bits * u.position_m[1] / bits,
         ]
     });
-    let side = (centroid[0] - centre[0]) * left[0] + (centroid[1] - centre[1]) * left[1];
+    let side = dot(sub(centroid, centre), left);
     let normal = if side >= 0.0 {
         left
     } else {

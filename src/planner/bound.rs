@@ -37,6 +37,7 @@ use super::program::{solve_program, straight_line, Alloc, Disks, Link, Path, Pur
 use super::solve;
 use super::solve::Accuracy;
 use super::{Observer, PlannerError};
+use crate::plane::dist;
 use crate::scenario::Scenario;
 use crate::system;
 
@@ -88,7 +89,7 @@ fn certified_value(sol: &super::solve::Solution, tolerance: f64) -> Option<f64> 
     }
 }
 
-/// A point at horizontal distance `√z` from user k, where `system::channel_gain` gives
+/// A point at horizontal distance `√z` from user k, where `Scenario::channel_gain` gives
 /// `β0/(H² + z)`.
 fn at_distance(s: &Scenario, k: usize, z_m2: f64) -> [f64; 2] {
     let p = s.users[k].position_m;
@@ -104,14 +105,11 @@ fn secant_links(s: &Scenario, radii_m: &[f64]) -> Vec<Vec<Link>> {
             let p = s.users[k].position_m;
             (0..s.slots)
                 .map(|n| {
-                    let c = ((line[n][0] - p[0]).powi(2) + (line[n][1] - p[1]).powi(2)).sqrt();
+                    let c = dist(line[n], p);
                     let z_min = (c - radii_m[n]).max(0.0).powi(2);
                     let z_max = (c + radii_m[n]).powi(2);
                     let g = h2 + z_min;
-                    let harvest_j = system::harvested_j(
-                        s,
-                        system::channel_gain(s, at_distance(s, k, z_min), p),
-                    );
+                    let harvest_j = s.harvested_j(s.channel_gain(at_distance(s, k, z_min), p));
                     let width = z_max - z_min;
                     Link {
                         z_ref_m2: z_min,

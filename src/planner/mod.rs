@@ -24,6 +24,7 @@ mod program;
 mod solve;
 pub mod trajectory;
 
+use crate::plane::dist;
 use crate::scenario::Scenario;
 use crate::system::{self, Allocation, Energies, Trajectory};
 
@@ -220,8 +221,5 @@ pub(crate) fn verified(
 
 /// Σ_n ‖a[n] − b[n]‖, metres (Algorithm 1's movement test).
 pub(crate) fn movement_m(a: &Trajectory, b: &Trajectory) -> f64 {
-    a.iter()
-        .zip(b)
-        .map(|(p, q)| ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2)).sqrt())
-        .sum()
+    a.iter().zip(b).map(|(&p, &q)| dist(p, q)).sum()
 }

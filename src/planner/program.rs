@@ -60,7 +60,7 @@ use super::conic::{Builder, Cone, Expr, Var};
 use super::solve::{solve, Solution, Use};
 use super::PlannerError;
 use crate::scenario::Scenario;
-use crate::system::{self, Allocation, Trajectory};
+use crate::system::{Allocation, Trajectory};
 
 /// How harvest and offloading depend on `ζ = ‖q[n] − q_k‖²` near `z_ref`, for one (k, n).
 #[derive(Debug, Clone, Copy)]
@@ -468,8 +468,8 @@ fn build(s: &Scenario, spec: &Spec<'_>) -> (Builder, Layout, Units) {
                 }
                 Alloc::Fixed(a) => {
                     // E_off(ζ) = E_off(z_ref)·(H² + ζ)/g, linear in Δζ.
-                    let off_j = system::offload_j(s, a.offload_bits[k][i], s.gain_1m / g);
-                    let local_j = system::computing_j(s, a.user_cpu_hz[k][i]);
+                    let off_j = s.offload_j(a.offload_bits[k][i], s.gain_1m / g);
+                    let local_j = s.computing_j(a.user_cpu_hz[k][i]);
                     use_j = dz.scaled(off_j / g).plus_const(local_j + off_j);
                 }
             }
@@ -501,7 +501,7 @@ impl Link {
         let p = s.users[k].position_m;
         let z = (q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2);
         let g = s.altitude_m * s.altitude_m + z;
-        let harvest_j = system::harvested_j(s, system::channel_gain(s, q, p));
+        let harvest_j = s.harvested_j(s.channel_gain(q, p));
         Link {
             z_ref_m2: z,
             harvest_j,

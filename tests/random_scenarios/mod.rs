@@ -7,7 +7,6 @@
 //! scaled back by 0.9 until P2 on the straight line has an optimum, so every generated
 //! scenario is feasible.
 use mavplan::scenario::{Scenario, ScenarioFile, UserFile};
-use mavplan::system;
 
 /// A small deterministic generator (SplitMix64), so that no dependency is needed.
 pub struct Rng(u64);
@@ -90,13 +89,13 @@ pub fn scenario(shape: &Shape, seed: u64) -> Scenario {
         for i in 0..n {
             let t = i as f64 / n as f64;
             let q = [t * probe.end_m[0], t * probe.end_m[1]];
-            let gain = system::channel_gain(&probe, q, probe.users[k].position_m);
-            harvested_j += system::harvested_j(&probe, gain);
+            let gain = probe.channel_gain(q, probe.users[k].position_m);
+            harvested_j += probe.harvested_j(gain);
             // Constant f spends γc δ f³ per slot: causality through slot i.
             let per_slot_j = harvested_j / (i + 1) as f64;
-            f_max_hz = f_max_hz.min((per_slot_j / system::computing_j(&probe, 1.0)).cbrt());
+            f_max_hz = f_max_hz.min((per_slot_j / probe.computing_j(1.0)).cbrt());
         }
-        user.bits = shape.load * n as f64 * system::computed_bits(&probe, f_max_hz);
+        user.bits = shape.load * n as f64 * probe.computed_bits(f_max_hz);
     }
     loop {
         let s = Scenario::from_file(f.clone()).expect("generated scenario is valid");
