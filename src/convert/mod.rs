@@ -10,6 +10,7 @@
 pub mod deviation;
 pub mod fidelity;
 pub mod resample;
+pub mod vehicle;
 
 use mavlink::dialects::common::{MavCmd, MavFrame};
 
@@ -19,8 +20,9 @@ use crate::mission::{
 };
 use crate::plan::TimedPoint;
 use deviation::Deviation;
-use fidelity::{Route, Vehicle};
+use fidelity::Route;
 use resample::Tolerances;
+use vehicle::Vehicle;
 
 /// The replay must stay within this distance of the plan at every instant.
 pub const GOAL_POSITION_M: f64 = 2.0;

@@ -10,7 +10,8 @@
 //! vehicle passes the waypoints when the plan does. Must not: read files, know about formats or geodesy.
 
 use super::deviation::{self, Deviation};
-use super::fidelity::{self, Leg, Route, Vehicle};
+use super::fidelity::{self, Leg, Route};
+use super::vehicle::Vehicle;
 use crate::plan::TimedPoint;
 use crate::plane::{dist, lerp, segment_distance, sub, turn};
 
@@ -61,8 +62,9 @@ fn slot_speed(plan: &[TimedPoint], i: usize) -> f64 {
     dist(xy(&plan[i]), xy(&plan[i + 1])) / dt
 }
 
-/// Picks the waypoints for `plan` (at least two points, increasing times). `corner_scale`
-/// loosens the corner limit with the tolerances when the item limit wins.
+/// Picks the waypoints for `plan` (at least two points, increasing times). `scale`
+/// multiplies the deviation and speed-step tolerances, and loosens the corner limit with
+/// them, when the item limit wins.
 pub fn waypoints(
     plan: &[TimedPoint],
     tol: &Tolerances,

@@ -1,0 +1,87 @@
+//! The multirotor the converter shapes missions for: waypoint radius, corner speeds,
+//! acceleration, braking and jerk, as an autopilot flies them.
+//!
+//! Owns the vehicle's constants and the closed-form ramps and corner speeds derived from
+//! them; [`super::fidelity`] flies routes with it. Must not: replay, read files or print.
+
+/// The replayed multirotor.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Vehicle {
+    /// Waypoint radius: a fly-through waypoint is complete when the vehicle comes within it,
+    /// and the next speed command applies from then (ArduCopter WPNAV_RADIUS, 2 m).
+    pub wp_radius_m: f64,
+    /// Lateral acceleration in a corner: the corner speed is √(a·r) on an arc of radius r
+    /// tangent to both legs at most `wp_radius_m` from the corner.
+    pub corner_accel_mps2: f64,
+    /// Largest acceleration along the path.
+    pub accel_mps2: f64,
+    /// Largest braking deceleration along the path.
+    pub brake_mps2: f64,
+    /// Largest rate of change of the acceleration.
+    pub jerk_mps3: f64,
+    /// Fastest commanded speed the autopilot accepts.
+    pub max_speed_mps: f64,
+    /// Speed flown before the first speed command.
+    pub default_speed_mps: f64,
+}
+
+impl Vehicle {
+    /// ArduCopter as a real SITL flew it: DO_CHANGE_SPEED applied once the waypoint before
+    /// it is complete; fly-through corners slowing to about 2.1 m/s at 90° and passing
+    /// about 1 m inside with a 2 m waypoint radius (an arc tangent 2 m from the corner has
+    /// radius 2 m, passes 0.83 m inside, and √(2.2 · 2) = 2.10 m/s); about 2 m/s²
+    /// acceleration and 2.6 m/s² braking, jerk-limited at WPNAV_JERK's default 1 m/s³;
+    /// WPNAV_SPEED's range tops out at 20 m/s and defaults to 10 m/s.
+    pub const ARDUCOPTER: Vehicle = Vehicle {
+        wp_radius_m: 2.0,
+        corner_accel_mps2: 2.2,
+        accel_mps2: 2.0,
+        brake_mps2: 2.6,
+        jerk_mps3: 1.0,
+        max_speed_mps: 20.0,
+        default_speed_mps: 10.0,
+    };
+
+    /// Duration of a jerk-limited speed change by `dv_mps` at most `accel_mps2`, from and
+    /// to zero acceleration (a symmetric profile, so distance = mean speed × duration).
+    pub fn ramp_s(&self, dv_mps: f64, accel_mps2: f64) -> f64 {
+        let dv = dv_mps.abs();
+        let j = self.jerk_mps3;
+        if dv >= accel_mps2 * accel_mps2 / j {
+            dv / accel_mps2 + accel_mps2 / j
+        } else {
+            2.0 * (dv / j).sqrt()
+        }
+    }
+
+    /// Distance needed to brake from `from_mps` to `to_mps`.
+    pub fn braking_m(&self, from_mps: f64, to_mps: f64) -> f64 {
+        if from_mps <= to_mps {
+            0.0
+        } else {
+            0.5 * (from_mps + to_mps) * self.ramp_s(from_mps - to_mps, self.brake_mps2)
+        }
+    }
+
+    /// Distance needed to accelerate from rest to `speed_mps`.
+    pub fn accelerating_m(&self, speed_mps: f64) -> f64 {
+        0.5 * speed_mps * self.ramp_s(speed_mps, self.accel_mps2)
+    }
+
+    /// The fastest a fly-through corner turning by `turn_rad` can be flown when its arc
+    /// starts `tangent_m` before the corner.
+    pub fn corner_speed_mps(&self, turn_rad: f64, tangent_m: f64) -> f64 {
+        if turn_rad < 1e-9 {
+            f64::INFINITY
+        } else {
+            (self.corner_accel_mps2 * tangent_m / (turn_rad / 2.0).tan()).sqrt()
+        }
+    }
+
+    /// The largest turn a fly-through corner may make and still be flown at `speed_mps`
+    /// with a full-radius arc (the inverse of [`Vehicle::corner_speed_mps`]).
+    pub fn max_turn_rad(&self, speed_mps: f64) -> f64 {
+        let tangent = self.wp_radius_m * self.corner_accel_mps2 / (speed_mps * speed_mps);
+        2.0 * tangent.atan()
+    }
+}
