@@ -13,11 +13,15 @@
 //! programs, checking plans).
 #[path = "../tests/random_scenarios/mod.rs"]
 mod random_scenarios;
+// The job is the binary's until it moves into the library (`planner::job`).
+#[allow(dead_code, unused_imports)]
+#[path = "../src/cli/mod.rs"]
+mod cli;
 
 use std::time::Instant;
 
+use cli::plan::{run_job, Algorithm, AlgorithmArgs};
 use indicatif::ProgressBar;
-use mavplan::cli::plan::{run_job, Algorithm, AlgorithmArgs};
 use mavplan::planner::{baselines, joint, joint_from, Options, Start};
 use mavplan::scenario::Scenario;
 use random_scenarios::{scenario, Shape};

@@ -11,6 +11,7 @@
 //! millimetre, and autopilots fly the waypoints at an altitude relative to home anyway.
 
 use nalgebra::{Matrix3, Vector3};
+use serde::{Deserialize, Serialize};
 
 /// WGS-84 semi-major axis.
 pub const WGS84_A_M: f64 = 6_378_137.0;
@@ -20,10 +21,14 @@ pub const WGS84_F: f64 = 1.0 / 298.257_223_563;
 /// First eccentricity squared of WGS-84.
 const E2: f64 = WGS84_F * (2.0 - WGS84_F);
 
-/// A point on or above the WGS-84 ellipsoid.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// A point on or above the WGS-84 ellipsoid, the one geodetic point type: a scenario's
+/// `[origin]` and mission.json's converter origin spell it with these keys.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Geodetic {
+    /// Latitude, degrees north.
     pub lat_deg: f64,
+    /// Longitude, degrees east.
     pub lon_deg: f64,
     /// Height above the ellipsoid (mavplan passes AMSL altitudes here, see the module doc).
     pub alt_m: f64,

@@ -11,8 +11,9 @@
 //! - [`planner`]: P2, P4, Algorithm 1, the joint SCA, the baselines and a certified
 //!   lower bound, solved with Clarabel; uses only the vocabulary above.
 //! - [`plan`]: plans and their plan.json form, the contract with the converter.
-//! - [`cli`]: the command line; the only module that touches files and the terminal.
-pub mod cli;
+//!
+//! The command line (`src/main.rs` and `src/cli/`) is the binary's, not the library's: it
+//! is the only code that touches files and the terminal.
 pub mod convert;
 pub mod formats;
 pub mod geo;

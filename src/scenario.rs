@@ -5,6 +5,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::geo::Geodetic;
 use crate::system;
 
 /// A scenario that cannot be used, naming the key and what was expected.
@@ -53,16 +54,6 @@ pub enum ScenarioError {
     },
 }
 
-/// Geo-reference of the local frame: the WGS-84 point at local (0, 0), and its altitude
-/// above mean sea level (the ground level under the flight, from which `altitude_m` counts).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Origin {
-    pub lat_deg: f64,
-    pub lon_deg: f64,
-    pub alt_m: f64,
-}
-
 /// One ground user as the file spells it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -94,8 +85,10 @@ pub struct ScenarioFile {
     pub end_m: [f64; 2],
     pub tolerance_m: f64,
     pub tolerance_j: f64,
+    /// Geo-reference of the local frame: the WGS-84 point at local (0, 0), and its altitude
+    /// above mean sea level (the ground level under the flight, from which `altitude_m` counts).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub origin: Option<Origin>,
+    pub origin: Option<Geodetic>,
     pub users: Vec<UserFile>,
 }
 
@@ -144,7 +137,7 @@ pub struct Scenario {
     /// ξ1, joules (outer stop)
     pub tolerance_j: f64,
     pub users: Vec<User>,
-    pub origin: Option<Origin>,
+    pub origin: Option<Geodetic>,
     file: ScenarioFile,
 }
 

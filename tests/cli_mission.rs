@@ -8,7 +8,7 @@ use std::path::Path;
 use common::{
     assert_mission_files_agree, assert_same, mavplan, paper_optimum, plan_json, read_data,
 };
-use mavplan::formats::{self, mission_json};
+use mavplan::formats::{self, mission_json, Format};
 use mavplan::mission::{Mission, MissionItem};
 
 fn write_plan(dir: &Path, scenario: &str) -> String {
@@ -143,8 +143,10 @@ fn convert_between_formats_by_extension() {
         let (code, text) = mavplan(&["convert", a.to_str().unwrap(), b.to_str().unwrap()]);
         assert_eq!(code, 0, "{text}");
     }
-    let original = formats::import("waypoints", &read_data("mission_planner.waypoints")).unwrap();
-    let again = formats::import("waypoints", &std::fs::read_to_string(&back).unwrap()).unwrap();
+    let original =
+        formats::import(Format::Waypoints, &read_data("mission_planner.waypoints")).unwrap();
+    let again =
+        formats::import(Format::Waypoints, &std::fs::read_to_string(&back).unwrap()).unwrap();
     // The home row's `current` and its frame/params do not survive .plan (home is only
     // lat/lon/alt there); every other item does.
     assert_eq!(again.len(), original.len());

@@ -147,7 +147,7 @@ fn an_item_limit_too_small_for_any_mission_is_an_error() {
     };
     let err = convert::convert(&input, &options).unwrap_err().to_string();
     assert!(
-        err.contains("--max-items 6") && err.contains("at least 7"),
+        err.contains("a limit of 6 items") && err.contains("at least 7"),
         "{err}"
     );
 }
@@ -166,7 +166,7 @@ fn item_limit_wins_and_reports_the_deviation() {
         c.report
             .warnings
             .iter()
-            .any(|w| w.contains("--max-items 12")),
+            .any(|w| w.contains("the limit of 12 items")),
         "{:?}",
         c.report.warnings
     );

@@ -5,7 +5,7 @@ mod common;
 
 use common::{assert_same, golden, read_data, sample_mission, HOME};
 use mavlink::dialects::common::{MavCmd, MavFrame};
-use mavplan::formats::{self, qgc_plan, Document};
+use mavplan::formats::{self, qgc_plan, Document, Format};
 use mavplan::mission::{Autopilot, Mission};
 
 /// The fields a `.plan` carries: everything but `current` (QGroundControl writes none).
@@ -22,7 +22,7 @@ fn without_current(m: &Mission) -> Mission {
 #[test]
 fn ardupilot_round_trip_keeps_every_carried_field() {
     let mission = sample_mission(true);
-    let text = formats::export("plan", &mission).unwrap();
+    let text = formats::export(Format::QgcPlan, &mission);
     let v: serde_json::Value = serde_json::from_str(&text).unwrap();
     assert_eq!(v["mission"]["firmwareType"], 3);
     assert_eq!(
@@ -34,7 +34,7 @@ fn ardupilot_round_trip_keeps_every_carried_field() {
         mission.len() - 1
     );
     assert_same(
-        &formats::import("plan", &text).unwrap(),
+        &formats::import(Format::QgcPlan, &text).unwrap(),
         &without_current(&mission),
     );
 }
@@ -55,7 +55,7 @@ fn px4_round_trip_keeps_home_out_of_the_items() {
 
 #[test]
 fn layout_has_nulls_speeds_fence_and_rally_version_2() {
-    let text = formats::export("plan", &sample_mission(true)).unwrap();
+    let text = formats::export(Format::QgcPlan, &sample_mission(true));
     let v: serde_json::Value = serde_json::from_str(&text).unwrap();
     assert_eq!(v["fileType"], "Plan");
     assert_eq!(v["version"], 1);
@@ -74,14 +74,14 @@ fn layout_has_nulls_speeds_fence_and_rally_version_2() {
 fn golden_plan() {
     golden(
         "sample.plan",
-        &formats::export("plan", &sample_mission(true)).unwrap(),
+        &formats::export(Format::QgcPlan, &sample_mission(true)),
     );
 }
 
 #[test]
 fn qgroundcontrol_file_imports_with_the_right_items() {
     let text = read_data("qgroundcontrol.plan");
-    let px4 = formats::import_document("plan", &text, None).unwrap();
+    let px4 = formats::import_document(Format::QgcPlan, &text, None).unwrap();
     assert_eq!(px4.autopilot, Autopilot::Px4);
     let cmds: Vec<MavCmd> = px4.mission.items().iter().map(|i| i.command).collect();
     assert_eq!(
@@ -104,7 +104,7 @@ fn qgroundcontrol_file_imports_with_the_right_items() {
 
     // The same plan saved for ArduPilot: plannedHomePosition becomes item 0.
     let ardupilot = formats::import(
-        "plan",
+        Format::QgcPlan,
         &text.replace("\"firmwareType\": 12", "\"firmwareType\": 3"),
     )
     .unwrap();
@@ -124,7 +124,9 @@ fn qgroundcontrol_file_imports_with_the_right_items() {
 }
 
 fn err(text: &str) -> String {
-    formats::import("plan", text).unwrap_err().to_string()
+    formats::import(Format::QgcPlan, text)
+        .unwrap_err()
+        .to_string()
 }
 
 #[test]
@@ -164,10 +166,12 @@ fn malformed_plans_name_the_key() {
 #[test]
 fn json_kind_says_which_file_it_is() {
     let plan_json = r#"{"kind": "plan", "schema_version": 1, "trajectory": []}"#;
-    let e = formats::import("json", plan_json).unwrap_err().to_string();
+    let e = formats::import(Format::MissionJson, plan_json)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("`kind`") && e.contains("plan"), "{e}");
     let e = formats::import(
-        "json",
+        Format::MissionJson,
         r#"{"kind": "mission", "schema_version": 7, "items": []}"#,
     )
     .unwrap_err()
@@ -178,16 +182,19 @@ fn json_kind_says_which_file_it_is() {
 #[test]
 fn mission_json_round_trip_and_px4_options() {
     let mission = sample_mission(true);
-    let text = formats::export("json", &mission).unwrap();
-    assert_same(&formats::import("json", &text).unwrap(), &mission);
+    let text = formats::export(Format::MissionJson, &mission);
+    assert_same(
+        &formats::import(Format::MissionJson, &text).unwrap(),
+        &mission,
+    );
     golden("sample.mission.json", &text);
     let doc = Document {
         mission: sample_mission(false),
         autopilot: Autopilot::Px4,
         home: Some(HOME),
     };
-    let text = formats::export_document("json", &doc).unwrap();
-    let back = formats::import_document("json", &text, None).unwrap();
+    let text = formats::export_document(Format::MissionJson, &doc);
+    let back = formats::import_document(Format::MissionJson, &text, None).unwrap();
     assert_eq!((back.autopilot, back.home), (Autopilot::Px4, Some(HOME)));
     assert_same(&back.mission, &doc.mission);
 }

@@ -5,15 +5,18 @@ mod common;
 
 use common::{assert_same, golden, read_data, sample_mission, HOME};
 use mavlink::dialects::common::{MavCmd, MavFrame};
-use mavplan::formats::{self, wpl, Document};
+use mavplan::formats::{self, wpl, Document, Format};
 use mavplan::mission::{Autopilot, Mission, MissionItem};
 use proptest::prelude::*;
 
 #[test]
 fn ardupilot_round_trip_keeps_every_field() {
     let mission = sample_mission(true);
-    let text = formats::export("waypoints", &mission).unwrap();
-    assert_same(&formats::import("waypoints", &text).unwrap(), &mission);
+    let text = formats::export(Format::Waypoints, &mission);
+    assert_same(
+        &formats::import(Format::Waypoints, &text).unwrap(),
+        &mission,
+    );
 }
 
 #[test]
@@ -39,7 +42,7 @@ fn px4_round_trip_keeps_items_and_home() {
 
 #[test]
 fn layout_is_tab_separated_lf_with_seven_decimals_and_nan() {
-    let text = formats::export("waypoints", &sample_mission(true)).unwrap();
+    let text = formats::export(Format::Waypoints, &sample_mission(true));
     assert!(text.starts_with("QGC WPL 110\n"));
     for line in text.lines().skip(1) {
         assert!(!line.contains(' '), "space in {line:?}");
@@ -55,13 +58,13 @@ fn layout_is_tab_separated_lf_with_seven_decimals_and_nan() {
 fn golden_waypoints() {
     golden(
         "sample.waypoints",
-        &formats::export("waypoints", &sample_mission(true)).unwrap(),
+        &formats::export(Format::Waypoints, &sample_mission(true)),
     );
 }
 
 #[test]
 fn mission_planner_file_imports_with_the_right_items() {
-    let m = formats::import("waypoints", &read_data("mission_planner.waypoints")).unwrap();
+    let m = formats::import(Format::Waypoints, &read_data("mission_planner.waypoints")).unwrap();
     let cmds: Vec<MavCmd> = m.items().iter().map(|i| i.command).collect();
     assert_eq!(
         cmds,
@@ -91,11 +94,13 @@ fn mission_planner_file_imports_with_the_right_items() {
     assert_eq!(m.items()[4].param1, 5.0, "hold time");
     // The same file saved by a Windows editor with a byte-order mark reads the same.
     let bom = format!("\u{feff}{}", read_data("mission_planner.waypoints"));
-    assert_same(&formats::import("waypoints", &bom).unwrap(), &m);
+    assert_same(&formats::import(Format::Waypoints, &bom).unwrap(), &m);
 }
 
 fn err(text: &str) -> String {
-    formats::import("waypoints", text).unwrap_err().to_string()
+    formats::import(Format::Waypoints, text)
+        .unwrap_err()
+        .to_string()
 }
 
 const GOOD_ROW: &str = "0\t0\t0\t16\t0\t0\t0\t0\t-35.3632610\t149.1652300\t584\t1";
@@ -168,7 +173,7 @@ proptest! {
             ..common::item(0, mavplan::mission::FRAME_RELATIVE_ALT_INT, MavCmd::MAV_CMD_NAV_WAYPOINT, [0.0; 4], (0, 0, 0.0))
         };
         let m = Mission::new(vec![item]).unwrap();
-        let back = formats::import("waypoints", &formats::export("waypoints", &m).unwrap()).unwrap();
+        let back = formats::import(Format::Waypoints, &formats::export(Format::Waypoints, &m)).unwrap();
         prop_assert!(mavplan::mission::same_bits(&back.items()[0], &item), "{:?}", back.items()[0]);
     }
 }

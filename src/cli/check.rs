@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use anyhow::Context;
 
 use super::{io, InputError};
-use crate::{plan, system};
+use mavplan::{plan, system};
 
 /// Arguments of `mavplan check`.
 #[derive(Debug, clap::Args)]

@@ -2,14 +2,57 @@
 //! (a temporary file in the same folder, renamed into place), so no reader ever sees a
 //! half-written file.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 
-/// Reads a whole text file the user named; a failure is an input error naming the path.
-pub fn read_text(path: &Path) -> anyhow::Result<String> {
-    std::fs::read_to_string(path)
-        .map_err(|e| super::InputError(format!("cannot read {}: {e}", path.display())).into())
+/// A file the user named that cannot be read as text: bad input.
+#[derive(Debug, thiserror::Error)]
+pub enum ReadError {
+    /// Missing, unreadable, a folder.
+    #[error("cannot read {}", path.display())]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// Not UTF-8: where the first byte that is not.
+    #[error(
+        "{} is not UTF-8 text: byte {offset} (line {line}, column {column}) is not valid UTF-8",
+        path.display()
+    )]
+    NotUtf8 {
+        path: PathBuf,
+        /// From 0, in the file.
+        offset: usize,
+        /// From 1.
+        line: usize,
+        /// From 1, in bytes.
+        column: usize,
+    },
+}
+
+/// Reads a whole text file the user named. Fails when it cannot be read or is not UTF-8,
+/// naming the path (and where the bad byte is).
+pub fn read_text(path: &Path) -> Result<String, ReadError> {
+    let bytes = std::fs::read(path).map_err(|source| ReadError::Io {
+        path: path.to_owned(),
+        source,
+    })?;
+    String::from_utf8(bytes).map_err(|e| {
+        let offset = e.utf8_error().valid_up_to();
+        let before = &e.as_bytes()[..offset];
+        let line_start = before
+            .iter()
+            .rposition(|&b| b == b'\n')
+            .map_or(0, |i| i + 1);
+        ReadError::NotUtf8 {
+            path: path.to_owned(),
+            offset,
+            line: before.iter().filter(|&&b| b == b'\n').count() + 1,
+            column: offset - line_start + 1,
+        }
+    })
 }
 
 /// Writes `contents` to `path` atomically: a temporary file beside it, then a rename.
@@ -36,14 +79,6 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The file's extension in lower case, or an empty string.
-pub fn extension(path: &Path) -> String {
-    path.extension()
-        .and_then(|e| e.to_str())
-        .unwrap_or("")
-        .to_ascii_lowercase()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -62,6 +97,31 @@ mod tests {
     #[test]
     fn read_error_names_the_path() {
         let err = read_text(Path::new("/no/such/file.toml")).unwrap_err();
-        assert!(format!("{err:#}").contains("/no/such/file.toml"));
+        assert!(err.to_string().contains("/no/such/file.toml"), "{err}");
+    }
+
+    #[test]
+    fn a_file_that_is_not_utf8_says_where() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("latin1.toml");
+        std::fs::write(&path, b"name = \"ok\"\nuser = \"Jos\xe9\"\n").unwrap();
+        let err = read_text(&path).unwrap_err();
+        assert!(
+            matches!(
+                err,
+                ReadError::NotUtf8 {
+                    offset: 23,
+                    line: 2,
+                    column: 12,
+                    ..
+                }
+            ),
+            "{err:?}"
+        );
+        let text = err.to_string();
+        assert!(
+            text.contains("latin1.toml") && text.contains("byte 23 (line 2, column 12)"),
+            "{text}"
+        );
     }
 }

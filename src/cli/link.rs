@@ -2,7 +2,7 @@
 //!
 //! Owns their arguments, the mission files they read and write (atomically), the progress
 //! bar (on a terminal only), Ctrl-C, and the final report line. The protocol, sockets and
-//! mock live in [`crate::link`]; this module only wires them to files and the terminal.
+//! mock live in [`mavplan::link`]; this module only wires them to files and the terminal.
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -14,15 +14,17 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use mavlink::dialects::common::MavMissionResult;
 use mavlink::MavlinkVersion;
 
-use super::io::{extension, read_text, write_atomic};
-use super::InputError;
-use crate::formats;
-use crate::link::address::Address;
-use crate::link::mock::{self, Faults, MockConfig};
-use crate::link::proto::server::{Behaviour, Config, SITL_HOME};
-use crate::link::proto::{parse_mission_result, Event, Peer, ProtoError, Settings};
-use crate::link::session::{Cancel, SessionError, Vehicle, Verified};
-use crate::mission::{Autopilot, Home, Mission, MissionItem};
+use super::exit::Interrupted;
+use super::io::{read_text, write_atomic};
+use super::{parse_geodetic, parse_number};
+use mavplan::formats::{self, Format};
+use mavplan::geo::{deg_to_e7, Geodetic};
+use mavplan::link::address::Address;
+use mavplan::link::mock::{self, Faults, MockConfig};
+use mavplan::link::proto::server::{Behaviour, Config, SITL_HOME};
+use mavplan::link::proto::{parse_mission_result, Event, Peer, Settings};
+use mavplan::link::session::{Cancel, SessionError, Vehicle, Verified};
+use mavplan::mission::{Autopilot, Home, Mission, MissionError, MissionItem};
 
 /// How to reach the vehicle and pace the protocol (shared by the vehicle commands).
 #[derive(Debug, Clone, Args)]
@@ -150,9 +152,9 @@ pub struct MockArgs {
     /// Heartbeat but never answer the mission protocol.
     #[arg(long)]
     pub silent: bool,
-    /// Home as LAT,LON,ALT (degrees, degrees, metres AMSL).
-    #[arg(long, value_parser = parse_home)]
-    pub home: Option<Home>,
+    /// Home as LAT,LON,ALT (degrees, degrees, metres AMSL), stored to the nearest degE7.
+    #[arg(long, value_name = "LAT,LON,ALT", value_parser = parse_geodetic, allow_hyphen_values = true)]
+    pub home: Option<Geodetic>,
     /// Write the stored mission as mission.json here after every change.
     #[arg(long)]
     pub dump: Option<PathBuf>,
@@ -175,10 +177,11 @@ fn parse_peer(text: &str) -> Result<Peer, String> {
 }
 
 fn parse_fraction(text: &str) -> Result<f64, String> {
-    match text.parse::<f64>() {
-        Ok(p) if (0.0..=1.0).contains(&p) => Ok(p),
-        _ => Err(format!("{text:?} is not a fraction between 0 and 1")),
-    }
+    parse_number(
+        text,
+        |p| (0.0..=1.0).contains(&p),
+        "a fraction between 0 and 1",
+    )
 }
 
 fn parse_nack(text: &str) -> Result<(u16, MavMissionResult), String> {
@@ -195,26 +198,21 @@ fn parse_nack(text: &str) -> Result<(u16, MavMissionResult), String> {
     Ok((seq, code))
 }
 
-fn parse_home(text: &str) -> Result<Home, String> {
-    let bad = |why: &str| format!("{text:?} is not LAT,LON,ALT ({why})");
-    let parts: Vec<&str> = text.split(',').collect();
-    let [lat, lon, alt] = parts.as_slice() else {
-        return Err(bad("three comma-separated numbers"));
-    };
-    let num = |s: &str| s.trim().parse::<f64>().map_err(|_| bad("numbers"));
-    let (lat, lon, alt) = (num(lat)?, num(lon)?, num(alt)?);
-    if !(-90.0..=90.0).contains(&lat) || !(-180.0..=180.0).contains(&lon) || !alt.is_finite() {
-        return Err(bad(
-            "latitude -90..90, longitude -180..180, finite altitude",
-        ));
+/// Home at `g`, to the nearest degE7 as MISSION_ITEM_INT carries it (as MAVSDK and
+/// QGroundControl round).
+fn home_at(g: Geodetic) -> Home {
+    Home {
+        lat_e7: deg_to_e7(g.lat_deg),
+        lon_e7: deg_to_e7(g.lon_deg),
+        alt_amsl_m: g.alt_m as f32,
     }
-    // In range by the check above, so the degE7 values fit an i32.
-    Ok(Home {
-        lat_e7: (lat * 1e7).round() as i32,
-        lon_e7: (lon * 1e7).round() as i32,
-        alt_amsl_m: alt as f32,
-    })
 }
+
+/// The vehicle's downloaded items break the mission rules: the vehicle's fault, not the
+/// user's input.
+#[derive(Debug, thiserror::Error)]
+#[error("the vehicle's mission breaks the mission rules")]
+pub struct VehicleMission(#[source] pub MissionError);
 
 fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {
     tokio::runtime::Builder::new_current_thread()
@@ -251,7 +249,8 @@ fn observe(bar: &ProgressBar) -> impl FnMut(&Event) + '_ {
     }
 }
 
-/// Sets up Ctrl-C to cancel: the operation in progress tells the vehicle and stops.
+/// Sets up Ctrl-C to cancel: the operation in progress tells the vehicle and stops, and
+/// [`after_ctrl_c`] marks its error for exit code 130.
 fn ctrl_c_cancels() -> Cancel {
     let (tx, rx) = tokio::sync::watch::channel(false);
     tokio::spawn(async move {
@@ -260,6 +259,15 @@ fn ctrl_c_cancels() -> Cancel {
         }
     });
     rx
+}
+
+/// `result`, its error marked [`Interrupted`] when Ctrl-C was pressed (the error says what
+/// the cancelled operation reached, e.g. that ArduPilot may hold a mix of missions).
+fn after_ctrl_c<T>(result: Result<T, SessionError>, cancel: &Cancel) -> anyhow::Result<T> {
+    match result {
+        Err(err) if *cancel.borrow() => Err(anyhow::Error::new(err).context(Interrupted)),
+        other => Ok(other?),
+    }
 }
 
 /// Opens the link and finds the vehicle; Ctrl-C while waiting ends the command.
@@ -273,7 +281,9 @@ async fn connect(args: &LinkArgs, cancel: &Cancel) -> anyhow::Result<Vehicle> {
             Duration::from_millis(args.heartbeat_wait_ms),
             args.settings(),
         ) => Ok(vehicle?),
-        _ = cancel.wait_for(|c| *c) => anyhow::bail!("cancelled while waiting for the vehicle"),
+        _ = cancel.wait_for(|c| *c) => {
+            Err(anyhow::Error::new(Interrupted).context("waiting for the vehicle"))
+        }
     }
 }
 
@@ -286,9 +296,11 @@ fn plan_id_text(opaque_id: Option<u32>) -> String {
 
 /// `mavplan upload`.
 pub fn upload(args: UploadArgs) -> anyhow::Result<()> {
-    let text = read_text(&args.file).map_err(|e| InputError(format!("{e:#}")))?;
-    let doc = formats::import_document(&extension(&args.file), &text, None)
-        .map_err(|e| InputError(format!("{}: {e}", args.file.display())))?;
+    let format = Format::of_path(&args.file)
+        .with_context(|| format!("cannot read {}", args.file.display()))?;
+    let text = read_text(&args.file)?;
+    let doc = formats::import_document(format, &text, None)
+        .with_context(|| format!("cannot read {}", args.file.display()))?;
     runtime()?.block_on(async {
         let cancel = ctrl_c_cancels();
         let mut vehicle = connect(&args.link, &cancel).await?;
@@ -304,13 +316,7 @@ pub fn upload(args: UploadArgs) -> anyhow::Result<()> {
             )
             .await;
         bar.finish_and_clear();
-        let report = match result {
-            Err(SessionError::Protocol {
-                source: ProtoError::DoesNotFit(why),
-                ..
-            }) => return Err(InputError(format!("{}: {why}", args.file.display())).into()),
-            other => other?,
-        };
+        let report = after_ctrl_c(result, &cancel)?;
         let how = match report.verified {
             Verified::AckOnly => "not verified",
             Verified::Downloaded => "verified by download",
@@ -318,26 +324,21 @@ pub fn upload(args: UploadArgs) -> anyhow::Result<()> {
                 "the final ACK was lost; the download shows the vehicle holds it"
             }
         };
-        println!(
+        outln!(
             "uploaded {} items in {:.2} s, {} resends, {}; {how}",
             report.items,
             report.elapsed.as_secs_f64(),
             report.resends,
             plan_id_text(report.opaque_id),
-        );
-        Ok(())
+        )
     })
 }
 
 /// `mavplan download`.
 pub fn download(args: DownloadArgs) -> anyhow::Result<()> {
-    let ext = extension(&args.output);
-    // Fail on an unknown extension before talking to the vehicle.
-    formats::export(
-        &ext,
-        &Mission::new(Vec::new()).context("an empty mission is valid")?,
-    )
-    .map_err(|e| InputError(format!("{}: {e}", args.output.display())))?;
+    // An unknown extension fails before anything is asked of the vehicle.
+    let format = Format::of_path(&args.output)
+        .with_context(|| format!("cannot write {}", args.output.display()))?;
     runtime()?.block_on(async {
         let cancel = ctrl_c_cancels();
         let mut vehicle = connect(&args.link, &cancel).await?;
@@ -345,10 +346,9 @@ pub fn download(args: DownloadArgs) -> anyhow::Result<()> {
         let bar = progress_bar("download");
         let result = vehicle.download(&mut observe(&bar), &cancel).await;
         bar.finish_and_clear();
-        let (items, opaque_id) = result?;
+        let (items, opaque_id) = after_ctrl_c(result, &cancel)?;
         let n = items.len();
-        let mission =
-            Mission::new(items).context("the vehicle's mission breaks the mission rules")?;
+        let mission = Mission::new(items).map_err(VehicleMission)?;
         // As the vehicle spells it: a PX4 mission has no home row.
         let doc = formats::Document {
             mission,
@@ -357,15 +357,14 @@ pub fn download(args: DownloadArgs) -> anyhow::Result<()> {
         };
         write_atomic(
             &args.output,
-            formats::export_document(&ext, &doc)?.as_bytes(),
+            formats::export_document(format, &doc).as_bytes(),
         )?;
-        println!(
+        outln!(
             "downloaded {n} items in {:.2} s to {}, {}",
             start.elapsed().as_secs_f64(),
             args.output.display(),
             plan_id_text(opaque_id)
-        );
-        Ok(())
+        )
     })
 }
 
@@ -374,9 +373,8 @@ pub fn clear(args: ClearArgs) -> anyhow::Result<()> {
     runtime()?.block_on(async {
         let cancel = ctrl_c_cancels();
         let mut vehicle = connect(&args.link, &cancel).await?;
-        vehicle.clear(&mut |_| {}, &cancel).await?;
-        println!("cleared the mission of {}", vehicle.found.target);
-        Ok(())
+        after_ctrl_c(vehicle.clear(&mut |_| {}, &cancel).await, &cancel)?;
+        outln!("cleared the mission of {}", vehicle.found.target)
     })
 }
 
@@ -385,12 +383,15 @@ pub fn set_current(args: SetCurrentArgs) -> anyhow::Result<()> {
     runtime()?.block_on(async {
         let cancel = ctrl_c_cancels();
         let mut vehicle = connect(&args.link, &cancel).await?;
-        vehicle.set_current(args.seq, &mut |_| {}, &cancel).await?;
-        println!(
+        after_ctrl_c(
+            vehicle.set_current(args.seq, &mut |_| {}, &cancel).await,
+            &cancel,
+        )?;
+        outln!(
             "item {} is now current on {}",
-            args.seq, vehicle.found.target
-        );
-        Ok(())
+            args.seq,
+            vehicle.found.target
+        )
     })
 }
 
@@ -408,7 +409,7 @@ pub fn mock(args: MockArgs) -> anyhow::Result<()> {
                 system: args.sysid,
                 component: 1,
             },
-            home: args.home.unwrap_or(SITL_HOME),
+            home: args.home.map_or(SITL_HOME, home_at),
             capacity: args.capacity,
             nack_at: args.nack_at,
             request_with_v1_message: args.mavlink1,
@@ -429,7 +430,7 @@ pub fn mock(args: MockArgs) -> anyhow::Result<()> {
     };
     runtime()?.block_on(async {
         let handle = mock::start(config).await?;
-        println!("mock autopilot listening on udpin:{}", handle.local_addr());
+        outln!("mock autopilot listening on udpin:{}", handle.local_addr())?;
         if let Some(path) = args.dump.clone() {
             let mut changes = handle.changes();
             let convention = if args.px4 {
@@ -452,7 +453,8 @@ pub fn mock(args: MockArgs) -> anyhow::Result<()> {
             }
         };
         handle.run_until(stop).await?;
-        Ok(())
+        // Ctrl-C is how the mock ends.
+        Err(Interrupted.into())
     })
 }
 
@@ -463,7 +465,10 @@ fn dump(path: &Path, items: Vec<MissionItem>, autopilot: Autopilot) -> anyhow::R
         autopilot,
         home: None,
     };
-    write_atomic(path, formats::export_document("json", &doc)?.as_bytes())
+    write_atomic(
+        path,
+        formats::export_document(Format::MissionJson, &doc).as_bytes(),
+    )
 }
 
 #[cfg(test)]
@@ -486,8 +491,7 @@ mod tests {
         }
         assert!(parse_fraction("1.5").unwrap_err().contains("1.5"));
         assert!(parse_peer("1").unwrap_err().contains("SYS:COMP"));
-        let home = parse_home("-35.3632610,149.1652300,584").unwrap();
-        assert_eq!(home.lat_e7, -353_632_610);
-        assert!(parse_home("1,2").unwrap_err().contains("LAT,LON,ALT"));
+        let home = home_at(parse_geodetic("-35.36326104,149.1652300,584").unwrap());
+        assert_eq!((home.lat_e7, home.lon_e7), (-353_632_610, 1_491_652_300));
     }
 }

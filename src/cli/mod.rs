@@ -1,13 +1,23 @@
-//! The command line: clap arguments, file I/O, terminal progress and tracing set-up.
+//! The command line, the binary's modules: clap arguments parsed once into typed values,
+//! file I/O, terminal output and progress, tracing set-up, and [`exit`], the one place that
+//! maps errors to exit codes.
 //!
-//! Owns every file and terminal interaction of the tool; the library modules it calls stay
-//! pure. Errors are `anyhow` with context here and only here, printed with `{:#}`.
-
-use std::process::ExitCode;
+//! Owns every file and terminal interaction of the tool; the library it calls stays pure.
+//! Errors are `anyhow` with context here and only here. Everything printed to stdout goes
+//! through [`print`] (`outln!`), so a closed stdout ends the command quietly.
 
 use clap::{Parser, Subcommand};
+use mavplan::geo::Geodetic;
+
+/// `println!` through [`print`]: returns a failure to write, for `?`.
+macro_rules! outln {
+    ($($arg:tt)*) => {
+        $crate::cli::print(format_args!("{}\n", format_args!($($arg)*)))
+    };
+}
 
 pub mod check;
+pub mod exit;
 pub mod io;
 pub mod link;
 pub mod mission;
@@ -50,24 +60,6 @@ pub enum Command {
     Mock(link::MockArgs),
 }
 
-/// Exit code for bad input (scenario, mission file, arguments).
-pub const EXIT_INPUT: u8 = 2;
-/// Exit code for a failure of the work itself (solver, link, vehicle).
-pub const EXIT_FAILURE: u8 = 1;
-
-/// Entry point of the binary: parses arguments, sets up logging, runs, maps errors.
-pub fn main() -> ExitCode {
-    let cli = Cli::parse();
-    init_tracing(cli.verbose);
-    match run(cli) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(err) => {
-            eprintln!("error: {err:#}");
-            ExitCode::from(exit_code(&err))
-        }
-    }
-}
-
 /// Runs one parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
@@ -84,21 +76,58 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     }
 }
 
-/// Input errors (anything that is the user's file or argument) exit with [`EXIT_INPUT`].
-fn exit_code(err: &anyhow::Error) -> u8 {
-    if err.chain().any(|e| e.is::<InputError>()) {
-        EXIT_INPUT
-    } else {
-        EXIT_FAILURE
-    }
-}
-
-/// Marks an error as the user's input being wrong, for the exit code.
+/// Marks an error as the user's input, for exit code 2. Only `plan.rs` and `check.rs`
+/// still build one; once their errors stay typed, [`exit`] decides from the types alone.
 #[derive(Debug, thiserror::Error)]
 #[error("{0}")]
 pub struct InputError(pub String);
 
-fn init_tracing(verbose: u8) {
+/// Parses `LAT,LON,ALT` (degrees, degrees, metres) for `--origin` and `--home`: the
+/// numbers as written, finite, latitude within ±90 and longitude within ±180.
+fn parse_geodetic(text: &str) -> Result<Geodetic, String> {
+    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
+    let [lat, lon, alt] = parts.as_slice() else {
+        return Err(format!("{text:?}: expected LAT,LON,ALT (three numbers)"));
+    };
+    let number = |s: &str, name: &str| {
+        parse_number(s, |_| true, "a number").map_err(|e| format!("{name} {e}"))
+    };
+    let point = Geodetic {
+        lat_deg: number(lat, "latitude")?,
+        lon_deg: number(lon, "longitude")?,
+        alt_m: number(alt, "altitude")?,
+    };
+    if point.lat_deg.abs() > 90.0 || point.lon_deg.abs() > 180.0 {
+        return Err(format!(
+            "{text:?}: latitude within ±90 and longitude within ±180"
+        ));
+    }
+    Ok(point)
+}
+
+/// Parses a finite number for which `ok` holds; the error names the text and `expected`.
+fn parse_number(text: &str, ok: impl Fn(f64) -> bool, expected: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(v) if v.is_finite() && ok(v) => Ok(v),
+        _ => Err(format!("{text:?} is not {expected}")),
+    }
+}
+
+/// Writes `args` to stdout and flushes it. A closed stdout (`mavplan … | head -1`) is
+/// [`exit::StdoutClosed`], which ends the command quietly with exit code 0.
+pub fn print(args: std::fmt::Arguments<'_>) -> anyhow::Result<()> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    out.write_fmt(args)
+        .and_then(|()| out.flush())
+        .map_err(|e| match e.kind() {
+            std::io::ErrorKind::BrokenPipe => exit::StdoutClosed.into(),
+            _ => anyhow::Error::new(e).context("cannot write to stdout"),
+        })
+}
+
+/// Sets up tracing on stderr: warnings by default, more with `-v`; RUST_LOG overrides.
+pub fn init_tracing(verbose: u8) {
     let default = match verbose {
         0 => "warn",
         1 => "info",
@@ -110,4 +139,26 @@ fn init_tracing(verbose: u8) {
         .with_env_filter(filter)
         .with_writer(std::io::stderr)
         .init();
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn geodetic_values_parse_as_written_and_name_what_is_wrong() {
+        let o = parse_geodetic(" 51.80934, -0.37259 ,128").unwrap();
+        assert_eq!((o.lat_deg, o.lon_deg, o.alt_m), (51.80934, -0.37259, 128.0));
+        let sitl = parse_geodetic("-35.36326104,149.16523,584").unwrap();
+        assert_eq!(sitl.lat_deg, -35.36326104, "no rounding to degE7 here");
+        assert!(parse_geodetic("51.8,-0.37")
+            .unwrap_err()
+            .contains("LAT,LON,ALT (three numbers)"));
+        assert!(parse_geodetic("north,-0.37,1")
+            .unwrap_err()
+            .contains("latitude"));
+        assert!(parse_geodetic("1,2,inf").unwrap_err().contains("altitude"));
+        assert!(parse_geodetic("95,0,0").unwrap_err().contains("±90"));
+        assert!(parse_geodetic("0,180.5,0").unwrap_err().contains("±180"));
+    }
 }

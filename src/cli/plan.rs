@@ -9,10 +9,10 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use super::plots::{self, Chart, Marker, Series};
 use super::{io, InputError};
-use crate::plan::{self, BaselineEntry, Baselines, IterationRecord, PlanFile};
-use crate::planner::{self, bound, Observer, Options, PlannedRun, PlannerError, Start};
-use crate::scenario::Scenario;
-use crate::system::{self, Trajectory};
+use mavplan::plan::{self, BaselineEntry, Baselines, IterationRecord, PlanFile};
+use mavplan::planner::{self, bound, Observer, Options, PlannedRun, PlannerError, Start};
+use mavplan::scenario::Scenario;
+use mavplan::system::{self, Trajectory};
 
 /// Which algorithm plans the mission.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]

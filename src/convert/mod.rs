@@ -4,11 +4,15 @@
 //! (hold times where the plan dwells) in MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, ground-speed
 //! DO_CHANGE_SPEED items in MAV_FRAME_MISSION with no NaN, and the end action; the item
 //! limit; and the fidelity report of the finished mission's replay. [`resample`] picks the
-//! waypoints and shapes the speeds, [`fidelity`] replays. Must not: read files, print, or
-//! know about file formats.
+//! waypoints and shapes the speeds, [`fidelity`] replays, [`export`](mod@export) spells the
+//! result as every mission file. Must not: read files or print; only `export` knows file
+//! formats.
 
+pub mod export;
 pub mod fidelity;
 pub mod resample;
+
+pub use export::{export, Exported};
 
 use mavlink::dialects::common::{MavCmd, MavFrame};
 
@@ -45,14 +49,28 @@ pub enum ConvertError {
         expected: &'static str,
     },
     /// The fixed items alone exceed the item limit.
-    #[error("--max-items {0} leaves no room for a waypoint (the mission needs at least {1})")]
-    MaxItemsTooSmall(usize, usize),
+    #[error("a limit of {max_items} items leaves no room for a waypoint (the mission needs at least {needed})")]
+    MaxItemsTooSmall { max_items: usize, needed: usize },
+    /// No geo-reference: the plan's scenario has no `[origin]` and none was given.
+    #[error("the plan's scenario has no [origin] to place its local frame on the Earth")]
+    NoOrigin,
     /// The items broke a mission invariant (a bug if it ever happens).
     #[error("mission: {0}")]
     Mission(#[from] MissionError),
     /// A mission the replay cannot fly.
     #[error("cannot replay the mission: {0}")]
-    Replay(String),
+    Replay(#[from] RouteError),
+}
+
+/// Why a mission's items describe no route the replay can fly.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+pub enum RouteError {
+    /// The route starts at a NAV_TAKEOFF.
+    #[error("no NAV_TAKEOFF item")]
+    NoTakeoff,
+    /// … and needs a NAV_WAYPOINT after it.
+    #[error("no NAV_WAYPOINT after the takeoff")]
+    NoWaypoint,
 }
 
 /// What the mission does after the last waypoint (qF).
@@ -188,19 +206,19 @@ fn check_input(input: &Input<'_>, options: &Options) -> Result<(), ConvertError>
             "expected > 0",
         ),
         (
-            "--max-deviation-m",
+            "max_deviation_m",
             tol.max_deviation_m,
             tol.max_deviation_m > 0.0,
             "expected > 0",
         ),
         (
-            "--max-speed-step-mps",
+            "max_speed_step_mps",
             tol.max_speed_step_mps,
             tol.max_speed_step_mps > 0.0,
             "expected > 0",
         ),
         (
-            "--min-speed-mps",
+            "min_speed_mps",
             tol.min_speed_mps,
             tol.min_speed_mps >= 0.0,
             "expected ≥ 0",
@@ -222,7 +240,9 @@ fn fixed_items(options: &Options) -> usize {
     usize::from(options.autopilot == Autopilot::ArduPilot) + 2
 }
 
-/// Converts `input` into a mission shaped against the replay, with its report.
+/// Converts `input` into a mission shaped against the replay, with its report. Fails when
+/// the trajectory or an option is out of range, or the item limit leaves no room for a
+/// waypoint.
 pub fn convert(input: &Input<'_>, options: &Options) -> Result<Converted, ConvertError> {
     check_input(input, options)?;
     let plan = input.trajectory;
@@ -238,7 +258,10 @@ pub fn convert(input: &Input<'_>, options: &Options) -> Result<Converted, Conver
     // Home (ArduPilot), takeoff, end, and the run-up's waypoint with its speed command.
     let fixed = fixed_items(options) + if run_up_m > 0.0 { 2 } else { 0 };
     if options.max_items < fixed + 2 {
-        return Err(ConvertError::MaxItemsTooSmall(options.max_items, fixed + 2));
+        return Err(ConvertError::MaxItemsTooSmall {
+            max_items: options.max_items,
+            needed: fixed + 2,
+        });
     }
     // The limit wins: loosen the tolerances until every waypoint and its speed command fit.
     let mut scale = 1.0;
@@ -373,13 +396,14 @@ fn build_mission(
 /// NAV_WAYPOINTs (param1 the hold) with the speed of the DO_CHANGE_SPEED before each, to
 /// the first other NAV command (before any speed command, `vehicle`'s default speed).
 /// `run_up` says whether the first waypoint is q0 after a
-/// run-up (mission.json's converter options record it).
+/// run-up (mission.json's converter options record it). Fails when the items have no
+/// NAV_TAKEOFF or no NAV_WAYPOINT after it.
 pub fn route_from_mission(
     mission: &Mission,
     frame: &LocalFrame,
     run_up: bool,
     vehicle: &Vehicle,
-) -> Result<Route, ConvertError> {
+) -> Result<Route, RouteError> {
     let local = |i: &MissionItem| {
         let g = Geodetic {
             lat_deg: e7_to_deg(i.x),
@@ -393,7 +417,7 @@ pub fn route_from_mission(
     let takeoff = items
         .iter()
         .position(|i| i.command == MavCmd::MAV_CMD_NAV_TAKEOFF)
-        .ok_or_else(|| ConvertError::Replay("no NAV_TAKEOFF item".into()))?;
+        .ok_or(RouteError::NoTakeoff)?;
     let mut route = Route {
         start_m: local(&items[takeoff]),
         legs: Vec::new(),
@@ -419,9 +443,7 @@ pub fn route_from_mission(
         }
     }
     if route.legs.is_empty() {
-        return Err(ConvertError::Replay(
-            "no NAV_WAYPOINT after the takeoff".into(),
-        ));
+        return Err(RouteError::NoWaypoint);
     }
     Ok(route)
 }
@@ -477,7 +499,7 @@ fn warnings(plan: &[TimedPoint], report: &Report, options: &Options) -> Vec<Stri
     }
     if report.tolerance_scale > 1.0 {
         out.push(format!(
-            "--max-items {} won over the tolerances (×{:.2}): the legs stray up to {:.2} m from the planned path",
+            "the limit of {} items won over the tolerances (×{:.2}): the legs stray up to {:.2} m from the planned path",
             options.max_items, report.tolerance_scale, report.path_deviation_m
         ));
     }
@@ -556,7 +578,7 @@ mod tests {
             .collect();
         let m = Mission::new(no_takeoff).unwrap();
         let e = route_from_mission(&m, &frame, false, &Vehicle::ARDUCOPTER).unwrap_err();
-        assert!(e.to_string().contains("NAV_TAKEOFF"), "{e}");
+        assert_eq!(e, RouteError::NoTakeoff);
         let back = route_from_mission(&c.mission, &frame, true, &Vehicle::ARDUCOPTER).unwrap();
         let end = back.legs.last().unwrap().to_m;
         assert!(

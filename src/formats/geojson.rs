@@ -96,8 +96,5 @@ pub fn write(layers: &Layers<'_>) -> String {
         "properties": {"kind": "mission_path"},
     }));
     let collection = json!({"type": "FeatureCollection", "features": features});
-    // Finite numbers and strings only: serialisation cannot fail.
-    let mut text = serde_json::to_string_pretty(&collection).expect("geojson serialises");
-    text.push('\n');
-    text
+    super::to_pretty_json(&collection)
 }

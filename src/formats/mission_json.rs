@@ -7,6 +7,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::FormatError;
+use crate::geo::Geodetic;
 use crate::mission::{
     command_from_id, command_id, frame_from_id, frame_id, mission_type_from_id, mission_type_id,
     Autopilot, Home, Mission, MissionItem,
@@ -39,20 +40,12 @@ pub struct Options {
     pub converter: Option<ConverterOptions>,
 }
 
-/// The scenario origin the local frame was tied to (WGS-84 degrees, metres AMSL).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct OriginDeg {
-    pub lat_deg: f64,
-    pub lon_deg: f64,
-    pub alt_m: f64,
-}
-
 /// The converter settings a mission was made with (`mavplan mission` flags).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ConverterOptions {
-    pub origin: OriginDeg,
+    /// The origin the local frame was tied to (WGS-84 degrees, metres AMSL).
+    pub origin: Geodetic,
     pub altitude_m: f64,
     pub end: String,
     pub max_deviation_m: f64,
@@ -144,10 +137,7 @@ pub fn write(file: &MissionFile) -> String {
         fidelity: file.fidelity.clone(),
         options: file.options.clone(),
     };
-    // Serialising plain data with finite floats cannot fail.
-    let mut text = serde_json::to_string_pretty(&raw).expect("mission.json serialises");
-    text.push('\n');
-    text
+    super::to_pretty_json(&raw)
 }
 
 /// Reads a mission.json, checking `kind`, `schema_version` and every item.

@@ -1,12 +1,17 @@
 //! Mission file formats: text in, text out, no files (the CLI does the I/O).
 //!
-//! Owns the spelling of missions on disk. Must not: open files, know about plans beyond
-//! what an exporter is handed, or touch the network.
+//! Owns the spelling of missions on disk, and [`Format`], which a file's extension picks.
+//! Must not: open files, know about plans beyond what an exporter is handed, or touch the
+//! network.
 
 pub mod geojson;
 pub mod mission_json;
 pub mod qgc_plan;
 pub mod wpl;
+
+use std::path::Path;
+
+use serde::Serialize;
 
 use crate::mission::{Autopilot, Home, Mission, MissionError};
 
@@ -72,23 +77,48 @@ impl Document {
     }
 }
 
-/// Reads a mission from `text`, choosing the format by the file `extension` (no dot).
-/// A `.waypoints` file is read the ArduPilot way (its home row is item 0); a `.plan` file
-/// as its `firmwareType` says.
-pub fn import(extension: &str, text: &str) -> Result<Mission, FormatError> {
-    Ok(import_document(extension, text, None)?.mission)
+/// A mission file format, chosen by the file's extension.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    /// `.json`: [`mission_json`].
+    MissionJson,
+    /// `.waypoints`: QGC WPL 110 ([`wpl`]).
+    Waypoints,
+    /// `.plan`: QGroundControl ([`qgc_plan`]).
+    QgcPlan,
 }
 
-/// Reads a [`Document`] from `text` by `extension`. `autopilot`, when given, overrides what
+impl Format {
+    /// The format of a file named `path`, by its extension in any case. Fails with
+    /// [`FormatError::Extension`] for another extension or none.
+    pub fn of_path(path: &Path) -> Result<Self, FormatError> {
+        let extension = path.extension().and_then(|e| e.to_str()).unwrap_or("");
+        match extension.to_ascii_lowercase().as_str() {
+            "json" => Ok(Self::MissionJson),
+            "waypoints" => Ok(Self::Waypoints),
+            "plan" => Ok(Self::QgcPlan),
+            _ => Err(FormatError::Extension(extension.to_string())),
+        }
+    }
+}
+
+/// Reads a mission from `text` in `format`. A `.waypoints` file is read the ArduPilot way
+/// (its home row is item 0); a `.plan` file as its `firmwareType` says. Fails with the line
+/// or key that is wrong.
+pub fn import(format: Format, text: &str) -> Result<Mission, FormatError> {
+    Ok(import_document(format, text, None)?.mission)
+}
+
+/// Reads a [`Document`] from `text` in `format`. `autopilot`, when given, overrides what
 /// the file says (a `.waypoints` file names none: its home row stays item 0 for ArduPilot
-/// and is dropped for PX4).
+/// and is set apart for PX4). Fails with the line or key that is wrong.
 pub fn import_document(
-    extension: &str,
+    format: Format,
     text: &str,
     autopilot: Option<Autopilot>,
 ) -> Result<Document, FormatError> {
-    match extension {
-        "json" => {
+    match format {
+        Format::MissionJson => {
             let file = mission_json::parse(text)?;
             let (autopilot_in_file, home) = file
                 .options
@@ -104,16 +134,15 @@ pub fn import_document(
             };
             Ok(doc)
         }
-        "waypoints" => wpl::parse(text, autopilot.unwrap_or_default()),
-        "plan" => qgc_plan::parse(text, autopilot),
-        other => Err(FormatError::Extension(other.to_string())),
+        Format::Waypoints => wpl::parse(text, autopilot.unwrap_or_default()),
+        Format::QgcPlan => qgc_plan::parse(text, autopilot),
     }
 }
 
-/// Writes `doc` in the format named by `extension` (no dot).
-pub fn export_document(extension: &str, doc: &Document) -> Result<String, FormatError> {
-    match extension {
-        "json" => Ok(mission_json::write(&mission_json::MissionFile {
+/// Writes `doc` in `format`.
+pub fn export_document(format: Format, doc: &Document) -> String {
+    match format {
+        Format::MissionJson => mission_json::write(&mission_json::MissionFile {
             mission: doc.mission.clone(),
             fidelity: None,
             // ArduPilot is the default reading; PX4 needs saying, with its home.
@@ -122,14 +151,22 @@ pub fn export_document(extension: &str, doc: &Document) -> Result<String, Format
                 home: doc.home,
                 converter: None,
             }),
-        })),
-        "waypoints" => Ok(wpl::write(doc)),
-        "plan" => Ok(qgc_plan::write(doc, &qgc_plan::Speeds::of(&doc.mission))),
-        other => Err(FormatError::Extension(other.to_string())),
+        }),
+        Format::Waypoints => wpl::write(doc),
+        Format::QgcPlan => qgc_plan::write(doc, &qgc_plan::Speeds::of(&doc.mission)),
     }
 }
 
-/// Writes an ArduPilot-convention mission (home at seq 0) in the format of `extension`.
-pub fn export(extension: &str, mission: &Mission) -> Result<String, FormatError> {
-    export_document(extension, &Document::ardupilot(mission.clone()))
+/// Writes an ArduPilot-convention mission (home at seq 0) in `format`.
+pub fn export(format: Format, mission: &Mission) -> String {
+    export_document(format, &Document::ardupilot(mission.clone()))
+}
+
+/// `value` as pretty JSON ending in a newline: how every JSON file mavplan writes looks.
+pub fn to_pretty_json<T: Serialize + ?Sized>(value: &T) -> String {
+    // Plain data with string keys cannot fail to serialise (serde_json writes non-finite
+    // floats as null).
+    let mut text = serde_json::to_string_pretty(value).expect("plain data serialises to JSON");
+    text.push('\n');
+    text
 }

@@ -113,10 +113,7 @@ pub fn write(doc: &Document, speeds: &Speeds) -> String {
         "rallyPoints": {"points": [], "version": 2},
         "version": 1,
     });
-    // A tree of plain numbers, strings and arrays (NaN already replaced) always serialises.
-    let mut text = serde_json::to_string_pretty(&plan).expect("plan serialises");
-    text.push('\n');
-    text
+    super::to_pretty_json(&plan)
 }
 
 #[derive(Deserialize, Serialize)]

@@ -196,14 +196,14 @@ pub fn paper_optimum() -> Vec<[f64; 2]> {
 pub fn assert_mission_files_agree(
     read: impl Fn(&str) -> String,
 ) -> mavplan::formats::mission_json::MissionFile {
-    use mavplan::formats::{self, mission_json};
+    use mavplan::formats::{self, mission_json, Format};
     let file = mission_json::parse(&read("mission.json")).expect("mission.json");
     assert_same(
-        &formats::import("waypoints", &read("mission.waypoints")).expect("waypoints"),
+        &formats::import(Format::Waypoints, &read("mission.waypoints")).expect("waypoints"),
         &file.mission,
     );
     assert_same(
-        &formats::import("plan", &read("mission.plan")).expect("plan"),
+        &formats::import(Format::QgcPlan, &read("mission.plan")).expect("plan"),
         &file.mission,
     );
     file

@@ -1,0 +1,126 @@
+//! Every mission text for a plan: the converted mission as `.waypoints`, `.plan` and
+//! mission.json (with the replay's figures and the converter's settings), and the GeoJSON
+//! map of the planned trajectory, the users and the mission.
+//!
+//! Owns what those files carry beyond the items: the map layers in WGS-84, mission.json's
+//! `fidelity` and `options` sections, and the name of the vehicle model replayed. Must not:
+//! write files or print (the command line does both).
+
+use crate::formats::{self, geojson, mission_json, Document, Format};
+use crate::geo::{Geodetic, LocalFrame};
+use crate::mission::Autopilot;
+use crate::plan::LoadedPlan;
+
+use super::{convert, ConvertError, Converted, Input, Options};
+
+/// The vehicle model mission.json names beside the replay's figures.
+pub const VEHICLE_MODEL: &str = "ArduCopter SITL, kinematic model (mavplan convert::fidelity)";
+
+/// A plan's converted mission and its four files' texts.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Exported {
+    /// The mission, whose conventions, home, and the replay's report.
+    pub converted: Converted,
+    /// mission.waypoints (QGC WPL 110).
+    pub waypoints: String,
+    /// mission.plan (QGroundControl).
+    pub qgc_plan: String,
+    /// mission.geojson: trajectory, users and mission on a map.
+    pub geojson: String,
+    /// mission.json with the `fidelity` and `options` sections.
+    pub mission_json: String,
+}
+
+/// Converts `plan` into a mission and spells it as every mission file. `origin`, when
+/// given, ties the local frame to the Earth instead of the scenario's `[origin]`. Fails
+/// with [`ConvertError::NoOrigin`] when there is neither, or as [`convert`] fails.
+pub fn export(
+    plan: &LoadedPlan,
+    origin: Option<Geodetic>,
+    options: &Options,
+) -> Result<Exported, ConvertError> {
+    let origin = origin
+        .or(plan.scenario.origin)
+        .ok_or(ConvertError::NoOrigin)?;
+    let altitude_m = plan.scenario.altitude_m;
+    let trajectory = &plan.file.trajectory;
+    let converted = convert(
+        &Input {
+            trajectory,
+            altitude_m,
+            origin,
+        },
+        options,
+    )?;
+    let doc = Document {
+        mission: converted.mission.clone(),
+        autopilot: converted.autopilot,
+        home: Some(converted.home),
+    };
+    let frame = LocalFrame::new(origin);
+    let at = |x: f64, y: f64| frame.to_geodetic([x, y, altitude_m]);
+    let track: Vec<geojson::TrackPoint> = trajectory
+        .iter()
+        .map(|p| {
+            let g = at(p.x_m, p.y_m);
+            geojson::TrackPoint {
+                t_s: p.t_s,
+                lat_deg: g.lat_deg,
+                lon_deg: g.lon_deg,
+            }
+        })
+        .collect();
+    let users: Vec<geojson::Site> = plan
+        .scenario
+        .users
+        .iter()
+        .map(|u| {
+            let g = at(u.position_m[0], u.position_m[1]);
+            geojson::Site {
+                name: u.name.clone(),
+                lat_deg: g.lat_deg,
+                lon_deg: g.lon_deg,
+                bits: u.bits,
+            }
+        })
+        .collect();
+    let r = &converted.report;
+    let file = mission_json::MissionFile {
+        mission: converted.mission.clone(),
+        fidelity: Some(mission_json::Fidelity {
+            vehicle: VEHICLE_MODEL.into(),
+            max_position_error_m: r.errors.max_position_m,
+            rms_position_error_m: r.errors.rms_position_m,
+            arrival_error_s: r.errors.arrival_s,
+            path_deviation_m: r.path_deviation_m,
+            run_up_m: r.run_up_m,
+            warnings: r.warnings.clone(),
+        }),
+        options: Some(mission_json::Options {
+            autopilot: converted.autopilot,
+            home: (converted.autopilot == Autopilot::Px4).then_some(converted.home),
+            converter: Some(mission_json::ConverterOptions {
+                origin,
+                altitude_m,
+                end: options.end.name().into(),
+                max_deviation_m: options.tolerances.max_deviation_m,
+                max_speed_step_mps: options.tolerances.max_speed_step_mps,
+                min_speed_mps: options.tolerances.min_speed_mps,
+                max_items: options.max_items,
+                run_up: options.run_up,
+            }),
+        }),
+    };
+    Ok(Exported {
+        waypoints: formats::export_document(Format::Waypoints, &doc),
+        qgc_plan: formats::export_document(Format::QgcPlan, &doc),
+        geojson: geojson::write(&geojson::Layers {
+            trajectory: &track,
+            altitude_m,
+            users: &users,
+            mission: &converted.mission,
+        }),
+        mission_json: mission_json::write(&file),
+        converted,
+    })
+}
