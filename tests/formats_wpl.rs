@@ -27,9 +27,10 @@ fn px4_round_trip_keeps_items_and_home() {
         home: Some(HOME),
     };
     let text = wpl::write(&doc);
-    // The home row is always there, and the items follow it from seq 1.
+    // The home row is always there, current as the ground stations write it, and the
+    // items follow it from seq 1.
     assert!(
-        text.lines().nth(1).unwrap().starts_with("0\t0\t0\t16\t"),
+        text.lines().nth(1).unwrap().starts_with("0\t1\t0\t16\t"),
         "{text}"
     );
     let back = wpl::parse(&text, Autopilot::Px4).unwrap();
@@ -43,7 +44,7 @@ fn px4_round_trip_keeps_items_and_home() {
 #[test]
 fn layout_is_tab_separated_lf_with_seven_decimals_and_nan() {
     let text = formats::export(Format::Waypoints, &sample_mission(true));
-    assert!(text.starts_with("QGC WPL 110\n"));
+    assert!(text.starts_with("QGC WPL 110\n0\t1\t0\t16\t"), "{text}");
     for line in text.lines().skip(1) {
         assert!(!line.contains(' '), "space in {line:?}");
         assert_eq!(line.split('\t').count(), 12, "{line:?}");
@@ -87,7 +88,15 @@ fn mission_planner_file_imports_with_the_right_items() {
             584.09
         )
     );
-    assert_eq!(home.current, 1);
+    // Mission Planner's `current` 1 on the home row marks home: read back, it is not current.
+    assert_eq!(home.current, 0);
+    // Written back, the home row says current 1 again, as Mission Planner wrote it.
+    let again = formats::export(Format::Waypoints, &m);
+    assert!(again.lines().nth(1).unwrap().starts_with("0\t1\t0\t16\t"));
+    assert!(again
+        .lines()
+        .skip(2)
+        .all(|l| l.split('\t').nth(1) == Some("0")));
     let wp = &m.items()[2];
     assert_eq!((wp.x, wp.y, wp.z), (-353_623_811, 1_491_646_948, 20.0));
     assert_eq!(m.items()[3].param2, 5.0);
@@ -165,15 +174,17 @@ proptest! {
         current in 0u8..=1,
         autocontinue in 0u8..=1,
     ) {
+        // After the home row, whose `current` marks home and is read back as 0.
         let item = MissionItem {
+            seq: 1,
             current,
             autocontinue,
             param1: p[0], param2: p[1], param3: p[2], param4: p[3],
             x: lat, y: lon, z,
             ..common::item(0, mavplan::mission::FRAME_RELATIVE_ALT_INT, MavCmd::MAV_CMD_NAV_WAYPOINT, [0.0; 4], (0, 0, 0.0))
         };
-        let m = Mission::new(vec![item]).unwrap();
+        let m = Mission::new(vec![HOME.item(), item]).unwrap();
         let back = formats::import(Format::Waypoints, &formats::export(Format::Waypoints, &m)).unwrap();
-        prop_assert!(mavplan::mission::same_bits(&back.items()[0], &item), "{:?}", back.items()[0]);
+        prop_assert!(mavplan::mission::same_bits(&back.items()[1], &item), "{:?}", back.items()[1]);
     }
 }

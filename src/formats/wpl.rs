@@ -2,12 +2,13 @@
 //!
 //! Owns the text form: a `QGC WPL 110` header, then one tab-separated row per item
 //! (`seq current frame command param1 param2 param3 param4 x y z autocontinue`), LF line
-//! ends, the home row first. Latitude and longitude are written with exactly 7 decimals
-//! from the degE7 integer, so they read back as the same integer; params and altitude in
-//! the shortest form that reads back to the same `f32` bits; NaN as `NaN`, which
-//! pymavlink (Python `float`), MAVSDK (`std::strtod`), Mission Planner (.NET `NaN`
-//! symbol) and Rust all read. Must not: open files or decide anything about the mission
-//! beyond its spelling.
+//! ends, the home row first. The home row's `current` is 1, as Mission Planner and
+//! QGroundControl write it: there it marks home, not the vehicle's current item, so it is
+//! read back as 0. Latitude and longitude are written with exactly 7 decimals from the
+//! degE7 integer, so they read back as the same integer; params and altitude in the
+//! shortest form that reads back to the same `f32` bits; NaN as `NaN`, which pymavlink
+//! (Python `float`), MAVSDK (`std::strtod`), Mission Planner (.NET `NaN` symbol) and Rust
+//! all read. Must not: open files or decide anything about the mission beyond its spelling.
 
 use super::{Document, FormatError};
 use crate::mission::{
@@ -22,7 +23,7 @@ pub const HEADER: &str = "QGC WPL 110";
 const COLUMNS: &str = "seq current frame command param1 param2 param3 param4 x y z autocontinue";
 
 /// Writes `doc`: its items as rows for ArduPilot (item 0 is home), or a home row from
-/// `doc.home` followed by the items renumbered from 1 for PX4.
+/// `doc.home` followed by the items renumbered from 1 for PX4. The home row says current 1.
 pub fn write(doc: &Document) -> String {
     let mut text = format!("{HEADER}\n");
     let shift = match doc.autopilot {
@@ -39,14 +40,14 @@ pub fn write(doc: &Document) -> String {
 }
 
 fn row(seq: u32, i: &MissionItem) -> String {
+    let current = if seq == 0 { 1 } else { i.current };
     let (x, y) = if is_global_frame(i.frame) {
         (e7_text(i.x), e7_text(i.y))
     } else {
         (i.x.to_string(), i.y.to_string())
     };
     format!(
-        "{seq}\t{}\t{}\t{}\t{}\t{}\t{}\t{}\t{x}\t{y}\t{}\t{}\n",
-        i.current,
+        "{seq}\t{current}\t{}\t{}\t{}\t{}\t{}\t{}\t{x}\t{y}\t{}\t{}\n",
         frame_id(i.frame),
         command_id(i.command),
         i.param1,
@@ -65,10 +66,11 @@ fn e7_text(e7: i32) -> String {
     format!("{sign}{}.{:07}", abs / 10_000_000, abs % 10_000_000)
 }
 
-/// Reads a `.waypoints` file. Row 0 is home: for ArduPilot it stays item 0, for PX4 it
-/// becomes [`Document::home`] and the other rows are renumbered from 0. Blank lines and
-/// lines starting with `#` are skipped, as pymavlink does; CRLF line ends and a leading
-/// byte-order mark (Windows editors) are accepted.
+/// Reads a `.waypoints` file. Row 0 is home: for ArduPilot it stays item 0 (not current,
+/// whatever the row's `current` says), for PX4 it becomes [`Document::home`] and the other
+/// rows are renumbered from 0. Blank lines and lines starting with `#` are skipped, as
+/// pymavlink does; CRLF line ends and a leading byte-order mark (Windows editors) are
+/// accepted. Fails with the line that is wrong.
 pub fn parse(text: &str, autopilot: Autopilot) -> Result<Document, FormatError> {
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let mut lines = text.lines().enumerate().map(|(i, l)| (i + 1, l.trim_end()));
@@ -149,6 +151,7 @@ fn parse_row(line: usize, text: &str, index: usize) -> Result<MissionItem, Forma
         }
     };
     let seq = int(0, "seq")?;
+    let current = flag(1, "current")?;
     if seq as usize != index {
         return Err(err(format!(
             "seq is {seq}, expected {index} (rows in order from 0)"
@@ -179,7 +182,8 @@ fn parse_row(line: usize, text: &str, index: usize) -> Result<MissionItem, Forma
         seq: seq as u16,
         frame,
         command,
-        current: flag(1, "current")?,
+        // The home row's flag marks home for the ground stations, not a current item.
+        current: if seq == 0 { 0 } else { current },
         autocontinue: flag(11, "autocontinue")?,
         param1: float(4, "param1")?,
         param2: float(5, "param2")?,
