@@ -16,9 +16,8 @@ mod random_scenarios;
 
 use std::time::Instant;
 
-use indicatif::ProgressBar;
-use mavplan::cli::plan::{run_job, Algorithm, AlgorithmArgs};
-use mavplan::planner::{baselines, joint, joint_from, Options, Start};
+use mavplan::planner::job::{self, Algorithm, Init, JobSpec};
+use mavplan::planner::{baselines, joint, joint_from, RunOptions, Start};
 use mavplan::scenario::Scenario;
 use random_scenarios::{scenario, Shape};
 use std::sync::{Arc, Mutex};
@@ -36,15 +35,15 @@ fn paper() -> Scenario {
 /// The whole default `plan` job as the CLI runs it (two threads; no files written);
 /// returns (wall s, Clarabel s summed over both threads).
 fn default_job(s: &Scenario, tally: &Tally) -> (f64, f64) {
-    let args = AlgorithmArgs {
+    let spec = JobSpec {
         algorithm: Algorithm::Joint,
-        init: "straight".into(),
-        no_baselines: false,
-        max_iterations: 100,
+        init: Init::Straight,
+        baselines: true,
+        options: RunOptions::default(),
     };
     tally.take();
     let t0 = Instant::now();
-    let job = run_job(s, &args, &ProgressBar::hidden()).expect("the paper job runs");
+    let job = job::run(s, &spec, &mut ()).expect("the paper job runs");
     let wall = t0.elapsed().as_secs_f64();
     assert!(job.lower_bound_j().is_some(), "the bound is certified");
     (wall, tally.take().seconds)
@@ -118,7 +117,7 @@ fn joint_row(users: usize, slots: usize, tally: &Tally) {
         7,
     );
     let line = baselines::straight(&s).expect("line");
-    let opts = Options::default();
+    let opts = RunOptions::default();
     // What `mavplan plan --no-baselines` runs: the start's P2 beside the first step.
     let t0 = Instant::now();
     let run = joint(&s, &line, &opts, &mut ()).expect("joint");
@@ -137,7 +136,7 @@ fn joint_row(users: usize, slots: usize, tally: &Tally) {
     let per_iteration = steps.seconds / steps.iterations as f64;
     println!(
         "| {users:>3} | {slots:>5} | {wall:>8.3} | {start_s:>7.3} | {:>5} | {:>8} | {steps_wall:>8.3} | {:>5.1}% | {per_program:>9.3} | {:>5.1} | {:>11.2} |",
-        run.iterations.len() - 1,
+        run.objectives_j.len() - 1,
         steps.programs,
         100.0 * steps.seconds / steps_wall,
         steps.iterations as f64 / steps.programs as f64,

@@ -15,7 +15,7 @@ pub const SCHEMA_VERSION: u64 = 1;
 #[derive(Debug, thiserror::Error)]
 pub enum PlanError {
     /// Malformed JSON, or a key missing or mistyped (serde names it and the line).
-    #[error("{0}")]
+    #[error(transparent)]
     Json(#[from] serde_json::Error),
     /// `kind` is not "plan".
     #[error("key `kind`: found {0:?}, expected \"plan\"")]
@@ -24,10 +24,10 @@ pub enum PlanError {
     #[error("key `schema_version`: found {found}, this mavplan reads {SCHEMA_VERSION}")]
     Version { found: u64 },
     /// The echoed scenario is invalid.
-    #[error("key `scenario`: {0}")]
+    #[error("key `scenario`")]
     Scenario(#[from] ScenarioError),
     /// Arrays do not match the scenario's K and N.
-    #[error("{0}")]
+    #[error(transparent)]
     Shape(#[from] ShapeError),
     /// The trajectory's times are not i·δ.
     #[error("key `trajectory[{index}].t_s` = {found}: expected {expected} (i·T/N)")]
@@ -50,7 +50,7 @@ pub struct TimedPoint {
 /// Energies as plan.json spells them (joules).
 pub type EnergyJ = Energies;
 
-/// One iteration of an algorithm's trace.
+/// One iteration of the chosen algorithm's trace in plan.json.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct IterationRecord {
@@ -111,6 +111,8 @@ pub struct PlanFile {
 impl PlanFile {
     /// A plan.json for `trajectory` and `allocation` with energies and violations computed
     /// here; the optional sections are empty, for the caller to fill.
+    ///
+    /// Errors: when the arrays do not have the scenario's K and N.
     pub fn new(
         s: &Scenario,
         algorithm: &str,
@@ -187,6 +189,9 @@ pub fn write_plan_json(file: &PlanFile) -> String {
 }
 
 /// Reads a plan.json: kind, version, scenario, shapes and times are all checked.
+///
+/// Errors: a [`PlanError`] naming the first key that is malformed, missing, or
+/// inconsistent with the rest.
 pub fn parse_plan_json(text: &str) -> Result<LoadedPlan, PlanError> {
     let value: serde_json::Value = serde_json::from_str(text)?;
     match value.get("kind").and_then(|k| k.as_str()) {

@@ -2,7 +2,7 @@
 //! plans in `tests/data/reference/` (see its README).
 use mavplan::planner::{
     allocate, alternating::alternating, alternating_from, baselines, bound, joint::joint,
-    joint_from, Options, PlannedRun, Start, FEASIBILITY_TOL,
+    joint_from, PlannedRun, RunOptions, Start, FEASIBILITY_TOL,
 };
 use mavplan::scenario::Scenario;
 use mavplan::system::{self, Trajectory};
@@ -94,7 +94,7 @@ fn p2_reproduces_the_reference_allocations() {
 /// reference optimum; every plan above the certified bound, whose gap is below 1e-6.
 #[test]
 fn joint_beats_every_baseline_and_is_certified() {
-    let opts = Options::default();
+    let opts = RunOptions::default();
     for duration in DURATIONS {
         let s = paper(duration);
         let r = reference(duration);
@@ -119,16 +119,10 @@ fn joint_beats_every_baseline_and_is_certified() {
             best.stop.converged(),
             "T={duration}: joint did not converge"
         );
-        for w in best.iterations.windows(2) {
-            assert!(
-                w[1].objective_j <= w[0].objective_j,
-                "T={duration}: trace rises"
-            );
+        for w in best.objectives_j.windows(2) {
+            assert!(w[1] <= w[0], "T={duration}: trace rises");
         }
-        assert_eq!(
-            best.iterations[0].objective_j, scheme1_j,
-            "joint starts at Scheme 1"
-        );
+        assert_eq!(best.objectives_j[0], scheme1_j, "joint starts at Scheme 1");
         for (other, what) in [
             (scheme1_j, "Scheme 1"),
             (scheme2_j, "Scheme 2"),
@@ -167,8 +161,8 @@ fn joint_beats_every_baseline_and_is_certified() {
             alt_semi.energies.objective,
             b.lower_bound_j,
             b.simple_j,
-            best.iterations.len() - 1,
-            alt_semi.iterations.len() - 1,
+            best.objectives_j.len() - 1,
+            alt_semi.objectives_j.len() - 1,
         );
     }
 }
@@ -192,12 +186,11 @@ fn semicircle_bulges_toward_the_users_and_can_be_infeasible() {
 #[test]
 fn runs_from_a_shared_start_equal_runs_that_solve_it() {
     let s = paper("2.0");
-    let opts = Options::default();
+    let opts = RunOptions::default();
     for init in [baselines::straight(&s), baselines::semicircle(&s)] {
         let init = init.expect("both paths exist at T = 2 s");
         let start = Start::new(&s, &init).expect("P2 on the start");
-        let trace =
-            |r: &PlannedRun| -> Vec<f64> { r.iterations.iter().map(|i| i.objective_j).collect() };
+        let trace = |r: &PlannedRun| -> Vec<f64> { r.objectives_j.clone() };
         let pairs = [
             (
                 joint(&s, &init, &opts, &mut ()).expect("joint"),

@@ -4,7 +4,7 @@
 mod random_scenarios;
 
 use mavplan::planner::{
-    allocate, alternating::alternating, baselines, bound, joint::joint, Options, PlannedRun,
+    allocate, alternating::alternating, baselines, bound, joint::joint, PlannedRun, RunOptions,
     FEASIBILITY_TOL,
 };
 use mavplan::scenario::Scenario;
@@ -19,7 +19,7 @@ fn feasible(s: &Scenario, run: &PlannedRun) -> bool {
 
 fn run_case(shape: Shape, seed: u64) -> f64 {
     let s = scenario(&shape, seed);
-    let opts = Options::default();
+    let opts = RunOptions::default();
     let line = baselines::straight(&s).expect("the generator keeps the line feasible");
     let scheme1 = allocate(&s, &line).expect("scheme 1");
     let scheme1_j = system::energies(&s, &line, &scheme1.allocation).objective;
@@ -72,7 +72,7 @@ fn run_case(shape: Shape, seed: u64) -> f64 {
         shape.duration_s,
         best.energies.uav_computing / joint_j,
         (joint_j - b.lower_bound_j) / joint_j,
-        best.iterations.len() - 1
+        best.objectives_j.len() - 1
     );
     bend_m
 }

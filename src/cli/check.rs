@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 
-use super::{io, InputError};
+use super::io;
 use crate::{plan, system};
 
 /// Arguments of `mavplan check`.
@@ -21,10 +21,11 @@ pub struct CheckArgs {
 pub fn run(args: CheckArgs) -> anyhow::Result<()> {
     let text = io::read_text(&args.plan)?;
     let loaded = plan::parse_plan_json(&text)
-        .map_err(|e| InputError(e.to_string()))
         .with_context(|| format!("{} is not a usable plan.json", args.plan.display()))?;
     let (s, q, a) = (&loaded.scenario, loaded.trajectory(), loaded.allocation());
-    let v = system::check(s, &q, &a).map_err(|e| InputError(e.to_string()))?;
+    // parse_plan_json has checked the shapes; a ShapeError here still names the array.
+    let v = system::check(s, &q, &a)
+        .with_context(|| format!("{} is not a usable plan.json", args.plan.display()))?;
     let e = system::energies(s, &q, &a);
     for (i, value) in v.as_array().iter().enumerate() {
         println!("C{}  {value:.3e}", i + 1);

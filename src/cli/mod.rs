@@ -86,7 +86,14 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
 
 /// Input errors (anything that is the user's file or argument) exit with [`EXIT_INPUT`].
 fn exit_code(err: &anyhow::Error) -> u8 {
-    if err.chain().any(|e| e.is::<InputError>()) {
+    // Bridge until the edge's typed exit codes land: the library's input errors.
+    let input = |e: &(dyn std::error::Error + 'static)| {
+        e.is::<InputError>()
+            || e.is::<crate::scenario::ScenarioError>()
+            || e.is::<crate::plan::PlanError>()
+            || e.is::<crate::planner::job::StartError>()
+    };
+    if err.chain().any(input) {
         EXIT_INPUT
     } else {
         EXIT_FAILURE

@@ -9,13 +9,12 @@
 //! `f_u` and in the objective but not in `(l, f_k)`. The tie-break is the interior-point
 //! method's own: its iterates follow the central path, whose limit is the analytic centre
 //! of the optimal set, so among optimal `(l, f_k)` it returns the most central one, the
-//! same one for the same input (Clarabel is deterministic, single-threaded here). An
-//! explicit lexicographic term `ε Σ (user energy)` was tried and dropped: it made the
-//! program worse conditioned (2.6× the solve time, and f_u 100× less accurate at the
-//! same tolerances). The harvest in C2 is tightened by a relative 1e-9 so that solver
-//! tolerance never shows as a violation (`program::Purpose`).
-use super::program::{solve_program, Alloc, Link, Path, Purpose, Spec};
-use super::solve;
+//! same one for the same input (Clarabel is deterministic, single-threaded here), without
+//! an explicit tie-break term that would worsen the program's conditioning. The harvest
+//! in C2 is tightened by a relative 1e-9 so that solver tolerance never shows as a
+//! violation (`solve::Purpose::Plan`).
+use super::program::{solve_program, Alloc, Linearisation, Path, Spec};
+use super::solve::{self, Purpose};
 use super::{verified, PlannerError};
 use crate::scenario::Scenario;
 use crate::system::{Allocation, Energies, Trajectory};
@@ -45,11 +44,11 @@ pub fn allocate(s: &Scenario, trajectory: &Trajectory) -> Result<Allocated, Plan
             ),
         });
     }
-    let links = Link::along(s, trajectory);
+    let channels = Linearisation::along(s, trajectory);
     let out = solve_program(
         s,
         &Spec {
-            links: &links,
+            channels: &channels,
             path: Path::Fixed,
             alloc: Alloc::Free,
             purpose: Purpose::Plan,
@@ -58,11 +57,8 @@ pub fn allocate(s: &Scenario, trajectory: &Trajectory) -> Result<Allocated, Plan
         },
         "P2",
     )?;
-    // The allocation is present because it was free (see solve_program).
-    let allocation = out.allocation.ok_or(PlannerError::Solver {
-        program: "P2",
-        status: "no allocation in the solution".into(),
-    })?;
+    // The allocation was free in the spec, so solve_program read it back.
+    let allocation = out.allocation.expect("a free allocation is read back");
     let energies = verified(s, trajectory, &allocation, "P2")?;
     Ok(Allocated {
         allocation,

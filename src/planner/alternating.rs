@@ -20,7 +20,7 @@
 //! causality allows, and stalls far from the optimum (see the tests).
 use super::allocation::allocate;
 use super::trajectory::step;
-use super::{movement_m, Observer, Options, PlannedRun, PlannerError, Start, Stop};
+use super::{movement_m, Observer, PlannedRun, PlannerError, RunOptions, Start, Stop};
 use crate::scenario::Scenario;
 use crate::system::{self, Trajectory};
 
@@ -30,10 +30,12 @@ const P4_MIN_GAIN: f64 = 1e-9;
 /// Runs Algorithm 1 from `init` (N + 1 points).
 ///
 /// `opts.max_iterations` bounds both the outer loop and each inner loop.
+///
+/// Errors: when P2 on `init` fails (see [`Start::new`]).
 pub fn alternating(
     s: &Scenario,
     init: &Trajectory,
-    opts: &Options,
+    opts: &RunOptions,
     obs: &mut dyn Observer,
 ) -> Result<PlannedRun, PlannerError> {
     Ok(alternating_from(s, &Start::new(s, init)?, opts, obs))
@@ -44,7 +46,7 @@ pub fn alternating(
 pub fn alternating_from(
     s: &Scenario,
     start: &Start,
-    opts: &Options,
+    opts: &RunOptions,
     obs: &mut dyn Observer,
 ) -> PlannedRun {
     let mut run = PlannedRun::from_start(start, obs);
@@ -83,7 +85,7 @@ pub fn alternating_from(
         let next = match allocate(s, &q) {
             Ok(next) => next,
             Err(e) => {
-                run.stop = Stop::StepFailed(e.to_string());
+                run.stop = Stop::StepFailed(e);
                 return run;
             }
         };

@@ -33,19 +33,16 @@
 //! the solve's tolerance, relative, and a reduced-accuracy solve is never used. (B) is
 //! solved to Clarabel's default 1e-8; the simple bound and the rounds of (A) to
 //! [`SIZING_TOL`], because their values only size the disks.
-use super::program::{solve_program, straight_line, Alloc, Disks, Link, Path, Purpose, Spec};
-use super::solve;
-use super::solve::Accuracy;
+use super::program::{solve_program, straight_line, Alloc, Disks, Linearisation, Path, Spec};
+use super::solve::{self, Accuracy, Purpose};
 use super::{Observer, PlannerError};
 use crate::scenario::Scenario;
 use crate::system;
 
 /// Tolerance (gap and feasibility) of the simple bound and of the shrinking rounds (A),
 /// and the relative margin taken off their values. Those values only size the disks: the
-/// radii scale with √(E_inc − c_lb − E_line), and on the paper scenario 1e-6 of c_lb
-/// moves that excess by 2e-4 relative, a radius by 1e-4. Solving them to 1e-8 instead
-/// took a third more interior-point iterations there (148 against 109) for the same
-/// bound to 1e-11.
+/// radii scale with √(E_inc − c_lb − E_line), so 1e-6 of c_lb moves a radius by about
+/// 1e-4 relative, and (B), solved to 1e-8, gives the bound in the final disks.
 pub const SIZING_TOL: f64 = 1e-6;
 
 /// Upper limit on tightening rounds.
@@ -95,8 +92,8 @@ fn at_distance(s: &Scenario, k: usize, z_m2: f64) -> [f64; 2] {
     [p[0] + z_m2.sqrt(), p[1]]
 }
 
-/// Secant links over disks of `radii_m` (points 0..N) around the straight line.
-fn secant_links(s: &Scenario, radii_m: &[f64]) -> Vec<Vec<Link>> {
+/// Secant linearisations of every channel over disks of `radii_m` (points 0..N) around the straight line.
+fn secant_channels(s: &Scenario, radii_m: &[f64]) -> Vec<Vec<Linearisation>> {
     let line = straight_line(s);
     let h2 = s.altitude_m * s.altitude_m;
     (0..s.users.len())
@@ -113,7 +110,7 @@ fn secant_links(s: &Scenario, radii_m: &[f64]) -> Vec<Vec<Link>> {
                         system::channel_gain(s, at_distance(s, k, z_min), p),
                     );
                     let width = z_max - z_min;
-                    Link {
+                    Linearisation {
                         z_ref_m2: z_min,
                         harvest_j,
                         harvest_slope_j_per_m2: harvest_j / (h2 + z_max),
@@ -134,15 +131,18 @@ fn line_propulsion_j(s: &Scenario) -> f64 {
     system::propulsion_j(s, &straight_line(s))
 }
 
-/// MODEL.md's simple bound: `(E_line, UAV computing part)`, both certified, J.
+/// MODEL.md's simple bound in parts: `(E_line, UAV computing part)`, both certified, J,
+/// and Clarabel's time, s.
+///
+/// Errors: when P2 above the users fails (infeasible or a solver failure).
 fn simple_parts(s: &Scenario) -> Result<(f64, f64, f64), PlannerError> {
-    let above: Vec<Vec<Link>> = (0..s.users.len())
-        .map(|k| vec![Link::tangent(s, s.users[k].position_m, k); s.slots])
+    let above: Vec<Vec<Linearisation>> = (0..s.users.len())
+        .map(|k| vec![Linearisation::tangent(s, s.users[k].position_m, k); s.slots])
         .collect();
     let out = solve_program(
         s,
         &Spec {
-            links: &above,
+            channels: &above,
             path: Path::Fixed,
             alloc: Alloc::Free,
             purpose: Purpose::Relaxation,
@@ -163,21 +163,24 @@ fn simple_parts(s: &Scenario) -> Result<(f64, f64, f64), PlannerError> {
 }
 
 /// MODEL.md's simple bound, J.
+///
+/// Errors: when P2 with every user's best channel fails (no allocation serves every user
+/// even there, or Clarabel fails).
 pub fn simple(s: &Scenario) -> Result<f64, PlannerError> {
     let (line_j, computing_j, _) = simple_parts(s)?;
     Ok(line_j + computing_j)
 }
 
-/// The relaxation over disks of `radius_m` around the `line` with secant `links`;
+/// The relaxation over disks of `radius_m` around the `line` with secant `channels`;
 /// `with_propulsion`: (B), else (A), each with its tolerance.
 fn spec<'a>(
-    links: &'a [Vec<Link>],
+    channels: &'a [Vec<Linearisation>],
     line: &'a [[f64; 2]],
     radius_m: &'a [f64],
     with_propulsion: bool,
 ) -> Spec<'a> {
     Spec {
-        links,
+        channels,
         path: Path::Free {
             reference: line,
             disks: Some(Disks {
@@ -217,6 +220,10 @@ fn radii_m(s: &Scenario, excess_j: f64) -> Vec<f64> {
 /// Relaxation (A) shrinks the disks while each round shrinks the largest radius below
 /// [`SHRINK`] of the previous one (at most a dozen rounds), then relaxation (B) in the
 /// final disks gives the bound. Reports the simple bound (0) and the final one to `obs`.
+///
+/// Errors: when the simple bound's program or a relaxation fails to solve (a round of
+/// reduced accuracy is not an error: it ends the shrinking, or the bound falls back to
+/// the simple one).
 pub fn certified(
     s: &Scenario,
     incumbent_j: f64,
@@ -235,8 +242,12 @@ pub fn certified(
             break;
         }
         // (A) UAV computing alone in the disks: a new c_lb, hence smaller disks.
-        let links = secant_links(s, &radii);
-        let a = solve_program(s, &spec(&links, &line, &radii, false), "bound (computing)")?;
+        let channels = secant_channels(s, &radii);
+        let a = solve_program(
+            s,
+            &spec(&channels, &line, &radii, false),
+            "bound (computing)",
+        )?;
         solver_time_s += a.solution.solver_time_s;
         let Some(c_lb) = certified_value(&a.solution, tolerance(false)) else {
             break;
@@ -257,8 +268,8 @@ pub fn certified(
         incumbent_j
     } else {
         // (B) the full objective in the final disks.
-        let links = secant_links(s, &radii);
-        let b = solve_program(s, &spec(&links, &line, &radii, true), "bound (total)")?;
+        let channels = secant_channels(s, &radii);
+        let b = solve_program(s, &spec(&channels, &line, &radii, true), "bound (total)")?;
         solver_time_s += b.solution.solver_time_s;
         certified_value(&b.solution, tolerance(true))
             .map_or(simple_j, |total_j| total_j.min(incumbent_j).max(simple_j))

@@ -23,9 +23,9 @@
 //! Hence every iterate is feasible for P1, the previous iterate is feasible for the next
 //! step, and the objective (propulsion + UAV computing) cannot rise: the trace is
 //! monotone. The step is one conic program with O(N K) non-zeros.
-use super::program::{solve_program, Alloc, Disks, Link, Path, Purpose, Spec};
-use super::solve;
-use super::{verified, Observer, Options, PlannedRun, PlannerError, Start, Stop};
+use super::program::{solve_program, Alloc, Disks, Linearisation, Path, Spec};
+use super::solve::{self, Purpose};
+use super::{verified, Observer, PlannedRun, PlannerError, RunOptions, Start, Stop};
 use crate::scenario::Scenario;
 use crate::system::{Allocation, Energies, Trajectory};
 
@@ -40,10 +40,12 @@ use crate::system::{Allocation, Energies, Trajectory};
 ///
 /// The first step needs only the trajectory, not P2's allocation, so the two are solved
 /// on two threads; [`joint_from`] takes a start that is already solved.
+///
+/// Errors: when P2 on `init` fails (see [`Start::new`]).
 pub fn joint(
     s: &Scenario,
     init: &Trajectory,
-    opts: &Options,
+    opts: &RunOptions,
     obs: &mut dyn Observer,
 ) -> Result<PlannedRun, PlannerError> {
     let (start, first) = std::thread::scope(|scope| {
@@ -61,7 +63,7 @@ pub fn joint(
 pub fn joint_from(
     s: &Scenario,
     start: &Start,
-    opts: &Options,
+    opts: &RunOptions,
     obs: &mut dyn Observer,
 ) -> PlannedRun {
     let run = PlannedRun::from_start(start, obs);
@@ -73,7 +75,7 @@ fn iterate(
     s: &Scenario,
     mut run: PlannedRun,
     mut first: Option<Result<Step, PlannerError>>,
-    opts: &Options,
+    opts: &RunOptions,
     obs: &mut dyn Observer,
 ) -> PlannedRun {
     for _ in 0..opts.max_iterations {
@@ -83,7 +85,7 @@ fn iterate(
         {
             Ok(next) => next,
             Err(e) => {
-                run.stop = Stop::StepFailed(e.to_string());
+                run.stop = Stop::StepFailed(e);
                 return run;
             }
         };
@@ -119,7 +121,7 @@ fn step_with_retries(s: &Scenario, current: &Trajectory) -> Result<Step, Planner
 /// One joint step from `current`, optionally in a trust region of radius `trust_m`: the
 /// checked plan, its energies and Clarabel's time.
 fn step(s: &Scenario, current: &Trajectory, trust_m: Option<f64>) -> Result<Step, PlannerError> {
-    let links = Link::along(s, current);
+    let channels = Linearisation::along(s, current);
     let radius_m = trust_m.map(|r| vec![r; current.len()]);
     let disks = radius_m.as_deref().map(|radius_m| Disks {
         centre: current,
@@ -128,7 +130,7 @@ fn step(s: &Scenario, current: &Trajectory, trust_m: Option<f64>) -> Result<Step
     let out = solve_program(
         s,
         &Spec {
-            links: &links,
+            channels: &channels,
             path: Path::Free {
                 reference: current,
                 disks,
@@ -140,12 +142,9 @@ fn step(s: &Scenario, current: &Trajectory, trust_m: Option<f64>) -> Result<Step
         },
         "joint step",
     )?;
-    let (Some(q), Some(a)) = (out.trajectory, out.allocation) else {
-        return Err(PlannerError::Solver {
-            program: "joint step",
-            status: "no trajectory or allocation in the solution".into(),
-        });
-    };
+    // Both were free in the spec, so solve_program read both back.
+    let q = out.trajectory.expect("a free trajectory is read back");
+    let a = out.allocation.expect("a free allocation is read back");
     let e = verified(s, &q, &a, "joint step")?;
     Ok((q, a, e, out.solution.solver_time_s))
 }

@@ -14,11 +14,14 @@
 //! - `program`: the P1-shaped conic program with per-slot models, shared by every step.
 //! - [`allocation`]: P2; [`trajectory`]: P4; [`alternating`](mod@alternating): Algorithm 1;
 //!   [`joint`](mod@joint): the default SCA; [`baselines`]: Schemes 1 and 2; [`bound`]: lower bounds.
+//! - [`job`]: the default job of `mavplan plan`: the chosen algorithm, the baselines and
+//!   the bound, on two threads, and its plan.json.
 pub mod allocation;
 pub mod alternating;
 pub mod baselines;
 pub mod bound;
 mod conic;
+pub mod job;
 pub mod joint;
 mod program;
 mod solve;
@@ -36,7 +39,7 @@ pub use joint::{joint, joint_from};
 pub const FEASIBILITY_TOL: f64 = 1e-6;
 
 /// Why planning failed.
-#[derive(Debug, Clone, thiserror::Error)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PlannerError {
     /// No plan exists (or none of the asked shape), with the reason.
     #[error("infeasible: {reason}")]
@@ -45,12 +48,12 @@ pub enum PlannerError {
         reason: String,
     },
     /// Clarabel stopped without a usable solution.
-    #[error("{program}: Clarabel stopped with status {status}")]
+    #[error("{program}: Clarabel stopped with status {failure}")]
     Solver {
         /// Which program ("P2", "P4", "joint step", "bound").
         program: &'static str,
-        /// Clarabel's status, or the setup error.
-        status: String,
+        /// How it stopped.
+        failure: SolverFailure,
     },
     /// A trajectory or allocation without the scenario's shape (e.g. a given start).
     #[error(transparent)]
@@ -67,6 +70,39 @@ pub enum PlannerError {
     },
 }
 
+/// How Clarabel stopped without a usable solution: its `SolverStatus` (mapped in
+/// `solve.rs`, the only file that sees Clarabel's types), or a refused setup.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum SolverFailure {
+    /// Clarabel refused the problem data or settings before solving.
+    #[error("setup failed: {0}")]
+    Setup(String),
+    /// `Unsolved`: the solver did not run to an answer.
+    #[error("Unsolved")]
+    Unsolved,
+    /// `DualInfeasible`: the program is unbounded below.
+    #[error("DualInfeasible")]
+    DualInfeasible,
+    /// `AlmostDualInfeasible`: unbounded below at the reduced tolerances.
+    #[error("AlmostDualInfeasible")]
+    AlmostDualInfeasible,
+    /// `MaxIterations`: the iteration limit was reached.
+    #[error("MaxIterations")]
+    MaxIterations,
+    /// `MaxTime`: the time limit was reached.
+    #[error("MaxTime")]
+    MaxTime,
+    /// `NumericalError`: a factorisation or step failed.
+    #[error("NumericalError")]
+    NumericalError,
+    /// `InsufficientProgress`: the interior-point method stalled (an error for a bound).
+    #[error("InsufficientProgress")]
+    InsufficientProgress,
+    /// `CallbackTerminated`: a user callback stopped the solve.
+    #[error("CallbackTerminated")]
+    CallbackTerminated,
+}
+
 /// Receives progress; the caller timestamps it.
 pub trait Observer {
     /// Iteration `k` (0 = the starting plan) reached `objective_j`.
@@ -78,15 +114,6 @@ impl Observer for () {
     fn on_iteration(&mut self, _k: usize, _objective_j: f64) {}
 }
 
-/// One accepted iterate.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct IterationRecord {
-    /// Objective (propulsion + UAV computing) of the iterate, J.
-    pub objective_j: f64,
-    /// Time Clarabel reported for the programs solved to reach it, s.
-    pub solver_time_s: f64,
-}
-
 /// A finished run of an algorithm.
 #[derive(Debug, Clone)]
 pub struct PlannedRun {
@@ -96,8 +123,12 @@ pub struct PlannedRun {
     pub allocation: Allocation,
     /// Its energies per [`system::energies`].
     pub energies: Energies,
-    /// The trace: the starting plan, then every accepted iterate.
-    pub iterations: Vec<IterationRecord>,
+    /// The trace: the objective (propulsion + UAV computing) of the starting plan, then
+    /// of every accepted iterate, J.
+    pub objectives_j: Vec<f64>,
+    /// Time Clarabel reported for the programs that produced the start and the accepted
+    /// iterates, s.
+    pub solver_time_s: f64,
     /// Why the iteration stopped.
     pub stop: Stop,
 }
@@ -109,11 +140,11 @@ pub enum Stop {
     Converged,
     /// The next step did not lower the objective: solver precision reached.
     NoImprovement,
-    /// `Options::max_iterations` reached first.
+    /// `RunOptions::max_iterations` reached first.
     IterationLimit,
     /// A step's program failed (its solution is discarded; the run keeps the last
     /// checked iterate).
-    StepFailed(String),
+    StepFailed(PlannerError),
 }
 
 impl Stop {
@@ -135,6 +166,8 @@ pub struct Start {
 
 impl Start {
     /// Solves P2 on `trajectory`.
+    ///
+    /// Errors: as [`allocate`] (no allocation serves every user, or Clarabel fails).
     pub fn new(s: &Scenario, trajectory: &Trajectory) -> Result<Start, PlannerError> {
         Ok(Start {
             allocated: allocate(s, trajectory)?,
@@ -152,10 +185,8 @@ impl PlannedRun {
             trajectory: start.trajectory.clone(),
             allocation: start.allocated.allocation.clone(),
             energies,
-            iterations: vec![IterationRecord {
-                objective_j: energies.objective,
-                solver_time_s: start.allocated.solver_time_s,
-            }],
+            objectives_j: vec![energies.objective],
+            solver_time_s: start.allocated.solver_time_s,
             stop: Stop::IterationLimit,
         }
     }
@@ -172,30 +203,31 @@ impl PlannedRun {
         self.trajectory = trajectory;
         self.allocation = allocation;
         self.energies = energies;
-        self.iterations.push(IterationRecord {
-            objective_j: energies.objective,
-            solver_time_s,
-        });
-        obs.on_iteration(self.iterations.len() - 1, energies.objective);
+        self.objectives_j.push(energies.objective);
+        self.solver_time_s += solver_time_s;
+        obs.on_iteration(self.objectives_j.len() - 1, energies.objective);
     }
 }
 
-/// Options for the iterative algorithms; tolerances come from the scenario (ξ, ξ1).
-#[derive(Debug, Clone, Copy)]
-pub struct Options {
+/// Options of a run of an iterative algorithm; tolerances come from the scenario (ξ, ξ1).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RunOptions {
     /// Limit on (outer) iterations.
     pub max_iterations: usize,
 }
 
-impl Default for Options {
+impl Default for RunOptions {
     fn default() -> Self {
-        Options {
+        RunOptions {
             max_iterations: 100,
         }
     }
 }
 
 /// Rejects a plan that fails the checker at [`FEASIBILITY_TOL`].
+///
+/// Errors: [`PlannerError::Shape`] for arrays without the scenario's shape,
+/// [`PlannerError::Numerical`] for a violation above the tolerance.
 pub(crate) fn verified(
     s: &Scenario,
     trajectory: &Trajectory,

@@ -3,7 +3,7 @@
 //! Owns: the variables, scaling and constraint rows shared by P2 (allocation), P4
 //! (trajectory), the joint SCA step and the lower-bound relaxations. What differs between
 //! them is data: whether the trajectory and the allocation are free, and, for each user k
-//! and slot n, a [`Link`] that says how harvest and offloading energy depend on
+//! and slot n, a [`Linearisation`] that says how harvest and offloading energy depend on
 //! `ζ = ‖q[n] − q_k‖²`. The callers choose conservative models (plans) or relaxing ones
 //! (bounds); this file only states them as cones.
 //! Must not: choose the models, evaluate the paper's model on a plan (that is
@@ -21,11 +21,10 @@
 //! Trajectory (when free): `q[n] = p[n] + D d̂[n]`, `p[n]` the reference ([`Path::Free`]:
 //! the current iterate in an SCA step, the straight line in a bound), `d̂[0] = d̂[N] = 0`.
 //! Propulsion is `Σ κ‖Δq‖²/δ² = (κ D²/δ²) Σ ‖d̂[n+1] − d̂[n] + Δp[n]/D‖²`, the quadratic
-//! objective `P` plus a linear term, whose constant (the reference's own propulsion, 241 J
-//! on the paper's line) goes to c₀, which the solver never sees. Centring on the current
-//! iterate matters at large N: a late SCA step then solves for deviations near 0. Measured
-//! from the line they were up to 145 `D` (2.7 m) at K = 16, N = 1000, with `η̂` near
-//! 2·10⁴, and Clarabel stalled (`InsufficientProgress`) on almost every step there.
+//! objective `P` plus a linear term, whose constant (the reference's own propulsion) goes
+//! to c₀, which the solver never sees. Centring on the current iterate keeps a late SCA
+//! step's deviations near 0 at any N; deviations measured from a distant reference grow
+//! to many `D`, with `η̂` in the thousands, and the interior-point method stalls on them.
 //! Rows:
 //! - speed `((1 − m_v) V δ / D, d̂[n+1] − d̂[n] + Δp/D) ∈ SOC₃` (D the deviation unit);
 //! - one squared-norm epigraph per point, `η̂[n] ≥ ‖d̂[n]‖²` as
@@ -47,7 +46,7 @@
 //!
 //! - C1 `Σ_n F̂_k[n] + Σ_{n≤N−2} l̂_k[n] = N` (a slot at `U_f` computes one `U_b`);
 //! - C2 battery `b̂_k[n] = b̂_k[n−1] + ((1−m) E_h − E_loc − E_off)/U_e ≥ 0`, `b̂_k[−1] = 0`,
-//!   with harvest model `E_h = harvest_j − slope Δζ` and safety margin `m` (see [`Purpose`]);
+//!   with harvest model `E_h = harvest_j − slope Δζ` and safety margin `m` (see [`margins`]);
 //! - C3/C4 backlog `D̂[n] = D̂[n−1] + Σ_k (U_b,k/U_b,u) l̂_k[n−1] − F̂_u[n] ≥ 0`
 //!   (n = 1..N−2, `D̂[0] = 0`),
 //!   and `= 0` at n = N−1;
@@ -57,14 +56,14 @@
 //! linear in `Δζ` (Theorem 2's convex form). Every block has O(1) non-zeros per (k, n), so
 //! the matrix has O(N K) non-zeros.
 use super::conic::{Builder, Cone, Expr, Var};
-use super::solve::{solve, Solution, Use};
+use super::solve::{solve, Purpose, Solution};
 use super::PlannerError;
 use crate::scenario::Scenario;
 use crate::system::{self, Allocation, Trajectory};
 
 /// How harvest and offloading depend on `ζ = ‖q[n] − q_k‖²` near `z_ref`, for one (k, n).
 #[derive(Debug, Clone, Copy)]
-pub(crate) struct Link {
+pub(crate) struct Linearisation {
     /// Reference squared horizontal distance, m².
     pub z_ref_m2: f64,
     /// Harvest model at `z_ref`, J.
@@ -78,7 +77,7 @@ pub(crate) struct Link {
 /// Whether the trajectory is a variable.
 #[derive(Debug, Clone, Copy)]
 pub(crate) enum Path<'a> {
-    /// Fixed: `ζ_kn = z_ref` (the links carry the geometry).
+    /// Fixed: `ζ_kn = z_ref` (the linearisations carry the geometry).
     Fixed,
     /// Free, as deviations from `reference` (N + 1 points; its ends are taken as q0 and
     /// qF), optionally confined to disks (the bound's region around the line, or a joint
@@ -110,33 +109,22 @@ pub(crate) enum Alloc<'a> {
     Fixed(&'a Allocation),
 }
 
-/// What a program is for; it decides the safety margins and how Clarabel is run
-/// ([`Use`]: stalls, refinement).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) enum Purpose {
-    /// A plan: constraints tightened so that solver tolerance never shows as a violation
-    /// (harvest in C2 by a relative 1e-9, the speed limit C6 by 1e-5: second-order-cone
-    /// residuals scale with the norm of the whole right-hand side); solved as [`Use::Plan`].
-    Plan,
-    /// A relaxation for a bound: never tightened; solved as [`Use::Bound`].
-    Relaxation,
-}
-
-impl Purpose {
-    /// Relative margins on the harvest (C2) and on the speed limit (C6).
-    fn margins(self) -> (f64, f64) {
-        match self {
-            Purpose::Plan => (1e-9, 1e-5),
-            Purpose::Relaxation => (0.0, 0.0),
-        }
+/// Relative margins on the harvest (C2) and on the speed limit (C6) for `purpose`: a plan's
+/// constraints are tightened so that solver tolerance never shows as a violation (harvest
+/// by 1e-9; the speed limit by 1e-5, because second-order-cone residuals scale with the
+/// norm of the whole right-hand side); a relaxation's never are.
+fn margins(purpose: Purpose) -> (f64, f64) {
+    match purpose {
+        Purpose::Plan => (1e-9, 1e-5),
+        Purpose::Relaxation => (0.0, 0.0),
     }
 }
 
 /// What to build.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Spec<'a> {
-    /// `links[k][n]`, n = 0..N−1.
-    pub links: &'a [Vec<Link>],
+    /// `channels[k][n]`, n = 0..N−1: user k's channel linearised at slot n.
+    pub channels: &'a [Vec<Linearisation>],
     /// Trajectory free or fixed.
     pub path: Path<'a>,
     /// Allocation free or fixed.
@@ -162,7 +150,7 @@ struct Units {
 
 /// A solved program read back in SI units.
 #[derive(Debug, Clone)]
-pub(crate) struct Outcome {
+pub(crate) struct SolvedProgram {
     /// The trajectory (the fixed one's points are not known here: `None` when fixed).
     pub trajectory: Option<Trajectory>,
     /// The allocation when free, polished (tiny negatives clamped to 0).
@@ -193,7 +181,7 @@ fn pinned(s: &Scenario, reference: &[[f64; 2]]) -> Trajectory {
     p
 }
 
-fn units(s: &Scenario, links: &[Vec<Link>]) -> Units {
+fn units(s: &Scenario, channels: &[Vec<Linearisation>]) -> Units {
     let k = s.users.len() as f64;
     let n = s.slots as f64;
     let bits = s.users.iter().map(|u| u.bits).sum::<f64>() / k / n;
@@ -204,7 +192,7 @@ fn units(s: &Scenario, links: &[Vec<Link>]) -> Units {
         freq_hz: freq(bits),
         user_freq_hz: user_bits.iter().map(|&b| freq(b)).collect(),
         user_bits,
-        user_energy_j: links
+        user_energy_j: channels
             .iter()
             .map(|row| row.iter().map(|l| l.harvest_j).sum::<f64>() / n)
             .collect(),
@@ -225,13 +213,9 @@ pub(crate) fn solve_program(
     s: &Scenario,
     spec: &Spec<'_>,
     what: &'static str,
-) -> Result<Outcome, PlannerError> {
+) -> Result<SolvedProgram, PlannerError> {
     let (builder, layout, u) = build(s, spec);
-    let role = match spec.purpose {
-        Purpose::Plan => Use::Plan,
-        Purpose::Relaxation => Use::Bound,
-    };
-    let solution = solve(&builder.assemble(), spec.tolerance, role, what)?;
+    let solution = solve(&builder.assemble(), spec.tolerance, spec.purpose, what)?;
     let x = &solution.x;
     let trajectory = match spec.path {
         Path::Fixed => None,
@@ -279,7 +263,7 @@ pub(crate) fn solve_program(
             })
         }
     };
-    Ok(Outcome {
+    Ok(SolvedProgram {
         trajectory,
         allocation,
         solution,
@@ -287,7 +271,7 @@ pub(crate) fn solve_program(
 }
 
 fn build(s: &Scenario, spec: &Spec<'_>) -> (Builder, Layout, Units) {
-    let u = units(s, spec.links);
+    let u = units(s, spec.channels);
     let n_slots = s.slots;
     let k_users = s.users.len();
     let delta = s.slot_s();
@@ -297,7 +281,7 @@ fn build(s: &Scenario, spec: &Spec<'_>) -> (Builder, Layout, Units) {
     // γc δ U³ for the UAV's and each user's frequency unit; ln2/(Bλ) per bit.
     let cube_j = |unit_hz: f64| s.switched_capacitance * delta * unit_hz.powi(3);
     let exp_per_bit = std::f64::consts::LN_2 / (s.bandwidth_hz * lambda);
-    let (margin_harvest, margin_speed) = spec.purpose.margins();
+    let (margin_harvest, margin_speed) = margins(spec.purpose);
     let mut b = Builder::new();
 
     // Trajectory: deviations d̂[1..N−1] (unit D) from the reference p and their squared
@@ -374,7 +358,7 @@ fn build(s: &Scenario, spec: &Spec<'_>) -> (Builder, Layout, Units) {
                 dzeta[k][i] = Expr::term(eta, dev_m * dev_m)
                     .plus(dx, 2.0 * dev_m * rx)
                     .plus(dy, 2.0 * dev_m * ry)
-                    .plus_const(rx * rx + ry * ry - spec.links[k][i].z_ref_m2);
+                    .plus_const(rx * rx + ry * ry - spec.channels[k][i].z_ref_m2);
             }
         }
         layout_dev_m = dev_m;
@@ -440,8 +424,8 @@ fn build(s: &Scenario, spec: &Spec<'_>) -> (Builder, Layout, Units) {
     for (k, dz_k) in dzeta.iter().enumerate() {
         let mut prev: Option<Var> = None;
         for (i, dz) in dz_k.iter().enumerate() {
-            let link = spec.links[k][i];
-            let g = h2 + link.z_ref_m2;
+            let channel = spec.channels[k][i];
+            let g = h2 + channel.z_ref_m2;
             // use = E_loc + E_off (J), harvest = harvest_j − slope Δζ (J).
             let mut use_j = Expr::default();
             match spec.alloc {
@@ -453,7 +437,7 @@ fn build(s: &Scenario, spec: &Spec<'_>) -> (Builder, Layout, Units) {
                         b.nonneg(Expr::term(l, 1.0));
                         let w = b.var();
                         let arg = dz
-                            .scaled(link.log_slope_per_m2)
+                            .scaled(channel.log_slope_per_m2)
                             .plus(l, exp_per_bit * u.user_bits[k]);
                         b.constrain(
                             Cone::Exponential,
@@ -474,8 +458,8 @@ fn build(s: &Scenario, spec: &Spec<'_>) -> (Builder, Layout, Units) {
                 }
             }
             let harvest = dz
-                .scaled(-link.harvest_slope_j_per_m2)
-                .plus_const(link.harvest_j);
+                .scaled(-channel.harvest_slope_j_per_m2)
+                .plus_const(channel.harvest_j);
             // b̂[n] = b̂[n−1] + ((1−m)E_h − use)/U_e
             let bn = b.var();
             let mut e = harvest
@@ -493,16 +477,16 @@ fn build(s: &Scenario, spec: &Spec<'_>) -> (Builder, Layout, Units) {
     (b, layout, u)
 }
 
-impl Link {
+impl Linearisation {
     /// The exact model at `q` for user `k`, with Theorem 2's tangents in `ζ` there:
     /// harvest `δηPu β0/(H²+ζ) ≥ E_h(z) − E_h(z)/(H²+z) (ζ − z)` (convexity in ζ) and
     /// `log(H²+ζ) ≤ log(H²+z) + (ζ − z)/(H²+z)` (concavity), both tight at `ζ = z`.
-    pub(crate) fn tangent(s: &Scenario, q: [f64; 2], k: usize) -> Link {
+    pub(crate) fn tangent(s: &Scenario, q: [f64; 2], k: usize) -> Linearisation {
         let p = s.users[k].position_m;
         let z = (q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2);
         let g = s.altitude_m * s.altitude_m + z;
         let harvest_j = system::harvested_j(s, system::channel_gain(s, q, p));
-        Link {
+        Linearisation {
             z_ref_m2: z,
             harvest_j,
             harvest_slope_j_per_m2: harvest_j / g,
@@ -510,13 +494,13 @@ impl Link {
         }
     }
 
-    /// Tangent links along a trajectory, `[k][n]`.
-    pub(crate) fn along(s: &Scenario, trajectory: &Trajectory) -> Vec<Vec<Link>> {
+    /// Tangent linearisations along a trajectory, `[k][n]`.
+    pub(crate) fn along(s: &Scenario, trajectory: &Trajectory) -> Vec<Vec<Linearisation>> {
         (0..s.users.len())
             .map(|k| {
                 trajectory[..s.slots]
                     .iter()
-                    .map(|&q| Link::tangent(s, q, k))
+                    .map(|&q| Linearisation::tangent(s, q, k))
                     .collect()
             })
             .collect()
@@ -539,9 +523,9 @@ mod tests {
     fn nonzeros_grow_linearly_in_slots() {
         let per_slot = |slots: usize| {
             let s = paper(slots);
-            let links = Link::along(&s, &straight_line(&s));
+            let channels = Linearisation::along(&s, &straight_line(&s));
             let spec = Spec {
-                links: &links,
+                channels: &channels,
                 path: Path::Free {
                     reference: &straight_line(&s),
                     disks: None,

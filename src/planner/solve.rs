@@ -1,8 +1,9 @@
 //! Runs Clarabel on an assembled program; the only file that imports clarabel.
 //!
 //! Owns: the translation of [`Assembled`] into Clarabel's types, the settings
-//! (`verbose(false)`, the tolerances asked for, refinement per [`Use`]) and the mapping of every `SolverStatus`
-//! onto either a [`Solution`] or a [`PlannerError::Solver`].
+//! (`verbose(false)`, the tolerances asked for, refinement per [`Purpose`]) and the
+//! mapping of every `SolverStatus` onto either a [`Solution`] or a [`PlannerError`]
+//! ([`PlannerError::Solver`] with a [`SolverFailure`], or [`PlannerError::Infeasible`]).
 //! Must not: interpret the variables (the callers do), or read the clock — the solve
 //! time reported is Clarabel's own measurement, passed on as data.
 //!
@@ -13,13 +14,13 @@
 //! objective; the lower bound refuses it outright, because a reduced-accuracy dual
 //! objective certifies nothing. `InsufficientProgress` (the interior-point method stalled,
 //! which happens in late SCA steps whose optimum sits on many cone boundaries at once) is
-//! treated the same way for a plan ([`Use::Plan`]): its last iterate
+//! treated the same way for a plan ([`Purpose::Plan`]): its last iterate
 //! is only a candidate that the checker judges. Every other status is an error.
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 
 use super::conic::{Assembled, Cone, Csc};
-use super::PlannerError;
+use super::{PlannerError, SolverFailure};
 
 /// How accurately Clarabel solved.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -46,14 +47,13 @@ pub struct Solution {
 }
 
 /// Clarabel's default gap and feasibility tolerance, for SCA steps and the bound's
-/// relaxations. (1e-7 for SCA steps was tried: C1's residual then reaches the checker's
-/// 1e-6 on K = 32.)
+/// relaxations; looser, C1's residual in an SCA step can reach the checker's 1e-6.
 pub const STANDARD: f64 = 1e-8;
 
-/// The tolerance for P2. At 1e-8, P2's f_u is fixed only to about 1e-4 on the plateaus
-/// where the UAV's backlog is positive (the objective is flat to second order there), too
-/// coarse to see Theorem 1's monotone f_u; at 1e-11 it is monotone to 1e-5 and matches the
-/// independent reference to 5e-5 (the reference's own tolerance shows there too).
+/// The tolerance for P2. P2's objective is flat to second order in f_u on the plateaus
+/// where the UAV's backlog is positive, so f_u is fixed only to about the square root of
+/// the tolerance: at 1e-11, to the 1e-5 that shows Theorem 1's monotone f_u and matches
+/// the independent reference.
 pub const TIGHT: f64 = 1e-11;
 
 fn to_clarabel(m: &Csc) -> CscMatrix<f64> {
@@ -66,31 +66,34 @@ fn to_clarabel(m: &Csc) -> CscMatrix<f64> {
     )
 }
 
-/// What a solve's answer is for; it decides how a stall is taken and how hard Clarabel
-/// works on each linear system.
+/// What a program is for. It decides the safety margins the program's rows take
+/// (`program.rs`) and how Clarabel is run: how a stall is taken and whether iterative
+/// refinement polishes each linear system.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Use {
-    /// A plan, which the independent checker judges afterwards: a stalled solve
-    /// (`InsufficientProgress`) is returned as a reduced-accuracy candidate, and iterative
-    /// refinement of the KKT solves is off at the [`STANDARD`] tolerance. Refinement was a
-    /// fifth of the work there (callgrind: joint steps on K = 10, N = 100, 13.8e9
-    /// instructions with Clarabel's default of up to 10 refinement steps, 10.8e9 without)
-    /// and made no outcome worse: the same SCA trace to 2e-9 relative, and at K = 32,
-    /// N = 200 every step `Solved` where one had stalled. P2 at [`TIGHT`] keeps it: without,
-    /// the paper's P2 took 58–65 iterations instead of 36.
+pub enum Purpose {
+    /// A plan, which the independent checker judges afterwards: its constraints are
+    /// tightened so that solver tolerance never shows as a violation; a stalled solve
+    /// (`InsufficientProgress`) is returned as a reduced-accuracy candidate; iterative
+    /// refinement is off at the [`STANDARD`] tolerance (it costs about a fifth of a joint
+    /// step and changes no outcome there) and on at [`TIGHT`] (P2 needs it to converge
+    /// in few iterations).
     Plan,
-    /// A bound read from the dual objective: a stall is an error, and refinement stays
-    /// on (without it a round of the paper's bound ended `AlmostSolved`, which certifies
-    /// nothing, and the gap rose from 5.1e-8 to 4.9e-7).
-    Bound,
+    /// A relaxation for a bound, read from the dual objective: never tightened; a stall is
+    /// an error, and refinement stays on, so that a round ends `Solved` (a reduced-accuracy
+    /// solve certifies nothing).
+    Relaxation,
 }
 
 /// Solves `program` to `tolerance` (gap and feasibility) for `purpose`; `what` names it
 /// in errors ("P2", "joint step", …).
+///
+/// Errors: [`PlannerError::Infeasible`] when Clarabel certifies the program infeasible,
+/// [`PlannerError::Solver`] for a refused setup or any other status without a usable
+/// solution (see the module's notes on `AlmostSolved` and `InsufficientProgress`).
 pub fn solve(
     program: &Assembled,
     tolerance: f64,
-    purpose: Use,
+    purpose: Purpose,
     what: &'static str,
 ) -> Result<Solution, PlannerError> {
     let cones: Vec<SupportedConeT<f64>> = program
@@ -110,7 +113,7 @@ pub fn solve(
         tol_gap_abs: tolerance,
         tol_gap_rel: tolerance,
         tol_feas: tolerance,
-        iterative_refinement_enable: purpose == Use::Bound || tolerance < STANDARD,
+        iterative_refinement_enable: purpose == Purpose::Relaxation || tolerance < STANDARD,
         ..DefaultSettings::default()
     };
     let p = to_clarabel(&program.p);
@@ -119,7 +122,7 @@ pub fn solve(
         DefaultSolver::new(&p, &program.c, &a, &program.b, &cones, settings).map_err(|e| {
             PlannerError::Solver {
                 program: what,
-                status: format!("setup failed: {e}"),
+                failure: SolverFailure::Setup(e.to_string()),
             }
         })?;
     solver.solve();
@@ -137,24 +140,25 @@ pub fn solve(
     let accuracy = match sol.status {
         SolverStatus::Solved => Accuracy::Full,
         SolverStatus::AlmostSolved => Accuracy::Reduced,
-        SolverStatus::InsufficientProgress if purpose == Use::Plan => Accuracy::Reduced,
+        SolverStatus::InsufficientProgress if purpose == Purpose::Plan => Accuracy::Reduced,
         SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
             return Err(PlannerError::Infeasible {
                 reason: format!("{what}: Clarabel certified the program infeasible"),
             })
         }
-        status @ (SolverStatus::Unsolved
-        | SolverStatus::DualInfeasible
-        | SolverStatus::AlmostDualInfeasible
-        | SolverStatus::MaxIterations
-        | SolverStatus::MaxTime
-        | SolverStatus::NumericalError
-        | SolverStatus::InsufficientProgress
-        | SolverStatus::CallbackTerminated) => {
-            return Err(PlannerError::Solver {
-                program: what,
-                status: format!("{status:?}"),
-            })
+        SolverStatus::Unsolved => return Err(failed(what, SolverFailure::Unsolved)),
+        SolverStatus::DualInfeasible => return Err(failed(what, SolverFailure::DualInfeasible)),
+        SolverStatus::AlmostDualInfeasible => {
+            return Err(failed(what, SolverFailure::AlmostDualInfeasible))
+        }
+        SolverStatus::MaxIterations => return Err(failed(what, SolverFailure::MaxIterations)),
+        SolverStatus::MaxTime => return Err(failed(what, SolverFailure::MaxTime)),
+        SolverStatus::NumericalError => return Err(failed(what, SolverFailure::NumericalError)),
+        SolverStatus::InsufficientProgress => {
+            return Err(failed(what, SolverFailure::InsufficientProgress))
+        }
+        SolverStatus::CallbackTerminated => {
+            return Err(failed(what, SolverFailure::CallbackTerminated))
         }
     };
     Ok(Solution {
@@ -163,4 +167,8 @@ pub fn solve(
         accuracy,
         solver_time_s: sol.solve_time,
     })
+}
+
+fn failed(program: &'static str, failure: SolverFailure) -> PlannerError {
+    PlannerError::Solver { program, failure }
 }

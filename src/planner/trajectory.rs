@@ -5,8 +5,8 @@
 //! since `1/(H²+ζ)` is convex) and the offloading energy `C(2^(l/Bλ) − 1)(H² + ζ)` kept
 //! exactly (linear in ζ, convex in q); see `program.rs` for the rows.
 //! Must not: decide when to stop or whether to keep the step (that is `alternating.rs`).
-use super::program::{solve_program, Alloc, Link, Path, Purpose, Spec};
-use super::solve;
+use super::program::{solve_program, Alloc, Linearisation, Path, Spec};
+use super::solve::{self, Purpose};
 use super::PlannerError;
 use crate::scenario::Scenario;
 use crate::system::{Allocation, Trajectory};
@@ -21,16 +21,19 @@ pub struct Step {
 }
 
 /// Solves P4 around `current` with `allocation` fixed.
+///
+/// Errors: when Clarabel finds P4 infeasible (the allocation cannot be served near
+/// `current`) or fails to solve it.
 pub fn step(
     s: &Scenario,
     current: &Trajectory,
     allocation: &Allocation,
 ) -> Result<Step, PlannerError> {
-    let links = Link::along(s, current);
+    let channels = Linearisation::along(s, current);
     let out = solve_program(
         s,
         &Spec {
-            links: &links,
+            channels: &channels,
             path: Path::Free {
                 reference: current,
                 disks: None,
@@ -42,10 +45,8 @@ pub fn step(
         },
         "P4",
     )?;
-    let trajectory = out.trajectory.ok_or(PlannerError::Solver {
-        program: "P4",
-        status: "no trajectory in the solution".into(),
-    })?;
+    // The trajectory was free in the spec, so solve_program read it back.
+    let trajectory = out.trajectory.expect("a free trajectory is read back");
     Ok(Step {
         trajectory,
         solver_time_s: out.solution.solver_time_s,

@@ -1,0 +1,565 @@
+//! The default job of `mavplan plan`: the chosen algorithm, the paper's four baselines and
+//! the certified lower bound on one scenario, and the plan.json that reports them.
+//!
+//! Owns: the job's policy (which starts are solved once and shared, which runs go on
+//! which of two threads, which plan is the bound's incumbent and when the bound is
+//! certified again) and the assembly of a [`PlanFile`] from its result.
+//! Must not: read the clock, print or touch files. Progress, and the points where the
+//! edge takes its timings, leave as [`Event`]s to a [`JobObserver`] that the edge supplies
+//! and timestamps.
+//!
+//! # Two threads, two phases
+//! First P2 on the line and on the half circle, each solved once: they are Schemes 1
+//! and 2 and the starts of Algorithm 1 (and of the chosen algorithm from
+//! [`Init::Straight`] or [`Init::Semicircle`]). Then the chosen algorithm and Algorithm 1
+//! from both starts on one thread, and the bound on the other, from the better scheme as
+//! incumbent (any incumbent is sound; a better one only shrinks the bound's disks). When
+//! a better plan is then known and the certificate's gap on it exceeds [`TIGHT_GAP`], the
+//! bound is certified again from that plan and the higher bound kept.
+
+use std::sync::{Mutex, PoisonError};
+
+use super::baselines;
+use super::bound::{self, Bound};
+use super::{alternating, alternating_from, joint, joint_from};
+use super::{Observer, PlannedRun, PlannerError, RunOptions, Start};
+use crate::plan::{self, BaselineEntry, Baselines, IterationRecord, PlanFile};
+use crate::scenario::Scenario;
+use crate::system::{self, Trajectory};
+
+/// Which algorithm plans the mission.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Algorithm {
+    /// SCA over trajectory and allocation together (monotone, to a KKT point).
+    Joint,
+    /// The paper's Algorithm 1: P2 and P4 in turn.
+    Alternating,
+}
+
+impl Algorithm {
+    /// The name plan.json's `algorithm` and the reports use.
+    pub fn name(self) -> &'static str {
+        match self {
+            Algorithm::Joint => "joint",
+            Algorithm::Alternating => "alternating",
+        }
+    }
+}
+
+/// The trajectory the chosen algorithm starts from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Init {
+    /// Scheme 1's straight line.
+    Straight,
+    /// Scheme 2's half circle.
+    Semicircle,
+    /// A given trajectory (N + 1 points), e.g. an earlier plan's.
+    Given(Trajectory),
+}
+
+/// What the job runs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JobSpec {
+    /// The chosen algorithm.
+    pub algorithm: Algorithm,
+    /// Its start.
+    pub init: Init,
+    /// Whether to run the four baselines and the bound beside it.
+    pub baselines: bool,
+    /// Options of every iterative run.
+    pub options: RunOptions,
+}
+
+/// A start trajectory whose P2 is solved once and shared by the runs from it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum StartId {
+    /// The straight line.
+    Straight,
+    /// The half circle.
+    Semicircle,
+    /// The given trajectory of [`Init::Given`].
+    Given,
+}
+
+/// One run of the job.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum RunId {
+    /// The chosen algorithm, when it is none of the baselines.
+    Chosen,
+    /// Scheme 1: the line with its P2 allocation.
+    Straight,
+    /// Scheme 2: the half circle with its P2 allocation.
+    Semicircle,
+    /// Algorithm 1 from the line.
+    AlternatingStraight,
+    /// Algorithm 1 from the half circle.
+    AlternatingSemicircle,
+}
+
+impl RunId {
+    /// The baselines, in the order of [`JobResult::baselines`].
+    pub const BASELINES: [RunId; 4] = [
+        RunId::Straight,
+        RunId::Semicircle,
+        RunId::AlternatingStraight,
+        RunId::AlternatingSemicircle,
+    ];
+
+    /// The run's name: a baseline's key in plan.json, or "chosen".
+    pub fn name(self) -> &'static str {
+        match self {
+            RunId::Chosen => "chosen",
+            RunId::Straight => "straight",
+            RunId::Semicircle => "semicircle",
+            RunId::AlternatingStraight => "alternating_straight",
+            RunId::AlternatingSemicircle => "alternating_semicircle",
+        }
+    }
+}
+
+/// What the job is working on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Task {
+    /// P2 on a start trajectory, solved once for the runs from it.
+    Start(StartId),
+    /// A run; `from` is the shared start it continues, whose time counts as the run's
+    /// own, or `None` when the run solves its start itself.
+    Run {
+        /// Which run.
+        run: RunId,
+        /// The shared start it continues.
+        from: Option<StartId>,
+    },
+    /// Certifying the lower bound (once, or a second time from a better incumbent).
+    Bound,
+}
+
+/// Progress of the job, for the edge to timestamp.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Event {
+    /// Work on the task began.
+    Began(Task),
+    /// The task reached iteration `k` (0 = a run's starting plan, or the bound's simple
+    /// bound) with this objective (or bound), J.
+    Iteration {
+        /// Which task.
+        task: Task,
+        /// The iteration.
+        k: usize,
+        /// Its objective, J.
+        objective_j: f64,
+    },
+    /// Work on the task ended (successfully or not).
+    Ended(Task),
+}
+
+/// Receives the job's events, from either of its two threads, one event at a time.
+pub trait JobObserver: Send {
+    /// One event, as it happens.
+    fn on_event(&mut self, event: Event);
+}
+
+/// An observer that ignores everything.
+impl JobObserver for () {
+    fn on_event(&mut self, _event: Event) {}
+}
+
+/// A baseline's run, or why it does not exist for the scenario.
+#[derive(Debug, Clone)]
+pub struct Baseline {
+    /// Which baseline.
+    pub run: RunId,
+    /// Its plan, or why there is none.
+    pub result: Result<PlannedRun, PlannerError>,
+}
+
+/// Everything the job computed.
+#[derive(Debug, Clone)]
+pub struct JobResult {
+    /// The chosen algorithm.
+    pub algorithm: Algorithm,
+    /// Which run the chosen plan is: [`RunId::Chosen`], or the baseline it is (Algorithm 1
+    /// from the line or the half circle is not run twice).
+    pub chosen_run: RunId,
+    /// The chosen algorithm's plan.
+    pub chosen: PlannedRun,
+    /// The baselines in [`RunId::BASELINES`] order, unless the spec left them out.
+    pub baselines: Option<[Baseline; 4]>,
+    /// The certified lower bound, unless the spec left it out.
+    pub bound: Option<Result<Bound, PlannerError>>,
+}
+
+/// The initial trajectory asked for does not exist for the scenario.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum StartError {
+    /// Scheme 1 or 2 cannot be flown in the scenario.
+    #[error("{0}")]
+    Infeasible(PlannerError),
+    /// A given trajectory without the scenario's N + 1 points.
+    #[error("{found} points where the scenario needs N + 1 = {expected}")]
+    Points {
+        /// Points given.
+        found: usize,
+        /// N + 1.
+        expected: usize,
+    },
+}
+
+/// Why the job failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum JobError {
+    /// The initial trajectory asked for does not exist.
+    #[error("the initial trajectory")]
+    Start(#[from] StartError),
+    /// The chosen algorithm failed: P2 on its start did.
+    #[error(transparent)]
+    Run(PlannerError),
+}
+
+/// A certificate at least this tight (relative gap) is not redone from a better incumbent.
+pub const TIGHT_GAP: f64 = 1e-6;
+
+/// Runs the job that `spec` describes on `s`, reporting to `obs` (see the module's notes
+/// for what runs where).
+///
+/// Errors: [`JobError::Start`] when the initial trajectory does not exist for `s`,
+/// [`JobError::Run`] when the chosen algorithm fails. A baseline or a bound that fails is
+/// part of the result, not an error.
+pub fn run(
+    s: &Scenario,
+    spec: &JobSpec,
+    obs: &mut impl JobObserver,
+) -> Result<JobResult, JobError> {
+    let shared = Shared(Mutex::new(obs));
+    let init = initial(s, &spec.init)?;
+    let opts = &spec.options;
+    let algorithm = spec.algorithm;
+    if !spec.baselines {
+        let task = Task::Run {
+            run: RunId::Chosen,
+            from: None,
+        };
+        let chosen = shared
+            .task(task, |obs| match algorithm {
+                Algorithm::Joint => joint(s, &init, opts, obs),
+                Algorithm::Alternating => alternating(s, &init, opts, obs),
+            })
+            .map_err(JobError::Run)?;
+        return Ok(JobResult {
+            algorithm,
+            chosen_run: RunId::Chosen,
+            chosen,
+            baselines: None,
+            bound: None,
+        });
+    }
+    let shared = &shared;
+    let (line, semi) = std::thread::scope(|scope| {
+        let semi = scope.spawn(|| shared.begin(s, StartId::Semicircle, baselines::semicircle(s)));
+        let line = shared.begin(s, StartId::Straight, baselines::straight(s));
+        (line, join(semi))
+    });
+    let objective = |b: &Begun| {
+        b.start
+            .as_ref()
+            .map_or(f64::INFINITY, |st| st.allocated.energies.objective)
+    };
+    let incumbent_j = objective(&line).min(objective(&semi));
+    let (chosen_run, chosen, alternated, certified) = std::thread::scope(|scope| {
+        let side = incumbent_j
+            .is_finite()
+            .then(|| scope.spawn(|| shared.certify(s, incumbent_j)));
+        let alternate = |run, begun: &Begun| {
+            shared.run_from(run, begun, |start, obs| {
+                alternating_from(s, start, opts, obs)
+            })
+        };
+        let alternated = [
+            alternate(RunId::AlternatingStraight, &line),
+            alternate(RunId::AlternatingSemicircle, &semi),
+        ];
+        // Algorithm 1 from the line or the half circle is one of those runs already.
+        let given;
+        let (chosen_run, chosen) = match (algorithm, &spec.init) {
+            (Algorithm::Alternating, Init::Straight) => {
+                (RunId::AlternatingStraight, alternated[0].clone())
+            }
+            (Algorithm::Alternating, Init::Semicircle) => {
+                (RunId::AlternatingSemicircle, alternated[1].clone())
+            }
+            (algorithm, init_kind) => {
+                let begun = match init_kind {
+                    Init::Straight => &line,
+                    Init::Semicircle => &semi,
+                    Init::Given(_) => {
+                        given = shared.begin(s, StartId::Given, Ok(init.clone()));
+                        &given
+                    }
+                };
+                let chosen = shared.run_from(RunId::Chosen, begun, |start, obs| match algorithm {
+                    Algorithm::Joint => joint_from(s, start, opts, obs),
+                    Algorithm::Alternating => alternating_from(s, start, opts, obs),
+                });
+                (RunId::Chosen, chosen)
+            }
+        };
+        (chosen_run, chosen, alternated, side.map(join))
+    });
+    let chosen = chosen.map_err(JobError::Run)?;
+    let fixed = |run, begun: &Begun| shared.run_from(run, begun, PlannedRun::from_start);
+    let [alt_line, alt_semi] = alternated;
+    let baselines = [
+        (RunId::Straight, fixed(RunId::Straight, &line)),
+        (RunId::Semicircle, fixed(RunId::Semicircle, &semi)),
+        (RunId::AlternatingStraight, alt_line),
+        (RunId::AlternatingSemicircle, alt_semi),
+    ]
+    .map(|(run, result)| Baseline { run, result });
+    let best_j = baselines
+        .iter()
+        .filter_map(|b| b.result.as_ref().ok())
+        .map(|r| r.energies.objective)
+        .fold(chosen.energies.objective, f64::min);
+    let bound = match certified {
+        Some(first) if !redo_bound(&first, incumbent_j, best_j) => first,
+        first => higher(shared.certify(s, best_j), first),
+    };
+    Ok(JobResult {
+        algorithm,
+        chosen_run,
+        chosen,
+        baselines: Some(baselines),
+        bound: Some(bound),
+    })
+}
+
+/// The trajectory `init` names, checked against the scenario.
+fn initial(s: &Scenario, init: &Init) -> Result<Trajectory, StartError> {
+    match init {
+        Init::Straight => baselines::straight(s).map_err(StartError::Infeasible),
+        Init::Semicircle => baselines::semicircle(s).map_err(StartError::Infeasible),
+        Init::Given(q) if q.len() != s.slots + 1 => Err(StartError::Points {
+            found: q.len(),
+            expected: s.slots + 1,
+        }),
+        Init::Given(q) => Ok(q.clone()),
+    }
+}
+
+/// A panic on a helper thread is a bug: pass it on as one.
+fn join<T>(handle: std::thread::ScopedJoinHandle<'_, T>) -> T {
+    handle
+        .join()
+        .unwrap_or_else(|e| std::panic::resume_unwind(e))
+}
+
+/// A start solved once for several runs.
+struct Begun {
+    id: StartId,
+    start: Result<Start, PlannerError>,
+}
+
+/// The caller's observer, shared by the job's two threads.
+struct Shared<'o, O>(Mutex<&'o mut O>);
+
+impl<O: JobObserver> Shared<'_, O> {
+    fn send(&self, event: Event) {
+        // A poisoned lock means the other thread panicked; that panic is resumed when it
+        // is joined, and the observer's state is only progress.
+        self.0
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .on_event(event);
+    }
+
+    /// Runs `f` as `task`: between its `Began` and `Ended`, with its iterations reported
+    /// as the task's.
+    fn task<T>(&self, task: Task, f: impl FnOnce(&mut dyn Observer) -> T) -> T {
+        self.send(Event::Began(task));
+        let out = f(&mut Reporter { shared: self, task });
+        self.send(Event::Ended(task));
+        out
+    }
+
+    /// Solves P2 on `path` as the shared start `id`.
+    fn begin(&self, s: &Scenario, id: StartId, path: Result<Trajectory, PlannerError>) -> Begun {
+        let start = self.task(Task::Start(id), |_| path.and_then(|q| Start::new(s, &q)));
+        Begun { id, start }
+    }
+
+    /// The run `run` from a shared start (an error when that start failed).
+    fn run_from(
+        &self,
+        run: RunId,
+        begun: &Begun,
+        f: impl FnOnce(&Start, &mut dyn Observer) -> PlannedRun,
+    ) -> Result<PlannedRun, PlannerError> {
+        let task = Task::Run {
+            run,
+            from: Some(begun.id),
+        };
+        self.task(task, |obs| {
+            Ok(f(begun.start.as_ref().map_err(Clone::clone)?, obs))
+        })
+    }
+
+    /// The certified lower bound for `incumbent_j`.
+    fn certify(&self, s: &Scenario, incumbent_j: f64) -> Result<Bound, PlannerError> {
+        self.task(Task::Bound, |obs| bound::certified(s, incumbent_j, obs))
+    }
+}
+
+/// Passes a run's iterations on as its task's events.
+struct Reporter<'a, 'o, O> {
+    shared: &'a Shared<'o, O>,
+    task: Task,
+}
+
+impl<O: JobObserver> Observer for Reporter<'_, '_, O> {
+    fn on_iteration(&mut self, k: usize, objective_j: f64) {
+        self.shared.send(Event::Iteration {
+            task: self.task,
+            k,
+            objective_j,
+        });
+    }
+}
+
+/// Whether a bound certified from `incumbent_j` is worth certifying again from the best
+/// plan, `best_j`: only when that plan is better and the bound failed or leaves a gap
+/// above [`TIGHT_GAP`] on it.
+fn redo_bound(first: &Result<Bound, PlannerError>, incumbent_j: f64, best_j: f64) -> bool {
+    best_j < incumbent_j
+        && first
+            .as_ref()
+            .map_or(true, |b| relative_gap(best_j, b.lower_bound_j) > TIGHT_GAP)
+}
+
+/// Of two certified bounds (both sound), the higher, or the one that succeeded.
+fn higher(
+    again: Result<Bound, PlannerError>,
+    first: Option<Result<Bound, PlannerError>>,
+) -> Result<Bound, PlannerError> {
+    match (again, first) {
+        (Ok(a), Some(Ok(f))) if f.lower_bound_j > a.lower_bound_j => Ok(f),
+        (Err(_), Some(Ok(f))) => Ok(f),
+        (again, _) => again,
+    }
+}
+
+/// The relative gap (objective − bound) / objective.
+pub fn relative_gap(objective_j: f64, lower_bound_j: f64) -> f64 {
+    (objective_j - lower_bound_j) / objective_j
+}
+
+impl JobResult {
+    /// The certified lower bound, if it was computed and succeeded, J.
+    pub fn lower_bound_j(&self) -> Option<f64> {
+        self.bound
+            .as_ref()
+            .and_then(|b| b.as_ref().ok())
+            .map(|b| b.lower_bound_j)
+    }
+
+    /// The chosen plan's relative gap to the certified bound.
+    pub fn gap(&self) -> Option<f64> {
+        self.lower_bound_j()
+            .map(|lb| relative_gap(self.chosen.energies.objective, lb))
+    }
+
+    /// plan.json for the job on `s`. `wall_ms[i]` is the wall time at which the chosen
+    /// run reached iteration i, ms, as the caller measured it (one per entry of its trace).
+    pub fn plan_file(&self, s: &Scenario, wall_ms: &[f64]) -> PlanFile {
+        let run = &self.chosen;
+        // Planner output always has the scenario's shapes (PlannedRun is checked on return).
+        let mut file = PlanFile::new(s, self.algorithm.name(), &run.trajectory, &run.allocation)
+            .expect("planner output has the scenario's shapes");
+        let entry = |b: &Baseline| match &b.result {
+            Ok(r) => BaselineEntry::Planned {
+                trajectory: plan::timed(s, &r.trajectory),
+                energy_j: r.energies,
+                max_violation: max_violation(s, r),
+            },
+            Err(e) => BaselineEntry::Infeasible {
+                infeasible: e.to_string(),
+            },
+        };
+        file.lower_bound_j = self.lower_bound_j();
+        file.gap = self.gap();
+        file.iterations = run
+            .objectives_j
+            .iter()
+            .zip(wall_ms)
+            .map(|(&objective_j, &wall_ms)| IterationRecord {
+                objective_j,
+                wall_ms,
+            })
+            .collect();
+        file.baselines = self
+            .baselines
+            .as_ref()
+            .map(|[straight, semi, alt_line, alt_semi]| Baselines {
+                straight: entry(straight),
+                semicircle: entry(semi),
+                alternating_straight: entry(alt_line),
+                alternating_semicircle: entry(alt_semi),
+            });
+        file
+    }
+}
+
+fn max_violation(s: &Scenario, run: &PlannedRun) -> f64 {
+    // Planner output always has the scenario's shapes.
+    system::check(s, &run.trajectory, &run.allocation)
+        .map(|v| v.max())
+        .unwrap_or(f64::INFINITY)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::planner::SolverFailure;
+
+    fn bound_at(lower_bound_j: f64) -> Result<Bound, PlannerError> {
+        Ok(Bound {
+            lower_bound_j,
+            simple_j: 0.0,
+            rounds: Vec::new(),
+            final_radius_m: 0.0,
+            solver_time_s: 0.0,
+        })
+    }
+
+    fn failed() -> Result<Bound, PlannerError> {
+        Err(PlannerError::Solver {
+            program: "bound (total)",
+            failure: SolverFailure::NumericalError,
+        })
+    }
+
+    #[test]
+    fn a_bound_is_redone_only_for_a_better_plan_it_leaves_loose() {
+        // The incumbent is already the best plan: nothing to gain.
+        assert!(!redo_bound(&bound_at(90.0), 100.0, 100.0));
+        // A better plan, but the certificate is tight on it (gap 1e-7).
+        assert!(!redo_bound(
+            &bound_at(99.99999),
+            100.0,
+            99.99999 / (1.0 - 1e-7)
+        ));
+        // A better plan with a loose certificate, or a failed one.
+        assert!(redo_bound(&bound_at(90.0), 100.0, 95.0));
+        assert!(redo_bound(&failed(), 100.0, 95.0));
+    }
+
+    #[test]
+    fn of_two_bounds_the_higher_or_the_successful_one_is_kept() {
+        let lb = |b: Result<Bound, PlannerError>| b.map(|b| b.lower_bound_j).ok();
+        assert_eq!(lb(higher(bound_at(90.0), Some(bound_at(91.0)))), Some(91.0));
+        assert_eq!(lb(higher(bound_at(92.0), Some(bound_at(91.0)))), Some(92.0));
+        assert_eq!(lb(higher(failed(), Some(bound_at(91.0)))), Some(91.0));
+        assert_eq!(lb(higher(bound_at(92.0), Some(failed()))), Some(92.0));
+        assert_eq!(lb(higher(bound_at(92.0), None)), Some(92.0));
+        assert_eq!(lb(higher(failed(), None)), None);
+    }
+}
