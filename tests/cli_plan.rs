@@ -152,6 +152,33 @@ fn bad_arguments_are_input_errors() {
     let (code, text) = mavplan(&["plan", &scenario(), "--out", out, "--init", "/no/plan.json"]);
     assert_eq!(code, 2, "{text}");
     assert!(text.contains("/no/plan.json"), "{text}");
+    // A file that is not a plan.json, and a plan for another N.
+    let (code, text) = mavplan(&["plan", &scenario(), "--out", out, "--init", &scenario()]);
+    assert_eq!(code, 2, "{text}");
+    assert!(
+        text.contains("--init") && text.contains("paper.toml"),
+        "{text}"
+    );
+    let coarse = dir.path().join("coarse.toml");
+    let toml = std::fs::read_to_string(scenario()).unwrap();
+    std::fs::write(&coarse, toml.replace("slots = 50", "slots = 20")).unwrap();
+    let coarse_out = dir.path().join("coarse");
+    let (code, text) = mavplan(&[
+        "plan",
+        coarse.to_str().unwrap(),
+        "--out",
+        coarse_out.to_str().unwrap(),
+        "--no-baselines",
+    ]);
+    assert_eq!(code, 0, "{text}");
+    let coarse_plan = coarse_out.join("plan.json");
+    let init = coarse_plan.to_str().unwrap();
+    let (code, text) = mavplan(&["plan", &scenario(), "--out", out, "--init", init]);
+    assert_eq!(code, 2, "{text}");
+    assert!(
+        text.contains(init) && text.contains("21 points where the scenario needs N + 1 = 51"),
+        "{text}"
+    );
     let (code, text) = mavplan(&["sweep", &scenario(), "--duration", "2,0.5", "--out", out]);
     assert_eq!(code, 2, "{text}");
     assert!(
