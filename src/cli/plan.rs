@@ -226,7 +226,13 @@ impl<'a> Stopwatch<'a> {
 
 impl JobObserver for Stopwatch<'_> {
     fn on_event(&mut self, event: Event) {
-        let now = Instant::now();
+        self.record(event, Instant::now());
+    }
+}
+
+impl Stopwatch<'_> {
+    /// Takes in `event`, which happened at `now`.
+    fn record(&mut self, event: Event, now: Instant) {
         match event {
             Event::Began(task) => {
                 self.began.insert(task, now);
@@ -506,4 +512,47 @@ pub fn run_sweep(args: SweepArgs) -> anyhow::Result<()> {
     print!("{csv}");
     println!("wrote {}", args.out.join("sweep.csv").display());
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A run from a shared start counts the start's P2 in its wall time and in every
+    /// iteration's; the bound's time sums both certifications.
+    #[test]
+    fn runs_from_a_shared_start_count_its_time() {
+        let bar = ProgressBar::hidden();
+        let mut watch = Stopwatch::new(&bar, Algorithm::Joint);
+        let t0 = Instant::now();
+        let at = |ms: u64| t0 + Duration::from_millis(ms);
+        let start = Task::Start(StartId::Straight);
+        let run = Task::Run {
+            run: RunId::Chosen,
+            from: Some(StartId::Straight),
+        };
+        let iteration = |k| Event::Iteration {
+            task: run,
+            k,
+            objective_j: 1.0,
+        };
+        for (event, ms) in [
+            (Event::Began(start), 0),
+            (Event::Ended(start), 40),
+            (Event::Began(Task::Bound), 40),
+            (Event::Began(run), 50),
+            (iteration(0), 50),
+            (iteration(1), 80),
+            (Event::Ended(run), 90),
+            (Event::Ended(Task::Bound), 100),
+            (Event::Began(Task::Bound), 100),
+            (Event::Ended(Task::Bound), 110),
+        ] {
+            watch.record(event, at(ms));
+        }
+        let times = watch.run(RunId::Chosen);
+        assert_eq!(times.iteration_ms, [40.0, 70.0]);
+        assert_eq!(times.wall, Duration::from_millis(80));
+        assert_eq!(watch.bound, Duration::from_millis(70));
+    }
 }

@@ -126,8 +126,8 @@ pub struct PlannedRun {
     /// The trace: the objective (propulsion + UAV computing) of the starting plan, then
     /// of every accepted iterate, J.
     pub objectives_j: Vec<f64>,
-    /// Time Clarabel reported for the programs that produced the start and the accepted
-    /// iterates, s.
+    /// Time Clarabel reported for the start's P2 and for the programs of every accepted
+    /// iteration (a failed step's and the joint step's retries aside), s.
     pub solver_time_s: f64,
     /// Why the iteration stopped.
     pub stop: Stop,
