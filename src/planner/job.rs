@@ -254,6 +254,7 @@ pub fn run(
         });
     }
     let shared = &shared;
+    // Phase 1: the two shared starts, one per thread.
     let (line, semi) = std::thread::scope(|scope| {
         let semi = scope.spawn(|| shared.begin(s, StartId::Semicircle, baselines::semicircle(s)));
         let line = shared.begin(s, StartId::Straight, baselines::straight(s));
@@ -265,6 +266,8 @@ pub fn run(
             .map_or(f64::INFINITY, |st| st.allocated.energies.objective)
     };
     let incumbent_j = objective(&line).min(objective(&semi));
+    // Phase 2: the bound on a second thread (when a scheme exists to be its incumbent),
+    // Algorithm 1 from both starts and the chosen algorithm on this one.
     let (chosen_run, chosen, alternated, certified) = std::thread::scope(|scope| {
         let side = incumbent_j
             .is_finite()
@@ -278,7 +281,8 @@ pub fn run(
             alternate(RunId::AlternatingStraight, &line),
             alternate(RunId::AlternatingSemicircle, &semi),
         ];
-        // Algorithm 1 from the line or the half circle is one of those runs already.
+        // Algorithm 1 from the line or the half circle is one of those runs already. A
+        // given start is solved here, declared outside the match so that it outlives it.
         let given;
         let (chosen_run, chosen) = match (algorithm, &spec.init) {
             (Algorithm::Alternating, Init::Straight) => {
@@ -306,6 +310,7 @@ pub fn run(
         (chosen_run, chosen, alternated, side.map(join))
     });
     let chosen = chosen.map_err(JobError::Run)?;
+    // Schemes 1 and 2 are their starts; then the bound again if a better plan needs it.
     let fixed = |run, begun: &Begun| shared.run_from(run, begun, PlannedRun::from_start);
     let [alt_line, alt_semi] = alternated;
     let baselines = [
