@@ -3,8 +3,8 @@
 //!
 //! - 0: success, also when stdout is closed under us (`mavplan sweep … | head -1`).
 //! - 1: the work failed (solver, converter, link, vehicle) or mavplan itself is at fault.
-//! - 2: bad input: a scenario, plan.json or mission file that cannot be used, a file that
-//!   cannot be read, a mission that does not fit the link, an argument (clap's own code).
+//! - 2: bad input: a scenario, plan.json or mission file that cannot be used, a start
+//!   trajectory the scenario cannot fly, a file that cannot be read, a mission that does not fit the link, an argument (clap's own code).
 //! - 130: Ctrl-C. During a link operation it cancels the operation (the vehicle is told)
 //!   and the command ends with 130 and what the operation reached; elsewhere the default
 //!   signal action ends the process, which the shell reports as 130 too.
@@ -17,11 +17,11 @@ use mavplan::formats::FormatError;
 use mavplan::link::proto::ProtoError;
 use mavplan::mission::MissionError;
 use mavplan::plan::PlanError;
+use mavplan::planner::job::StartError;
 use mavplan::scenario::ScenarioError;
 
 use super::io::ReadError;
 use super::link::VehicleMission;
-use super::InputError;
 
 /// The work failed.
 pub const EXIT_FAILURE: u8 = 1;
@@ -78,7 +78,7 @@ fn classify(e: &(dyn Error + 'static)) -> Option<u8> {
         || e.is::<PlanError>()
         || e.is::<FormatError>()
         || e.is::<MissionError>()
-        || e.is::<InputError>();
+        || e.is::<StartError>();
     if input {
         return Some(EXIT_INPUT);
     }

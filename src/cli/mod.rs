@@ -76,12 +76,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     }
 }
 
-/// Marks an error as the user's input, for exit code 2. Only `plan.rs` and `check.rs`
-/// still build one; once their errors stay typed, [`exit`] decides from the types alone.
-#[derive(Debug, thiserror::Error)]
-#[error("{0}")]
-pub struct InputError(pub String);
-
 /// Parses `LAT,LON,ALT` (degrees, degrees, metres) for `--origin` and `--home`: the
 /// numbers as written, finite, latitude within ±90 and longitude within ±180.
 fn parse_geodetic(text: &str) -> Result<Geodetic, String> {
