@@ -7,22 +7,27 @@ use std::time::{Duration, Instant};
 
 use mavplan::convert::{self, resample, Input, Options};
 use mavplan::geo::Geodetic;
-use mavplan::plan::TimedPoint;
+use mavplan::system::Timed;
 
-fn trajectory(points: usize) -> Vec<TimedPoint> {
-    let t_end = 1000.0;
+/// The pass's duration, seconds.
+const T_END_S: f64 = 1000.0;
+
+/// `points` points over [`T_END_S`], with their slot length.
+fn trajectory(points: usize) -> (Vec<[f64; 2]>, f64) {
+    let t_end = T_END_S;
+    let slot_s = t_end / (points - 1) as f64;
     let pi = std::f64::consts::PI;
-    (0..points)
+    let points = (0..points)
         .map(|i| {
-            let t = t_end * i as f64 / (points - 1) as f64;
+            let t = slot_s * i as f64;
             let u = t / t_end - 0.02 * (6.0 * pi * t / t_end).sin();
-            TimedPoint {
-                t_s: t,
-                x_m: 2000.0 * u,
-                y_m: 120.0 * (3.0 * pi * u).sin() + 30.0 * (11.0 * pi * u).sin(),
-            }
+            [
+                2000.0 * u,
+                120.0 * (3.0 * pi * u).sin() + 30.0 * (11.0 * pi * u).sin(),
+            ]
         })
-        .collect()
+        .collect();
+    (points, slot_s)
 }
 
 fn median(mut runs: Vec<Duration>) -> Duration {
@@ -31,10 +36,14 @@ fn median(mut runs: Vec<Duration>) -> Duration {
 }
 
 fn main() {
-    let plan = trajectory(10_000);
+    let (points, slot_s) = trajectory(10_000);
+    let plan = Timed {
+        points_m: &points,
+        slot_s,
+    };
     let options = Options::default();
     let input = Input {
-        trajectory: &plan,
+        trajectory: plan,
         altitude_m: 30.0,
         origin: Geodetic {
             lat_deg: 51.80934,
@@ -45,7 +54,7 @@ fn main() {
     let pick: Vec<Duration> = (0..9)
         .map(|_| {
             let start = Instant::now();
-            let marks = resample::waypoints(&plan, &options.tolerances, &options.vehicle, 1.0);
+            let marks = resample::waypoints(plan, &options.tolerances, &options.vehicle, 1.0);
             std::hint::black_box(marks);
             start.elapsed()
         })

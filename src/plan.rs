@@ -38,7 +38,8 @@ pub enum PlanError {
     },
 }
 
-/// One trajectory point with its time, as plan.json spells it.
+/// One row of plan.json's `trajectory`: a point and its time i·δ. Only the file spells
+/// times out; in memory a trajectory is a [`Trajectory`] on its clock ([`system::Timed`]).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TimedPoint {

@@ -8,11 +8,45 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::plane::dist;
+use crate::plane::{dist, sub};
 use crate::scenario::Scenario;
 
 /// Horizontal UAV positions q[0..=N] in metres (east, north); point i is at t = i·δ.
 pub type Trajectory = Vec<[f64; 2]>;
+
+/// A trajectory on its clock: point i of `points_m` is where the UAV is at t = i·`slot_s`.
+/// What the converter reads: the planner's points with the δ they were planned at.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Timed<'a> {
+    /// q[0..=N], metres (east, north).
+    pub points_m: &'a [[f64; 2]],
+    /// δ, seconds.
+    pub slot_s: f64,
+}
+
+impl Timed<'_> {
+    /// Time of point `i`, i·δ.
+    pub fn t_s(&self, i: usize) -> f64 {
+        i as f64 * self.slot_s
+    }
+
+    /// Time of the last point, N·δ.
+    pub fn end_s(&self) -> f64 {
+        self.t_s(self.points_m.len().saturating_sub(1))
+    }
+
+    /// Planned speed in slot `i` (between points i and i + 1), m/s.
+    pub fn speed_mps(&self, i: usize) -> f64 {
+        dist(self.points_m[i], self.points_m[i + 1]) / (self.t_s(i + 1) - self.t_s(i))
+    }
+
+    /// Planned velocity in slot `i`, m/s (east, north).
+    pub fn velocity_mps(&self, i: usize) -> [f64; 2] {
+        let dt = self.t_s(i + 1) - self.t_s(i);
+        let d = sub(self.points_m[i + 1], self.points_m[i]);
+        [d[0] / dt, d[1] / dt]
+    }
+}
 
 /// The resource allocation: per user and slot, offloaded bits and CPU frequency; per slot,
 /// the UAV's CPU frequency.

@@ -5,7 +5,7 @@
 use mavplan::convert::{self, resample::Tolerances, Input, Options};
 use mavplan::geo::Geodetic;
 use mavplan::mission::Autopilot;
-use mavplan::plan::TimedPoint;
+use mavplan::system::Timed;
 
 const FIELD_ORIGIN: Geodetic = Geodetic {
     lat_deg: 51.809340,
@@ -15,39 +15,44 @@ const FIELD_ORIGIN: Geodetic = Geodetic {
 
 /// A field-like pass: 240 s in 1 s slots from (0, 0) to (400, 0), bowing up to ~100 m
 /// toward users and back, slower near the ends (about 1.6 m/s) than mid-pass (2.6 m/s).
-pub fn field_like() -> Vec<TimedPoint> {
+pub fn field_like() -> (Vec<[f64; 2]>, f64) {
     let t_end = 240.0;
-    (0..=240)
+    let points = (0..=240)
         .map(|i| {
             let t = f64::from(i);
             let u = t / t_end - 0.03 * (2.0 * std::f64::consts::PI * t / t_end).sin();
             let pi = std::f64::consts::PI;
-            TimedPoint {
-                t_s: t,
-                x_m: 400.0 * u,
-                y_m: 90.0 * (pi * u).sin() + 25.0 * (3.0 * pi * u).sin(),
-            }
+            [
+                400.0 * u,
+                90.0 * (pi * u).sin() + 25.0 * (3.0 * pi * u).sin(),
+            ]
         })
-        .collect()
+        .collect();
+    (points, 1.0)
 }
 
 /// The paper scenario's optimum: 10 m east in 2 s, 50 slots, at 5 m/s (it bows 6 mm).
-fn paper() -> Vec<TimedPoint> {
-    (0..=50)
+fn paper() -> (Vec<[f64; 2]>, f64) {
+    let points = (0..=50)
         .map(|i| {
             let u = f64::from(i) / 50.0;
-            TimedPoint {
-                t_s: 2.0 * u,
-                x_m: 10.0 * u,
-                y_m: 0.006 * (std::f64::consts::PI * u).sin(),
-            }
+            [10.0 * u, 0.006 * (std::f64::consts::PI * u).sin()]
         })
-        .collect()
+        .collect();
+    (points, 2.0 / 50.0)
 }
 
-fn run(trajectory: &[TimedPoint], altitude_m: f64, options: &Options) -> convert::Converted {
+/// Points and their slot length as the converter reads them.
+fn timed((points_m, slot_s): &(Vec<[f64; 2]>, f64)) -> Timed<'_> {
+    Timed {
+        points_m,
+        slot_s: *slot_s,
+    }
+}
+
+fn run(plan: &(Vec<[f64; 2]>, f64), altitude_m: f64, options: &Options) -> convert::Converted {
     let input = Input {
-        trajectory,
+        trajectory: timed(plan),
         altitude_m,
         origin: FIELD_ORIGIN,
     };
@@ -136,8 +141,9 @@ fn paper_plan_is_reported_as_beyond_the_vehicle() {
 
 #[test]
 fn an_item_limit_too_small_for_any_mission_is_an_error() {
+    let plan = field_like();
     let input = Input {
-        trajectory: &field_like(),
+        trajectory: timed(&plan),
         altitude_m: 30.0,
         origin: FIELD_ORIGIN,
     };

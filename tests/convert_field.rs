@@ -7,7 +7,7 @@ mod common;
 
 use common::assert_mission_files_agree;
 use mavplan::convert::{self, resample::Tolerances, Input, Options};
-use mavplan::geo::Geodetic;
+use mavplan::system::Timed;
 
 fn read(name: &str) -> String {
     let path = format!("{}/missions/field/{name}", env!("CARGO_MANIFEST_DIR"));
@@ -21,14 +21,14 @@ fn field_plan_replays_within_2_m_and_1_s() {
         .scenario
         .origin
         .expect("field.toml is geo-referenced");
+    let points = loaded.trajectory();
     let input = Input {
-        trajectory: &loaded.file.trajectory,
-        altitude_m: loaded.scenario.altitude_m,
-        origin: Geodetic {
-            lat_deg: o.lat_deg,
-            lon_deg: o.lon_deg,
-            alt_m: o.alt_m,
+        trajectory: Timed {
+            points_m: &points,
+            slot_s: loaded.scenario.slot_s(),
         },
+        altitude_m: loaded.scenario.altitude_m,
+        origin: o,
     };
     let tight = Options {
         tolerances: Tolerances {

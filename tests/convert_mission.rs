@@ -6,7 +6,7 @@ use mavlink::dialects::common::{MavCmd, MavFrame};
 use mavplan::convert::{self, deviation, fidelity, resample, EndAction, Input, Options};
 use mavplan::geo::{e7_to_deg, Geodetic, LocalFrame};
 use mavplan::mission::{Autopilot, FRAME_RELATIVE_ALT_INT};
-use mavplan::plan::TimedPoint;
+use mavplan::system::Timed;
 
 const ORIGIN: Geodetic = Geodetic {
     lat_deg: -35.363261,
@@ -15,7 +15,7 @@ const ORIGIN: Geodetic = Geodetic {
 };
 
 /// 120 s: east at 3 m/s, a 20 s hover at (150, 0), then north-east at 2 m/s.
-fn with_dwell() -> Vec<TimedPoint> {
+fn with_dwell() -> Vec<[f64; 2]> {
     (0..=120)
         .map(|i| {
             let t = f64::from(i);
@@ -27,34 +27,34 @@ fn with_dwell() -> Vec<TimedPoint> {
                 let d = 2.0 * (t - 70.0) / 2f64.sqrt();
                 (150.2 + d, d)
             };
-            TimedPoint {
-                t_s: t,
-                x_m: x,
-                y_m: y,
-            }
+            [x, y]
         })
         .collect()
 }
 
 /// A gently weaving 200 s pass with speeds between about 1.5 and 3.5 m/s.
-fn weave() -> Vec<TimedPoint> {
+fn weave() -> Vec<[f64; 2]> {
     let pi = std::f64::consts::PI;
     (0..=200)
         .map(|i| {
             let t = f64::from(i);
             let u = t / 200.0 - 0.05 * (2.0 * pi * t / 200.0).sin();
-            TimedPoint {
-                t_s: t,
-                x_m: 450.0 * u,
-                y_m: 60.0 * (2.0 * pi * u).sin(),
-            }
+            [450.0 * u, 60.0 * (2.0 * pi * u).sin()]
         })
         .collect()
 }
 
-fn convert(plan: &[TimedPoint], options: &Options) -> convert::Converted {
+/// Every fixture's points are one second apart.
+fn one_second(points_m: &[[f64; 2]]) -> Timed<'_> {
+    Timed {
+        points_m,
+        slot_s: 1.0,
+    }
+}
+
+fn convert(plan: &[[f64; 2]], options: &Options) -> convert::Converted {
     let input = Input {
-        trajectory: plan,
+        trajectory: one_second(plan),
         altitude_m: 25.0,
         origin: ORIGIN,
     };
@@ -130,7 +130,7 @@ fn waypoints_land_on_the_plan_in_wgs84() {
     });
     let q = plan.last().unwrap();
     assert!(
-        (p[0] - q.x_m).hypot(p[1] - q.y_m) < 0.01,
+        (p[0] - q[0]).hypot(p[1] - q[1]) < 0.01,
         "qF within degE7 rounding: {p:?}"
     );
 }
@@ -157,10 +157,18 @@ fn a_dwell_becomes_a_hold_that_keeps_time() {
 fn shaping_beats_the_naive_mission() {
     let plan = weave();
     let options = Options::default();
-    let marks = resample::waypoints(&plan, &options.tolerances, &options.vehicle, 1.0);
-    let route = resample::initial_route(&plan, &marks, 8.0);
-    let naive = deviation::compare(&fidelity::replay(&route, &options.vehicle), &plan);
-    let (_, shaped) = resample::shape(route, &marks, &plan, &options.vehicle, 40);
+    let marks = resample::waypoints(
+        one_second(&plan),
+        &options.tolerances,
+        &options.vehicle,
+        1.0,
+    );
+    let route = resample::initial_route(one_second(&plan), &marks, 8.0);
+    let naive = deviation::compare(
+        &fidelity::replay(&route, &options.vehicle),
+        one_second(&plan),
+    );
+    let (_, shaped) = resample::shape(route, &marks, one_second(&plan), &options.vehicle, 40);
     println!("naive {naive:?}\nshaped {shaped:?}");
     assert!(
         resample::score(&shaped) < resample::score(&naive),
@@ -190,16 +198,12 @@ fn px4_mission_has_no_home_item() {
 #[test]
 fn three_leg_plan_naive_versus_converted() {
     let corners = [[0.0, 0.0], [40.0, 0.0], [40.0, 100.0], [100.0, 100.0]];
-    let plan: Vec<TimedPoint> = (0..=60)
+    let plan: Vec<[f64; 2]> = (0..=60)
         .map(|i| {
             let leg = (i / 20).min(2);
             let w = f64::from(i - 20 * leg) / 20.0;
             let (a, b) = (corners[leg as usize], corners[leg as usize + 1]);
-            TimedPoint {
-                t_s: f64::from(i),
-                x_m: a[0] + w * (b[0] - a[0]),
-                y_m: a[1] + w * (b[1] - a[1]),
-            }
+            [a[0] + w * (b[0] - a[0]), a[1] + w * (b[1] - a[1])]
         })
         .collect();
     let vehicle = Options::default().vehicle;
@@ -215,7 +219,7 @@ fn three_leg_plan_naive_versus_converted() {
             .collect(),
         run_up: false,
     };
-    let naive = deviation::compare(&fidelity::replay(&naive_route, &vehicle), &plan);
+    let naive = deviation::compare(&fidelity::replay(&naive_route, &vehicle), one_second(&plan));
     let c = convert(&plan, &Options::default());
     println!(
         "three legs: naive {naive:?}\nconverted {:?} {:?}",
@@ -244,16 +248,11 @@ fn three_leg_plan_naive_versus_converted() {
 /// vehicle's.
 const STEP_LOW_MPS: f64 = 2.5;
 
-fn speed_steps() -> Vec<TimedPoint> {
+fn speed_steps() -> Vec<[f64; 2]> {
     let mut x = 0.0;
     (0..=120)
         .map(|i| {
-            let t = f64::from(i);
-            let p = TimedPoint {
-                t_s: t,
-                x_m: x,
-                y_m: 0.2 * x,
-            };
+            let p = [x, 0.2 * x];
             x += if (40..70).contains(&i) {
                 STEP_LOW_MPS
             } else if i >= 110 {

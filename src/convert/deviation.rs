@@ -5,8 +5,8 @@
 //! any time. Must not: replay (see [`super::fidelity`]), read files or print.
 
 use super::fidelity::{Flight, DT_S};
-use crate::plan::TimedPoint;
 use crate::plane::{dist, lerp};
+use crate::system::Timed;
 
 /// The figures a replay is judged by.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -22,32 +22,33 @@ pub struct Deviation {
 }
 
 /// The planned position at `t_s` (linear between points, held at the ends).
-pub fn planned_at(plan: &[TimedPoint], t_s: f64, hint: &mut usize) -> [f64; 2] {
-    let (Some(first), Some(last)) = (plan.first(), plan.last()) else {
+pub fn planned_at(plan: Timed<'_>, t_s: f64, hint: &mut usize) -> [f64; 2] {
+    let points = plan.points_m;
+    let (Some(&first), Some(&last)) = (points.first(), points.last()) else {
         return [0.0, 0.0];
     };
-    if t_s <= first.t_s {
-        return [first.x_m, first.y_m];
+    if t_s <= plan.t_s(0) {
+        return first;
     }
-    if t_s >= last.t_s {
-        return [last.x_m, last.y_m];
+    if t_s >= plan.end_s() {
+        return last;
     }
-    while *hint + 2 < plan.len() && plan[*hint + 1].t_s <= t_s {
+    while *hint + 2 < points.len() && plan.t_s(*hint + 1) <= t_s {
         *hint += 1;
     }
-    let (p, q) = (plan[*hint], plan[*hint + 1]);
-    let w = if q.t_s > p.t_s {
-        (t_s - p.t_s) / (q.t_s - p.t_s)
+    let (t_p, t_q) = (plan.t_s(*hint), plan.t_s(*hint + 1));
+    let w = if t_q > t_p {
+        (t_s - t_p) / (t_q - t_p)
     } else {
         0.0
     };
-    lerp([p.x_m, p.y_m], [q.x_m, q.y_m], w)
+    lerp(points[*hint], points[*hint + 1], w)
 }
 
 /// Compares a flight with the plan at the same instants, from time zero until both the
 /// plan and the vehicle have reached qF.
-pub fn compare(flight: &Flight, plan: &[TimedPoint]) -> Deviation {
-    let t_end = plan.last().map_or(0.0, |p| p.t_s);
+pub fn compare(flight: &Flight, plan: Timed<'_>) -> Deviation {
+    let t_end = plan.end_s();
     let arrival = flight.arrival_s();
     let mut hint = 0;
     let (mut worst, mut worst_at, mut sum_sq, mut count) = (0.0_f64, 0.0, 0.0, 0usize);

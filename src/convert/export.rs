@@ -10,6 +10,7 @@ use crate::formats::{self, geojson, mission_json, Document, Format};
 use crate::geo::{Geodetic, LocalFrame};
 use crate::mission::Autopilot;
 use crate::plan::LoadedPlan;
+use crate::system::Timed;
 
 use super::{convert, ConvertError, Converted, Input, Options};
 
@@ -43,7 +44,11 @@ pub fn export(
         .or(plan.scenario.origin)
         .ok_or(ConvertError::NoOrigin)?;
     let altitude_m = plan.scenario.altitude_m;
-    let trajectory = &plan.file.trajectory;
+    let points = plan.trajectory();
+    let trajectory = Timed {
+        points_m: &points,
+        slot_s: plan.scenario.slot_s(),
+    };
     let converted = convert(
         &Input {
             trajectory,
@@ -59,12 +64,13 @@ pub fn export(
     };
     let frame = LocalFrame::new(origin);
     let at = |x: f64, y: f64| frame.to_geodetic([x, y, altitude_m]);
-    let track: Vec<geojson::TrackPoint> = trajectory
+    let track: Vec<geojson::TrackPoint> = points
         .iter()
-        .map(|p| {
-            let g = at(p.x_m, p.y_m);
+        .enumerate()
+        .map(|(i, p)| {
+            let g = at(p[0], p[1]);
             geojson::TrackPoint {
-                t_s: p.t_s,
+                t_s: trajectory.t_s(i),
                 lat_deg: g.lat_deg,
                 lon_deg: g.lon_deg,
             }

@@ -391,7 +391,7 @@ pub fn replay(route: &Route, vehicle: &Vehicle) -> Flight {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::plan::TimedPoint;
+    use crate::system::Timed;
 
     const V: Vehicle = Vehicle::ARDUCOPTER;
 
@@ -512,14 +512,12 @@ mod tests {
         let flight = replay(&route, &V);
         let first = flight.samples[0];
         assert!(first[0].abs() < 0.011 && first[1].abs() < 0.05, "{first:?}");
-        let plan: Vec<TimedPoint> = (0..=25)
-            .map(|i| TimedPoint {
-                t_s: f64::from(i),
-                x_m: 4.0 * f64::from(i),
-                y_m: 0.0,
-            })
-            .collect();
-        let e = super::super::deviation::compare(&flight, &plan);
+        let points: Vec<[f64; 2]> = (0..=25).map(|i| [4.0 * f64::from(i), 0.0]).collect();
+        let plan = Timed {
+            points_m: &points,
+            slot_s: 1.0,
+        };
+        let e = super::super::deviation::compare(&flight, plan);
         // Cruising matches; braking to a stop at qF costs about half the braking time.
         assert!(e.max_position_m < 3.0 && e.arrival_s > 0.5, "{e:?}");
     }

@@ -23,7 +23,8 @@ use crate::geo::{deg_to_e7, e7_to_deg, Geodetic, LocalFrame};
 use crate::mission::{
     is_global_frame, Autopilot, Home, Mission, MissionError, MissionItem, FRAME_RELATIVE_ALT_INT,
 };
-use crate::plan::TimedPoint;
+use crate::plane::dist;
+use crate::system::Timed;
 use deviation::Deviation;
 use fidelity::Route;
 use resample::Tolerances;
@@ -43,9 +44,9 @@ pub enum ConvertError {
     /// A trajectory needs q0 and qF at least.
     #[error("the trajectory has {0} points, expected at least 2")]
     TooFewPoints(usize),
-    /// Times must increase strictly and positions be finite.
-    #[error("trajectory[{index}]: {what}")]
-    BadPoint { index: usize, what: String },
+    /// A position that is not finite.
+    #[error("trajectory[{index}] = {point:?}: expected finite metres")]
+    BadPoint { index: usize, point: [f64; 2] },
     /// An option outside its range.
     #[error("option {name} = {value}: {expected}")]
     BadOption {
@@ -146,11 +147,11 @@ impl Default for Options {
     }
 }
 
-/// What the converter reads: the timed trajectory in local metres (x east, y north, point
-/// i at t = i·δ), the flight altitude H above the origin, and the origin.
+/// What the converter reads: the planned trajectory in local metres (x east, y north) on
+/// its clock (point i at t = i·δ), the flight altitude H above the origin, and the origin.
 #[derive(Debug, Clone, Copy)]
 pub struct Input<'a> {
-    pub trajectory: &'a [TimedPoint],
+    pub trajectory: Timed<'a>,
     pub altitude_m: f64,
     /// The local frame's (0, 0); its altitude (AMSL) is the ground level under the flight
     /// and becomes home's altitude.
@@ -184,26 +185,26 @@ pub struct Converted {
 }
 
 fn check_input(input: &Input<'_>, options: &Options) -> Result<(), ConvertError> {
-    let t = input.trajectory;
-    if t.len() < 2 {
-        return Err(ConvertError::TooFewPoints(t.len()));
+    let points = input.trajectory.points_m;
+    if points.len() < 2 {
+        return Err(ConvertError::TooFewPoints(points.len()));
     }
-    for (index, p) in t.iter().enumerate() {
-        if !(p.t_s.is_finite() && p.x_m.is_finite() && p.y_m.is_finite()) {
-            return Err(ConvertError::BadPoint {
-                index,
-                what: "time and position must be finite".into(),
-            });
-        }
-        if index > 0 && p.t_s <= t[index - 1].t_s {
-            return Err(ConvertError::BadPoint {
-                index,
-                what: format!("t_s {} does not follow {}", p.t_s, t[index - 1].t_s),
-            });
-        }
+    if let Some((index, &point)) = points
+        .iter()
+        .enumerate()
+        .find(|(_, p)| !p.iter().all(|c| c.is_finite()))
+    {
+        return Err(ConvertError::BadPoint { index, point });
     }
     let tol = &options.tolerances;
+    let slot_s = input.trajectory.slot_s;
     for (name, value, ok, expected) in [
+        (
+            "slot_s",
+            slot_s,
+            slot_s.is_finite() && slot_s > 0.0,
+            "expected a finite duration > 0 s",
+        ),
         (
             "altitude_m",
             input.altitude_m,
@@ -252,7 +253,7 @@ pub fn convert(input: &Input<'_>, options: &Options) -> Result<Converted, Conver
     check_input(input, options)?;
     let plan = input.trajectory;
     let vehicle = &options.vehicle;
-    let first_speed = plan_speed(plan, 0);
+    let first_speed = plan.speed_mps(0);
     let run_up_m = if options.run_up && first_speed >= options.tolerances.min_speed_mps {
         // Reach the planned speed, settle for a second, and complete the run-up's waypoint
         // (a radius before q0) at it.
@@ -291,7 +292,7 @@ pub fn convert(input: &Input<'_>, options: &Options) -> Result<Converted, Conver
     // The honest figures: replay what the items say, not the route they came from.
     let flown = route_from_mission(&mission, &frame, route.run_up, vehicle)?;
     let errors = deviation::compare(&fidelity::replay(&flown, vehicle), plan);
-    let path_deviation_m = resample::path_deviation_m(plan, plan_start(plan), &marks);
+    let path_deviation_m = resample::path_deviation_m(plan, plan.points_m[0], &marks);
     let mut report = Report {
         errors,
         path_deviation_m,
@@ -307,15 +308,6 @@ pub fn convert(input: &Input<'_>, options: &Options) -> Result<Converted, Conver
         home,
         report,
     })
-}
-
-fn plan_start(plan: &[TimedPoint]) -> [f64; 2] {
-    [plan[0].x_m, plan[0].y_m]
-}
-
-fn plan_speed(plan: &[TimedPoint], i: usize) -> f64 {
-    let (p, q) = (plan[i], plan[i + 1]);
-    (q.x_m - p.x_m).hypot(q.y_m - p.y_m) / (q.t_s - p.t_s)
 }
 
 /// DO_CHANGE_SPEED to a ground speed: speed type 1, throttle -1 (unchanged), param4 0,
@@ -454,24 +446,17 @@ pub fn route_from_mission(
 }
 
 /// Plain statements of what the plan asks beyond the vehicle, and of missed goals.
-fn warnings(plan: &[TimedPoint], report: &Report, options: &Options) -> Vec<String> {
+fn warnings(plan: Timed<'_>, report: &Report, options: &Options) -> Vec<String> {
     let v = &options.vehicle;
     let mut out = Vec::new();
-    let n = plan.len() - 1;
-    let velocity = |i: usize| {
-        let dt = plan[i + 1].t_s - plan[i].t_s;
-        [
-            (plan[i + 1].x_m - plan[i].x_m) / dt,
-            (plan[i + 1].y_m - plan[i].y_m) / dt,
-        ]
-    };
+    let n = plan.points_m.len() - 1;
     let (mut worst, mut at) = (0.0_f64, 0.0);
     for i in 1..n {
-        let (a, b) = (velocity(i - 1), velocity(i));
-        let dt = 0.5 * (plan[i + 1].t_s - plan[i - 1].t_s);
-        let acc = (b[0] - a[0]).hypot(b[1] - a[1]) / dt;
+        let (a, b) = (plan.velocity_mps(i - 1), plan.velocity_mps(i));
+        let dt = 0.5 * (plan.t_s(i + 1) - plan.t_s(i - 1));
+        let acc = dist(b, a) / dt;
         if acc > worst {
-            (worst, at) = (acc, plan[i].t_s);
+            (worst, at) = (acc, plan.t_s(i));
         }
     }
     if worst > v.accel_mps2 {
@@ -480,14 +465,14 @@ fn warnings(plan: &[TimedPoint], report: &Report, options: &Options) -> Vec<Stri
             v.accel_mps2, v.brake_mps2, v.jerk_mps3
         ));
     }
-    let v0 = plan_speed(plan, 0);
+    let v0 = plan.speed_mps(0);
     if report.run_up_m == 0.0 && v0 >= options.tolerances.min_speed_mps {
         out.push(format!(
             "the plan leaves q0 at {v0:.2} m/s but the vehicle starts from rest there (no run-up): it needs {:.1} s to reach that speed",
             v.ramp_s(v0, v.accel_mps2)
         ));
     }
-    let vf = plan_speed(plan, n - 1);
+    let vf = plan.speed_mps(n - 1);
     let stop_s = v.ramp_s(vf, v.brake_mps2);
     if 0.5 * stop_s > GOAL_ARRIVAL_S {
         out.push(format!(
@@ -495,7 +480,7 @@ fn warnings(plan: &[TimedPoint], report: &Report, options: &Options) -> Vec<Stri
             v.braking_m(vf, 0.0)
         ));
     }
-    let fastest = (0..n).map(|i| plan_speed(plan, i)).fold(0.0, f64::max);
+    let fastest = (0..n).map(|i| plan.speed_mps(i)).fold(0.0, f64::max);
     if fastest > v.max_speed_mps {
         out.push(format!(
             "the plan flies at {fastest:.1} m/s, above the vehicle's {:.0} m/s",
@@ -535,13 +520,14 @@ mod tests {
         alt_m: 10.0,
     };
 
-    fn point(t_s: f64, x_m: f64) -> TimedPoint {
-        TimedPoint { t_s, x_m, y_m: 0.0 }
-    }
-
-    fn run(trajectory: &[TimedPoint], altitude_m: f64) -> Result<Converted, ConvertError> {
+    /// Converts points on the east axis, `slot_s` apart.
+    fn run(east_m: &[f64], slot_s: f64, altitude_m: f64) -> Result<Converted, ConvertError> {
+        let points: Vec<[f64; 2]> = east_m.iter().map(|&x| [x, 0.0]).collect();
         let input = Input {
-            trajectory,
+            trajectory: Timed {
+                points_m: &points,
+                slot_s,
+            },
             altitude_m,
             origin: ORIGIN,
         };
@@ -551,24 +537,23 @@ mod tests {
     #[test]
     fn bad_trajectories_and_options_are_named() {
         assert_eq!(
-            run(&[point(0.0, 0.0)], 10.0).unwrap_err(),
+            run(&[0.0], 1.0, 10.0).unwrap_err(),
             ConvertError::TooFewPoints(1)
         );
-        let e = run(&[point(0.0, 0.0), point(1.0, 1.0), point(1.0, 2.0)], 10.0).unwrap_err();
+        let e = run(&[0.0, 1.0, 2.0], 0.0, 10.0).unwrap_err();
+        assert!(e.to_string().contains("slot_s = 0"), "{e}");
+        let e = run(&[0.0, f64::NAN], 1.0, 10.0).unwrap_err();
         assert!(
-            e.to_string()
-                .starts_with("trajectory[2]: t_s 1 does not follow 1"),
+            e.to_string().starts_with("trajectory[1] = [NaN, 0.0]"),
             "{e}"
         );
-        let e = run(&[point(0.0, 0.0), point(1.0, f64::NAN)], 10.0).unwrap_err();
-        assert!(e.to_string().starts_with("trajectory[1]"), "{e}");
-        let e = run(&[point(0.0, 0.0), point(1.0, 1.0)], 0.0).unwrap_err();
+        let e = run(&[0.0, 1.0], 1.0, 0.0).unwrap_err();
         assert!(e.to_string().contains("altitude_m = 0"), "{e}");
     }
 
     #[test]
     fn a_mission_without_takeoff_cannot_be_replayed() {
-        let c = run(&[point(0.0, 0.0), point(10.0, 20.0)], 10.0).unwrap();
+        let c = run(&[0.0, 20.0], 10.0, 10.0).unwrap();
         let frame = LocalFrame::new(ORIGIN);
         let no_takeoff: Vec<MissionItem> = c
             .mission

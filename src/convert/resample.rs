@@ -12,8 +12,8 @@
 use super::deviation::{self, Deviation};
 use super::fidelity::{self, Leg, Route};
 use super::vehicle::Vehicle;
-use crate::plan::TimedPoint;
 use crate::plane::{dist, lerp, segment_distance, sub, turn};
+use crate::system::Timed;
 
 /// How closely the waypoints must follow the plan.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -42,37 +42,22 @@ pub struct Mark {
     pub lead_in: bool,
 }
 
-fn xy(p: &TimedPoint) -> [f64; 2] {
-    [p.x_m, p.y_m]
-}
-
 /// Distance between planned point m and where a constant-speed leg from point a to point b
 /// is at the same instant: the deviation in time as well as in space, which is what the
 /// replay is judged by (a leg whose planned speed drifts by Δv over T seconds is off by
 /// about Δv·T/8 midway even on a straight line).
-fn synchronized_distance(plan: &[TimedPoint], m: usize, a: usize, b: usize) -> f64 {
-    let (pa, pb) = (xy(&plan[a]), xy(&plan[b]));
-    let w = (plan[m].t_s - plan[a].t_s) / (plan[b].t_s - plan[a].t_s);
-    dist(xy(&plan[m]), lerp(pa, pb, w))
-}
-
-/// Planned speed in slot i (between points i and i+1).
-fn slot_speed(plan: &[TimedPoint], i: usize) -> f64 {
-    let dt = plan[i + 1].t_s - plan[i].t_s;
-    dist(xy(&plan[i]), xy(&plan[i + 1])) / dt
+fn synchronized_distance(plan: Timed<'_>, m: usize, a: usize, b: usize) -> f64 {
+    let (pa, pb) = (plan.points_m[a], plan.points_m[b]);
+    let w = (plan.t_s(m) - plan.t_s(a)) / (plan.t_s(b) - plan.t_s(a));
+    dist(plan.points_m[m], lerp(pa, pb, w))
 }
 
 /// Picks the waypoints for `plan` (at least two points, increasing times). `scale`
 /// multiplies the deviation and speed-step tolerances, and loosens the corner limit with
 /// them, when the item limit wins.
-pub fn waypoints(
-    plan: &[TimedPoint],
-    tol: &Tolerances,
-    vehicle: &Vehicle,
-    scale: f64,
-) -> Vec<Mark> {
-    let n = plan.len() - 1;
-    let speeds: Vec<f64> = (0..n).map(|i| slot_speed(plan, i)).collect();
+pub fn waypoints(plan: Timed<'_>, tol: &Tolerances, vehicle: &Vehicle, scale: f64) -> Vec<Mark> {
+    let n = plan.points_m.len() - 1;
+    let speeds: Vec<f64> = (0..n).map(|i| plan.speed_mps(i)).collect();
     let slow = |i: usize| speeds[i] < tol.min_speed_mps;
     let max_dev = tol.max_deviation_m * scale;
     let max_step = tol.max_speed_step_mps * scale;
@@ -90,15 +75,17 @@ pub fn waypoints(
             let mut c0 = i;
             while c0 < b {
                 let mut c1 = c0 + 1;
-                let mut length = dist(xy(&plan[c0]), xy(&plan[c1]));
-                while c1 < b && length + dist(xy(&plan[c1]), xy(&plan[c1 + 1])) <= 2.0 * max_dev {
-                    length += dist(xy(&plan[c1]), xy(&plan[c1 + 1]));
+                let mut length = dist(plan.points_m[c0], plan.points_m[c1]);
+                while c1 < b
+                    && length + dist(plan.points_m[c1], plan.points_m[c1 + 1]) <= 2.0 * max_dev
+                {
+                    length += dist(plan.points_m[c1], plan.points_m[c1 + 1]);
                     c1 += 1;
                 }
                 marks.push(Mark {
-                    at_m: xy(&plan[(c0 + c1) / 2]),
-                    arrive_s: plan[c0].t_s,
-                    depart_s: plan[c1].t_s,
+                    at_m: plan.points_m[(c0 + c1) / 2],
+                    arrive_s: plan.t_s(c0),
+                    depart_s: plan.t_s(c1),
                     hold: true,
                     lead_in: false,
                 });
@@ -109,7 +96,7 @@ pub fn waypoints(
             continue;
         }
         let a = i;
-        let pa = xy(&plan[a]);
+        let pa = plan.points_m[a];
         let corner_speed_at_a = if a > 0 {
             0.5 * (speeds[a - 1] + speeds[a])
         } else {
@@ -127,7 +114,7 @@ pub fn waypoints(
                 if hi - lo > max_step {
                     break;
                 }
-                let pb = xy(&plan[b]);
+                let pb = plan.points_m[b];
                 if (a + 1..b).any(|m| synchronized_distance(plan, m, a, b) > max_dev) {
                     break;
                 }
@@ -139,29 +126,29 @@ pub fn waypoints(
                 }
             }
             // b may end the leg only if the next corner is flyable at the planned speed.
-            let pb = xy(&plan[b]);
+            let pb = plan.points_m[b];
             let ok_end = b == n || slow(b) || {
                 let limit = vehicle.max_turn_rad(0.5 * (speeds[b - 1] + speeds[b])) * scale;
-                turn(sub(pb, pa), sub(xy(&plan[b + 1]), pb)).0 <= limit
+                turn(sub(pb, pa), sub(plan.points_m[b + 1], pb)).0 <= limit
             };
             if ok_end || b == a + 1 {
                 best = b;
             }
         }
         marks.push(Mark {
-            at_m: xy(&plan[best]),
-            arrive_s: plan[best].t_s,
-            depart_s: plan[best].t_s,
+            at_m: plan.points_m[best],
+            arrive_s: plan.t_s(best),
+            depart_s: plan.t_s(best),
             hold: false,
             lead_in: false,
         });
-        prev_dir = Some(sub(xy(&plan[best]), pa));
+        prev_dir = Some(sub(plan.points_m[best], pa));
         i = best;
     }
     // The last waypoint is qF itself (a final dwell already ends there).
     if marks.last().is_none_or(|m| !m.hold) {
         if let Some(last) = marks.last_mut() {
-            last.at_m = xy(&plan[n]);
+            last.at_m = plan.points_m[n];
         }
     }
     marks
@@ -172,8 +159,8 @@ pub fn waypoints(
 /// speed command completes, a radius short of it) is centred on the plan's step: the
 /// vehicle then leads the plan by half the ramp's lag and trails it by the other half,
 /// instead of trailing by all of it.
-pub fn lead_ins(plan: &[TimedPoint], marks: &[Mark], vehicle: &Vehicle) -> Vec<Mark> {
-    let q0 = xy(&plan[0]);
+pub fn lead_ins(plan: Timed<'_>, marks: &[Mark], vehicle: &Vehicle) -> Vec<Mark> {
+    let q0 = plan.points_m[0];
     let speed = |k: usize| {
         let (from, left_s) = if k == 0 {
             (q0, 0.0)
@@ -223,16 +210,15 @@ pub fn lead_ins(plan: &[TimedPoint], marks: &[Mark], vehicle: &Vehicle) -> Vec<M
 }
 
 /// Largest distance of a planned point from the polyline through `start` and the marks.
-pub fn path_deviation_m(plan: &[TimedPoint], start: [f64; 2], marks: &[Mark]) -> f64 {
+pub fn path_deviation_m(plan: Timed<'_>, start: [f64; 2], marks: &[Mark]) -> f64 {
     let corners: Vec<[f64; 2]> = std::iter::once(start)
         .chain(marks.iter().map(|m| m.at_m))
         .collect();
     let mut leg = 0;
     let mut worst = 0.0_f64;
-    for p in plan {
+    for &q in plan.points_m {
         // Legs are visited in order; a point belongs to the nearest leg from the current one
         // onwards within the next few (the path never jumps back).
-        let q = xy(p);
         let (mut best, mut best_leg) = (f64::INFINITY, leg);
         for k in leg..(leg + 8).min(corners.len().saturating_sub(1)) {
             let d = segment_distance(q, corners[k], corners[k + 1]);
@@ -296,7 +282,7 @@ const STALL_ITERATIONS: usize = 5;
 pub fn shape(
     mut route: Route,
     marks: &[Mark],
-    plan: &[TimedPoint],
+    plan: Timed<'_>,
     vehicle: &Vehicle,
     iterations: usize,
 ) -> (Route, Deviation) {
@@ -370,8 +356,8 @@ pub fn shape(
 
 /// The route for `marks`: legs at each mark's planned average speed, with a straight
 /// run-up before q0 when `run_up_m` > 0.
-pub fn initial_route(plan: &[TimedPoint], marks: &[Mark], run_up_m: f64) -> Route {
-    let q0 = xy(&plan[0]);
+pub fn initial_route(plan: Timed<'_>, marks: &[Mark], run_up_m: f64) -> Route {
+    let q0 = plan.points_m[0];
     let mut legs = Vec::with_capacity(marks.len() + 1);
     let (mut from, mut left_s) = (q0, 0.0);
     for m in marks {
@@ -416,11 +402,19 @@ pub fn initial_route(plan: &[TimedPoint], marks: &[Mark], run_up_m: f64) -> Rout
 mod tests {
     use super::*;
 
-    fn plan(points: &[(f64, f64, f64)]) -> Vec<TimedPoint> {
-        points
-            .iter()
-            .map(|&(t_s, x_m, y_m)| TimedPoint { t_s, x_m, y_m })
-            .collect()
+    /// The points of `(t_s, x_m, y_m)` rows one second apart.
+    fn points(rows: &[(f64, f64, f64)]) -> Vec<[f64; 2]> {
+        for (i, row) in rows.iter().enumerate() {
+            assert_eq!(row.0, i as f64, "rows one second apart");
+        }
+        rows.iter().map(|&(_, x, y)| [x, y]).collect()
+    }
+
+    fn plan(points: &[[f64; 2]]) -> Timed<'_> {
+        Timed {
+            points_m: points,
+            slot_s: 1.0,
+        }
     }
 
     const TOL: Tolerances = Tolerances {
@@ -434,7 +428,7 @@ mod tests {
         let p: Vec<_> = (0..=50)
             .map(|i| (f64::from(i), 3.0 * f64::from(i), 0.0))
             .collect();
-        let marks = waypoints(&plan(&p), &TOL, &Vehicle::ARDUCOPTER, 1.0);
+        let marks = waypoints(plan(&points(&p)), &TOL, &Vehicle::ARDUCOPTER, 1.0);
         assert_eq!(marks.len(), 1);
         assert_eq!(marks[0].at_m, [150.0, 0.0]);
     }
@@ -452,14 +446,14 @@ mod tests {
         for i in 1..=10 {
             p.push((20.0 + f64::from(i), 20.0, 20.0 + 4.0 * f64::from(i)));
         }
-        let marks = waypoints(&plan(&p), &TOL, &Vehicle::ARDUCOPTER, 1.0);
+        let marks = waypoints(plan(&points(&p)), &TOL, &Vehicle::ARDUCOPTER, 1.0);
         let at: Vec<_> = marks.iter().map(|m| m.at_m).collect();
         assert!(
             at.contains(&[20.0, 0.0]) && at.contains(&[20.0, 20.0]),
             "{at:?}"
         );
         assert_eq!(*at.last().unwrap(), [20.0, 60.0]);
-        let deviation = path_deviation_m(&plan(&p), [0.0, 0.0], &marks);
+        let deviation = path_deviation_m(plan(&points(&p)), [0.0, 0.0], &marks);
         assert!(deviation < 1e-9, "{deviation}");
     }
 
@@ -475,7 +469,7 @@ mod tests {
         for i in 16..=20 {
             p.push((f64::from(i), 10.1 + 2.0 * f64::from(i - 15), 0.0));
         }
-        let marks = waypoints(&plan(&p), &TOL, &Vehicle::ARDUCOPTER, 1.0);
+        let marks = waypoints(plan(&points(&p)), &TOL, &Vehicle::ARDUCOPTER, 1.0);
         let hold = marks.iter().find(|m| m.hold).expect("a hold waypoint");
         assert!(
             (hold.depart_s - hold.arrive_s - 10.0).abs() < 1e-9,
@@ -494,8 +488,8 @@ mod tests {
                 (f64::from(i), 60.0 * a.sin(), 60.0 * (1.0 - a.cos()))
             })
             .collect();
-        let plan = plan(&p);
-        let marks = waypoints(&plan, &TOL, &v, 1.0);
+        let q = points(&p);
+        let marks = waypoints(plan(&q), &TOL, &v, 1.0);
         let mut prev = [0.0, 0.0];
         let mut dirs = Vec::new();
         for m in &marks {
