@@ -183,10 +183,7 @@ impl LoadedPlan {
 
 /// Writes a plan.json as pretty JSON ending in a newline.
 pub fn write_plan_json(file: &PlanFile) -> String {
-    // Plain data; non-finite floats become null in serde_json, never an error.
-    let mut text = serde_json::to_string_pretty(file).expect("plan.json serialises");
-    text.push('\n');
-    text
+    crate::formats::to_pretty_json(file)
 }
 
 /// Reads a plan.json: kind, version, scenario, shapes and times are all checked.

@@ -28,12 +28,15 @@ pub fn run(args: CheckArgs) -> anyhow::Result<()> {
         .with_context(|| format!("{} is not a usable plan.json", args.plan.display()))?;
     let e = system::energies(s, &q, &a);
     for (i, value) in v.as_array().iter().enumerate() {
-        println!("C{}  {value:.3e}", i + 1);
+        outln!("C{}  {value:.3e}", i + 1)?;
     }
-    println!(
+    outln!(
         "propulsion {:.9} J, UAV computing {:.9} J, objective {:.9} J (T·Pu {:.6e} J beside it)",
-        e.propulsion, e.uav_computing, e.objective, e.radiated
-    );
+        e.propulsion,
+        e.uav_computing,
+        e.objective,
+        e.radiated
+    )?;
     if v.max() > args.tolerance {
         anyhow::bail!(
             "max violation {:.3e} exceeds tolerance {:.1e}",
@@ -41,6 +44,6 @@ pub fn run(args: CheckArgs) -> anyhow::Result<()> {
             args.tolerance
         );
     }
-    println!("ok: max violation {:.3e}", v.max());
+    outln!("ok: max violation {:.3e}", v.max())?;
     Ok(())
 }

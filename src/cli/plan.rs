@@ -438,12 +438,12 @@ pub fn run_plan(args: PlanArgs) -> anyhow::Result<()> {
         &args.out.join("convergence.svg"),
         convergence_svg(&s, &job)?.as_bytes(),
     )?;
-    print!("{}", table(&s, &job, &watch));
-    println!(
+    super::print(format_args!("{}", table(&s, &job, &watch)))?;
+    outln!(
         "wrote {} (max violation {:.2e}), trajectories.svg, convergence.svg",
         plan_path.display(),
         file.max_violation
-    );
+    )?;
     if args.mission {
         let loaded = plan::parse_plan_json(&plan::write_plan_json(&file))
             .context("the plan just written does not read back")?;
@@ -509,8 +509,8 @@ pub fn run_sweep(args: SweepArgs) -> anyhow::Result<()> {
     })?;
     io::write_atomic(&args.out.join("sweep.csv"), csv.as_bytes())?;
     io::write_atomic(&args.out.join("sweep.svg"), svg.as_bytes())?;
-    print!("{csv}");
-    println!("wrote {}", args.out.join("sweep.csv").display());
+    super::print(format_args!("{csv}"))?;
+    outln!("wrote {}", args.out.join("sweep.csv").display())?;
     Ok(())
 }
 
