@@ -27,11 +27,6 @@ use tracing_subscriber::layer::{self, Layer, SubscriberExt};
 use tracing_subscriber::util::SubscriberInitExt;
 use tracing_subscriber::EnvFilter;
 
-fn paper() -> Scenario {
-    let text = std::fs::read_to_string("missions/paper.toml").expect("missions/paper.toml");
-    Scenario::from_toml(&text).expect("paper.toml is valid")
-}
-
 /// The whole default `plan` job as the CLI runs it (two threads; no files written);
 /// returns (wall s, Clarabel s summed over both threads).
 fn default_job(s: &Scenario, tally: &Tally) -> (f64, f64) {
@@ -158,7 +153,7 @@ fn main() {
         )
         .with(tally.clone())
         .init();
-    let s = paper();
+    let s = Scenario::paper();
     let _ = default_job(&s, &tally); // warm-up
     let runs = 9;
     let mut walls = Vec::new();

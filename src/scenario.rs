@@ -8,6 +8,9 @@ use serde::{Deserialize, Serialize};
 use crate::geo::Geodetic;
 use crate::plane::dist;
 
+/// The paper's scenario (its Table II), as bundled in `missions/paper.toml`.
+pub const PAPER_TOML: &str = include_str!("../missions/paper.toml");
+
 /// A scenario that cannot be used, naming the key and what was expected.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ScenarioError {
@@ -143,6 +146,12 @@ pub struct Scenario {
 }
 
 impl Scenario {
+    /// The paper's scenario: [`PAPER_TOML`], parsed and validated.
+    pub fn paper() -> Self {
+        // The bundled text is valid: `tests/scenario_errors.rs` loads it and checks its values.
+        Self::from_toml(PAPER_TOML).expect("missions/paper.toml is a valid scenario")
+    }
+
     /// Parses and validates a scenario TOML text.
     pub fn from_toml(text: &str) -> Result<Self, ScenarioError> {
         let file: ScenarioFile = toml::from_str(text)?;

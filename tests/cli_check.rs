@@ -10,7 +10,7 @@ use mavplan::system::Allocation;
 use serde_json::Value;
 
 fn reference_plan() -> (Scenario, PlanFile) {
-    let s = Scenario::from_toml(include_str!("data/paper.toml")).unwrap();
+    let s = Scenario::paper();
     let path = format!(
         "{}/tests/data/reference/paper_T2.0.json",
         env!("CARGO_MANIFEST_DIR")

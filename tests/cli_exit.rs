@@ -8,6 +8,7 @@ use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use common::{mavplan, paper_optimum, plan_json, read_data};
+use mavplan::scenario::PAPER_TOML;
 
 const BIN: &str = env!("CARGO_BIN_EXE_mavplan");
 
@@ -58,11 +59,7 @@ fn bad_input_exits_2_and_says_what_and_where() {
     let (code, text) = mavplan(&["mission", &path("plan.json"), "--out", &path("m")]);
     assert_eq!(code, 2, "{text}");
     assert!(text.contains("is not a usable plan.json"), "{text}");
-    std::fs::write(
-        path("plan.json"),
-        plan_json(&read_data("paper.toml"), &paper_optimum()),
-    )
-    .unwrap();
+    std::fs::write(path("plan.json"), plan_json(PAPER_TOML, &paper_optimum())).unwrap();
     let (code, text) = mavplan(&[
         "mission",
         &path("plan.json"),
@@ -96,7 +93,7 @@ fn bad_input_exits_2_and_says_what_and_where() {
 fn work_that_fails_exits_1() {
     let dir = tempfile::tempdir().unwrap();
     let plan = dir.path().join("plan.json");
-    std::fs::write(&plan, plan_json(&read_data("paper.toml"), &paper_optimum())).unwrap();
+    std::fs::write(&plan, plan_json(PAPER_TOML, &paper_optimum())).unwrap();
     // The output folder is a file: writing fails, and that is not the input's fault.
     let blocked = dir.path().join("blocked");
     std::fs::write(&blocked, "").unwrap();

@@ -10,6 +10,7 @@ use common::{
 };
 use mavplan::formats::{self, mission_json, Format};
 use mavplan::mission::{Mission, MissionItem};
+use mavplan::scenario::PAPER_TOML;
 
 fn write_plan(dir: &Path, scenario: &str) -> String {
     let path = dir.join("plan.json");
@@ -20,7 +21,7 @@ fn write_plan(dir: &Path, scenario: &str) -> String {
 #[test]
 fn mission_writes_four_files_that_agree() {
     let dir = tempfile::tempdir().unwrap();
-    let plan = write_plan(dir.path(), &read_data("paper.toml"));
+    let plan = write_plan(dir.path(), PAPER_TOML);
     let out = dir.path().join("out");
     let (code, text) = mavplan(&["mission", &plan, "--out", out.to_str().unwrap()]);
     assert_eq!(code, 0, "{text}");
@@ -86,7 +87,7 @@ fn mission_writes_four_files_that_agree() {
 #[test]
 fn a_plan_without_origin_asks_for_one() {
     let dir = tempfile::tempdir().unwrap();
-    let toml = read_data("paper.toml");
+    let toml = PAPER_TOML;
     let cut = toml.find("[origin]").expect("paper.toml has an origin");
     let end = toml[cut..].find("\n\n").map_or(toml.len(), |e| cut + e);
     let no_origin = format!("{}{}", &toml[..cut], &toml[end..]);

@@ -9,7 +9,7 @@ use common::mavplan;
 use serde_json::Value;
 
 fn scenario() -> String {
-    format!("{}/tests/data/paper.toml", env!("CARGO_MANIFEST_DIR"))
+    format!("{}/missions/paper.toml", env!("CARGO_MANIFEST_DIR"))
 }
 
 /// `mavplan plan` on the paper scenario into `dir` with `extra` arguments; its plan.json.

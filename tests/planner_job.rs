@@ -8,11 +8,6 @@ use mavplan::planner::job::{
 use mavplan::planner::RunOptions;
 use mavplan::scenario::Scenario;
 
-fn paper() -> Scenario {
-    let text = std::fs::read_to_string("missions/paper.toml").expect("missions/paper.toml");
-    Scenario::from_toml(&text).expect("paper.toml is valid")
-}
-
 fn spec(algorithm: Algorithm, init: Init) -> JobSpec {
     JobSpec {
         algorithm,
@@ -53,7 +48,7 @@ impl Recorder {
 /// start begins after that start ended; the chosen run's iterations are its trace.
 #[test]
 fn the_job_reports_every_task_between_its_beginning_and_end() {
-    let s = paper();
+    let s = Scenario::paper();
     let mut rec = Recorder::default();
     let result = job::run(&s, &spec(Algorithm::Joint, Init::Straight), &mut rec).expect("job");
     let mut open: HashMap<Task, usize> = HashMap::new();
@@ -112,7 +107,7 @@ fn the_job_reports_every_task_between_its_beginning_and_end() {
 /// second one.
 #[test]
 fn a_chosen_baseline_is_run_once() {
-    let s = paper();
+    let s = Scenario::paper();
     for (init, run, index) in [
         (Init::Straight, RunId::AlternatingStraight, 2),
         (Init::Semicircle, RunId::AlternatingSemicircle, 3),
@@ -132,7 +127,7 @@ fn a_chosen_baseline_is_run_once() {
 /// chosen algorithm alone.
 #[test]
 fn starts_that_do_not_exist_are_refused() {
-    let s = paper();
+    let s = Scenario::paper();
     let short = s.with_duration(1.2).expect("the line still fits");
     let err = job::run(&short, &spec(Algorithm::Joint, Init::Semicircle), &mut ()).unwrap_err();
     assert!(

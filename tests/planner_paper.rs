@@ -11,9 +11,8 @@ use serde_json::Value;
 const DURATIONS: [&str; 6] = ["2.0", "2.2", "2.4", "2.6", "2.8", "3.0"];
 
 fn paper(duration: &str) -> Scenario {
-    let text = std::fs::read_to_string("tests/data/paper.toml").expect("tests/data/paper.toml");
-    let s = Scenario::from_toml(&text).expect("paper.toml is valid");
-    s.with_duration(duration.parse().expect("a number"))
+    Scenario::paper()
+        .with_duration(duration.parse().expect("a number"))
         .expect("the paper scenario is feasible for T in 2..3")
 }
 

@@ -2,7 +2,7 @@
 
 use mavplan::scenario::Scenario;
 
-const PAPER: &str = include_str!("data/paper.toml");
+use mavplan::scenario::PAPER_TOML as PAPER;
 
 /// The paper scenario with one line `key = …` replaced (or removed when `value` is None).
 fn with(key: &str, value: Option<&str>) -> String {

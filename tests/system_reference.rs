@@ -14,7 +14,7 @@ const PLANS: [&str; 4] = [
 ];
 
 fn load(t: &str) -> (Scenario, Value) {
-    let base = Scenario::from_toml(include_str!("data/paper.toml")).unwrap();
+    let base = Scenario::paper();
     let s = base.with_duration(t.parse().unwrap()).unwrap();
     let path = format!(
         "{}/tests/data/reference/paper_T{t}.json",

@@ -290,8 +290,7 @@ mod tests {
     /// `n a = (N − n) b`, uses exactly the propulsion budget and reaches `r_n`.
     #[test]
     fn disk_radius_is_the_largest_deviation_the_budget_allows() {
-        let text = std::fs::read_to_string("tests/data/paper.toml").expect("paper.toml");
-        let s = Scenario::from_toml(&text).expect("valid");
+        let s = Scenario::paper();
         let excess_j = 1e-3;
         let radii = radii_m(&s, excess_j);
         let big_n = s.slots;

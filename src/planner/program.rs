@@ -512,8 +512,7 @@ mod tests {
     use super::*;
 
     fn paper(slots: usize) -> Scenario {
-        let text = std::fs::read_to_string("tests/data/paper.toml").expect("paper.toml");
-        let mut file = Scenario::from_toml(&text).expect("valid").file().clone();
+        let mut file = Scenario::paper().file().clone();
         file.slots = slots;
         Scenario::from_file(file).expect("valid")
     }
