@@ -12,7 +12,7 @@ use std::time::Duration;
 use link_common::{connect_to, mission, start_mock, MISSION};
 use mavlink::MavlinkVersion;
 use mavplan::link::autopilot::compare;
-use mavplan::link::mock::Faults;
+use mavplan::link::faults::Faults;
 use mavplan::link::proto::server::Config;
 use mavplan::link::proto::Settings;
 use mavplan::link::session::{never_cancel, SessionError};

@@ -1,5 +1,5 @@
 //! tcpout through the mavlink crate's own TCP connection, against the server state
-//! machine on a loopback TCP socket framed with our wire module (which so gets tested on a
+//! machine on a loopback TCP socket framed with our frame module (which so gets tested on a
 //! byte stream: frames split and joined arbitrarily).
 
 mod link_common;
@@ -10,10 +10,10 @@ use link_common::{bounded, mission, MISSION};
 use mavlink::{MavHeader, MavlinkVersion};
 use mavplan::link::address::Address;
 use mavplan::link::autopilot::compare;
+use mavplan::link::frame::{self, Decoded};
 use mavplan::link::proto::server::{Config, Server};
-use mavplan::link::proto::wire::{self, Decoded};
 use mavplan::link::proto::{Peer, Settings};
-use mavplan::link::session::{never_cancel, Vehicle};
+use mavplan::link::session::{never_cancel, Session};
 use mavplan::mission::Autopilot;
 use tokio::io::{AsyncReadExt, AsyncWriteExt};
 
@@ -39,7 +39,7 @@ async fn upload_over_tcpout_verifies() {
                     };
                     sequence = sequence.wrapping_add(1);
                     let mut bytes = Vec::new();
-                    wire::encode(MavlinkVersion::V2, header, &out.msg, &mut bytes).unwrap();
+                    frame::encode(MavlinkVersion::V2, header, &out.msg, &mut bytes).unwrap();
                     // Dribble the frame out in two writes to split it on the wire.
                     let (a, b) = bytes.split_at(bytes.len() / 2);
                     if stream.write_all(a).await.is_err() || stream.write_all(b).await.is_err() {
@@ -54,7 +54,7 @@ async fn upload_over_tcpout_verifies() {
                 };
                 inbox.extend_from_slice(&buf[..n]);
                 loop {
-                    match wire::decode_one(&inbox, 0) {
+                    match frame::decode_one(&inbox, 0) {
                         Decoded::Frame(frame, used) => {
                             inbox.drain(..used);
                             ap.handle_message(frame.from, &frame.msg, Instant::now());
@@ -68,7 +68,7 @@ async fn upload_over_tcpout_verifies() {
             }
         });
         let url: Address = format!("tcpout:127.0.0.1:{port}").parse().unwrap();
-        let mut gcs = Vehicle::connect(
+        let mut gcs = Session::connect(
             &url,
             Peer::GROUND_STATION,
             None,

@@ -1,5 +1,8 @@
 //! Uploads over real loopback UDP against the in-process mock (127.0.0.1, port 0), each
-//! under a safety bound. Speed is the bench's business, not these tests'.
+//! under a safety bound: a clean and a lossy link, a rogue sender, MAVLink 1, and what a
+//! session makes of the protocol's results (verification, a possible mix, a lost final
+//! ACK, cancel). Speed is the bench's business; timers and heavy loss are tested on the
+//! fake clock of `link::proto::sim`, not here.
 
 mod link_common;
 
@@ -7,21 +10,32 @@ use std::time::Duration;
 
 use link_common::{bounded, connect_to, mission, start_mock, MISSION};
 use mavlink::dialects::common::{
-    MavMessage, MavMissionResult, MISSION_ACK_DATA, MISSION_REQUEST_INT_DATA,
+    MavMessage, MavMissionResult, MISSION_ACK_DATA, MISSION_CLEAR_ALL_DATA,
+    MISSION_REQUEST_INT_DATA, MISSION_REQUEST_LIST_DATA,
 };
 use mavlink::{MavHeader, MavlinkVersion};
 use mavplan::link::autopilot::compare;
-use mavplan::link::mock::Faults;
-use mavplan::link::proto::server::{Behaviour, Config};
-use mavplan::link::proto::wire;
-use mavplan::link::proto::{ProtoError, Settings};
+use mavplan::link::faults::Faults;
+use mavplan::link::frame;
+use mavplan::link::proto::client::Downloaded;
+use mavplan::link::proto::server::Config;
+use mavplan::link::proto::{Peer, ProtoError, Settings};
 use mavplan::link::session::{never_cancel, SessionError, Verified};
 use mavplan::mission::Autopilot;
 
 fn px4() -> Config {
     Config {
-        behaviour: Behaviour::Px4,
+        autopilot: Autopilot::Px4,
         ..Config::default()
+    }
+}
+
+/// Short protocol timeouts, for the tests that wait for a timeout on the wall clock.
+fn quick() -> Settings {
+    Settings {
+        timeout: Duration::from_millis(200),
+        retries: 2,
+        ..Settings::default()
     }
 }
 
@@ -51,59 +65,45 @@ async fn upload_then_download_equal_for_10_100_1000_items() {
     .await;
 }
 
-/// Uploads 100 items through a mock with `loss` each way plus 10% duplicates and 10%
-/// reordering, for each seed and both autopilots. `download` verifies through our own
-/// download; otherwise through the mock's store (a sequential download at 40% loss takes
-/// most of a minute and proves nothing more about the upload).
-async fn lossy_upload(loss: f64, settings: Settings, seeds: std::ops::Range<u64>, download: bool) {
-    for seed in seeds {
-        let faults = Faults {
-            loss,
-            duplicate: 0.1,
-            reorder: 0.1,
-            seed,
-            ..Faults::default()
-        };
-        for config in [Config::default(), px4()] {
-            let mock = start_mock(config.clone(), MavlinkVersion::V2, faults).await;
-            let mut gcs = connect_to(mock.local_addr(), settings).await;
-            let result = gcs
-                .upload(&mission(100), download, &mut |_| {}, &never_cancel())
-                .await;
-            let autopilot = gcs.found.autopilot;
-            match result {
-                Ok(report) if download => assert_ne!(report.verified, Verified::AckOnly),
-                // Without a download, a lost final ACK leaves the outcome unknown.
-                Ok(_) | Err(SessionError::Unknown { .. }) if !download => {}
-                other => panic!("loss {loss} seed {seed} {autopilot:?}: {other:?}"),
-            }
-            let sent = mavplan::link::autopilot::prepare(
-                &mission(100),
-                Autopilot::ArduPilot,
-                None,
-                autopilot,
-            )
-            .unwrap();
-            compare(&sent, &mock.mission(MISSION), autopilot).unwrap();
-            mock.stop().await.unwrap();
-        }
+/// 100 items through a mock losing 20% each way, with 10% duplicates and 10% reordering
+/// (the faults drawn from `seed`), verified by our own download and by the mock's store.
+async fn lossy_upload(seed: u64, config: Config) {
+    let faults = Faults {
+        loss: 0.2,
+        duplicate: 0.1,
+        reorder: 0.1,
+        seed,
+        ..Faults::default()
+    };
+    let mock = start_mock(config, MavlinkVersion::V2, faults).await;
+    let mut gcs = connect_to(mock.local_addr(), Settings::default()).await;
+    let result = gcs
+        .upload(&mission(100), true, &mut |_| {}, &never_cancel())
+        .await;
+    let autopilot = gcs.found.autopilot;
+    match result {
+        Ok(report) => assert_ne!(report.verified, Verified::AckOnly),
+        other => panic!("seed {seed} {autopilot:?}: {other:?}"),
     }
+    let sent =
+        mavplan::link::autopilot::prepare(&mission(100), Autopilot::ArduPilot, None, autopilot)
+            .unwrap();
+    compare(&sent, &mock.mission(MISSION), autopilot).unwrap();
+    mock.stop().await.unwrap();
 }
 
+/// Two seeds and both autopilots, the four uploads at once.
 #[tokio::test]
 async fn twenty_percent_loss_each_way_with_duplicates_and_reordering_verifies() {
-    bounded(180, lossy_upload(0.2, Settings::default(), 1..3, true)).await;
-}
-
-/// The 40% case uses 10 retries instead of 5 (the 1.5 s timeout and the rest as default):
-/// a round trip then fails 64% of the time, so six timeouts in a row are not rare.
-#[tokio::test]
-async fn forty_percent_loss_each_way_with_duplicates_and_reordering_verifies() {
-    let settings = Settings {
-        retries: 10,
-        ..Settings::default()
-    };
-    bounded(300, lossy_upload(0.4, settings, 1..3, false)).await;
+    bounded(180, async {
+        tokio::join!(
+            lossy_upload(1, Config::default()),
+            lossy_upload(1, px4()),
+            lossy_upload(2, Config::default()),
+            lossy_upload(2, px4()),
+        )
+    })
+    .await;
 }
 
 #[tokio::test]
@@ -153,42 +153,11 @@ async fn nack_mid_transfer_gives_its_mapped_error() {
 }
 
 #[tokio::test]
-async fn silent_autopilot_times_out_within_the_configured_bound() {
-    let settings = Settings {
-        timeout: Duration::from_millis(300),
-        retries: 2,
-        ..Settings::default()
-    };
-    let config = Config {
-        silent: true,
-        ..Config::default()
-    };
-    let mock = start_mock(config, MavlinkVersion::V2, Faults::default()).await;
-    let mut gcs = connect_to(mock.local_addr(), settings).await;
-    // The configured bound (timeout × (retries + 1) = 0.9 s) plus slack for the machine.
-    let bound = settings.give_up_after() + Duration::from_secs(3);
-    let result = tokio::time::timeout(
-        bound,
-        gcs.upload(&mission(10), true, &mut |_| {}, &never_cancel()),
-    )
-    .await
-    .expect("gave up within the configured bound");
-    match result {
-        Err(SessionError::Protocol {
-            source: ProtoError::Timeout { tries: 3, .. },
-            ..
-        }) => {}
-        other => panic!("{other:?}"),
-    }
-    mock.stop().await.unwrap();
-}
-
-#[tokio::test]
 async fn packets_from_another_system_change_nothing() {
     bounded(60, async {
         let mock = start_mock(Config::default(), MavlinkVersion::V2, Faults::default()).await;
         let mut gcs = connect_to(mock.local_addr(), Settings::default()).await;
-        let ours = gcs.link.local_addr().expect("udp");
+        let ours = gcs.connection.local_addr().expect("udp");
         let ours = std::net::SocketAddr::from(([127, 0, 0, 1], ours.port()));
         // A rogue system 42 floods our port with ACCEPTED, requests and junk while we work.
         let rogue = tokio::net::UdpSocket::bind("127.0.0.1:0").await.unwrap();
@@ -216,7 +185,7 @@ async fn packets_from_another_system_change_nothing() {
             loop {
                 for msg in &msgs {
                     let mut buf = Vec::new();
-                    wire::encode(MavlinkVersion::V2, header, msg, &mut buf).unwrap();
+                    frame::encode(MavlinkVersion::V2, header, msg, &mut buf).unwrap();
                     let _ = rogue.send_to(&buf, ours).await;
                     let _ = rogue.send_to(b"\xfd\x09garbage", ours).await;
                 }
@@ -230,7 +199,7 @@ async fn packets_from_another_system_change_nothing() {
         flood.abort();
         assert_eq!(report.opaque_id, None, "the rogue's plan id was not taken");
         assert!(
-            gcs.link.malformed() > 0,
+            gcs.connection.malformed() > 0,
             "garbage was seen, counted and skipped"
         );
         compare(
@@ -244,6 +213,9 @@ async fn packets_from_another_system_change_nothing() {
     .await;
 }
 
+/// A MAVLink 1 autopilot is answered in MAVLink 1, and drops MAVLink 2 frames: a v2
+/// MISSION_REQUEST_LIST sent before a v1 MISSION_CLEAR_ALL gets no MISSION_COUNT ahead of
+/// the clear's ACK.
 #[tokio::test]
 async fn mavlink1_autopilot_works() {
     bounded(30, async {
@@ -259,6 +231,40 @@ async fn mavlink1_autopilot_works() {
             .await
             .expect("MAVLink 1 upload verifies");
         assert_eq!(report.verified, Verified::Downloaded);
+        let vehicle = Peer {
+            system: 1,
+            component: 1,
+        };
+        let link = &mut gcs.connection;
+        link.set_version(MavlinkVersion::V2);
+        let list = MavMessage::MISSION_REQUEST_LIST(MISSION_REQUEST_LIST_DATA {
+            target_system: 1,
+            target_component: 1,
+            mission_type: MISSION,
+        });
+        link.send(Some(vehicle), &list).await.unwrap();
+        link.set_version(MavlinkVersion::V1);
+        let clear = MavMessage::MISSION_CLEAR_ALL(MISSION_CLEAR_ALL_DATA {
+            target_system: 1,
+            target_component: 1,
+            mission_type: MISSION,
+        });
+        link.send(Some(vehicle), &clear).await.unwrap();
+        let first = loop {
+            let frame = link.recv().await.unwrap();
+            if matches!(
+                frame.msg,
+                MavMessage::MISSION_COUNT(_) | MavMessage::MISSION_ACK(_)
+            ) {
+                break frame;
+            }
+        };
+        assert_eq!(first.version, MavlinkVersion::V1);
+        assert!(
+            matches!(first.msg, MavMessage::MISSION_ACK(_)),
+            "the v2 request was answered: {:?}",
+            first.msg
+        );
         mock.stop().await.unwrap();
     })
     .await;
@@ -274,7 +280,7 @@ async fn ack_dropping_proxy(mock: std::net::SocketAddr) -> std::net::SocketAddr 
         let mut dropped = false;
         while let Ok((n, from)) = socket.recv_from(&mut buf).await {
             if from == mock {
-                let is_ack = wire::decode_datagram(&buf[..n])
+                let is_ack = frame::decode_datagram(&buf[..n])
                     .iter()
                     .any(|f| matches!(f, Ok(f) if matches!(f.msg, MavMessage::MISSION_ACK(_))));
                 if is_ack && !dropped {
@@ -293,20 +299,21 @@ async fn ack_dropping_proxy(mock: std::net::SocketAddr) -> std::net::SocketAddr 
     addr
 }
 
+/// With short timeouts: the client waits every allowed timeout for the lost ACK.
 #[tokio::test]
 async fn lost_final_ack_is_unknown_until_a_download_settles_it() {
     bounded(60, async {
         for verify in [true, false] {
             let mock = start_mock(Config::default(), MavlinkVersion::V2, Faults::default()).await;
             let proxy = ack_dropping_proxy(mock.local_addr()).await;
-            let mut gcs = connect_to(proxy, Settings::default()).await;
+            let mut gcs = connect_to(proxy, quick()).await;
             let result = gcs
                 .upload(&mission(30), verify, &mut |_| {}, &never_cancel())
                 .await;
             match (verify, result) {
                 (true, Ok(report)) => assert_eq!(report.verified, Verified::AckLostButDownloaded),
                 (false, Err(SessionError::Unknown { reason })) => {
-                    assert!(reason.contains("ACK"), "{reason}")
+                    assert!(reason.to_string().contains("ACK"), "{reason}")
                 }
                 (_, other) => panic!("verify {verify}: {other:?}"),
             }
@@ -326,7 +333,7 @@ async fn download_clear_and_set_current_over_udp() {
             .await
             .unwrap();
         gcs.set_current(4, &mut |_| {}, &cancel).await.unwrap();
-        let (items, _) = gcs.download(&mut |_| {}, &cancel).await.unwrap();
+        let Downloaded { items, .. } = gcs.download(&mut |_| {}, &cancel).await.unwrap();
         assert_eq!(items, mock.mission(MISSION));
         gcs.clear(&mut |_| {}, &cancel).await.unwrap();
         assert_eq!(mock.mission(MISSION).len(), 1, "ArduPilot keeps its home");

@@ -18,10 +18,12 @@ use super::io::{extension, read_text, write_atomic};
 use super::InputError;
 use crate::formats;
 use crate::link::address::Address;
-use crate::link::mock::{self, Faults, MockConfig};
-use crate::link::proto::server::{Behaviour, Config, SITL_HOME};
+use crate::link::faults::Faults;
+use crate::link::mock::{self, MockConfig};
+use crate::link::proto::client::Downloaded;
+use crate::link::proto::server::{Config, SITL_HOME};
 use crate::link::proto::{parse_mission_result, Event, Peer, ProtoError, Settings};
-use crate::link::session::{Cancel, SessionError, Vehicle, Verified};
+use crate::link::session::{Cancel, Session, SessionError, Verified};
 use crate::mission::{Autopilot, Home, Mission, MissionItem};
 
 /// How to reach the vehicle and pace the protocol (shared by the vehicle commands).
@@ -263,10 +265,10 @@ fn ctrl_c_cancels() -> Cancel {
 }
 
 /// Opens the link and finds the vehicle; Ctrl-C while waiting ends the command.
-async fn connect(args: &LinkArgs, cancel: &Cancel) -> anyhow::Result<Vehicle> {
+async fn connect(args: &LinkArgs, cancel: &Cancel) -> anyhow::Result<Session> {
     let mut cancel = cancel.clone();
     tokio::select! {
-        vehicle = Vehicle::connect(
+        vehicle = Session::connect(
             &args.url,
             args.me(),
             args.target,
@@ -345,7 +347,7 @@ pub fn download(args: DownloadArgs) -> anyhow::Result<()> {
         let bar = progress_bar("download");
         let result = vehicle.download(&mut observe(&bar), &cancel).await;
         bar.finish_and_clear();
-        let (items, opaque_id) = result?;
+        let Downloaded { items, opaque_id } = result?;
         let n = items.len();
         let mission =
             Mission::new(items).context("the vehicle's mission breaks the mission rules")?;
@@ -399,10 +401,10 @@ pub fn mock(args: MockArgs) -> anyhow::Result<()> {
     let config = MockConfig {
         listen: args.listen.clone(),
         autopilot: Config {
-            behaviour: if args.px4 {
-                Behaviour::Px4
+            autopilot: if args.px4 {
+                Autopilot::Px4
             } else {
-                Behaviour::ArduPilot
+                Autopilot::ArduPilot
             },
             me: Peer {
                 system: args.sysid,

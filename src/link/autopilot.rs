@@ -40,6 +40,29 @@ pub fn frame_is_free(item: &MissionItem) -> bool {
     is_do_command(item.command) || item.command == MavCmd::MAV_CMD_NAV_RETURN_TO_LAUNCH
 }
 
+/// An item as ArduPilot hands it back: `_INT` frames as their plain twins, DO_* and RTL
+/// in frame 0, NaN (which it cannot store) as 0.
+pub fn ardupilot_view(item: &MissionItem) -> MissionItem {
+    let mut out = *item;
+    out.frame = if frame_is_free(item) {
+        MavFrame::MAV_FRAME_GLOBAL
+    } else {
+        ardupilot_frame(item.frame)
+    };
+    for p in [
+        &mut out.param1,
+        &mut out.param2,
+        &mut out.param3,
+        &mut out.param4,
+    ] {
+        if p.is_nan() {
+            *p = 0.0;
+        }
+    }
+    out.current = 0;
+    out
+}
+
 /// The mission as the `vehicle` wants it uploaded, from a mission written for
 /// `convention` (with its `home` when the file carries one): PX4 gets no home row (seq 0
 /// dropped, the rest renumbered, as QGroundControl sends it) and its DO_* items in

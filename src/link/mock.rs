@@ -7,83 +7,28 @@
 //! OPERATION_CANCELLED, answers an item ahead of its expected seq with INVALID_SEQUENCE and
 //! goes on, restarts at seq 0 on a repeated MISSION_COUNT, sends no opaque_id, answers a
 //! repeated last item after its ACK with MAV_MISSION_ERROR, and overwrites its mission in
-//! place. With `px4` it behaves like PX4 instead (see the server module). Faults: loss,
-//! duplication and reordering in each direction, drawn from one seeded RNG; a fixed delay
-//! on what it sends. Owns: the socket loop and the faults; reports mission changes on a
-//! watch channel (the CLI's `--dump` writes them). Must not: decide protocol answers (the
-//! server does), touch files or print.
+//! place. With [`Autopilot::Px4`](crate::mission::Autopilot::Px4) it behaves like PX4
+//! instead (see the server module). Faults ([`Faults`], as the protocol tests' simulated
+//! link has them): loss, duplication and reordering in each direction, drawn from one
+//! seeded RNG; a fixed delay on what it sends. Owns: the socket loop and the faults;
+//! reports mission changes on a watch channel (the CLI's `--dump` writes them). Must not:
+//! decide protocol answers (the server does), touch files or print.
 
-use std::collections::BTreeMap;
 use std::net::SocketAddr;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use mavlink::dialects::common::MavMissionType;
 use mavlink::MavlinkVersion;
-use rand::rngs::SmallRng;
-use rand::{RngExt, SeedableRng};
 use tokio::sync::{oneshot, watch};
 use tokio::task::JoinHandle;
 
 use super::address::Address;
+use super::faults::{DelayLine, FaultError, Faults, Injector};
+use super::frame::Frame;
 use super::proto::server::{Config, Out, Server};
-use super::proto::wire::Frame;
-use super::transport::{Link, TransportError};
+use super::transport::{Connection, TransportError};
 use crate::mission::MissionItem;
-
-/// How long a reordered message is held back, so later ones overtake it.
-const REORDER_HOLD: Duration = Duration::from_millis(15);
-
-/// Faults injected on the mock's socket.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Faults {
-    /// Probability each message is lost, in each direction.
-    pub loss: f64,
-    /// Probability each message is delivered twice, in each direction.
-    pub duplicate: f64,
-    /// Probability each message is held back and overtaken, in each direction.
-    pub reorder: f64,
-    /// Fixed delay added to everything the mock sends.
-    pub delay: Duration,
-    /// RNG seed: the same seed gives the same fault draws.
-    pub seed: u64,
-}
-
-impl Default for Faults {
-    fn default() -> Self {
-        Self {
-            loss: 0.0,
-            duplicate: 0.0,
-            reorder: 0.0,
-            delay: Duration::ZERO,
-            seed: 1,
-        }
-    }
-}
-
-/// A fault probability outside 0..=1.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{name} is {value}, expected a fraction between 0 and 1")]
-pub struct FaultError {
-    pub name: &'static str,
-    pub value: f64,
-}
-
-impl Faults {
-    /// Checks every probability is a fraction.
-    pub fn check(&self) -> Result<(), FaultError> {
-        for (name, value) in [
-            ("--loss", self.loss),
-            ("--duplicate", self.duplicate),
-            ("--reorder", self.reorder),
-        ] {
-            if !(0.0..=1.0).contains(&value) {
-                return Err(FaultError { name, value });
-            }
-        }
-        Ok(())
-    }
-}
 
 /// Everything the mock needs.
 #[derive(Debug, Clone)]
@@ -169,7 +114,7 @@ fn lock(state: &Mutex<Server>) -> std::sync::MutexGuard<'_, Server> {
 /// Starts the mock on its own tokio task.
 pub async fn start(config: MockConfig) -> Result<MockHandle, MockError> {
     config.faults.check()?;
-    let mut link = Link::open(&config.listen, config.autopilot.me).await?;
+    let mut link = Connection::open(&config.listen, config.autopilot.me).await?;
     link.set_version(config.version);
     let addr = link
         .local_addr()
@@ -190,76 +135,17 @@ pub async fn start(config: MockConfig) -> Result<MockHandle, MockError> {
     })
 }
 
-/// Messages waiting for their time, in due order (ties by arrival).
-struct DelayLine<T> {
-    queue: BTreeMap<(Instant, u64), T>,
-    counter: u64,
-}
-
-impl<T> DelayLine<T> {
-    fn new() -> Self {
-        Self {
-            queue: BTreeMap::new(),
-            counter: 0,
-        }
-    }
-
-    fn push(&mut self, due: Instant, item: T) {
-        self.counter += 1;
-        self.queue.insert((due, self.counter), item);
-    }
-
-    fn next_due(&self) -> Option<Instant> {
-        self.queue.keys().next().map(|(t, _)| *t)
-    }
-
-    fn pop_due(&mut self, now: Instant) -> Option<T> {
-        let key = *self.queue.keys().next()?;
-        if key.0 > now {
-            return None;
-        }
-        self.queue.remove(&key)
-    }
-}
-
-/// Draws the faults for one message and queues its copies.
-fn inject<T: Clone>(
-    line: &mut DelayLine<T>,
-    rng: &mut SmallRng,
-    faults: &Faults,
-    delay: Duration,
-    now: Instant,
-    item: T,
-) {
-    if faults.loss > 0.0 && rng.random_bool(faults.loss) {
-        return;
-    }
-    let copies = if faults.duplicate > 0.0 && rng.random_bool(faults.duplicate) {
-        2
-    } else {
-        1
-    };
-    for _ in 0..copies {
-        let hold = if faults.reorder > 0.0 && rng.random_bool(faults.reorder) {
-            REORDER_HOLD
-        } else {
-            Duration::ZERO
-        };
-        line.push(now + delay + hold, item.clone());
-    }
-}
-
 async fn run(
-    mut link: Link,
+    mut link: Connection,
     state: Arc<Mutex<Server>>,
     config: MockConfig,
     changes: watch::Sender<Vec<MissionItem>>,
     mut stop: oneshot::Receiver<()>,
 ) -> Result<(), MockError> {
-    let faults = config.faults;
-    let mut rng = SmallRng::seed_from_u64(faults.seed);
-    let mut incoming: DelayLine<Frame> = DelayLine::new();
-    let mut outgoing: DelayLine<Out> = DelayLine::new();
+    let delay = config.faults.delay;
+    let mut faults = Injector::new(config.faults);
+    let mut incoming: DelayLine<Frame> = DelayLine::default();
+    let mut outgoing: DelayLine<Out> = DelayLine::default();
     loop {
         let now = Instant::now();
         let (deadline, changed) = {
@@ -269,7 +155,7 @@ async fn run(
             }
             ap.handle_timeout(now);
             while let Some(out) = ap.poll_transmit() {
-                inject(&mut outgoing, &mut rng, &faults, faults.delay, now, out);
+                faults.inject(&mut outgoing, delay, now, out);
             }
             let changed = !ap.is_receiving() && ap.take_changed();
             let dump = changed.then(|| ap.mission(MavMissionType::MAV_MISSION_TYPE_MISSION));
@@ -293,7 +179,7 @@ async fn run(
                     tracing::debug!(version = ?frame.version, "frame in the other MAVLink version, dropped");
                     continue;
                 }
-                inject(&mut incoming, &mut rng, &faults, Duration::ZERO, Instant::now(), frame);
+                faults.inject(&mut incoming, Duration::ZERO, Instant::now(), frame);
             }
             _ = tokio::time::sleep_until(tokio::time::Instant::from_std(wake)) => {}
             _ = &mut stop => return Ok(()),

@@ -1,14 +1,17 @@
 //! Handing missions to autopilots over MAVLink: the mission protocol as sans-IO state
-//! machines ([`proto`]), the links that carry it ([`transport`]), a mock autopilot
-//! ([`mock`]), connection strings ([`address`]), what autopilots do to a mission's
-//! spelling ([`autopilot`]) and whole operations with one vehicle ([`session`]).
+//! machines ([`proto`]), MAVLink framing ([`frame`]), the connections that carry it
+//! ([`transport`]), link faults as data ([`faults`]), a mock autopilot ([`mock`]),
+//! connection strings ([`address`]), what autopilots do to a mission's spelling
+//! ([`autopilot`]) and whole operations with one vehicle ([`session`]).
 //!
-//! Dependencies point one way: `proto` and `autopilot` use the mission vocabulary only;
-//! `transport`, `mock` and `session` add tokio and sockets. Nothing here touches files or the
-//! terminal.
+//! Dependencies point one way: `proto`, `frame`, `faults` and `autopilot` use the mission
+//! vocabulary only; `transport`, `mock` and `session` add tokio and sockets. Nothing here
+//! touches files or the terminal.
 
 pub mod address;
 pub mod autopilot;
+pub mod faults;
+pub mod frame;
 pub mod mock;
 pub mod proto;
 pub mod session;

@@ -1,7 +1,7 @@
 //! One vehicle, end to end: connect and find it, then upload (prepared for its autopilot,
 //! verified by download), download, clear or set-current, with typed results.
 //!
-//! Owns the sequencing of protocol operations over one [`Link`] and what their outcomes
+//! Owns the sequencing of protocol operations over one [`Connection`] and what their results
 //! mean together (an unknown upload outcome settled by a download; a failed ArduPilot
 //! upload that may have left a mix). Must not: touch files or the terminal (progress
 //! leaves as events to the caller's observer) or decide protocol steps (that is
@@ -14,10 +14,10 @@ use tokio::sync::watch;
 
 use super::address::Address;
 use super::autopilot::{self, Mismatch};
-use super::proto::client::Client;
-use super::proto::{Done, Event, Outcome, Peer, ProtoError, Settings};
-use super::transport::{self, Found, Link, TransportError};
-use crate::mission::{Autopilot, Home, Mission, MissionError, MissionItem};
+use super::proto::client::{Client, Downloaded, Operation, Unconfirmed, Uploaded};
+use super::proto::{Event, Peer, ProtoError, Settings};
+use super::transport::{self, Connection, Found, TransportError};
+use crate::mission::{Autopilot, Home, Mission, MissionError};
 
 const MISSION: MavMissionType = MavMissionType::MAV_MISSION_TYPE_MISSION;
 
@@ -45,7 +45,7 @@ pub enum SessionError {
     },
     /// Every item went out but the final answer did not come, and no download was asked for.
     #[error("upload outcome unknown: {reason}; a download settles it")]
-    Unknown { reason: String },
+    Unknown { reason: Unconfirmed },
     /// The download after the upload does not mean what was sent.
     #[error("{}: {source}", if *.ack_lost {
         "the final ACK was lost and the vehicle does not hold the mission"
@@ -56,12 +56,6 @@ pub enum SessionError {
         ack_lost: bool,
         #[source]
         source: Mismatch,
-    },
-    /// The vehicle's answer was not what the operation asks for.
-    #[error("{operation} ended with an unexpected outcome: {outcome:?}")]
-    Unexpected {
-        operation: &'static str,
-        outcome: Box<Outcome>,
     },
 }
 
@@ -100,17 +94,23 @@ pub fn never_cancel() -> Cancel {
     watch::channel(false).1
 }
 
-/// A found vehicle on an open link.
-pub struct Vehicle {
-    pub link: Link,
+/// A session with one found vehicle over an open connection.
+pub struct Session {
+    /// The connection the vehicle was found on.
+    pub connection: Connection,
+    /// The vehicle: its ids, framing and autopilot family.
     pub found: Found,
+    /// Who we are on the link.
     pub me: Peer,
+    /// Timing and pipelining of every transfer.
     pub settings: Settings,
 }
 
-impl Vehicle {
+impl Session {
     /// Opens `address` as `me` and waits up to `wait` for `target`'s (or any autopilot's)
     /// HEARTBEAT.
+    ///
+    /// Fails when the connection cannot be opened or no such HEARTBEAT comes in time.
     pub async fn connect(
         address: &Address,
         me: Peer,
@@ -118,23 +118,25 @@ impl Vehicle {
         wait: Duration,
         settings: Settings,
     ) -> Result<Self, SessionError> {
-        let mut link = Link::open(address, me).await?;
-        let found = transport::find_target(&mut link, target, wait).await?;
+        let mut connection = Connection::open(address, me).await?;
+        let found = transport::find_target(&mut connection, target, wait).await?;
         tracing::info!(target = %found.target, autopilot = ?found.autopilot, version = ?found.version, "vehicle found");
         Ok(Self {
-            link,
+            connection,
             found,
             me,
             settings,
         })
     }
 
-    async fn run(
+    /// Runs `client` to its end; a protocol failure is `operation`'s.
+    async fn run<Op: Operation>(
         &mut self,
-        client: &mut Client,
+        operation: &'static str,
+        client: &mut Client<Op>,
         observer: &mut dyn FnMut(&Event),
         cancel: &Cancel,
-    ) -> Result<Outcome, SessionError> {
+    ) -> Result<Op::Output, SessionError> {
         let mut cancel = cancel.clone();
         let cancelled = async move {
             if cancel.wait_for(|c| *c).await.is_err() {
@@ -142,11 +144,19 @@ impl Vehicle {
             }
         };
         let target = self.found.target;
-        Ok(transport::drive(&mut self.link, target, client, observer, cancelled).await?)
+        transport::drive(&mut self.connection, target, client, observer, cancelled)
+            .await?
+            .map_err(|source| SessionError::Protocol {
+                operation,
+                may_be_mixed: false,
+                source,
+            })
     }
 
     /// Uploads `mission`, written the ArduPilot way (home row at seq 0), as
-    /// [`Vehicle::upload_written_for`] does.
+    /// [`Session::upload_written_for`] does.
+    ///
+    /// Fails as [`Session::upload_written_for`] does.
     pub async fn upload(
         &mut self,
         mission: &Mission,
@@ -168,6 +178,10 @@ impl Vehicle {
     /// Uploads `mission`, written for `convention` (with the file's `home`, if any) and
     /// prepared for the autopilot found, then, if `verify`, downloads it back and compares
     /// by meaning. A lost final ACK is settled by the download.
+    ///
+    /// Fails when the mission cannot be prepared or does not fit the link, on a link or
+    /// protocol failure (flagging a possible mix on ArduPilot), when the result stays
+    /// unknown without a download, or when the download differs from what was sent.
     pub async fn upload_written_for(
         &mut self,
         mission: &Mission,
@@ -194,28 +208,27 @@ impl Vehicle {
             may_be_mixed: false,
             source,
         })?;
-        let outcome = self.run(&mut client, observer, cancel).await?;
+        let result = self.run("upload", &mut client, observer, cancel).await;
         let elapsed = start.elapsed();
-        let (opaque_id, ack_lost) = match outcome {
-            Outcome::Done(Done::Uploaded { opaque_id }) => (opaque_id, false),
-            Outcome::Unknown { reason } if !verify => return Err(SessionError::Unknown { reason }),
-            Outcome::Unknown { reason } => {
+        let (opaque_id, ack_lost) = match result {
+            Ok(Uploaded::Accepted { opaque_id }) => (opaque_id, false),
+            Ok(Uploaded::Unknown(reason)) if !verify => {
+                return Err(SessionError::Unknown { reason })
+            }
+            Ok(Uploaded::Unknown(reason)) => {
                 tracing::warn!("upload outcome unknown ({reason}); downloading to settle it");
                 (None, true)
             }
-            Outcome::Failed(source) => {
+            Err(SessionError::Protocol {
+                operation, source, ..
+            }) => {
                 return Err(SessionError::Protocol {
-                    operation: "upload",
+                    operation,
                     may_be_mixed: autopilot == Some(Autopilot::ArduPilot),
                     source,
                 })
             }
-            other => {
-                return Err(SessionError::Unexpected {
-                    operation: "upload",
-                    outcome: Box::new(other),
-                })
-            }
+            Err(other) => return Err(other),
         };
         let mut report = UploadReport {
             items: sent.len(),
@@ -228,7 +241,10 @@ impl Vehicle {
         if !verify {
             return Ok(report);
         }
-        let (items, download_id) = self.download(observer, cancel).await?;
+        let Downloaded {
+            items,
+            opaque_id: download_id,
+        } = self.download(observer, cancel).await?;
         autopilot::compare(&report.sent, &items, autopilot)
             .map_err(|source| SessionError::Mismatch { ack_lost, source })?;
         report.opaque_id = report.opaque_id.or(download_id);
@@ -241,11 +257,13 @@ impl Vehicle {
     }
 
     /// Downloads the vehicle's mission: its items and plan id (where it sends one).
+    ///
+    /// Fails on a link or protocol failure.
     pub async fn download(
         &mut self,
         observer: &mut dyn FnMut(&Event),
         cancel: &Cancel,
-    ) -> Result<(Vec<MissionItem>, Option<u32>), SessionError> {
+    ) -> Result<Downloaded, SessionError> {
         let mut client = Client::download(
             self.me,
             self.found.target,
@@ -253,13 +271,12 @@ impl Vehicle {
             self.settings,
             Instant::now(),
         );
-        match self.run(&mut client, observer, cancel).await? {
-            Outcome::Done(Done::Downloaded { items, opaque_id }) => Ok((items, opaque_id)),
-            other => Err(unexpected("download", other)),
-        }
+        self.run("download", &mut client, observer, cancel).await
     }
 
     /// Clears the vehicle's mission.
+    ///
+    /// Fails on a link or protocol failure.
     pub async fn clear(
         &mut self,
         observer: &mut dyn FnMut(&Event),
@@ -272,13 +289,12 @@ impl Vehicle {
             self.settings,
             Instant::now(),
         );
-        match self.run(&mut client, observer, cancel).await? {
-            Outcome::Done(Done::Cleared) => Ok(()),
-            other => Err(unexpected("clear", other)),
-        }
+        self.run("clear", &mut client, observer, cancel).await
     }
 
     /// Makes item `seq` current.
+    ///
+    /// Fails on a link or protocol failure (the vehicle refusing the item included).
     pub async fn set_current(
         &mut self,
         seq: u16,
@@ -292,23 +308,8 @@ impl Vehicle {
             self.settings,
             Instant::now(),
         );
-        match self.run(&mut client, observer, cancel).await? {
-            Outcome::Done(Done::CurrentSet { .. }) => Ok(()),
-            other => Err(unexpected("set-current", other)),
-        }
-    }
-}
-
-fn unexpected(operation: &'static str, outcome: Outcome) -> SessionError {
-    match outcome {
-        Outcome::Failed(source) => SessionError::Protocol {
-            operation,
-            may_be_mixed: false,
-            source,
-        },
-        other => SessionError::Unexpected {
-            operation,
-            outcome: Box::new(other),
-        },
+        self.run("set-current", &mut client, observer, cancel)
+            .await
+            .map(|_| ())
     }
 }

@@ -1,4 +1,4 @@
-//! Links to a vehicle on tokio, and the short `select!` loop that drives a protocol
+//! Connections to a vehicle on tokio, and the short `select!` loop that drives a protocol
 //! [`Client`] over one.
 //!
 //! Owns sockets and time: UDP is our own `tokio::net::UdpSocket` with the mavlink crate used
@@ -20,9 +20,9 @@ use mavlink::{AsyncMavConnection, MavHeader, MavlinkVersion};
 use tokio::net::UdpSocket;
 
 use super::address::Address;
-use super::proto::client::Client;
-use super::proto::wire::{self, Frame, WireError};
-use super::proto::{Event, Outcome, Peer};
+use super::frame::{self, Frame, FrameError};
+use super::proto::client::{Client, Operation};
+use super::proto::{Event, Peer, ProtoError};
 use crate::mission::Autopilot;
 
 /// Why the link itself failed.
@@ -47,7 +47,7 @@ pub enum TransportError {
     Io(#[from] std::io::Error),
     /// A message could not be framed (e.g. MAVLink 2 only, on a MAVLink 1 link).
     #[error("cannot frame a message: {0}")]
-    Encode(#[from] WireError),
+    Encode(#[from] FrameError),
     /// No HEARTBEAT from an autopilot in time.
     #[error("no HEARTBEAT from {wanted} on {address} within {waited_ms} ms (is the vehicle on, and the connection string right?)")]
     NoHeartbeat {
@@ -69,8 +69,8 @@ enum Io {
     Crate(Box<mavlink::AsyncConnection<MavMessage>>),
 }
 
-/// An open link to a vehicle (or, for the mock, to ground stations).
-pub struct Link {
+/// An open connection to a vehicle (or, for the mock, to ground stations).
+pub struct Connection {
     io: Io,
     address: String,
     me: Peer,
@@ -96,8 +96,10 @@ async fn resolve(host: &str, port: u16) -> Result<SocketAddr, TransportError> {
     }
 }
 
-impl Link {
+impl Connection {
     /// Opens `address`, speaking as `me` in MAVLink 2 until told otherwise.
+    ///
+    /// Fails when the host does not resolve or the socket cannot be opened.
     pub async fn open(address: &Address, me: Peer) -> Result<Self, TransportError> {
         let text = address.to_string();
         let open_err = |source| TransportError::Open {
@@ -188,7 +190,7 @@ impl Link {
                     socket, peers, buf, ..
                 } => {
                     let (n, from) = socket.recv_from(buf).await?;
-                    for result in wire::decode_datagram(&buf[..n]) {
+                    for result in frame::decode_datagram(&buf[..n]) {
                         match result {
                             Ok(frame) => {
                                 peers.insert(frame.from, from);
@@ -202,7 +204,7 @@ impl Link {
                     }
                 }
                 Io::Crate(conn) => match conn.recv_raw().await {
-                    Ok(raw) => match wire::frame_from_parts(
+                    Ok(raw) => match frame::frame_from_parts(
                         0,
                         raw.version(),
                         raw.system_id(),
@@ -244,7 +246,7 @@ impl Link {
                 ..
             } => {
                 self.out.clear();
-                wire::encode(self.version, header, msg, &mut self.out)?;
+                frame::encode(self.version, header, msg, &mut self.out)?;
                 let mut dests: Vec<SocketAddr> = match to.and_then(|p| peers.get(&p)) {
                     Some(addr) => vec![*addr],
                     None if to.is_some() && fixed.is_some() => fixed.iter().copied().collect(),
@@ -298,7 +300,7 @@ pub struct Found {
 /// Waits up to `wait` for a HEARTBEAT from `wanted` (or from any autopilot, if `None`),
 /// heartbeating once a second meanwhile, and switches the link to the vehicle's framing.
 pub async fn find_target(
-    link: &mut Link,
+    connection: &mut Connection,
     wanted: Option<Peer>,
     wait: Duration,
 ) -> Result<Found, TransportError> {
@@ -307,7 +309,7 @@ pub async fn find_target(
     let mut beat = tokio::time::interval(Duration::from_secs(1));
     loop {
         tokio::select! {
-            frame = link.recv() => {
+            frame = connection.recv() => {
                 let frame = frame?;
                 let MavMessage::HEARTBEAT(hb) = &frame.msg else { continue };
                 let is_vehicle = hb.mavtype != MavType::MAV_TYPE_GCS
@@ -317,7 +319,7 @@ pub async fn find_target(
                     None => is_vehicle,
                 };
                 if matches {
-                    link.set_version(frame.version);
+                    connection.set_version(frame.version);
                     return Ok(Found {
                         target: frame.from,
                         version: frame.version,
@@ -325,10 +327,10 @@ pub async fn find_target(
                     });
                 }
             }
-            _ = beat.tick() => link.send(None, &gcs_heartbeat()).await?,
+            _ = beat.tick() => connection.send(None, &gcs_heartbeat()).await?,
             _ = tokio::time::sleep_until(deadline) => {
                 return Err(TransportError::NoHeartbeat {
-                    address: link.address().to_string(),
+                    address: connection.address().to_string(),
                     wanted: wanted.map_or_else(|| "any autopilot".to_string(), |p| format!("system {p}")),
                     waited_ms: u64::try_from(wait.as_millis()).unwrap_or(u64::MAX),
                 });
@@ -337,22 +339,24 @@ pub async fn find_target(
     }
 }
 
-/// Runs `client` over `link` to its outcome: sends what it says, feeds it what `target`
+/// Runs `client` over `connection` to its end: sends what it says, feeds it what `target`
 /// sends and its deadlines, heartbeats once a second, hands events to `observer`, and
 /// cancels it (telling the vehicle) when `cancel` completes.
-pub async fn drive(
-    link: &mut Link,
+///
+/// Fails when the connection does; the operation's own result is the inner one.
+pub async fn drive<Op: Operation>(
+    connection: &mut Connection,
     target: Peer,
-    client: &mut Client,
+    client: &mut Client<Op>,
     observer: &mut dyn FnMut(&Event),
     cancel: impl Future<Output = ()>,
-) -> Result<Outcome, TransportError> {
+) -> Result<Result<Op::Output, ProtoError>, TransportError> {
     tokio::pin!(cancel);
     let mut cancelled = false;
     let mut beat = tokio::time::interval(Duration::from_secs(1));
     loop {
         while let Some(msg) = client.poll_transmit() {
-            link.send(Some(target), &msg).await?;
+            connection.send(Some(target), &msg).await?;
         }
         while let Some(event) = client.poll_event() {
             observer(&event);
@@ -366,12 +370,12 @@ pub async fn drive(
             .unwrap_or_else(|| Instant::now() + Duration::from_secs(1));
         let wake = tokio::time::Instant::from_std(deadline);
         tokio::select! {
-            frame = link.recv() => {
+            frame = connection.recv() => {
                 let frame = frame?;
                 client.handle_message(frame.from, &frame.msg, Instant::now());
             }
             _ = tokio::time::sleep_until(wake) => client.handle_timeout(Instant::now()),
-            _ = beat.tick() => link.send(Some(target), &gcs_heartbeat()).await?,
+            _ = beat.tick() => connection.send(Some(target), &gcs_heartbeat()).await?,
             _ = &mut cancel, if !cancelled => {
                 cancelled = true;
                 client.cancel();

@@ -8,10 +8,11 @@ use std::time::Duration;
 use mavlink::dialects::common::{MavCmd, MavMissionType};
 use mavlink::MavlinkVersion;
 use mavplan::link::address::Address;
-use mavplan::link::mock::{self, Faults, MockConfig, MockHandle};
+use mavplan::link::faults::Faults;
+use mavplan::link::mock::{self, MockConfig, MockHandle};
 use mavplan::link::proto::server::Config;
 use mavplan::link::proto::{Peer, Settings};
-use mavplan::link::session::Vehicle;
+use mavplan::link::session::Session;
 use mavplan::mission::{Mission, MissionItem, FRAME_RELATIVE_ALT_INT};
 
 pub const MISSION: MavMissionType = MavMissionType::MAV_MISSION_TYPE_MISSION;
@@ -63,9 +64,9 @@ pub async fn start_mock(autopilot: Config, version: MavlinkVersion, faults: Faul
 }
 
 /// Connects a ground station to `addr` (udpout) with `settings`.
-pub async fn connect_to(addr: std::net::SocketAddr, settings: Settings) -> Vehicle {
+pub async fn connect_to(addr: std::net::SocketAddr, settings: Settings) -> Session {
     let url: Address = format!("udpout:{addr}").parse().expect("valid url");
-    Vehicle::connect(
+    Session::connect(
         &url,
         Peer::GROUND_STATION,
         Some(Peer {

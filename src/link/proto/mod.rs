@@ -1,18 +1,19 @@
 //! The MAVLink mission protocol as sans-IO state machines: messages and `now` in; messages
-//! to send, the next deadline and an outcome out.
+//! to send, the next deadline and a typed result out.
 //!
-//! Owns the protocol vocabulary shared by both ends: peers, settings, events, outcomes and
-//! the mapping of every MAV_MISSION_RESULT to its own error. Must not: open sockets, read
+//! Owns the protocol vocabulary shared by both ends: peers, settings, events and the
+//! mapping of every MAV_MISSION_RESULT to its own error. Must not: open sockets, read
 //! the clock, spawn tasks or print; [`client`] and [`server`] are driven by the transport
 //! and the mock, and by tests on a fake clock.
 
 pub mod client;
+#[cfg(test)]
+mod conformance;
 pub mod server;
 #[cfg(test)]
 mod sim;
 #[cfg(test)]
 mod tests;
-pub mod wire;
 
 use std::fmt;
 use std::time::Duration;
@@ -98,34 +99,6 @@ pub enum Event {
     Resent { what: &'static str, resends: u32 },
     /// The vehicle said something (STATUSTEXT), e.g. why it gave up.
     VehicleText(String),
-}
-
-/// What a finished operation achieved.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Done {
-    /// The vehicle acknowledged the whole mission; `opaque_id` is its plan id where sent.
-    Uploaded { opaque_id: Option<u32> },
-    /// The vehicle's items, seq 0 first, and its plan id where sent.
-    Downloaded {
-        items: Vec<crate::mission::MissionItem>,
-        opaque_id: Option<u32>,
-    },
-    /// The vehicle cleared the mission.
-    Cleared,
-    /// The vehicle made `seq` the current item.
-    CurrentSet { seq: u16 },
-}
-
-/// How an operation ended.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Outcome {
-    /// It worked.
-    Done(Done),
-    /// Every item went out but the final answer did not come back: only a download can
-    /// tell whether the vehicle holds the mission.
-    Unknown { reason: String },
-    /// It failed; for an upload the vehicle may keep the old mission or (ArduPilot) a mix.
-    Failed(ProtoError),
 }
 
 /// Writes " at item N" when the item is known.

@@ -13,24 +13,17 @@ use std::collections::{BTreeMap, VecDeque};
 use std::time::{Duration, Instant};
 
 use mavlink::dialects::common::{
-    MavAutopilot, MavCmd, MavFrame, MavMessage, MavMissionResult, MavMissionType, MavModeFlag,
-    MavResult, MavSeverity, MavState, MavType, MissionState, COMMAND_ACK_DATA, HEARTBEAT_DATA,
+    MavAutopilot, MavCmd, MavMessage, MavMissionResult, MavMissionType, MavModeFlag, MavResult,
+    MavSeverity, MavState, MavType, MissionState, COMMAND_ACK_DATA, HEARTBEAT_DATA,
     MISSION_ACK_DATA, MISSION_COUNT_DATA, MISSION_CURRENT_DATA, MISSION_REQUEST_DATA,
     MISSION_REQUEST_INT_DATA, STATUSTEXT_DATA,
 };
 
 use super::Peer;
-use crate::link::autopilot::{ardupilot_frame, frame_is_free};
-use crate::mission::{is_do_command, is_global_frame, mission_type_id, Home, MissionItem};
-
-/// Which autopilot to behave like.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Behaviour {
-    /// ArduCopter 4.7: see the module docs of [`crate::link::mock`].
-    ArduPilot,
-    /// PX4 main, early 2026.
-    Px4,
-}
+use crate::link::autopilot::ardupilot_view;
+use crate::mission::{
+    is_do_command, is_global_frame, mission_type_id, Autopilot, Home, MissionItem,
+};
 
 /// ArduPilot SITL's default home (CMAC, Canberra), the mock's unless told otherwise.
 pub const SITL_HOME: Home = Home {
@@ -42,7 +35,9 @@ pub const SITL_HOME: Home = Home {
 /// How the autopilot behaves; faults on the wire are the mock's business.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Config {
-    pub behaviour: Behaviour,
+    /// Which autopilot to behave like: ArduCopter 4.7 (see the module docs of
+    /// [`crate::link::mock`]) or PX4 main, early 2026.
+    pub autopilot: Autopilot,
     /// Our system and component (1:1 for an autopilot).
     pub me: Peer,
     pub home: Home,
@@ -59,7 +54,7 @@ pub struct Config {
 impl Default for Config {
     fn default() -> Self {
         Self {
-            behaviour: Behaviour::ArduPilot,
+            autopilot: Autopilot::ArduPilot,
             me: Peer {
                 system: 1,
                 component: 1,
@@ -160,9 +155,9 @@ impl Server {
     /// frames rewritten, NaN stored as 0).
     pub fn mission(&self, mission_type: MavMissionType) -> Vec<MissionItem> {
         let stored = self.stored(mission_type);
-        match self.config.behaviour {
-            Behaviour::Px4 => stored.to_vec(),
-            Behaviour::ArduPilot => {
+        match self.config.autopilot {
+            Autopilot::Px4 => stored.to_vec(),
+            Autopilot::ArduPilot => {
                 let with_home = mission_type == MavMissionType::MAV_MISSION_TYPE_MISSION;
                 let n = if with_home {
                     stored.len().max(1)
@@ -210,9 +205,22 @@ impl Server {
     }
 
     fn timers(&self) -> (Duration, Duration) {
-        match self.config.behaviour {
-            Behaviour::ArduPilot => (ARDUPILOT_REREQUEST, ARDUPILOT_GIVE_UP),
-            Behaviour::Px4 => (PX4_REREQUEST, PX4_GIVE_UP),
+        match self.config.autopilot {
+            Autopilot::ArduPilot => (ARDUPILOT_REREQUEST, ARDUPILOT_GIVE_UP),
+            Autopilot::Px4 => (PX4_REREQUEST, PX4_GIVE_UP),
+        }
+    }
+
+    /// The plan id of the stored `mission_type` mission that PX4 sends (in MISSION_ACK,
+    /// MISSION_COUNT and MISSION_CURRENT); 0, "no id", for ArduPilot or no mission.
+    fn plan_id_of(&self, mission_type: MavMissionType) -> u32 {
+        match self.config.autopilot {
+            Autopilot::Px4 => self
+                .opaque_ids
+                .get(&mission_type_id(mission_type))
+                .copied()
+                .unwrap_or(0),
+            Autopilot::ArduPilot => 0,
         }
     }
 
@@ -227,12 +235,8 @@ impl Server {
     }
 
     fn ack(&mut self, to: Peer, mission_type: MavMissionType, result: MavMissionResult) {
-        let opaque_id = match (self.config.behaviour, result) {
-            (Behaviour::Px4, MavMissionResult::MAV_MISSION_ACCEPTED) => self
-                .opaque_ids
-                .get(&mission_type_id(mission_type))
-                .copied()
-                .unwrap_or(0),
+        let opaque_id = match result {
+            MavMissionResult::MAV_MISSION_ACCEPTED => self.plan_id_of(mission_type),
             _ => 0,
         };
         self.send(
@@ -249,7 +253,7 @@ impl Server {
 
     fn request(&mut self, to: Peer, mission_type: MavMissionType, seq: u16) {
         let use_int =
-            self.config.behaviour == Behaviour::Px4 && !self.config.request_with_v1_message;
+            self.config.autopilot == Autopilot::Px4 && !self.config.request_with_v1_message;
         let msg = if use_int {
             MavMessage::MISSION_REQUEST_INT(MISSION_REQUEST_INT_DATA {
                 seq,
@@ -284,13 +288,13 @@ impl Server {
         };
         if now >= r.last_item_at + give_up {
             self.receiving = None;
-            match self.config.behaviour {
-                Behaviour::ArduPilot => self.ack(
+            match self.config.autopilot {
+                Autopilot::ArduPilot => self.ack(
                     r.from,
                     r.mission_type,
                     MavMissionResult::MAV_MISSION_OPERATION_CANCELLED,
                 ),
-                Behaviour::Px4 => self.send(
+                Autopilot::Px4 => self.send(
                     Some(r.from),
                     MavMessage::STATUSTEXT(STATUSTEXT_DATA {
                         severity: MavSeverity::MAV_SEVERITY_CRITICAL,
@@ -309,9 +313,9 @@ impl Server {
     }
 
     fn stream(&mut self) {
-        let autopilot = match self.config.behaviour {
-            Behaviour::ArduPilot => MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA,
-            Behaviour::Px4 => MavAutopilot::MAV_AUTOPILOT_PX4,
+        let autopilot = match self.config.autopilot {
+            Autopilot::ArduPilot => MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA,
+            Autopilot::Px4 => MavAutopilot::MAV_AUTOPILOT_PX4,
         };
         self.send(
             None,
@@ -330,14 +334,6 @@ impl Server {
         }
         let mission = MavMissionType::MAV_MISSION_TYPE_MISSION;
         let total = self.mission_count_for_download(mission);
-        let mission_id = match self.config.behaviour {
-            Behaviour::Px4 => self
-                .opaque_ids
-                .get(&mission_type_id(mission))
-                .copied()
-                .unwrap_or(0),
-            Behaviour::ArduPilot => 0,
-        };
         self.send(
             None,
             MavMessage::MISSION_CURRENT(MISSION_CURRENT_DATA {
@@ -349,7 +345,7 @@ impl Server {
                     MissionState::MISSION_STATE_NOT_STARTED
                 },
                 mission_mode: 0,
-                mission_id,
+                mission_id: self.plan_id_of(mission),
                 fence_id: 0,
                 rally_points_id: 0,
             }),
@@ -368,14 +364,6 @@ impl Server {
             }
             MavMessage::MISSION_REQUEST_LIST(r) => {
                 let count = self.mission_count_for_download(r.mission_type);
-                let opaque_id = match self.config.behaviour {
-                    Behaviour::Px4 => self
-                        .opaque_ids
-                        .get(&mission_type_id(r.mission_type))
-                        .copied()
-                        .unwrap_or(0),
-                    Behaviour::ArduPilot => 0,
-                };
                 self.send(
                     Some(from),
                     MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
@@ -383,7 +371,7 @@ impl Server {
                         target_system: from.system,
                         target_component: from.component,
                         mission_type: r.mission_type,
-                        opaque_id,
+                        opaque_id: self.plan_id_of(r.mission_type),
                     }),
                 );
             }
@@ -505,7 +493,7 @@ impl Server {
     }
 
     fn on_item(&mut self, from: Peer, item: MissionItem, now: Instant) {
-        let behaviour = self.config.behaviour;
+        let autopilot = self.config.autopilot;
         let Some(r) = self.receiving.as_mut().filter(|r| r.from == from) else {
             self.on_item_while_idle(from, item);
             return;
@@ -514,7 +502,7 @@ impl Server {
             return;
         }
         if item.seq != r.expected {
-            if behaviour == Behaviour::ArduPilot {
+            if autopilot == Autopilot::ArduPilot {
                 self.ack(
                     from,
                     item.mission_type,
@@ -525,7 +513,7 @@ impl Server {
         }
         let rejection = match self.config.nack_at {
             Some((seq, result)) if seq == item.seq => Some(result),
-            _ if behaviour == Behaviour::Px4
+            _ if autopilot == Autopilot::Px4
                 && is_do_command(item.command)
                 && is_global_frame(item.frame) =>
             {
@@ -542,9 +530,9 @@ impl Server {
         r.last_item_at = now;
         r.last_request_at = now;
         let (mission_type, expected, count) = (r.mission_type, r.expected, r.count);
-        match behaviour {
-            Behaviour::Px4 => r.staged.push(item),
-            Behaviour::ArduPilot => {
+        match autopilot {
+            Autopilot::Px4 => r.staged.push(item),
+            Autopilot::ArduPilot => {
                 // ArduPilot writes each item into its mission as it arrives.
                 let store = self.store.entry(mission_type_id(mission_type)).or_default();
                 let i = usize::from(item.seq);
@@ -564,12 +552,12 @@ impl Server {
             return;
         };
         let t = mission_type_id(mission_type);
-        match behaviour {
-            Behaviour::Px4 => {
+        match autopilot {
+            Autopilot::Px4 => {
                 self.opaque_ids.insert(t, plan_id(&done.staged));
                 self.store.insert(t, done.staged);
             }
-            Behaviour::ArduPilot => {
+            Autopilot::ArduPilot => {
                 self.store
                     .entry(t)
                     .or_default()
@@ -583,12 +571,12 @@ impl Server {
     }
 
     fn on_item_while_idle(&mut self, from: Peer, item: MissionItem) {
-        match self.config.behaviour {
+        match self.config.autopilot {
             // ArduPilot answers any item it is not receiving, a repeated last one included.
-            Behaviour::ArduPilot => {
+            Autopilot::ArduPilot => {
                 self.ack(from, item.mission_type, MavMissionResult::MAV_MISSION_ERROR)
             }
-            Behaviour::Px4 => {
+            Autopilot::Px4 => {
                 let last = self.stored(item.mission_type).len().checked_sub(1);
                 let repeat_of_last = self.last_upload == Some((from, item.mission_type))
                     && last == Some(usize::from(item.seq));
@@ -602,27 +590,4 @@ impl Server {
             }
         }
     }
-}
-
-/// An item as ArduPilot hands it back: `_INT` frames as their plain twins, DO_* and RTL
-/// in frame 0, NaN (which it cannot store) as 0.
-fn ardupilot_view(item: &MissionItem) -> MissionItem {
-    let mut out = *item;
-    out.frame = if frame_is_free(item) {
-        MavFrame::MAV_FRAME_GLOBAL
-    } else {
-        ardupilot_frame(item.frame)
-    };
-    for p in [
-        &mut out.param1,
-        &mut out.param2,
-        &mut out.param3,
-        &mut out.param4,
-    ] {
-        if p.is_nan() {
-            *p = 0.0;
-        }
-    }
-    out.current = 0;
-    out
 }

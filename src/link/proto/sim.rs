@@ -1,26 +1,17 @@
-//! Test-only: a [`Client`] and a [`Server`] joined by an in-memory link with
-//! latency, loss, duplication and reordering, on a fake clock.
+//! Test-only: the protocol on a fake clock. [`Sim`] joins a [`Client`] and a [`Server`]
+//! by an in-memory link with [`Faults`] in each direction; [`Probe`] is a raw ground
+//! station that sends what a test says to a [`Server`] and lets fake time run to its
+//! answers and timers.
 
-use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
 
 use mavlink::dialects::common::{MavCmd, MavMessage, MavMissionType};
 
-use super::client::Client;
+use super::client::{Client, Operation};
 use super::server::{Config, Server};
-use super::{Outcome, Peer};
+use super::{Peer, ProtoError};
+use crate::link::faults::{DelayLine, Faults, Injector};
 use crate::mission::{Mission, MissionItem, FRAME_RELATIVE_ALT_INT};
-
-/// Link faults, each direction.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct Link {
-    pub loss: f64,
-    pub duplicate: f64,
-    pub reorder: f64,
-    pub latency: Duration,
-    /// Drop the server's n-th MISSION_ACK (1-based) when set.
-    pub drop_ack: Option<u32>,
-}
 
 #[derive(Debug, Clone)]
 enum Packet {
@@ -29,14 +20,14 @@ enum Packet {
 }
 
 /// The pair and the wire between them.
-pub struct Sim {
-    pub client: Client,
+pub struct Sim<Op: Operation> {
+    pub client: Client<Op>,
     pub server: Server,
     pub now: Instant,
-    link: Link,
-    rng: u64,
-    wire: BTreeMap<(Instant, u64), Packet>,
-    counter: u64,
+    faults: Injector,
+    wire: DelayLine<Packet>,
+    /// Drop the server's n-th MISSION_ACK (1-based) when set.
+    pub drop_ack: Option<u32>,
     acks_seen: u32,
     pub steps: u64,
     /// Client → server messages delivered, for checks.
@@ -78,16 +69,17 @@ pub fn mission(n: u16) -> Mission {
     Mission::new(items).expect("valid test mission")
 }
 
-impl Sim {
-    pub fn new(client: Client, config: Config, link: Link, seed: u64, now: Instant) -> Self {
+impl<Op: Operation> Sim<Op> {
+    /// `client` against a fresh server of `config`; `faults.delay` is the latency each
+    /// way.
+    pub fn new(client: Client<Op>, config: Config, faults: Faults, now: Instant) -> Self {
         Self {
             client,
             server: Server::new(config, now),
             now,
-            link,
-            rng: seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1,
-            wire: BTreeMap::new(),
-            counter: 0,
+            faults: Injector::new(faults),
+            wire: DelayLine::default(),
+            drop_ack: None,
             acks_seen: 0,
             steps: 0,
             delivered_up: 0,
@@ -95,48 +87,24 @@ impl Sim {
         }
     }
 
-    fn chance(&mut self, p: f64) -> bool {
-        self.rng ^= self.rng << 13;
-        self.rng ^= self.rng >> 7;
-        self.rng ^= self.rng << 17;
-        p > 0.0 && (self.rng >> 11) as f64 / (1u64 << 53) as f64 > 1.0 - p
-    }
-
     fn put(&mut self, packet: Packet) {
-        if let Packet::Down(MavMessage::MISSION_ACK(_)) = &packet {
+        let is_ack = matches!(&packet, Packet::Down(MavMessage::MISSION_ACK(_)));
+        if is_ack {
             self.acks_seen += 1;
-            if self.link.drop_ack == Some(self.acks_seen) {
+            if self.drop_ack == Some(self.acks_seen) {
                 self.dropped_ack = true;
                 return;
             }
         }
-        if self.chance(self.link.loss) {
-            if let Packet::Down(MavMessage::MISSION_ACK(_)) = &packet {
-                self.dropped_ack = true;
-            }
-            return;
-        }
-        let copies = if self.chance(self.link.duplicate) {
-            2
-        } else {
-            1
-        };
-        for _ in 0..copies {
-            let hold = if self.chance(self.link.reorder) {
-                self.link.latency * 3 + Duration::from_millis(2)
-            } else {
-                Duration::ZERO
-            };
-            self.counter += 1;
-            self.wire.insert(
-                (self.now + self.link.latency + hold, self.counter),
-                packet.clone(),
-            );
+        let delay = self.faults.faults().delay;
+        let copies = self.faults.inject(&mut self.wire, delay, self.now, packet);
+        if is_ack && copies == 0 {
+            self.dropped_ack = true;
         }
     }
 
-    /// Runs to the client's outcome, or gives up after `max_steps` events.
-    pub fn run(&mut self, max_steps: u64) -> Option<Outcome> {
+    /// Runs to the client's result, or gives up after `max_steps` events.
+    pub fn run(&mut self, max_steps: u64) -> Option<Result<Op::Output, ProtoError>> {
         loop {
             while let Some(msg) = self.client.poll_transmit() {
                 self.put(Packet::Up(msg));
@@ -154,7 +122,7 @@ impl Sim {
             if self.steps > max_steps {
                 return None;
             }
-            let next_packet = self.wire.keys().next().map(|k| k.0);
+            let next_packet = self.wire.next_due();
             let next = [
                 next_packet,
                 self.client.deadline(),
@@ -165,8 +133,7 @@ impl Sim {
             .min()?;
             self.now = self.now.max(next);
             if next_packet == Some(next) {
-                let key = *self.wire.keys().next()?;
-                match self.wire.remove(&key)? {
+                match self.wire.pop_due(self.now)? {
                     Packet::Up(msg) => {
                         self.delivered_up += 1;
                         self.server.handle_message(GCS, &msg, self.now);
@@ -177,6 +144,61 @@ impl Sim {
                 self.client.handle_timeout(self.now);
                 self.server.handle_timeout(self.now);
             }
+        }
+    }
+}
+
+/// A raw ground station against a [`Server`] on a fake clock: what it sends arrives at
+/// once, and waiting runs the server's timers at exactly their deadlines.
+pub struct Probe {
+    pub server: Server,
+    /// Fake time: starts at the server's creation, moves only by waiting.
+    pub now: Instant,
+    start: Instant,
+}
+
+impl Probe {
+    /// A fresh server of `config`, with its first HEARTBEAT and MISSION_CURRENT due now.
+    pub fn new(config: Config) -> Self {
+        let start = Instant::now();
+        Self {
+            server: Server::new(config, start),
+            now: start,
+            start,
+        }
+    }
+
+    /// Fake time since the start.
+    pub fn elapsed(&self) -> Duration {
+        self.now - self.start
+    }
+
+    /// Sends `msg` from the ground station.
+    pub fn send(&mut self, msg: MavMessage) {
+        self.server.handle_message(GCS, &msg, self.now);
+    }
+
+    /// The next message for us that `pred` accepts, waiting at most `within` of fake
+    /// time; others are dropped. `None` when none comes in time.
+    pub fn expect(
+        &mut self,
+        within: Duration,
+        pred: impl Fn(&MavMessage) -> bool,
+    ) -> Option<MavMessage> {
+        let until = self.now + within;
+        loop {
+            while let Some(out) = self.server.poll_transmit() {
+                if out.to.is_none_or(|p| p == GCS) && pred(&out.msg) {
+                    return Some(out.msg);
+                }
+            }
+            let next = self.server.deadline().max(self.now);
+            if next > until {
+                self.now = until;
+                return None;
+            }
+            self.now = next;
+            self.server.handle_timeout(self.now);
         }
     }
 }

@@ -10,25 +10,35 @@ use mavlink::dialects::common::{
 use mavlink::MavlinkVersion;
 use proptest::prelude::*;
 
-use super::client::Client;
-use super::server::{Behaviour, Config};
-use super::sim::{mission, Link, Sim, GCS, VEHICLE};
-use super::{Done, Outcome, ProtoError, Settings};
+use super::client::{Client, Downloaded, Operation, Upload, Uploaded};
+use super::server::Config;
+use super::sim::{mission, Sim, GCS, VEHICLE};
+use super::{ProtoError, Settings};
 use crate::link::autopilot::{compare, prepare};
+use crate::link::faults::Faults;
 use crate::mission::Autopilot;
 
 const MISSION: MavMissionType = MavMissionType::MAV_MISSION_TYPE_MISSION;
 
 /// The `n`-item test mission as the autopilot of `config` takes it.
 fn sent(n: u16, config: &Config) -> crate::mission::Mission {
-    let autopilot = match config.behaviour {
-        Behaviour::ArduPilot => Autopilot::ArduPilot,
-        Behaviour::Px4 => Autopilot::Px4,
-    };
-    prepare(&mission(n), Autopilot::ArduPilot, None, Some(autopilot)).expect("valid")
+    prepare(
+        &mission(n),
+        Autopilot::ArduPilot,
+        None,
+        Some(config.autopilot),
+    )
+    .expect("valid")
 }
 
-fn upload_sim(n: u16, config: Config, link: Link, settings: Settings, seed: u64) -> Sim {
+/// What the autopilot of `config` holds compares equal to the `n`-item test mission as
+/// it was sent to it.
+fn holds(sim: &Sim<Upload>, n: u16, config: &Config) -> bool {
+    let held = sim.server.mission(MISSION);
+    compare(&sent(n, config), &held, Some(config.autopilot)).is_ok()
+}
+
+fn upload_sim(n: u16, config: Config, faults: Faults, settings: Settings) -> Sim<Upload> {
     let now = Instant::now();
     let client = Client::upload(
         GCS,
@@ -39,12 +49,12 @@ fn upload_sim(n: u16, config: Config, link: Link, settings: Settings, seed: u64)
         now,
     )
     .expect("fits");
-    Sim::new(client, config, link, seed, now)
+    Sim::new(client, config, faults, now)
 }
 
 fn px4() -> Config {
     Config {
-        behaviour: Behaviour::Px4,
+        autopilot: Autopilot::Px4,
         ..Config::default()
     }
 }
@@ -52,18 +62,9 @@ fn px4() -> Config {
 #[test]
 fn uploads_verify_against_both_autopilots_without_loss() {
     for n in [1, 10, 100, 1000] {
-        let mut sim = upload_sim(
-            n,
-            Config::default(),
-            Link::default(),
-            Settings::default(),
-            1,
-        );
+        let mut sim = upload_sim(n, Config::default(), Faults::default(), Settings::default());
         let outcome = sim.run(1_000_000);
-        assert_eq!(
-            outcome,
-            Some(Outcome::Done(Done::Uploaded { opaque_id: None }))
-        );
+        assert_eq!(outcome, Some(Ok(Uploaded::Accepted { opaque_id: None })));
         let held = sim.server.mission(MISSION);
         compare(&mission(n), &held, Some(Autopilot::ArduPilot)).unwrap();
     }
@@ -84,8 +85,8 @@ fn uploads_verify_against_both_autopilots_without_loss() {
         now,
     )
     .unwrap();
-    let mut sim = Sim::new(client, px4(), Link::default(), 1, now);
-    let Some(Outcome::Done(Done::Uploaded {
+    let mut sim = Sim::new(client, px4(), Faults::default(), now);
+    let Some(Ok(Uploaded::Accepted {
         opaque_id: Some(id),
     })) = sim.run(1_000_000)
     else {
@@ -102,16 +103,10 @@ fn uploads_verify_against_both_autopilots_without_loss() {
 
 #[test]
 fn empty_mission_upload_clears() {
-    let mut sim = upload_sim(
-        0,
-        Config::default(),
-        Link::default(),
-        Settings::default(),
-        1,
-    );
+    let mut sim = upload_sim(0, Config::default(), Faults::default(), Settings::default());
     assert_eq!(
         sim.run(1000),
-        Some(Outcome::Done(Done::Uploaded { opaque_id: None }))
+        Some(Ok(Uploaded::Accepted { opaque_id: None }))
     );
 }
 
@@ -129,22 +124,19 @@ fn lossy_links_complete_or_say_unknown_only_when_an_ack_was_lost() {
     for (loss, settings) in [(0.2, Settings::default()), (0.4, lossy_settings())] {
         for seed in 1..=20 {
             for config in [Config::default(), px4()] {
-                let link = Link {
+                let faults = Faults {
                     loss,
                     duplicate: 0.1,
                     reorder: 0.1,
-                    latency: Duration::from_millis(5),
-                    drop_ack: None,
+                    delay: Duration::from_millis(5),
+                    seed,
                 };
-                let mut sim = upload_sim(100, config.clone(), link, settings, seed);
+                let mut sim = upload_sim(100, config.clone(), faults, settings);
                 let outcome = sim.run(2_000_000).expect("bounded");
-                let held = sim.server.mission(MISSION);
                 match outcome {
-                    Outcome::Done(Done::Uploaded { .. }) => {
-                        compare(&sent(100, &config), &held, Some(Autopilot::ArduPilot)).unwrap()
-                    }
-                    Outcome::Unknown { .. } => assert!(sim.dropped_ack, "seed {seed}"),
-                    other => panic!("loss {loss} seed {seed} {:?}: {other:?}", config.behaviour),
+                    Ok(Uploaded::Accepted { .. }) => assert!(holds(&sim, 100, &config)),
+                    Ok(Uploaded::Unknown(_)) => assert!(sim.dropped_ack, "seed {seed}"),
+                    other => panic!("loss {loss} seed {seed} {:?}: {other:?}", config.autopilot),
                 }
             }
         }
@@ -157,10 +149,10 @@ fn nack_mid_transfer_is_its_mapped_error_at_the_item() {
         nack_at: Some((50, MavMissionResult::MAV_MISSION_INVALID_PARAM1)),
         ..Config::default()
     };
-    let mut sim = upload_sim(100, config, Link::default(), Settings::default(), 1);
+    let mut sim = upload_sim(100, config, Faults::default(), Settings::default());
     assert_eq!(
         sim.run(100_000),
-        Some(Outcome::Failed(ProtoError::InvalidParam1 { at: Some(50) }))
+        Some(Err(ProtoError::InvalidParam1 { at: Some(50) }))
     );
     // ArduPilot wrote items 0..50 in place: the vehicle now holds a mix.
     assert!(!sim.server.is_receiving());
@@ -172,11 +164,8 @@ fn no_space_answers_the_count() {
         capacity: Some(10),
         ..Config::default()
     };
-    let mut sim = upload_sim(11, config, Link::default(), Settings::default(), 1);
-    assert_eq!(
-        sim.run(1000),
-        Some(Outcome::Failed(ProtoError::NoSpace { at: None }))
-    );
+    let mut sim = upload_sim(11, config, Faults::default(), Settings::default());
+    assert_eq!(sim.run(1000), Some(Err(ProtoError::NoSpace { at: None })));
 }
 
 #[test]
@@ -190,14 +179,11 @@ fn silent_autopilot_times_out_within_the_configured_bound() {
         retries: 3,
         ..Settings::default()
     };
-    let mut sim = upload_sim(10, config, Link::default(), settings, 1);
+    let mut sim = upload_sim(10, config, Faults::default(), settings);
     let start = sim.now;
     let outcome = sim.run(100_000);
     assert!(
-        matches!(
-            outcome,
-            Some(Outcome::Failed(ProtoError::Timeout { tries: 4, .. }))
-        ),
+        matches!(outcome, Some(Err(ProtoError::Timeout { tries: 4, .. }))),
         "{outcome:?}"
     );
     assert_eq!(sim.now - start, settings.give_up_after());
@@ -205,24 +191,22 @@ fn silent_autopilot_times_out_within_the_configured_bound() {
 
 #[test]
 fn lost_final_ack_is_unknown_on_ardupilot_and_reacked_by_px4() {
-    let link = Link {
-        drop_ack: Some(1),
-        ..Link::default()
-    };
-    let mut sim = upload_sim(20, Config::default(), link, Settings::default(), 1);
-    assert!(matches!(sim.run(100_000), Some(Outcome::Unknown { .. })));
+    let mut sim = upload_sim(
+        20,
+        Config::default(),
+        Faults::default(),
+        Settings::default(),
+    );
+    sim.drop_ack = Some(1);
+    assert!(matches!(sim.run(100_000), Some(Ok(Uploaded::Unknown(_)))));
     // The vehicle does hold it: a download settles it.
-    compare(
-        &mission(20),
-        &sim.server.mission(MISSION),
-        Some(Autopilot::ArduPilot),
-    )
-    .unwrap();
+    assert!(holds(&sim, 20, &Config::default()));
 
-    let mut sim = upload_sim(20, px4(), link, Settings::default(), 1);
+    let mut sim = upload_sim(20, px4(), Faults::default(), Settings::default());
+    sim.drop_ack = Some(1);
     assert!(matches!(
         sim.run(100_000),
-        Some(Outcome::Done(Done::Uploaded { opaque_id: Some(_) }))
+        Some(Ok(Uploaded::Accepted { opaque_id: Some(_) }))
     ));
 }
 
@@ -232,10 +216,10 @@ fn request_only_mode_still_works() {
         window_items: 0,
         ..Settings::default()
     };
-    let mut sim = upload_sim(30, Config::default(), Link::default(), settings, 1);
+    let mut sim = upload_sim(30, Config::default(), Faults::default(), settings);
     assert!(matches!(
         sim.run(100_000),
-        Some(Outcome::Done(Done::Uploaded { .. }))
+        Some(Ok(Uploaded::Accepted { .. }))
     ));
 }
 
@@ -244,26 +228,25 @@ fn download_clear_and_set_current_against_the_server() {
     let mut sim = upload_sim(
         12,
         Config::default(),
-        Link::default(),
+        Faults::default(),
         Settings::default(),
-        1,
     );
     sim.run(100_000);
     let now = sim.now;
-    let lossy = Link {
+    let lossy = |seed| Faults {
         loss: 0.2,
-        latency: Duration::from_millis(3),
-        ..Link::default()
+        delay: Duration::from_millis(3),
+        seed,
+        ..Faults::default()
     };
     let mut down = Sim::new(
         Client::download(GCS, VEHICLE, MISSION, Settings::default(), now),
         Config::default(),
-        lossy,
-        3,
+        lossy(3),
         now,
     );
     down.server = sim.server.clone();
-    let Some(Outcome::Done(Done::Downloaded { items, opaque_id })) = down.run(100_000) else {
+    let Some(Ok(Downloaded { items, opaque_id })) = down.run(100_000) else {
         panic!("download");
     };
     assert_eq!(opaque_id, None);
@@ -272,37 +255,31 @@ fn download_clear_and_set_current_against_the_server() {
     let mut set = Sim::new(
         Client::set_current(GCS, VEHICLE, 5, Settings::default(), now),
         Config::default(),
-        Link::default(),
-        1,
+        Faults::default(),
         now,
     );
     set.server = sim.server.clone();
-    assert_eq!(
-        set.run(10_000),
-        Some(Outcome::Done(Done::CurrentSet { seq: 5 }))
-    );
+    assert_eq!(set.run(10_000), Some(Ok(5)));
     let mut bad = Sim::new(
         Client::set_current(GCS, VEHICLE, 500, Settings::default(), now),
         Config::default(),
-        Link::default(),
-        1,
+        Faults::default(),
         now,
     );
     bad.server = sim.server.clone();
     assert!(matches!(
         bad.run(10_000),
-        Some(Outcome::Failed(ProtoError::CommandRejected { .. }))
+        Some(Err(ProtoError::CommandRejected { .. }))
     ));
 
     let mut clear = Sim::new(
         Client::clear(GCS, VEHICLE, MISSION, Settings::default(), now),
         Config::default(),
-        lossy,
-        5,
+        lossy(5),
         now,
     );
     clear.server = sim.server.clone();
-    assert_eq!(clear.run(10_000), Some(Outcome::Done(Done::Cleared)));
+    assert_eq!(clear.run(10_000), Some(Ok(())));
     assert_eq!(clear.server.mission(MISSION).len(), 1, "home only");
 }
 
@@ -339,14 +316,11 @@ fn set_current_falls_back_to_mission_set_current() {
     client.handle_message(VEHICLE, &current(0), now);
     assert!(client.outcome().is_none(), "not yet the wanted item");
     client.handle_message(VEHICLE, &current(3), now);
-    assert_eq!(
-        client.outcome(),
-        Some(&Outcome::Done(Done::CurrentSet { seq: 3 }))
-    );
+    assert_eq!(client.outcome(), Some(&Ok(3)));
 }
 
 /// A client that has sent its MISSION_COUNT for an `n`-item mission.
-fn started_upload(n: u16) -> (Client, Instant) {
+fn started_upload(n: u16) -> (Client<Upload>, Instant) {
     let now = Instant::now();
     let mut client = Client::upload(
         GCS,
@@ -436,10 +410,7 @@ fn cancel_tells_the_vehicle() {
             ..
         }))
     ));
-    assert_eq!(
-        client.outcome(),
-        Some(&Outcome::Failed(ProtoError::Cancelled))
-    );
+    assert_eq!(client.outcome(), Some(&Err(ProtoError::Cancelled)));
 }
 
 /// One thing that can happen to a client: a message from the vehicle, or time passing.
@@ -510,9 +481,13 @@ fn message(input: &Input) -> Option<MavMessage> {
 
 /// Feeds `inputs` to `client`, then lets time run out; returns the outcome and the seqs of
 /// the items the client sent.
-fn feed(mut client: Client, inputs: &[Input], mut now: Instant) -> (Outcome, Vec<u16>) {
+fn feed<Op: Operation>(
+    mut client: Client<Op>,
+    inputs: &[Input],
+    mut now: Instant,
+) -> (Result<Op::Output, ProtoError>, Vec<u16>) {
     let mut sent = Vec::new();
-    let drain = |client: &mut Client, sent: &mut Vec<u16>| {
+    let drain = |client: &mut Client<Op>, sent: &mut Vec<u16>| {
         while let Some(msg) = client.poll_transmit() {
             if let MavMessage::MISSION_ITEM_INT(item) = msg {
                 sent.push(item.seq);
@@ -563,16 +538,10 @@ proptest! {
         let client = Client::upload(GCS, VEHICLE, &mission(n), settings, MavlinkVersion::V2, now)
             .expect("fits");
         let (outcome, sent) = feed(client, &inputs, now);
-        if let Outcome::Done(done) = &outcome {
-            let uploaded = matches!(done, Done::Uploaded { .. });
-            prop_assert!(uploaded);
+        // Accepted or unknown only once every item went out.
+        if let Ok(uploaded) = &outcome {
             for seq in 0..n {
-                prop_assert!(sent.contains(&seq), "success without item {seq}: {outcome:?}");
-            }
-        }
-        if let Outcome::Unknown { .. } = &outcome {
-            for seq in 0..n {
-                prop_assert!(sent.contains(&seq), "unknown without item {seq}");
+                prop_assert!(sent.contains(&seq), "{uploaded:?} without item {seq}");
             }
         }
     }
@@ -584,7 +553,7 @@ proptest! {
         let now = Instant::now();
         let client = Client::download(GCS, VEHICLE, MISSION, Settings::default(), now);
         let (outcome, _) = feed(client, &inputs, now);
-        if let Outcome::Done(Done::Downloaded { items, .. }) = outcome {
+        if let Ok(Downloaded { items, .. }) = outcome {
             for (i, item) in items.iter().enumerate() {
                 prop_assert_eq!(usize::from(item.seq), i);
             }
@@ -601,18 +570,15 @@ proptest! {
         px4_mode in any::<bool>(),
     ) {
         let config = if px4_mode { px4() } else { Config::default() };
-        let link = Link { loss, duplicate, reorder, latency: Duration::from_millis(4), drop_ack: None };
-        let expected = sent(n, &config);
-        let mut sim = upload_sim(n, config, link, lossy_settings(), seed);
+        let faults = Faults { loss, duplicate, reorder, delay: Duration::from_millis(4), seed };
+        let mut sim = upload_sim(n, config.clone(), faults, lossy_settings());
         let outcome = sim.run(500_000);
         prop_assert!(outcome.is_some(), "no outcome within the step bound");
         match outcome.expect("checked") {
-            Outcome::Done(_) => {
-                prop_assert!(compare(&expected, &sim.server.mission(MISSION), Some(Autopilot::ArduPilot)).is_ok());
-            }
-            Outcome::Unknown { .. } => prop_assert!(sim.dropped_ack),
-            Outcome::Failed(ProtoError::Timeout { .. }) => {}
-            Outcome::Failed(other) => prop_assert!(false, "unexpected {other:?}"),
+            Ok(Uploaded::Accepted { .. }) => prop_assert!(holds(&sim, n, &config)),
+            Ok(Uploaded::Unknown(_)) => prop_assert!(sim.dropped_ack),
+            Err(ProtoError::Timeout { .. }) => {}
+            Err(other) => prop_assert!(false, "unexpected {other:?}"),
         }
     }
 }

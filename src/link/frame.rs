@@ -10,7 +10,7 @@ use mavlink::{
     consts, MAVLinkV1MessageRaw, MAVLinkV2MessageRaw, MavHeader, MavlinkVersion, Message,
 };
 
-use super::Peer;
+use super::proto::Peer;
 
 /// One decoded frame: who sent it, in which MAVLink version, and the message.
 #[derive(Debug, Clone, PartialEq)]
@@ -27,7 +27,7 @@ pub struct Frame {
 
 /// Why some bytes are not a frame we can use.
 #[derive(Debug, thiserror::Error)]
-pub enum WireError {
+pub enum FrameError {
     /// A byte where a frame must start (0xFD for MAVLink 2, 0xFE for MAVLink 1).
     #[error(
         "byte {byte:#04x} at offset {offset} is not a MAVLink start marker (expected 0xfd or 0xfe)"
@@ -68,7 +68,7 @@ pub fn encode(
     header: MavHeader,
     msg: &MavMessage,
     out: &mut Vec<u8>,
-) -> Result<(), WireError> {
+) -> Result<(), FrameError> {
     match version {
         MavlinkVersion::V2 => {
             let mut raw = MAVLinkV2MessageRaw::new();
@@ -77,7 +77,7 @@ pub fn encode(
         }
         MavlinkVersion::V1 => {
             if msg.message_id() > 255 || header.system_id > 255 {
-                return Err(WireError::NotInV1 {
+                return Err(FrameError::NotInV1 {
                     name: msg.message_name(),
                     message_id: msg.message_id(),
                 });
@@ -96,15 +96,15 @@ pub enum Decoded {
     /// A frame, and how many bytes it used.
     Frame(Box<Frame>, usize),
     /// Bytes that are not a usable frame: the error and how many bytes to skip.
-    Bad(WireError, usize),
+    Bad(FrameError, usize),
     /// The buffer ends inside a frame; wait for more bytes (streams) or drop them (datagrams).
-    Incomplete(WireError),
+    Incomplete(FrameError),
 }
 
 /// Decodes the frame at the start of `buf` (`offset` only names the position in errors).
 pub fn decode_one(buf: &[u8], offset: usize) -> Decoded {
     let Some(&marker) = buf.first() else {
-        return Decoded::Incomplete(WireError::Truncated {
+        return Decoded::Incomplete(FrameError::Truncated {
             offset,
             needed: 1,
             available: 0,
@@ -119,7 +119,7 @@ pub fn decode_one(buf: &[u8], offset: usize) -> Decoded {
                 .iter()
                 .position(|b| *b == mavlink::MAV_STX_V2 || *b == mavlink::MAV_STX)
                 .map_or(buf.len(), |p| p + 1);
-            return Decoded::Bad(WireError::NoMarker { offset, byte }, skip);
+            return Decoded::Bad(FrameError::NoMarker { offset, byte }, skip);
         }
     };
     let prefix = match version {
@@ -127,7 +127,7 @@ pub fn decode_one(buf: &[u8], offset: usize) -> Decoded {
         MavlinkVersion::V2 => 3,
     };
     if buf.len() < prefix {
-        return Decoded::Incomplete(WireError::Truncated {
+        return Decoded::Incomplete(FrameError::Truncated {
             offset,
             needed: prefix,
             available: buf.len(),
@@ -139,7 +139,7 @@ pub fn decode_one(buf: &[u8], offset: usize) -> Decoded {
         MavlinkVersion::V2 => {
             let flags = buf[consts::v2::INCOMPAT_FLAGS_OFFSET];
             if flags & !consts::v2::SUPPORTED_IFLAGS != 0 {
-                return Decoded::Bad(WireError::IncompatFlags { offset, flags }, 1);
+                return Decoded::Bad(FrameError::IncompatFlags { offset, flags }, 1);
             }
             let header = if flags & consts::v2::IFLAG_SYSID32 != 0 {
                 consts::v2::MAX_HEADER_SIZE
@@ -157,7 +157,7 @@ pub fn decode_one(buf: &[u8], offset: usize) -> Decoded {
     let frame_len =
         consts::STX_SIZE + header_len + payload_len + consts::CHECKSUM_SIZE + signature_len;
     if buf.len() < frame_len {
-        return Decoded::Incomplete(WireError::Truncated {
+        return Decoded::Incomplete(FrameError::Truncated {
             offset,
             needed: frame_len,
             available: buf.len(),
@@ -193,7 +193,7 @@ pub fn decode_one(buf: &[u8], offset: usize) -> Decoded {
     };
     if !crc_ok {
         // A corrupted length could have swallowed the next frame: resync one byte on.
-        return Decoded::Bad(WireError::Checksum { offset, message_id }, 1);
+        return Decoded::Bad(FrameError::Checksum { offset, message_id }, 1);
     }
     match frame_from_parts(
         offset,
@@ -218,10 +218,10 @@ pub fn frame_from_parts(
     sequence: u8,
     message_id: u32,
     payload: &[u8],
-) -> Result<Frame, WireError> {
-    let system = u8::try_from(system_id).map_err(|_| WireError::SystemId { offset, system_id })?;
+) -> Result<Frame, FrameError> {
+    let system = u8::try_from(system_id).map_err(|_| FrameError::SystemId { offset, system_id })?;
     let msg =
-        MavMessage::parse(version, message_id, payload).map_err(|source| WireError::Payload {
+        MavMessage::parse(version, message_id, payload).map_err(|source| FrameError::Payload {
             offset,
             message_id,
             source,
@@ -235,7 +235,7 @@ pub fn frame_from_parts(
 }
 
 /// Every frame of one datagram, with an error for each stretch of bytes that is not one.
-pub fn decode_datagram(buf: &[u8]) -> Vec<Result<Frame, WireError>> {
+pub fn decode_datagram(buf: &[u8]) -> Vec<Result<Frame, FrameError>> {
     let mut out = Vec::new();
     let mut offset = 0;
     while offset < buf.len() {
@@ -313,10 +313,10 @@ mod tests {
         let errs = decode_datagram(&corrupt);
         assert!(matches!(
             errs[0],
-            Err(WireError::Checksum { offset: 0, .. })
+            Err(FrameError::Checksum { offset: 0, .. })
         ));
         let errs = decode_datagram(&buf[..buf.len() - 1]);
-        assert!(matches!(errs[0], Err(WireError::Truncated { .. })));
+        assert!(matches!(errs[0], Err(FrameError::Truncated { .. })));
         let errs = decode_datagram(b"hello");
         let text = errs[0].as_ref().unwrap_err().to_string();
         assert!(text.contains("0x68") && text.contains("0xfd"), "{text}");
