@@ -12,9 +12,11 @@ the frames are the same as with the fields present and 0. The Rust test builds t
 messages itself and needs no Python.
 """
 
+import inspect
 import math
 import os
 
+from pymavlink.dialects.v10 import common as m1
 from pymavlink.dialects.v20 import common as m
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -25,66 +27,77 @@ VEHICLE = (1, 1)
 NAN = math.nan
 
 
-def frame(sender, sequence, msg, v1=False):
-    mav = m.MAVLink(None, srcSystem=sender[0], srcComponent=sender[1])
-    mav.seq = sequence
-    return msg.pack(mav, force_mavlink1=v1)
-
-
 def messages():
-    """(name, sender, sequence, message): the same list as tests/link_frames.rs."""
-    e = m.MAVLink(None)
-    waypoint = e.mission_item_int_encode(
-        1, 1, 3, m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, m.MAV_CMD_NAV_WAYPOINT,
-        0, 1, 0.0, NAN, 0.0, NAN, -353632610, 1491652300, 21.5, m.MAV_MISSION_TYPE_MISSION)
-    speed = e.mission_item_int_encode(
-        1, 1, 2, m.MAV_FRAME_MISSION, m.MAV_CMD_DO_CHANGE_SPEED,
-        0, 1, 1.0, 8.5, -1.0, 0.0, 0, 0, 0.0, m.MAV_MISSION_TYPE_MISSION)
+    """(name, sender, sequence, message, fields): the same list as tests/link_frames.rs."""
+    waypoint = dict(
+        target_system=1, target_component=1, seq=3, frame=m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+        command=m.MAV_CMD_NAV_WAYPOINT, current=0, autocontinue=1, param1=0.0, param2=NAN,
+        param3=0.0, param4=NAN, x=-353632610, y=1491652300, z=21.5,
+        mission_type=m.MAV_MISSION_TYPE_MISSION)
+    speed = dict(
+        target_system=1, target_component=1, seq=2, frame=m.MAV_FRAME_MISSION,
+        command=m.MAV_CMD_DO_CHANGE_SPEED, current=0, autocontinue=1, param1=1.0, param2=8.5,
+        param3=-1.0, param4=0.0, x=0, y=0, z=0.0, mission_type=m.MAV_MISSION_TYPE_MISSION)
+    to_gcs = dict(target_system=255, target_component=190)
+    to_vehicle = dict(target_system=1, target_component=1)
+    mission = dict(mission_type=m.MAV_MISSION_TYPE_MISSION)
     return [
-        ("heartbeat_gcs", GCS, 0, e.heartbeat_encode(
-            m.MAV_TYPE_GCS, m.MAV_AUTOPILOT_INVALID, 0, 0, m.MAV_STATE_ACTIVE, 3)),
-        ("heartbeat_ardupilot", VEHICLE, 17, e.heartbeat_encode(
-            m.MAV_TYPE_QUADROTOR, m.MAV_AUTOPILOT_ARDUPILOTMEGA,
-            m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | m.MAV_MODE_FLAG_STABILIZE_ENABLED,
-            0, m.MAV_STATE_STANDBY, 3)),
-        ("mission_count", GCS, 1, e.mission_count_encode(1, 1, 7, m.MAV_MISSION_TYPE_MISSION)),
-        ("mission_count_fence", GCS, 2, e.mission_count_encode(1, 1, 300, m.MAV_MISSION_TYPE_FENCE)),
-        ("mission_request_int", VEHICLE, 18, e.mission_request_int_encode(
-            255, 190, 4, m.MAV_MISSION_TYPE_MISSION)),
-        ("mission_request", VEHICLE, 19, e.mission_request_encode(
-            255, 190, 4, m.MAV_MISSION_TYPE_MISSION)),
-        ("mission_item_int_waypoint", GCS, 3, waypoint),
-        ("mission_item_int_do_change_speed", GCS, 4, speed),
-        ("mission_ack_accepted", VEHICLE, 20, e.mission_ack_encode(
-            255, 190, m.MAV_MISSION_ACCEPTED, m.MAV_MISSION_TYPE_MISSION)),
-        ("mission_ack_invalid_param1", VEHICLE, 21, e.mission_ack_encode(
-            255, 190, m.MAV_MISSION_INVALID_PARAM1, m.MAV_MISSION_TYPE_MISSION)),
-        ("mission_request_list", GCS, 5, e.mission_request_list_encode(
-            1, 1, m.MAV_MISSION_TYPE_MISSION)),
-        ("mission_clear_all", GCS, 6, e.mission_clear_all_encode(1, 1, m.MAV_MISSION_TYPE_ALL)),
-        ("mission_current", VEHICLE, 22, e.mission_current_encode(
-            2, 10, m.MISSION_STATE_NOT_STARTED, 0)),
-        ("mission_set_current", GCS, 7, e.mission_set_current_encode(1, 1, 3)),
-        ("command_long_set_mission_current", GCS, 8, e.command_long_encode(
-            1, 1, m.MAV_CMD_DO_SET_MISSION_CURRENT, 0, 3.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)),
-        ("command_ack", VEHICLE, 23, e.command_ack_encode(
-            m.MAV_CMD_DO_SET_MISSION_CURRENT, m.MAV_RESULT_ACCEPTED, 0, 0, 255, 190)),
-        ("statustext", VEHICLE, 24, e.statustext_encode(
-            m.MAV_SEVERITY_CRITICAL, b"Mission upload: operation timeout", 0, 0)),
+        ("heartbeat_gcs", GCS, 0, "heartbeat", dict(
+            type=m.MAV_TYPE_GCS, autopilot=m.MAV_AUTOPILOT_INVALID, base_mode=0, custom_mode=0,
+            system_status=m.MAV_STATE_ACTIVE, mavlink_version=3)),
+        ("heartbeat_ardupilot", VEHICLE, 17, "heartbeat", dict(
+            type=m.MAV_TYPE_QUADROTOR, autopilot=m.MAV_AUTOPILOT_ARDUPILOTMEGA,
+            base_mode=m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | m.MAV_MODE_FLAG_STABILIZE_ENABLED,
+            custom_mode=0, system_status=m.MAV_STATE_STANDBY, mavlink_version=3)),
+        ("mission_count", GCS, 1, "mission_count", dict(to_vehicle, count=7, **mission)),
+        ("mission_count_fence", GCS, 2, "mission_count", dict(
+            to_vehicle, count=300, mission_type=m.MAV_MISSION_TYPE_FENCE)),
+        ("mission_request_int", VEHICLE, 18, "mission_request_int", dict(to_gcs, seq=4, **mission)),
+        ("mission_request", VEHICLE, 19, "mission_request", dict(to_gcs, seq=4, **mission)),
+        ("mission_item_int_waypoint", GCS, 3, "mission_item_int", waypoint),
+        ("mission_item_int_do_change_speed", GCS, 4, "mission_item_int", speed),
+        ("mission_ack_accepted", VEHICLE, 20, "mission_ack", dict(
+            to_gcs, type=m.MAV_MISSION_ACCEPTED, **mission)),
+        ("mission_ack_invalid_param1", VEHICLE, 21, "mission_ack", dict(
+            to_gcs, type=m.MAV_MISSION_INVALID_PARAM1, **mission)),
+        ("mission_request_list", GCS, 5, "mission_request_list", dict(to_vehicle, **mission)),
+        ("mission_clear_all", GCS, 6, "mission_clear_all", dict(
+            to_vehicle, mission_type=m.MAV_MISSION_TYPE_ALL)),
+        ("mission_current", VEHICLE, 22, "mission_current", dict(
+            seq=2, total=10, mission_state=m.MISSION_STATE_NOT_STARTED, mission_mode=0)),
+        ("mission_set_current", GCS, 7, "mission_set_current", dict(to_vehicle, seq=3)),
+        ("command_long_set_mission_current", GCS, 8, "command_long", dict(
+            to_vehicle, command=m.MAV_CMD_DO_SET_MISSION_CURRENT, confirmation=0, param1=3.0,
+            param2=0.0, param3=0.0, param4=0.0, param5=0.0, param6=0.0, param7=0.0)),
+        ("command_ack", VEHICLE, 23, "command_ack", dict(
+            command=m.MAV_CMD_DO_SET_MISSION_CURRENT, result=m.MAV_RESULT_ACCEPTED, progress=0,
+            result_param2=0, **to_gcs)),
+        ("statustext", VEHICLE, 24, "statustext", dict(
+            severity=m.MAV_SEVERITY_CRITICAL, text=b"Mission upload: operation timeout", id=0,
+            chunk_seq=0)),
     ]
 
 
-# The MAVLink 1 frames: what a MAVLink 1 autopilot and we exchange (no extensions).
+# The MAVLink 1 frames: what a MAVLink 1 autopilot and we exchange. They are made with
+# pymavlink's MAVLink 1 dialect, which has no extension fields (MAVLink 1 sends none).
 V1 = ["heartbeat_gcs", "heartbeat_ardupilot", "mission_count", "mission_request",
       "mission_item_int_waypoint", "mission_ack_accepted", "mission_request_list"]
 
 
+def frame(dialect, sender, sequence, encode, fields):
+    mav = dialect.MAVLink(None, srcSystem=sender[0], srcComponent=sender[1])
+    mav.seq = sequence
+    method = getattr(mav, encode + "_encode")
+    known = inspect.signature(method).parameters
+    return method(**{k: v for k, v in fields.items() if k in known}).pack(mav)
+
+
 def main():
     os.makedirs(OUT, exist_ok=True)
-    for name, sender, sequence, msg in messages():
-        versions = [("v2", False)] + ([("v1", True)] if name in V1 else [])
-        for prefix, v1 in versions:
-            data = frame(sender, sequence, msg, v1)
+    for name, sender, sequence, encode, fields in messages():
+        versions = [("v2", m)] + ([("v1", m1)] if name in V1 else [])
+        for prefix, dialect in versions:
+            data = frame(dialect, sender, sequence, encode, fields)
             path = os.path.join(OUT, f"{prefix}_{name}.hex")
             with open(path, "w") as f:
                 f.write(" ".join(f"{b:02x}" for b in data) + "\n")

@@ -119,6 +119,7 @@ pub fn prepare(
 pub struct Mismatch {
     /// Items sent and items the vehicle returned.
     pub sent: usize,
+    /// Items the vehicle returned.
     pub got: usize,
     /// Each differing item's seq and what differs.
     pub differences: Vec<(u16, String)>,

@@ -324,17 +324,17 @@ mod tests {
 
     #[test]
     fn arbitrary_bytes_never_panic() {
-        let mut state = 0x1234_5678_u32;
+        use rand::rngs::SmallRng;
+        use rand::{RngExt, SeedableRng};
+        let mut rng = SmallRng::seed_from_u64(0x1234_5678);
         for len in 0..400 {
+            // Every seventh byte a MAVLink 2 marker, so frames start often.
             let bytes: Vec<u8> = (0..len)
                 .map(|_| {
-                    state ^= state << 13;
-                    state ^= state >> 17;
-                    state ^= state << 5;
-                    if state.is_multiple_of(7) {
+                    if rng.random_ratio(1, 7) {
                         0xfd
                     } else {
-                        state as u8
+                        rng.random()
                     }
                 })
                 .collect();

@@ -35,20 +35,30 @@ use crate::mission::MissionItem;
 pub struct MockConfig {
     /// Where to listen (`udpin:127.0.0.1:0` for an ephemeral port).
     pub listen: Address,
+    /// How the autopilot behaves.
     pub autopilot: Config,
     /// Framing it speaks (and the only one it understands: a MAVLink 1 autopilot drops
     /// MAVLink 2 frames).
     pub version: MavlinkVersion,
+    /// Faults injected on the socket.
     pub faults: Faults,
 }
 
 /// Why the mock could not start or stopped.
 #[derive(Debug, thiserror::Error)]
 pub enum MockError {
+    /// A fault probability is not a fraction.
     #[error(transparent)]
     Fault(#[from] FaultError),
+    /// The socket failed.
     #[error(transparent)]
     Transport(#[from] TransportError),
+    /// The address is not one the mock can listen on (it listens on UDP only).
+    #[error("the mock listens on UDP only, not on {0}")]
+    NotUdp(Address),
+    /// The mock's task panicked or was cancelled.
+    #[error("the mock's task ended abnormally: {0}")]
+    Task(#[from] tokio::task::JoinError),
 }
 
 /// A running mock: its address, its state, and a way to stop it.
@@ -82,12 +92,7 @@ impl MockHandle {
         if let Some(stop) = self.stop.take() {
             let _ = stop.send(());
         }
-        match self.task.await {
-            Ok(result) => result,
-            Err(join) => Err(MockError::Transport(TransportError::Io(
-                std::io::Error::other(join.to_string()),
-            ))),
-        }
+        self.task.await?
     }
 
     /// Runs until the mock's loop ends (an I/O error) or `stop` completes.
@@ -97,10 +102,7 @@ impl MockHandle {
     ) -> Result<(), MockError> {
         tokio::select! {
             _ = stop => self.stop().await,
-            result = &mut self.task => match result {
-                Ok(r) => r,
-                Err(join) => Err(MockError::Transport(TransportError::Io(std::io::Error::other(join.to_string())))),
-            },
+            result = &mut self.task => result?,
         }
     }
 }
@@ -118,7 +120,7 @@ pub async fn start(config: MockConfig) -> Result<MockHandle, MockError> {
     link.set_version(config.version);
     let addr = link
         .local_addr()
-        .ok_or_else(|| TransportError::Io(std::io::Error::other("the mock listens on UDP only")))?;
+        .ok_or_else(|| MockError::NotUdp(config.listen.clone()))?;
     let state = Arc::new(Mutex::new(Server::new(
         config.autopilot.clone(),
         Instant::now(),

@@ -24,6 +24,7 @@ const MISSION: MavMissionType = MavMissionType::MAV_MISSION_TYPE_MISSION;
 /// Why a vehicle operation failed.
 #[derive(Debug, thiserror::Error)]
 pub enum SessionError {
+    /// The link itself failed.
     #[error(transparent)]
     Transport(#[from] TransportError),
     /// The mission cannot be prepared for this autopilot (e.g. PX4 without a home row).
@@ -62,7 +63,7 @@ pub enum SessionError {
 /// How an upload was confirmed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Verified {
-    /// ACKed; not downloaded back (`--no-verify`).
+    /// ACKed; not downloaded back (no verification was asked for).
     AckOnly,
     /// ACKed, downloaded back and equal in meaning.
     Downloaded,
@@ -77,9 +78,11 @@ pub struct UploadReport {
     pub items: usize,
     /// From the first byte of MISSION_COUNT to the final ACK (not the verification).
     pub elapsed: Duration,
+    /// Messages sent more than once.
     pub resends: u32,
     /// The vehicle's plan id, where it sends one.
     pub opaque_id: Option<u32>,
+    /// How the upload was confirmed.
     pub verified: Verified,
     /// The mission as sent.
     pub sent: Mission,

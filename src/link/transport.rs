@@ -48,6 +48,10 @@ pub enum TransportError {
     /// A message could not be framed (e.g. MAVLink 2 only, on a MAVLink 1 link).
     #[error("cannot frame a message: {0}")]
     Encode(#[from] FrameError),
+    /// The mavlink crate's connection could not write a message (e.g. MAVLink 2 only, on
+    /// a MAVLink 1 link).
+    #[error("cannot write a message: {0}")]
+    Write(#[source] mavlink::error::MessageWriteError),
     /// No HEARTBEAT from an autopilot in time.
     #[error("no HEARTBEAT from {wanted} on {address} within {waited_ms} ms (is the vehicle on, and the connection string right?)")]
     NoHeartbeat {
@@ -269,7 +273,7 @@ impl Connection {
             Io::Crate(conn) => match conn.send(&header, msg).await {
                 Ok(_) => Ok(()),
                 Err(mavlink::error::MessageWriteError::Io(e)) => Err(e.into()),
-                Err(err) => Err(std::io::Error::other(err.to_string()).into()),
+                Err(err) => Err(TransportError::Write(err)),
             },
         }
     }
@@ -290,6 +294,7 @@ pub fn gcs_heartbeat() -> MavMessage {
 /// The vehicle found by its HEARTBEAT.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Found {
+    /// Its system and component.
     pub target: Peer,
     /// The framing it heartbeats in, which we answer in.
     pub version: MavlinkVersion,

@@ -40,6 +40,7 @@ pub struct Config {
     pub autopilot: Autopilot,
     /// Our system and component (1:1 for an autopilot).
     pub me: Peer,
+    /// Home: ArduPilot's seq 0 on download.
     pub home: Home,
     /// Most items a mission may have (NO_SPACE beyond); `None` is unlimited.
     pub capacity: Option<u16>,
@@ -71,7 +72,9 @@ impl Default for Config {
 /// A message to send: to one peer, or to every peer heard (`None`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Out {
+    /// The peer, or `None` for every peer heard.
     pub to: Option<Peer>,
+    /// The message.
     pub msg: MavMessage,
 }
 
