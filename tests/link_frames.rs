@@ -17,6 +17,7 @@ use mavlink::dialects::common::{
 use mavlink::{MavHeader, MavlinkVersion};
 use mavplan::link::frame::{self, Decoded};
 use mavplan::link::proto::Peer;
+use mavplan::link::transport;
 
 const MISSION: MavMissionType = MavMissionType::MAV_MISSION_TYPE_MISSION;
 const GCS: Peer = Peer::GROUND_STATION;
@@ -77,19 +78,8 @@ fn messages() -> Vec<(&'static str, Peer, u8, MavMessage)> {
     );
     let to_gcs = (GCS.system, GCS.component);
     vec![
-        (
-            "heartbeat_gcs",
-            GCS,
-            0,
-            MavMessage::HEARTBEAT(HEARTBEAT_DATA {
-                custom_mode: 0,
-                mavtype: MavType::MAV_TYPE_GCS,
-                autopilot: MavAutopilot::MAV_AUTOPILOT_INVALID,
-                base_mode: MavModeFlag::empty(),
-                system_status: MavState::MAV_STATE_ACTIVE,
-                mavlink_version: 3,
-            }),
-        ),
+        // Our own HEARTBEAT, as the transport sends it.
+        ("heartbeat_gcs", GCS, 0, transport::gcs_heartbeat()),
         (
             "heartbeat_ardupilot",
             VEHICLE,
