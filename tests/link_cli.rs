@@ -122,15 +122,13 @@ fn upload_download_round_trip_through_the_binary() {
     let text = std::fs::read_to_string(&back).unwrap();
     let parsed = mavplan::formats::mission_json::parse(&text).unwrap();
     assert_eq!(parsed.mission.len(), 40);
-    // The mock's dump is the same mission.json the download wrote.
-    let start = Instant::now();
-    while std::fs::read_to_string(&dump).ok().as_deref() != Some(text.as_str()) {
-        assert!(
-            start.elapsed() < Duration::from_secs(10),
-            "dump never matched"
-        );
-        std::thread::sleep(Duration::from_millis(50));
-    }
+    // The mock's dump is the same mission.json the download wrote. The mock writes it when
+    // the upload completes, a whole verification download and a reconnection ago.
+    assert_eq!(
+        std::fs::read_to_string(&dump).ok().as_deref(),
+        Some(text.as_str()),
+        "the dump is the downloaded mission"
+    );
     let (code, out, _) = mavplan(&["set-current", "3", "--url", &mock.url()]);
     assert_eq!(code, 0);
     assert!(out.contains("item 3 is now current"), "{out}");
