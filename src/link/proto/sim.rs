@@ -186,7 +186,8 @@ impl Probe {
         pred: impl Fn(&MavMessage) -> bool,
     ) -> Option<MavMessage> {
         let until = self.now + within;
-        loop {
+        // Bounded: each step runs a server deadline, and each deadline moves on.
+        for _ in 0..1_000_000 {
             while let Some(out) = self.server.poll_transmit() {
                 if out.to.is_none_or(|p| p == GCS) && pred(&out.msg) {
                     return Some(out.msg);
@@ -200,5 +201,9 @@ impl Probe {
             self.now = next;
             self.server.handle_timeout(self.now);
         }
+        panic!(
+            "the server's deadline stopped moving at {:?}",
+            self.elapsed()
+        );
     }
 }
