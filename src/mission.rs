@@ -346,8 +346,10 @@ pub fn same_bits(a: &MissionItem, b: &MissionItem) -> bool {
         && a.mission_type == b.mission_type
 }
 
-/// Whose conventions a mission follows. ArduPilot keeps home as item 0 (seq 0, overwritten
-/// at arming); PX4 keeps home out of the items, as QGroundControl does.
+/// An autopilot family, and so whose conventions a mission follows. ArduPilot keeps home
+/// as item 0 (seq 0, overwritten at arming); PX4 keeps home out of the items, as
+/// QGroundControl does. The link also names with it the vehicle found and the autopilot the
+/// mock behaves like.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Autopilot {
