@@ -1,14 +1,15 @@
 //! Uploads over real loopback UDP against the in-process mock (127.0.0.1, port 0), each
 //! under a safety bound: a clean and a lossy link, a rogue sender, MAVLink 1, and what a
 //! session makes of the protocol's results (verification, a possible mix, a lost final
-//! ACK, cancel). Speed is the bench's business; timers and heavy loss are tested on the
-//! fake clock of `link::proto::sim`, not here.
+//! ACK, cancel). Discovery by HEARTBEAT is tested where it matters (PX4, MAVLink 1); the
+//! other tests attach to the mock at once. Speed is the bench's business; timers and heavy
+//! loss are tested on the fake clock of `link::proto::sim`, not here.
 
 mod link_common;
 
 use std::time::Duration;
 
-use link_common::{bounded, connect_to, mission, start_mock, MISSION};
+use link_common::{attach, bounded, connect_to, mission, start_mock, MISSION};
 use mavlink::dialects::common::{
     MavMessage, MavMissionResult, MISSION_ACK_DATA, MISSION_CLEAR_ALL_DATA,
     MISSION_REQUEST_INT_DATA, MISSION_REQUEST_LIST_DATA,
@@ -44,7 +45,8 @@ async fn upload_then_download_equal_for_10_100_1000_items() {
     bounded(60, async {
         for n in [10, 100, 1000] {
             let mock = start_mock(Config::default(), MavlinkVersion::V2, Faults::default()).await;
-            let mut gcs = connect_to(mock.local_addr(), Settings::default()).await;
+            let mut gcs =
+                attach(mock.local_addr(), Settings::default(), Autopilot::ArduPilot).await;
             let report = gcs
                 .upload(&mission(n), true, &mut |_| {}, &never_cancel())
                 .await
@@ -75,8 +77,9 @@ async fn lossy_upload(seed: u64, config: Config) {
         seed,
         ..Faults::default()
     };
+    let autopilot = config.autopilot;
     let mock = start_mock(config, MavlinkVersion::V2, faults).await;
-    let mut gcs = connect_to(mock.local_addr(), Settings::default()).await;
+    let mut gcs = attach(mock.local_addr(), Settings::default(), autopilot).await;
     let result = gcs
         .upload(&mission(100), true, &mut |_| {}, &never_cancel())
         .await;
@@ -133,7 +136,7 @@ async fn nack_mid_transfer_gives_its_mapped_error() {
             ..Config::default()
         };
         let mock = start_mock(config, MavlinkVersion::V2, Faults::default()).await;
-        let mut gcs = connect_to(mock.local_addr(), Settings::default()).await;
+        let mut gcs = attach(mock.local_addr(), Settings::default(), Autopilot::ArduPilot).await;
         let err = gcs
             .upload(&mission(100), true, &mut |_| {}, &never_cancel())
             .await
@@ -156,7 +159,7 @@ async fn nack_mid_transfer_gives_its_mapped_error() {
 async fn packets_from_another_system_change_nothing() {
     bounded(60, async {
         let mock = start_mock(Config::default(), MavlinkVersion::V2, Faults::default()).await;
-        let mut gcs = connect_to(mock.local_addr(), Settings::default()).await;
+        let mut gcs = attach(mock.local_addr(), Settings::default(), Autopilot::ArduPilot).await;
         let ours = gcs.connection.local_addr().expect("udp");
         let ours = std::net::SocketAddr::from(([127, 0, 0, 1], ours.port()));
         // A rogue system 42 floods our port with ACCEPTED, requests and junk while we work.
@@ -306,7 +309,7 @@ async fn lost_final_ack_is_unknown_until_a_download_settles_it() {
         for verify in [true, false] {
             let mock = start_mock(Config::default(), MavlinkVersion::V2, Faults::default()).await;
             let proxy = ack_dropping_proxy(mock.local_addr()).await;
-            let mut gcs = connect_to(proxy, quick()).await;
+            let mut gcs = attach(proxy, quick(), Autopilot::ArduPilot).await;
             let result = gcs
                 .upload(&mission(30), verify, &mut |_| {}, &never_cancel())
                 .await;
@@ -327,7 +330,7 @@ async fn lost_final_ack_is_unknown_until_a_download_settles_it() {
 async fn download_clear_and_set_current_over_udp() {
     bounded(30, async {
         let mock = start_mock(Config::default(), MavlinkVersion::V2, Faults::default()).await;
-        let mut gcs = connect_to(mock.local_addr(), Settings::default()).await;
+        let mut gcs = attach(mock.local_addr(), Settings::default(), Autopilot::ArduPilot).await;
         let cancel = never_cancel();
         gcs.upload(&mission(10), false, &mut |_| {}, &cancel)
             .await
@@ -354,7 +357,7 @@ async fn cancel_stops_the_upload_and_tells_the_vehicle() {
             ..Faults::default()
         };
         let mock = start_mock(config, MavlinkVersion::V2, faults).await;
-        let mut gcs = connect_to(mock.local_addr(), Settings::default()).await;
+        let mut gcs = attach(mock.local_addr(), Settings::default(), Autopilot::ArduPilot).await;
         let (tx, cancel) = tokio::sync::watch::channel(false);
         let mut seen = 0;
         let mut observer = |event: &mavplan::link::proto::Event| {

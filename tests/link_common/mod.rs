@@ -13,7 +13,8 @@ use mavplan::link::mock::{self, MockConfig, MockHandle};
 use mavplan::link::proto::server::Config;
 use mavplan::link::proto::{Peer, Settings};
 use mavplan::link::session::Session;
-use mavplan::mission::{Mission, MissionItem, FRAME_RELATIVE_ALT_INT};
+use mavplan::link::transport::{Connection, Found};
+use mavplan::mission::{Autopilot, Mission, MissionItem, FRAME_RELATIVE_ALT_INT};
 
 pub const MISSION: MavMissionType = MavMissionType::MAV_MISSION_TYPE_MISSION;
 
@@ -78,6 +79,33 @@ pub async fn connect_to(addr: std::net::SocketAddr, settings: Settings) -> Sessi
     )
     .await
     .expect("the mock heartbeats")
+}
+
+/// A session with the `autopilot` vehicle 1:1 at `addr` (udpout, MAVLink 2), without
+/// waiting for its HEARTBEAT: the mock learns our address from our first message. For the
+/// tests of what follows discovery; [`connect_to`] goes through discovery.
+pub async fn attach(
+    addr: std::net::SocketAddr,
+    settings: Settings,
+    autopilot: Autopilot,
+) -> Session {
+    let url: Address = format!("udpout:{addr}").parse().expect("valid url");
+    let connection = Connection::open(&url, Peer::GROUND_STATION)
+        .await
+        .expect("a loopback UDP socket opens");
+    Session {
+        connection,
+        found: Found {
+            target: Peer {
+                system: 1,
+                component: 1,
+            },
+            version: MavlinkVersion::V2,
+            autopilot: Some(autopilot),
+        },
+        me: Peer::GROUND_STATION,
+        settings,
+    }
 }
 
 /// Runs `f` under a safety bound (not a speed check).
