@@ -20,10 +20,12 @@ use super::{parse_geodetic, parse_number};
 use mavplan::formats::{self, Format};
 use mavplan::geo::{deg_to_e7, Geodetic};
 use mavplan::link::address::Address;
-use mavplan::link::mock::{self, Faults, MockConfig};
-use mavplan::link::proto::server::{Behaviour, Config, SITL_HOME};
+use mavplan::link::faults::Faults;
+use mavplan::link::mock::{self, MockConfig};
+use mavplan::link::proto::client::Downloaded;
+use mavplan::link::proto::server::{Config, SITL_HOME};
 use mavplan::link::proto::{parse_mission_result, Event, Peer, Settings};
-use mavplan::link::session::{Cancel, SessionError, Vehicle, Verified};
+use mavplan::link::session::{Cancel, Session, SessionError, Verified};
 use mavplan::mission::{Autopilot, Home, Mission, MissionError, MissionItem};
 
 /// How to reach the vehicle and pace the protocol (shared by the vehicle commands).
@@ -271,10 +273,10 @@ fn after_ctrl_c<T>(result: Result<T, SessionError>, cancel: &Cancel) -> anyhow::
 }
 
 /// Opens the link and finds the vehicle; Ctrl-C while waiting ends the command.
-async fn connect(args: &LinkArgs, cancel: &Cancel) -> anyhow::Result<Vehicle> {
+async fn connect(args: &LinkArgs, cancel: &Cancel) -> anyhow::Result<Session> {
     let mut cancel = cancel.clone();
     tokio::select! {
-        vehicle = Vehicle::connect(
+        vehicle = Session::connect(
             &args.url,
             args.me(),
             args.target,
@@ -346,7 +348,7 @@ pub fn download(args: DownloadArgs) -> anyhow::Result<()> {
         let bar = progress_bar("download");
         let result = vehicle.download(&mut observe(&bar), &cancel).await;
         bar.finish_and_clear();
-        let (items, opaque_id) = after_ctrl_c(result, &cancel)?;
+        let Downloaded { items, opaque_id } = after_ctrl_c(result, &cancel)?;
         let n = items.len();
         let mission = Mission::new(items).map_err(VehicleMission)?;
         // As the vehicle spells it: a PX4 mission has no home row.
@@ -400,10 +402,10 @@ pub fn mock(args: MockArgs) -> anyhow::Result<()> {
     let config = MockConfig {
         listen: args.listen.clone(),
         autopilot: Config {
-            behaviour: if args.px4 {
-                Behaviour::Px4
+            autopilot: if args.px4 {
+                Autopilot::Px4
             } else {
-                Behaviour::ArduPilot
+                Autopilot::ArduPilot
             },
             me: Peer {
                 system: args.sysid,

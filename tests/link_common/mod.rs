@@ -8,11 +8,13 @@ use std::time::Duration;
 use mavlink::dialects::common::{MavCmd, MavMissionType};
 use mavlink::MavlinkVersion;
 use mavplan::link::address::Address;
-use mavplan::link::mock::{self, Faults, MockConfig, MockHandle};
+use mavplan::link::faults::Faults;
+use mavplan::link::mock::{self, MockConfig, MockHandle};
 use mavplan::link::proto::server::Config;
 use mavplan::link::proto::{Peer, Settings};
-use mavplan::link::session::Vehicle;
-use mavplan::mission::{Mission, MissionItem, FRAME_RELATIVE_ALT_INT};
+use mavplan::link::session::Session;
+use mavplan::link::transport::{Connection, Found};
+use mavplan::mission::{Autopilot, Mission, MissionItem, FRAME_RELATIVE_ALT_INT};
 
 pub const MISSION: MavMissionType = MavMissionType::MAV_MISSION_TYPE_MISSION;
 
@@ -63,9 +65,9 @@ pub async fn start_mock(autopilot: Config, version: MavlinkVersion, faults: Faul
 }
 
 /// Connects a ground station to `addr` (udpout) with `settings`.
-pub async fn connect_to(addr: std::net::SocketAddr, settings: Settings) -> Vehicle {
+pub async fn connect_to(addr: std::net::SocketAddr, settings: Settings) -> Session {
     let url: Address = format!("udpout:{addr}").parse().expect("valid url");
-    Vehicle::connect(
+    Session::connect(
         &url,
         Peer::GROUND_STATION,
         Some(Peer {
@@ -77,6 +79,33 @@ pub async fn connect_to(addr: std::net::SocketAddr, settings: Settings) -> Vehic
     )
     .await
     .expect("the mock heartbeats")
+}
+
+/// A session with the `autopilot` vehicle 1:1 at `addr` (udpout, MAVLink 2), without
+/// waiting for its HEARTBEAT: the mock learns our address from our first message. For the
+/// tests of what follows discovery; [`connect_to`] goes through discovery.
+pub async fn attach(
+    addr: std::net::SocketAddr,
+    settings: Settings,
+    autopilot: Autopilot,
+) -> Session {
+    let url: Address = format!("udpout:{addr}").parse().expect("valid url");
+    let connection = Connection::open(&url, Peer::GROUND_STATION)
+        .await
+        .expect("a loopback UDP socket opens");
+    Session {
+        connection,
+        found: Found {
+            target: Peer {
+                system: 1,
+                component: 1,
+            },
+            version: MavlinkVersion::V2,
+            autopilot: Some(autopilot),
+        },
+        me: Peer::GROUND_STATION,
+        settings,
+    }
 }
 
 /// Runs `f` under a safety bound (not a speed check).
