@@ -21,7 +21,6 @@ use mavplan::planner::job::StartError;
 use mavplan::scenario::ScenarioError;
 
 use super::io::ReadError;
-use super::link::VehicleMission;
 
 /// The work failed.
 pub const EXIT_FAILURE: u8 = 1;
@@ -34,6 +33,12 @@ pub const EXIT_INTERRUPTED: u8 = 130;
 #[derive(Debug, thiserror::Error)]
 #[error("stdout is closed")]
 pub struct StdoutClosed;
+
+/// The vehicle's downloaded items break the mission rules: the vehicle's fault, not the
+/// user's input (exit 1, though the [`MissionError`] it wraps is input anywhere else).
+#[derive(Debug, thiserror::Error)]
+#[error("the vehicle's mission breaks the mission rules")]
+pub struct VehicleMission(#[source] pub MissionError);
 
 /// Ctrl-C ended the command (the error it wraps, if any, says what was reached).
 #[derive(Debug, thiserror::Error)]

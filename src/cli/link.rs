@@ -14,7 +14,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use mavlink::dialects::common::MavMissionResult;
 use mavlink::MavlinkVersion;
 
-use super::exit::Interrupted;
+use super::exit::{Interrupted, VehicleMission};
 use super::io::{read_text, write_atomic};
 use super::{parse_geodetic, parse_number};
 use mavplan::formats::{self, Format};
@@ -26,7 +26,7 @@ use mavplan::link::proto::client::Downloaded;
 use mavplan::link::proto::server::{Config, SITL_HOME};
 use mavplan::link::proto::{parse_mission_result, Event, Peer, Settings};
 use mavplan::link::session::{Cancel, Session, SessionError, Verified};
-use mavplan::mission::{Autopilot, Home, Mission, MissionError, MissionItem};
+use mavplan::mission::{Autopilot, Home, Mission, MissionItem};
 
 /// How to reach the vehicle and pace the protocol (shared by the vehicle commands).
 #[derive(Debug, Clone, Args)]
@@ -209,12 +209,6 @@ fn home_at(g: Geodetic) -> Home {
         alt_amsl_m: g.alt_m as f32,
     }
 }
-
-/// The vehicle's downloaded items break the mission rules: the vehicle's fault, not the
-/// user's input.
-#[derive(Debug, thiserror::Error)]
-#[error("the vehicle's mission breaks the mission rules")]
-pub struct VehicleMission(#[source] pub MissionError);
 
 fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {
     tokio::runtime::Builder::new_current_thread()
