@@ -1,17 +1,23 @@
 //! mavplan: energy-minimal UAV edge-computing missions, planned and handed to autopilots.
 //!
 //! # Layout
-//! - [`mission`]: mission items (MISSION_ITEM_INT fields) and the mission invariants.
+//! The vocabulary, pure, used by everything else:
 //! - [`plane`]: plane geometry on the local frame's east/north metres.
 //! - [`geo`]: WGS-84 latitude/longitude ↔ ECEF ↔ the plan's local east/north metres.
-//! - [`convert`]: timed trajectory → waypoints and speed commands, shaped by a kinematic replay.
-//! - [`formats`]: mission files (mission.json, .waypoints, .plan, GeoJSON) as text.
-//! - [`link`]: the MAVLink mission protocol (sans-IO core), UDP/TCP/serial transport, mock autopilot.
-//! - [`scenario`]: scenario TOML files, validated into typed SI values.
-//! - [`system`]: the paper's system model and the independent checker of C1–C8.
-//! - [`planner`]: P2, P4, Algorithm 1, the joint SCA, the baselines and a certified
-//!   lower bound, solved with Clarabel; uses only the vocabulary above.
+//! - [`scenario`]: scenario TOML files, validated into typed SI values, with the model's
+//!   one-line formulas (slot lengths, gains, harvest, computing and offloading energies).
+//! - [`system`]: a plan's energies and the independent checker of C1–C8 (MODEL.md).
 //! - [`plan`]: plans and their plan.json form, the contract with the converter.
+//! - [`mission`]: mission items (MISSION_ITEM_INT fields) and the mission invariants.
+//!
+//! The work, each part using only the vocabulary:
+//! - [`planner`]: P2, P4, Algorithm 1, the joint SCA, the baselines, a certified lower
+//!   bound (Clarabel), and [`planner::job`], the default job that runs them together.
+//! - [`convert`]: a timed trajectory → waypoints and speed commands, shaped by a kinematic
+//!   replay, and [`convert::export()`], every mission file for a plan.
+//! - [`formats`]: mission files (mission.json, .waypoints, .plan, GeoJSON) as text.
+//! - [`link`]: the MAVLink mission protocol as sans-IO state machines, and at its edge the
+//!   UDP/TCP/serial transport and a mock autopilot (tokio).
 //!
 //! The command line (`src/main.rs` and `src/cli/`) is the binary's, not the library's: it
 //! is the only code that touches files and the terminal.
