@@ -11,7 +11,7 @@
 //! and "Clarabel" is the share of the steps' wall time spent in Clarabel over every
 //! program solved, retried ones included; the rest is this crate's own (building
 //! programs, checking plans).
-#[path = "../tests/random_scenarios/mod.rs"]
+#[path = "../tests/planner/random_scenarios.rs"]
 mod random_scenarios;
 
 use std::time::Instant;

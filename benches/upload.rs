@@ -4,7 +4,7 @@
 //! mock with its own seed. The time is from MISSION_COUNT to the final ACK; each run is
 //! then checked against the mock's store. Run with `cargo bench --bench upload`.
 
-#[path = "../tests/link_common/mod.rs"]
+#[path = "../tests/link/common.rs"]
 mod link_common;
 
 use std::time::Duration;

@@ -1,11 +1,9 @@
 //! `mavplan mission` and `mavplan convert` end to end: four files from a plan.json, each
 //! reading back to the same items; `--origin` when the scenario has none; conversions.
 
-mod common;
-
 use std::path::Path;
 
-use common::{
+use crate::common::{
     assert_mission_files_agree, assert_same, mavplan, paper_optimum, plan_json, read_data,
 };
 use mavplan::formats::{self, mission_json, Format};
@@ -66,7 +64,7 @@ fn mission_writes_four_files_that_agree() {
     );
     // mission.json follows its schema, which catches what the parser rejects.
     let schema: serde_json::Value =
-        serde_json::from_str(include_str!("../schema/mission.schema.json")).unwrap();
+        serde_json::from_str(include_str!("../../schema/mission.schema.json")).unwrap();
     let validator = jsonschema::validator_for(&schema).unwrap();
     let written: serde_json::Value = serde_json::from_str(&read("mission.json")).unwrap();
     let errors: Vec<String> = validator

@@ -1,9 +1,7 @@
 //! QGroundControl `.plan`: round trips, home by `firmwareType`, the golden file,
 //! QGroundControl's own layout, and malformed files naming their key.
 
-mod common;
-
-use common::{assert_same, golden, read_data, sample_mission, HOME};
+use crate::common::{assert_same, golden, read_data, sample_mission, HOME};
 use mavlink::dialects::common::{MavCmd, MavFrame};
 use mavplan::formats::{self, qgc_plan, Document, Format};
 use mavplan::mission::{Autopilot, Mission};

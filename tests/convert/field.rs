@@ -3,9 +3,7 @@
 //! stays within 2 m and 1 s of the timed plan, with the default and with tight tolerances;
 //! and the committed example files agree with each other.
 
-mod common;
-
-use common::assert_mission_files_agree;
+use crate::common::assert_mission_files_agree;
 use mavplan::convert::{self, resample::Tolerances, Input, Options};
 use mavplan::system::Timed;
 

@@ -1,9 +1,7 @@
 //! `mavplan check` end to end: a reference plan written as plan.json passes; a perturbed
 //! one fails with the constraint named; a wrong file is an input error (exit 2).
 
-mod common;
-
-use common::mavplan;
+use crate::common::mavplan;
 use mavplan::plan::{self, PlanFile};
 use mavplan::scenario::Scenario;
 use mavplan::system::Allocation;
@@ -106,7 +104,8 @@ fn wrong_files_are_input_errors_naming_the_key() {
 
 #[test]
 fn plan_json_follows_its_schema() {
-    let schema: Value = serde_json::from_str(include_str!("../schema/plan.schema.json")).unwrap();
+    let schema: Value =
+        serde_json::from_str(include_str!("../../schema/plan.schema.json")).unwrap();
     let validator = jsonschema::validator_for(&schema).unwrap();
     let (_, file) = reference_plan();
     let good = serde_json::to_value(&file).unwrap();

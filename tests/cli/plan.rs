@@ -1,11 +1,9 @@
 //! `mavplan plan` and `mavplan sweep` end to end on the paper scenario: the files they
 //! write, what plan.json holds (schema, baselines, bound), and what --no-baselines leaves out.
 
-mod common;
-
 use std::path::Path;
 
-use common::mavplan;
+use crate::common::mavplan;
 use serde_json::Value;
 
 fn scenario() -> String {
@@ -58,7 +56,8 @@ fn default_plan_job_writes_a_valid_plan_with_baselines_and_bound() {
         assert!(dir.path().join(f).metadata().unwrap().len() > 0, "{f}");
     }
     let plan = read_json(&dir.path().join("plan.json"));
-    let schema: Value = serde_json::from_str(include_str!("../schema/plan.schema.json")).unwrap();
+    let schema: Value =
+        serde_json::from_str(include_str!("../../schema/plan.schema.json")).unwrap();
     let validator = jsonschema::validator_for(&schema).unwrap();
     let errors: Vec<String> = validator
         .iter_errors(&plan)

@@ -1,6 +1,6 @@
 //! Shared helpers of the link integration tests: missions, the in-process mock on
 //! 127.0.0.1:0, and a bound on every network test.
-#![allow(dead_code)] // each test binary uses its own subset
+#![allow(dead_code)] // the upload bench uses a subset
 
 use std::future::Future;
 use std::time::Duration;

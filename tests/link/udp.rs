@@ -5,11 +5,9 @@
 //! other tests attach to the mock at once. Speed is the bench's business; timers and heavy
 //! loss are tested on the fake clock of `link::proto::sim`, not here.
 
-mod link_common;
-
 use std::time::Duration;
 
-use link_common::{attach, bounded, connect_to, mission, start_mock, MISSION};
+use crate::common::{attach, bounded, connect_to, mission, start_mock, MISSION};
 use mavlink::dialects::common::{
     MavMessage, MavMissionResult, MISSION_ACK_DATA, MISSION_CLEAR_ALL_DATA,
     MISSION_REQUEST_INT_DATA, MISSION_REQUEST_LIST_DATA,

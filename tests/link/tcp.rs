@@ -2,11 +2,9 @@
 //! machine on a loopback TCP socket framed with our frame module (which so gets tested on a
 //! byte stream: frames split and joined arbitrarily).
 
-mod link_common;
-
 use std::time::{Duration, Instant};
 
-use link_common::{bounded, mission, MISSION};
+use crate::common::{bounded, mission, MISSION};
 use mavlink::{MavHeader, MavlinkVersion};
 use mavplan::link::address::Address;
 use mavplan::link::autopilot::compare;

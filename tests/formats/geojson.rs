@@ -1,9 +1,7 @@
 //! GeoJSON export: RFC 7946 shape ([longitude, latitude], a FeatureCollection, no crs),
 //! the trajectory's times in its properties, users with their bits, and a golden file.
 
-mod common;
-
-use common::{golden, sample_mission};
+use crate::common::{golden, sample_mission};
 use mavplan::formats::geojson::{self, Layers, Site, TrackPoint};
 
 fn layers_text() -> String {

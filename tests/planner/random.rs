@@ -1,15 +1,15 @@
 //! The planner on seeded random scenarios (K ≤ 10, N ≤ 200), feasible by construction:
 //! every plan passes the checker, joint is never worse than Scheme 1 or Scheme 2, and no
-//! plan is below the certified bound.
-mod random_scenarios;
-
+//! plan is below the certified bound. Joint and Algorithm 1 share Scheme 1's P2 as their
+//! start (`Start`), as the default job does; that sharing changes no plan
+//! (`paper::runs_from_a_shared_start_equal_runs_that_solve_it`).
+use crate::random_scenarios::{scenario, Shape};
 use mavplan::planner::{
-    allocate, alternating::alternating, baselines, bound, joint::joint, PlannedRun, RunOptions,
+    allocate, alternating_from, baselines, bound, joint_from, PlannedRun, RunOptions, Start,
     FEASIBILITY_TOL,
 };
 use mavplan::scenario::Scenario;
 use mavplan::system;
-use random_scenarios::{scenario, Shape};
 
 fn feasible(s: &Scenario, run: &PlannedRun) -> bool {
     system::check(s, &run.trajectory, &run.allocation)
@@ -21,9 +21,9 @@ fn run_case(shape: Shape, seed: u64) -> f64 {
     let s = scenario(&shape, seed);
     let opts = RunOptions::default();
     let line = baselines::straight(&s).expect("the generator keeps the line feasible");
-    let scheme1 = allocate(&s, &line).expect("scheme 1");
-    let scheme1_j = system::energies(&s, &line, &scheme1.allocation).objective;
-    let best = joint(&s, &line, &opts, &mut ()).expect("joint");
+    let scheme1 = Start::new(&s, &line).expect("scheme 1");
+    let scheme1_j = system::energies(&s, &line, &scheme1.allocated.allocation).objective;
+    let best = joint_from(&s, &scheme1, &opts, &mut ());
     assert!(feasible(&s, &best), "seed {seed}: joint infeasible");
     assert!(
         best.stop.converged(),
@@ -47,7 +47,7 @@ fn run_case(shape: Shape, seed: u64) -> f64 {
             others.push(scheme2_j);
         }
     }
-    let alt = alternating(&s, &line, &opts, &mut ()).expect("alternating");
+    let alt = alternating_from(&s, &scheme1, &opts, &mut ());
     assert!(feasible(&s, &alt), "seed {seed}: alternating infeasible");
     others.push(alt.energies.objective);
     let b = bound::certified(&s, joint_j, &mut ()).expect("bound");

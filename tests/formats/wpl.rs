@@ -1,9 +1,7 @@
 //! `.waypoints` (QGC WPL 110): round trips, the golden file, Mission Planner's own layout,
 //! and malformed files naming their line.
 
-mod common;
-
-use common::{assert_same, golden, read_data, sample_mission, HOME};
+use crate::common::{assert_same, golden, read_data, sample_mission, HOME};
 use mavlink::dialects::common::{MavCmd, MavFrame};
 use mavplan::formats::{self, wpl, Document, Format};
 use mavplan::mission::{Autopilot, Mission, MissionItem};
@@ -181,7 +179,7 @@ proptest! {
             autocontinue,
             param1: p[0], param2: p[1], param3: p[2], param4: p[3],
             x: lat, y: lon, z,
-            ..common::item(0, mavplan::mission::FRAME_RELATIVE_ALT_INT, MavCmd::MAV_CMD_NAV_WAYPOINT, [0.0; 4], (0, 0, 0.0))
+            ..crate::common::item(0, mavplan::mission::FRAME_RELATIVE_ALT_INT, MavCmd::MAV_CMD_NAV_WAYPOINT, [0.0; 4], (0, 0, 0.0))
         };
         let m = Mission::new(vec![HOME.item(), item]).unwrap();
         let back = formats::import(Format::Waypoints, &formats::export(Format::Waypoints, &m)).unwrap();

@@ -1,13 +1,11 @@
 //! Exit codes as a user meets them: 0 also when stdout is closed under us, 1 when the work
 //! fails, 2 for bad input, 130 for Ctrl-C; and errors that say where a file is wrong.
 
-mod common;
-
 use std::io::{BufRead, BufReader};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-use common::{mavplan, paper_optimum, plan_json, read_data};
+use crate::common::{mavplan, paper_optimum, plan_json, read_data};
 use mavplan::scenario::PAPER_TOML;
 
 const BIN: &str = env!("CARGO_BIN_EXE_mavplan");

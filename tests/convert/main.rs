@@ -1,0 +1,9 @@
+//! The converter: missions from hand-made and planned trajectories, their replayed fidelity, and the geodetic frame.
+
+#[path = "../common/mod.rs"]
+mod common;
+
+mod fidelity;
+mod field;
+mod geo;
+mod mission;

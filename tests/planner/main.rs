@@ -1,0 +1,10 @@
+//! The planner and the model: the paper scenario against independent reference plans, seeded random scenarios, the default job, bad scenarios and the field scenario.
+
+mod random_scenarios;
+
+mod field_scenario;
+mod job;
+mod paper;
+mod random;
+mod reference;
+mod scenario_errors;
