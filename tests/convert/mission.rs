@@ -191,7 +191,7 @@ fn px4_mission_has_no_home_item() {
 }
 
 /// Three straight 20 s legs at 2, 5 and 3 m/s with right-angle turns taken at full speed:
-/// the naive mission (a waypoint per corner, the leg speeds as plain speed
+/// a naive mission (a waypoint per corner, the leg speeds as plain speed
 /// commands, taking off at q0) keeps the path but not the time. This plan also asks for
 /// more than a multirotor can do (5 m/s through a 90° corner the vehicle takes at 2.1 m/s,
 /// speed steps of 3 m/s in no time): the converter does better than naive, and says so.
