@@ -153,12 +153,18 @@ impl Scenario {
     }
 
     /// Parses and validates a scenario TOML text.
+    ///
+    /// Fails with a [`ScenarioError`] that names the key: malformed TOML, an unknown or
+    /// missing key, a value out of range, two users of one name, an end that cannot be
+    /// reached in T, or a workload no trajectory can serve.
     pub fn from_toml(text: &str) -> Result<Self, ScenarioError> {
         let file: ScenarioFile = toml::from_str(text)?;
         Self::from_file(file)
     }
 
     /// Validates a scenario given as its file form (e.g. echoed in a plan.json).
+    ///
+    /// Fails as [`Scenario::from_toml`] does, bar the TOML syntax.
     pub fn from_file(file: ScenarioFile) -> Result<Self, ScenarioError> {
         let f = &file;
         positive("altitude_m", f.altitude_m, "a length > 0 m")?;
@@ -288,6 +294,8 @@ impl Scenario {
     }
 
     /// The same scenario with another horizon T, validated again (for sweeps).
+    ///
+    /// Fails when the end cannot be reached in the new T, or a workload no longer fits it.
     pub fn with_duration(&self, duration_s: f64) -> Result<Self, ScenarioError> {
         let mut file = self.file.clone();
         file.duration_s = duration_s;

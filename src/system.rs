@@ -151,6 +151,8 @@ pub fn energies(s: &Scenario, trajectory: &[[f64; 2]], alloc: &Allocation) -> En
 }
 
 /// Checks that the trajectory and allocation have the scenario's shapes.
+///
+/// Fails with a [`ShapeError`] naming the first array whose length is not the scenario's.
 pub fn check_shapes(
     s: &Scenario,
     trajectory: &[[f64; 2]],
@@ -183,6 +185,9 @@ pub fn check_shapes(
 }
 
 /// The independent checker: relative violation of every constraint C1–C8 of MODEL.md.
+///
+/// Fails only when the shapes are wrong (see [`check_shapes`]); a violated constraint is
+/// a value in the result, not an error.
 pub fn check(
     s: &Scenario,
     trajectory: &[[f64; 2]],

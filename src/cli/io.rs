@@ -56,6 +56,9 @@ pub fn read_text(path: &Path) -> Result<String, ReadError> {
 }
 
 /// Writes `contents` to `path` atomically: a temporary file beside it, then a rename.
+///
+/// Fails when the folder cannot take the temporary file or the rename fails; `path` is then
+/// untouched.
 pub fn write_atomic(path: &Path, contents: &[u8]) -> anyhow::Result<()> {
     use std::io::Write;
     let dir = match path.parent() {

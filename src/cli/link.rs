@@ -103,6 +103,8 @@ pub struct DownloadArgs {
 }
 
 /// `mavplan clear`.
+///
+/// Fails when no vehicle answers or the vehicle refuses.
 #[derive(Debug, Args)]
 pub struct ClearArgs {
     #[command(flatten)]
@@ -291,6 +293,9 @@ fn plan_id_text(opaque_id: Option<u32>) -> String {
 }
 
 /// `mavplan upload`.
+///
+/// Fails when the file cannot be used, no vehicle answers, the upload fails, or the
+/// verifying download differs.
 pub fn upload(args: UploadArgs) -> anyhow::Result<()> {
     let format = Format::of_path(&args.file)
         .with_context(|| format!("cannot read {}", args.file.display()))?;
@@ -331,6 +336,9 @@ pub fn upload(args: UploadArgs) -> anyhow::Result<()> {
 }
 
 /// `mavplan download`.
+///
+/// Fails when no vehicle answers, the download fails, its mission breaks the mission
+/// rules, or the file cannot be written.
 pub fn download(args: DownloadArgs) -> anyhow::Result<()> {
     // An unknown extension fails before anything is asked of the vehicle.
     let format = Format::of_path(&args.output)
@@ -375,6 +383,8 @@ pub fn clear(args: ClearArgs) -> anyhow::Result<()> {
 }
 
 /// `mavplan set-current`.
+///
+/// Fails when no vehicle answers or the vehicle refuses the seq.
 pub fn set_current(args: SetCurrentArgs) -> anyhow::Result<()> {
     runtime()?.block_on(async {
         let cancel = ctrl_c_cancels();
@@ -392,6 +402,9 @@ pub fn set_current(args: SetCurrentArgs) -> anyhow::Result<()> {
 }
 
 /// `mavplan mock`.
+///
+/// Fails when the mock cannot start (a bad fault setting, an address it cannot bind) or
+/// its loop fails.
 pub fn mock(args: MockArgs) -> anyhow::Result<()> {
     let config = MockConfig {
         listen: args.listen.clone(),

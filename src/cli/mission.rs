@@ -96,6 +96,8 @@ pub struct ConvertArgs {
 }
 
 /// Runs `mavplan mission`.
+///
+/// Fails when the plan cannot be read or converted, or a file cannot be written.
 pub fn run_mission(args: MissionArgs) -> anyhow::Result<()> {
     let text = io::read_text(&args.plan)?;
     let loaded = plan::parse_plan_json(&text)
@@ -105,6 +107,9 @@ pub fn run_mission(args: MissionArgs) -> anyhow::Result<()> {
 
 /// Converts a plan into a mission and writes the four mission files into `out_dir`
 /// (`mavplan plan … --mission` calls this), printing the fidelity figures and warnings.
+///
+/// Fails when the plan has no origin (and none is given), cannot be converted, or a file
+/// cannot be written.
 pub fn export_plan(
     loaded: &LoadedPlan,
     out_dir: &Path,
@@ -157,6 +162,9 @@ pub fn export_plan(
 }
 
 /// Runs `mavplan convert`.
+///
+/// Fails when either extension names no format, the input cannot be read or parsed, or
+/// the output cannot be written.
 pub fn run_convert(args: ConvertArgs) -> anyhow::Result<()> {
     let from = Format::of_path(&args.input)
         .with_context(|| format!("cannot read {}", args.input.display()))?;

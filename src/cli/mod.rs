@@ -61,6 +61,8 @@ pub enum Command {
 }
 
 /// Runs one parsed command line.
+///
+/// Fails as the command does; [`exit`] turns the error into the exit code.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Plan(args) => plan::run_plan(args),
@@ -109,6 +111,7 @@ fn parse_number(text: &str, ok: impl Fn(f64) -> bool, expected: &str) -> Result<
 
 /// Writes `args` to stdout and flushes it. A closed stdout (`mavplan … | head -1`) is
 /// [`exit::StdoutClosed`], which ends the command quietly with exit code 0.
+/// Fails with that, or with the write error when stdout fails otherwise.
 pub fn print(args: std::fmt::Arguments<'_>) -> anyhow::Result<()> {
     use std::io::Write;
     let mut out = std::io::stdout().lock();

@@ -420,6 +420,9 @@ pub fn load_scenario(path: &Path) -> anyhow::Result<Scenario> {
 }
 
 /// `mavplan plan`.
+///
+/// Fails when the scenario or `--init` file cannot be used, the chosen algorithm fails,
+/// or an output cannot be written.
 pub fn run_plan(args: PlanArgs) -> anyhow::Result<()> {
     let s = load_scenario(&args.scenario)?;
     let spec = args.algorithm.spec()?;
@@ -453,6 +456,9 @@ pub fn run_plan(args: PlanArgs) -> anyhow::Result<()> {
 }
 
 /// `mavplan sweep`: the paper's Fig. 3 as CSV and SVG.
+///
+/// Fails when the scenario cannot be used at one of the durations, its job fails, or an
+/// output cannot be written.
 pub fn run_sweep(args: SweepArgs) -> anyhow::Result<()> {
     let base = load_scenario(&args.scenario)?;
     let spec = args.algorithm.spec()?;

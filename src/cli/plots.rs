@@ -59,6 +59,8 @@ fn span(values: impl Iterator<Item = f64>) -> (f64, f64) {
 }
 
 /// Draws `chart` as an SVG document.
+///
+/// Fails when plotters cannot lay the chart out (for example, a font it cannot load).
 pub fn render(chart: &Chart) -> anyhow::Result<String> {
     register();
     let xs = chart

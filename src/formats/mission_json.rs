@@ -141,6 +141,9 @@ pub fn write(file: &MissionFile) -> String {
 }
 
 /// Reads a mission.json, checking `kind`, `schema_version` and every item.
+///
+/// Fails with a [`FormatError`] naming the key: malformed JSON, another `kind` or
+/// `schema_version`, a missing or mistyped key, or items that break the mission invariants.
 pub fn parse(text: &str) -> Result<MissionFile, FormatError> {
     let value: serde_json::Value = serde_json::from_str(text)?;
     match value.get("kind").and_then(|k| k.as_str()) {

@@ -176,6 +176,9 @@ fn to_int(key: &str, value: f64, degrees: bool) -> Result<i32, FormatError> {
 }
 
 /// Reads a `.plan`. `autopilot` overrides `firmwareType` when given.
+///
+/// Fails with a [`FormatError`] naming the key: malformed JSON, a missing or mistyped key,
+/// a value this build cannot read, or items that break the mission invariants.
 pub fn parse(text: &str, autopilot: Option<Autopilot>) -> Result<Document, FormatError> {
     let raw: RawPlan = serde_json::from_str(text)?;
     if raw.file_type != "Plan" {

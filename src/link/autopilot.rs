@@ -68,6 +68,8 @@ pub fn ardupilot_view(item: &MissionItem) -> MissionItem {
 /// dropped, the rest renumbered, as QGroundControl sends it) and its DO_* items in
 /// MAV_FRAME_MISSION, which it requires; ArduPilot gets a home row at seq 0 if the mission
 /// has none (it overwrites it with its own home anyway). Other autopilots get it as written.
+///
+/// Fails only if renumbering breaks the mission invariants, which a valid mission cannot.
 pub fn prepare(
     mission: &Mission,
     convention: Autopilot,
@@ -145,6 +147,8 @@ fn describe(differences: &[(u16, String)], sent: usize, got: usize) -> String {
 /// they mean (6 = 3, 5 = 0, 11 = 10) and not at all for DO_* and RTL; NaN parameters
 /// ("autopilot default") match NaN or 0; altitudes within 1 cm; `current` is the
 /// vehicle's business.
+///
+/// Fails with a [`Mismatch`] listing every item that differs, or a count that does.
 pub fn compare(
     sent: &Mission,
     got: &[MissionItem],

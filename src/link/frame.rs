@@ -63,6 +63,8 @@ pub enum FrameError {
 }
 
 /// Appends `msg` framed in `version` with `header` to `out`.
+///
+/// Fails when `version` is MAVLink 1 and `msg` does not exist there.
 pub fn encode(
     version: MavlinkVersion,
     header: MavHeader,
@@ -210,6 +212,9 @@ pub fn decode_one(buf: &[u8], offset: usize) -> Decoded {
 }
 
 /// Parses a checksum-valid frame's parts into a [`Frame`] (for frames another reader cut).
+///
+/// Fails when the system id does not fit a byte, or the message id or payload is not one
+/// the dialect knows.
 pub fn frame_from_parts(
     offset: usize,
     version: MavlinkVersion,

@@ -88,6 +88,8 @@ impl MockHandle {
     }
 
     /// Stops the mock and returns how its loop ended.
+    ///
+    /// Fails when the loop had failed (its socket) or its task ended abnormally.
     pub async fn stop(mut self) -> Result<(), MockError> {
         if let Some(stop) = self.stop.take() {
             let _ = stop.send(());
@@ -114,6 +116,9 @@ fn lock(state: &Mutex<Server>) -> std::sync::MutexGuard<'_, Server> {
 }
 
 /// Starts the mock on its own tokio task.
+///
+/// Fails when a fault probability is not a fraction, the address is not UDP, or the
+/// socket cannot be bound.
 pub async fn start(config: MockConfig) -> Result<MockHandle, MockError> {
     config.faults.check()?;
     let mut link = Connection::open(&config.listen, config.autopilot.me).await?;

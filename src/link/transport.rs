@@ -184,6 +184,7 @@ impl Connection {
 
     /// Receives the next valid frame; invalid bytes are logged, counted and skipped.
     /// Cancel-safe: a frame is never lost by dropping this future.
+    /// Fails when the connection itself fails (a socket error, or the TCP peer closing).
     pub async fn recv(&mut self) -> Result<Frame, TransportError> {
         loop {
             if let Some(frame) = self.pending.pop_front() {
@@ -235,6 +236,8 @@ impl Connection {
 
     /// Sends `msg` to `to` (the address that peer last spoke from), or to every peer heard
     /// and the fixed udpout address when `to` is `None`.
+    ///
+    /// Fails when `msg` cannot be framed for the link or the socket cannot send it.
     pub async fn send(&mut self, to: Option<Peer>, msg: &MavMessage) -> Result<(), TransportError> {
         let header = MavHeader {
             system_id: u32::from(self.me.system),
@@ -304,6 +307,9 @@ pub struct Found {
 
 /// Waits up to `wait` for a HEARTBEAT from `wanted` (or from any autopilot, if `None`),
 /// heartbeating once a second meanwhile, and switches the link to the vehicle's framing.
+///
+/// Fails with [`TransportError::NoHeartbeat`] when none comes within `wait`, or when the
+/// connection fails.
 pub async fn find_target(
     connection: &mut Connection,
     wanted: Option<Peer>,

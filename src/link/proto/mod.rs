@@ -203,6 +203,8 @@ impl ProtoError {
 
 /// The MAV_MISSION_RESULT named `text` (`MAV_MISSION_NO_SPACE`, `NO_SPACE`, `no_space`) or
 /// numbered `text` (`4`).
+///
+/// Fails, with a message saying what was expected, when `text` names no result.
 pub fn parse_mission_result(text: &str) -> Result<MavMissionResult, String> {
     use num_traits::FromPrimitive;
     let expected = "a MAV_MISSION_RESULT name (e.g. NO_SPACE, INVALID_PARAM1) or number 0..=15";

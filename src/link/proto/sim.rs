@@ -104,6 +104,7 @@ impl<Op: Operation> Sim<Op> {
     }
 
     /// Runs to the client's result, or gives up after `max_steps` events.
+    /// `None` when `max_steps` pass first; otherwise the operation's own result.
     pub fn run(&mut self, max_steps: u64) -> Option<Result<Op::Output, ProtoError>> {
         loop {
             while let Some(msg) = self.client.poll_transmit() {

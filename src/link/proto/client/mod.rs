@@ -180,6 +180,7 @@ impl<Op: Operation> Client<Op> {
     }
 
     /// How the operation ended, once it has.
+    /// `None` while it runs; a [`ProtoError`] when it failed.
     pub fn outcome(&self) -> Option<&Result<Op::Output, ProtoError>> {
         self.outcome.as_ref()
     }
