@@ -67,11 +67,18 @@ async fn upload_then_download_equal_for_10_100_1000_items() {
 
 /// 100 items through a mock losing 20% each way, with 10% duplicates and 10% reordering
 /// (the faults drawn from `seed`), verified by our own download and by the mock's store.
+/// PX4 gets no reordering: its download ends on a late copy of an old request arriving
+/// out of turn (PX4's `handle_mission_request_both`, as `proto/server/download.rs` cites
+/// it), which no ground station can prevent.
 async fn lossy_upload(seed: u64, config: Config) {
     let faults = Faults {
         loss: 0.2,
         duplicate: 0.1,
-        reorder: 0.1,
+        reorder: if config.autopilot == Autopilot::Px4 {
+            0.0
+        } else {
+            0.1
+        },
         seed,
         ..Faults::default()
     };

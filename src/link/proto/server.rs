@@ -1,13 +1,16 @@
 //! The autopilot side of the mission protocol, as ArduCopter 4.7 and PX4 (main, early
 //! 2026) behave in SITL: the state machine behind the mock autopilot.
 //!
-//! Owns the stored missions, the upload and download answers, the autopilots' own
-//! re-request and give-up timers, HEARTBEAT and MISSION_CURRENT. Must not: touch sockets,
-//! read the clock or inject faults (the mock does that around it).
+//! Owns the stored missions, the upload answers, the autopilots' own re-request and
+//! give-up timers, HEARTBEAT and MISSION_CURRENT; the download answers (PX4's transfer
+//! sequence among them, as PX4's source has it) are in `server/download.rs`. Must not:
+//! touch sockets, read the clock or inject faults (the mock does that around it).
 
 // MISSION_REQUEST (ArduPilot's and MAVLink 1 requests) and MISSION_SET_CURRENT are
 // deprecated in the dialect but still what autopilots send and understand.
 #![allow(deprecated)]
+
+mod download;
 
 use std::collections::{BTreeMap, VecDeque};
 use std::time::{Duration, Instant};
@@ -115,6 +118,8 @@ pub struct Server {
     receiving: Option<Receiving>,
     /// The peer of the last completed upload, which PX4 re-ACKs a repeated last item for.
     last_upload: Option<(Peer, MavMissionType)>,
+    /// PX4's download in progress.
+    sending: Option<download::Sending>,
     outbox: VecDeque<Out>,
     next_stream_at: Instant,
     changed: bool,
@@ -148,6 +153,7 @@ impl Server {
             current_seq: 0,
             receiving: None,
             last_upload: None,
+            sending: None,
             outbox: VecDeque::new(),
             next_stream_at: now,
             changed: false,
@@ -365,19 +371,7 @@ impl Server {
             MavMessage::MISSION_ITEM_INT(item) => {
                 self.on_item(from, MissionItem::from_mavlink(item), now)
             }
-            MavMessage::MISSION_REQUEST_LIST(r) => {
-                let count = self.mission_count_for_download(r.mission_type);
-                self.send(
-                    Some(from),
-                    MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
-                        count,
-                        target_system: from.system,
-                        target_component: from.component,
-                        mission_type: r.mission_type,
-                        opaque_id: self.plan_id_of(r.mission_type),
-                    }),
-                );
-            }
+            MavMessage::MISSION_REQUEST_LIST(r) => self.on_request_list(from, r.mission_type),
             MavMessage::MISSION_REQUEST_INT(r) => {
                 self.on_download_request(from, r.seq, r.mission_type)
             }
@@ -438,6 +432,7 @@ impl Server {
             {
                 self.receiving = None;
             }
+            MavMessage::MISSION_ACK(ack) => self.on_download_ack(from, ack.mission_type),
             _ => {}
         }
     }
@@ -449,21 +444,6 @@ impl Server {
             true
         } else {
             false
-        }
-    }
-
-    fn on_download_request(&mut self, from: Peer, seq: u16, mission_type: MavMissionType) {
-        let items = self.mission(mission_type);
-        match items.get(usize::from(seq)) {
-            Some(item) => {
-                let msg = item.to_mavlink(from.system, from.component);
-                self.send(Some(from), MavMessage::MISSION_ITEM_INT(msg));
-            }
-            None => self.ack(
-                from,
-                mission_type,
-                MavMissionResult::MAV_MISSION_INVALID_SEQUENCE,
-            ),
         }
     }
 
