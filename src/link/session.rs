@@ -271,6 +271,7 @@ impl Session {
             self.me,
             self.found.target,
             MISSION,
+            self.found.autopilot,
             self.settings,
             Instant::now(),
         );

@@ -9,6 +9,8 @@
 pub mod client;
 #[cfg(test)]
 mod conformance;
+#[cfg(test)]
+mod download_tests;
 pub mod server;
 #[cfg(test)]
 mod sim;

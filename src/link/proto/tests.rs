@@ -240,7 +240,14 @@ fn download_clear_and_set_current_against_the_server() {
         ..Faults::default()
     };
     let mut down = Sim::new(
-        Client::download(GCS, VEHICLE, MISSION, Settings::default(), now),
+        Client::download(
+            GCS,
+            VEHICLE,
+            MISSION,
+            Some(Autopilot::ArduPilot),
+            Settings::default(),
+            now,
+        ),
         Config::default(),
         lossy(3),
         now,
@@ -414,8 +421,8 @@ fn cancel_tells_the_vehicle() {
 }
 
 /// One thing that can happen to a client: a message from the vehicle, or time passing.
-#[derive(Debug, Clone)]
-enum Input {
+#[derive(Debug, Clone, PartialEq)]
+pub(super) enum Input {
     Request { seq: u16, int: bool },
     Ack(u8),
     Count(u16),
@@ -423,7 +430,7 @@ enum Input {
     Wait(u16),
 }
 
-fn input() -> impl Strategy<Value = Input> {
+pub(super) fn input() -> impl Strategy<Value = Input> {
     prop_oneof![
         (0u16..12, any::<bool>()).prop_map(|(seq, int)| Input::Request { seq, int }),
         (0u8..16).prop_map(Input::Ack),
@@ -481,7 +488,7 @@ fn message(input: &Input) -> Option<MavMessage> {
 
 /// Feeds `inputs` to `client`, then lets time run out; returns the outcome and the seqs of
 /// the items the client sent.
-fn feed<Op: Operation>(
+pub(super) fn feed<Op: Operation>(
     mut client: Client<Op>,
     inputs: &[Input],
     mut now: Instant,
@@ -542,20 +549,6 @@ proptest! {
         if let Ok(uploaded) = &outcome {
             for seq in 0..n {
                 prop_assert!(sent.contains(&seq), "{uploaded:?} without item {seq}");
-            }
-        }
-    }
-
-    #[test]
-    fn download_never_panics_and_returns_only_what_came(
-        inputs in proptest::collection::vec(input(), 0..120),
-    ) {
-        let now = Instant::now();
-        let client = Client::download(GCS, VEHICLE, MISSION, Settings::default(), now);
-        let (outcome, _) = feed(client, &inputs, now);
-        if let Ok(Downloaded { items, .. }) = outcome {
-            for (i, item) in items.iter().enumerate() {
-                prop_assert_eq!(usize::from(item.seq), i);
             }
         }
     }

@@ -22,7 +22,7 @@ use std::time::Instant;
 use mavlink::dialects::common::{MavMessage, MavMissionResult, MavMissionType, MISSION_ACK_DATA};
 
 pub use clear::Clear;
-pub use download::{Download, Downloaded};
+pub use download::{download_window, Download, Downloaded};
 pub use set_current::SetCurrent;
 pub use upload::{check_fits, Unconfirmed, Upload, Uploaded};
 

@@ -1,0 +1,155 @@
+//! Download tests on a fake clock: the pipelined download against the server under
+//! dropped, duplicated and reordered messages yields exactly the vehicle's items, and a
+//! download from PX4 keeps to one request at a time, which PX4's transfer sequence needs.
+
+use std::time::{Duration, Instant};
+
+use mavlink::MavlinkVersion;
+use proptest::prelude::*;
+
+use super::client::{Client, Download, Downloaded, Upload};
+use super::server::{Config, Server};
+use super::sim::{mission, Sim, GCS, VEHICLE};
+use super::tests::{feed, input, lossy_settings, Input};
+use super::{ProtoError, Settings};
+use crate::link::faults::Faults;
+use crate::mission::{Autopilot, MissionItem};
+
+const MISSION: mavlink::dialects::common::MavMissionType =
+    mavlink::dialects::common::MavMissionType::MAV_MISSION_TYPE_MISSION;
+
+/// A server of `autopilot` holding the `n`-item test mission, uploaded over a clean link.
+fn holding(n: u16, autopilot: Autopilot) -> (Server, Instant) {
+    let config = Config {
+        autopilot,
+        ..Config::default()
+    };
+    let now = Instant::now();
+    let prepared =
+        crate::link::autopilot::prepare(&mission(n), Autopilot::ArduPilot, None, Some(autopilot))
+            .expect("valid");
+    let client = Client::upload(
+        GCS,
+        VEHICLE,
+        &prepared,
+        Settings::default(),
+        MavlinkVersion::V2,
+        now,
+    )
+    .expect("fits");
+    let mut sim: Sim<Upload> = Sim::new(client, config, Faults::default(), now);
+    assert!(matches!(sim.run(1_000_000), Some(Ok(_))), "clean upload");
+    (sim.server, sim.now)
+}
+
+/// Downloads from `server` with `download` over a link with `faults`.
+fn download_from(
+    server: &Server,
+    download: Download,
+    faults: Faults,
+    now: Instant,
+) -> Option<Result<Downloaded, ProtoError>> {
+    let client = Client::new(GCS, VEHICLE, lossy_settings(), download, now);
+    let mut sim = Sim::new(client, Config::default(), faults, now);
+    sim.server = server.clone();
+    sim.run(2_000_000)
+}
+
+/// Item lists equal field by field, NaN equal to NaN (PX4 keeps NaN params as sent).
+fn same(a: &[MissionItem], b: &[MissionItem]) -> bool {
+    format!("{a:?}") == format!("{b:?}")
+}
+
+fn autopilot_window(autopilot: Autopilot) -> u16 {
+    super::client::download_window(Some(autopilot), &Settings::default())
+}
+
+#[test]
+fn the_window_is_the_uploads_for_ardupilot_and_one_for_px4_and_unknown_autopilots() {
+    let settings = Settings::default();
+    assert_eq!(
+        autopilot_window(Autopilot::ArduPilot),
+        settings.window_items
+    );
+    assert_eq!(autopilot_window(Autopilot::Px4), 1);
+    assert_eq!(super::client::download_window(None, &settings), 1);
+    let answer_only = Settings {
+        window_items: 0,
+        ..settings
+    };
+    assert_eq!(
+        super::client::download_window(Some(Autopilot::ArduPilot), &answer_only),
+        1
+    );
+}
+
+#[test]
+fn a_pipelined_download_from_px4_is_aborted_where_one_at_a_time_completes() {
+    let (server, now) = holding(60, Autopilot::Px4);
+    let faults = |seed| Faults {
+        loss: 0.2,
+        delay: Duration::from_millis(4),
+        seed,
+        ..Faults::default()
+    };
+    let mut pipelined_failed = 0;
+    for seed in 1..=5 {
+        let one = download_from(&server, Download::new(MISSION, 1), faults(seed), now);
+        let Some(Ok(Downloaded { items, .. })) = one else {
+            panic!("seed {seed}: one at a time: {one:?}");
+        };
+        assert!(same(&items, &server.mission(MISSION)), "seed {seed}");
+        let many = download_from(&server, Download::new(MISSION, 32), faults(seed), now);
+        if !matches!(many, Some(Ok(_))) {
+            pipelined_failed += 1;
+        }
+    }
+    // A lost request followed by the next one is out of turn: PX4 ends the transfer.
+    assert_eq!(pipelined_failed, 5);
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(200))]
+
+    #[test]
+    fn lossy_downloads_yield_exactly_the_vehicles_items(
+        seed in 1u64..10_000,
+        loss in 0.0f64..0.4,
+        duplicate in 0.0f64..0.3,
+        reorder in 0.0f64..0.3,
+        n in 1u16..80,
+        px4_mode in any::<bool>(),
+    ) {
+        let autopilot = if px4_mode { Autopilot::Px4 } else { Autopilot::ArduPilot };
+        let (server, now) = holding(n, autopilot);
+        let faults = Faults { loss, duplicate, reorder, delay: Duration::from_millis(4), seed };
+        let download = Download::new(MISSION, autopilot_window(autopilot));
+        match download_from(&server, download, faults, now) {
+            Some(Ok(Downloaded { items, .. })) => {
+                prop_assert!(same(&items, &server.mission(MISSION)), "{} items", items.len());
+            }
+            // PX4 ends its transfer when a reordered copy of an old request arrives out of
+            // turn; ArduPilot answers every request, so its downloads complete.
+            Some(Err(ProtoError::Timeout { .. })) if px4_mode && reorder > 0.0 => {}
+            other => prop_assert!(false, "{autopilot:?}: {other:?}"),
+        }
+    }
+
+    #[test]
+    fn download_never_panics_and_returns_only_what_came(
+        inputs in proptest::collection::vec(input(), 0..120),
+        window in 0u16..5,
+    ) {
+        let now = Instant::now();
+        let client = Client::new(GCS, VEHICLE, Settings::default(), Download::new(MISSION, window), now);
+        let (outcome, _) = feed(client, &inputs, now);
+        if let Ok(Downloaded { items, .. }) = outcome {
+            let came: Vec<MissionItem> = mission(12).items().to_vec();
+            for (i, item) in items.iter().enumerate() {
+                prop_assert_eq!(usize::from(item.seq), i);
+                prop_assert!(inputs.contains(&Input::Item(item.seq)));
+                prop_assert_eq!(item.x, came[i].x);
+            }
+        }
+    }
+}
