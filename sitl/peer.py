@@ -4,10 +4,13 @@
 pymavlink is a third-party MAVLink stack, so framing, CRCs and message definitions are
 checked by someone else's code. The peer is strict: it accepts an item only at the seq it
 expects and ignores any other (as PX4 does), requests with MISSION_REQUEST_INT, re-requests
-every 0.5 s, and answers downloads, MISSION_CLEAR_ALL and MAV_CMD_DO_SET_MISSION_CURRENT.
-It heartbeats as a generic autopilot (sysid 1), so mavplan compares items exactly as sent.
+every 0.5 s (`--rerequest`), and answers downloads (each request on its own, as ArduPilot
+does), MISSION_CLEAR_ALL and MAV_CMD_DO_SET_MISSION_CURRENT. It heartbeats as a generic
+autopilot (sysid 1), so mavplan compares items exactly as sent; `--ardupilot` heartbeats as
+ArduPilot instead (mavplan then pipelines its downloads and compares by meaning).
 
-    python3 sitl/peer.py --port 0 [--loss 0.1 --seed 1] [--dump FILE] [--mavlink1]
+    python3 sitl/peer.py --port 0 [--loss 0.1 --loss-out 0.1 --seed 1] [--dump FILE]
+        [--mavlink1] [--ardupilot --rerequest 1.0]
 
 Prints "peer listening on 127.0.0.1:PORT" first. Loopback only.
 """
@@ -22,13 +25,17 @@ import time
 parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
 parser.add_argument("--port", type=int, default=14560)
 parser.add_argument("--loss", type=float, default=0.0, help="fraction of incoming messages dropped")
+parser.add_argument("--loss-out", type=float, default=0.0, help="fraction of outgoing messages dropped")
+parser.add_argument("--rerequest", type=float, default=0.5, help="seconds before re-requesting a missing item")
+parser.add_argument("--ardupilot", action="store_true", help="heartbeat as ArduPilot")
 parser.add_argument("--seed", type=int, default=1)
 parser.add_argument("--dump", help="write the stored mission (mission.json schema) after each change")
 parser.add_argument("--mavlink1", action="store_true")
 parser.add_argument("--lifetime", type=float, default=300.0, help="exit after this many seconds")
 args = parser.parse_args()
-if not 0.0 <= args.loss <= 1.0:
-    sys.exit(f"--loss {args.loss}: expected a fraction between 0 and 1")
+for name, value in (("--loss", args.loss), ("--loss-out", args.loss_out)):
+    if not 0.0 <= value <= 1.0:
+        sys.exit(f"{name} {value}: expected a fraction between 0 and 1")
 if not args.mavlink1:
     os.environ["MAVLINK20"] = "1"
 from pymavlink import mavutil  # noqa: E402  (after MAVLINK20 is set)
@@ -39,6 +46,17 @@ conn = mavutil.mavlink_connection(
 )
 print(f"peer listening on 127.0.0.1:{conn.port.getsockname()[1]}", flush=True)
 rng = random.Random(args.seed)
+_write = conn.write
+
+
+def lossy_write(buf):
+    """Sends `buf` unless the outgoing loss drops it."""
+    if rng.random() >= args.loss_out:
+        _write(buf)
+
+
+conn.write = lossy_write
+autopilot = mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA if args.ardupilot else mavlink.MAV_AUTOPILOT_GENERIC
 
 stored = []  # list of dicts with MISSION_ITEM_INT fields
 receiving = None
@@ -67,11 +85,11 @@ while time.monotonic() - started < args.lifetime:
     now = time.monotonic()
     heard = getattr(conn, "clients", None) or getattr(conn, "last_address", None)
     if now - last_heartbeat >= 1.0 and heard:
-        conn.mav.heartbeat_send(mavlink.MAV_TYPE_QUADROTOR, mavlink.MAV_AUTOPILOT_GENERIC, 0, 0,
+        conn.mav.heartbeat_send(mavlink.MAV_TYPE_QUADROTOR, autopilot, 0, 0,
                                 mavlink.MAV_STATE_STANDBY)
         conn.mav.mission_current_send(current)
         last_heartbeat = now
-    if receiving and now - receiving["asked"] > 0.5:
+    if receiving and now - receiving["asked"] > args.rerequest:
         request(receiving["expected"], *receiving["from"], receiving["type"])
         receiving["asked"] = now
     msg = conn.recv_match(blocking=True, timeout=0.05)
