@@ -74,8 +74,8 @@ impl Probe {
         }
     }
 
-    /// Downloads the vehicle's mission: its COUNT's opaque_id and the items.
-    fn download(&mut self) -> (u32, Vec<MissionItem>) {
+    /// Sends MISSION_REQUEST_LIST; the COUNT is waited for by the caller.
+    fn list(&mut self) {
         self.send(MavMessage::MISSION_REQUEST_LIST(
             MISSION_REQUEST_LIST_DATA {
                 target_system: 1,
@@ -83,6 +83,28 @@ impl Probe {
                 mission_type: MISSION,
             },
         ));
+    }
+
+    /// Requests item `seq`; what comes back at once: an item's seq, or a MISSION_ACK's
+    /// result.
+    fn item_for(&mut self, seq: u16) -> Option<Result<u16, MavMissionResult>> {
+        self.send(MavMessage::MISSION_REQUEST_INT(MISSION_REQUEST_INT_DATA {
+            seq,
+            target_system: 1,
+            target_component: 1,
+            mission_type: MISSION,
+        }));
+        let answer = |m: &MavMessage| matches!(m, MavMessage::MISSION_ITEM_INT(_)) || is_ack(m);
+        match self.expect(Duration::ZERO, answer) {
+            Some(MavMessage::MISSION_ITEM_INT(i)) => Some(Ok(i.seq)),
+            Some(MavMessage::MISSION_ACK(a)) => Some(Err(a.mavtype)),
+            _ => None,
+        }
+    }
+
+    /// Downloads the vehicle's mission: its COUNT's opaque_id and the items.
+    fn download(&mut self) -> (u32, Vec<MissionItem>) {
+        self.list();
         let Some(MavMessage::MISSION_COUNT(c)) =
             self.expect(BOUND, |m| matches!(m, MavMessage::MISSION_COUNT(_)))
         else {
@@ -397,6 +419,40 @@ fn px4_rejects_do_items_in_a_global_frame_and_keeps_the_old_mission() {
         MavMissionResult::MAV_MISSION_UNSUPPORTED
     );
     assert_eq!(gcs.server.mission(MISSION), old);
+}
+
+/// `gcs` after uploading four waypoints and asking for the list.
+fn listing(mut gcs: Probe) -> Probe {
+    let (result, _) = gcs.upload(&waypoints(4));
+    assert_eq!(result, MavMissionResult::MAV_MISSION_ACCEPTED);
+    gcs.list();
+    gcs
+}
+
+/// From PX4's source rather than SITL (`mavlink_mission.cpp`, `handle_mission_request_both`,
+/// as `server/download.rs` cites it): a download answers the expected seq and a repeat of
+/// the one before; any other seq ends it with ERROR, and requests then go unanswered.
+#[test]
+fn px4_download_answers_in_turn_and_ends_on_a_request_out_of_turn() {
+    let mut gcs = listing(px4());
+    for seq in [0, 0, 1, 1, 2] {
+        assert_eq!(gcs.item_for(seq), Some(Ok(seq)));
+    }
+    let error = Some(Err(MavMissionResult::MAV_MISSION_ERROR));
+    assert_eq!(gcs.item_for(0), error, "two back is out of turn");
+    assert_eq!(gcs.item_for(3), None, "the transfer is over");
+    gcs.list();
+    assert_eq!(gcs.item_for(1), error, "a new transfer starts at 0");
+    gcs.list();
+    assert_eq!(gcs.item_for(0), Some(Ok(0)));
+}
+
+#[test]
+fn ardupilot_answers_each_download_request_on_its_own() {
+    let mut gcs = listing(ardupilot());
+    for seq in [3, 1, 1, 0, 2] {
+        assert_eq!(gcs.item_for(seq), Some(Ok(seq)));
+    }
 }
 
 // ---- MAVLink 1 ----

@@ -10,7 +10,7 @@ use proptest::prelude::*;
 use super::client::{Client, Download, Downloaded, Upload};
 use super::server::{Config, Server};
 use super::sim::{mission, Sim, GCS, VEHICLE};
-use super::tests::{feed, input, lossy_settings, Input};
+use super::tests::{faults, feed, input, lossy_settings, Input};
 use super::{ProtoError, Settings};
 use crate::link::faults::Faults;
 use crate::mission::{Autopilot, MissionItem};
@@ -113,16 +113,12 @@ proptest! {
 
     #[test]
     fn lossy_downloads_yield_exactly_the_vehicles_items(
-        seed in 1u64..10_000,
-        loss in 0.0f64..0.4,
-        duplicate in 0.0f64..0.3,
-        reorder in 0.0f64..0.3,
+        faults in faults(0.4),
         n in 1u16..80,
         px4_mode in any::<bool>(),
     ) {
         let autopilot = if px4_mode { Autopilot::Px4 } else { Autopilot::ArduPilot };
         let (server, now) = holding(n, autopilot);
-        let faults = Faults { loss, duplicate, reorder, delay: Duration::from_millis(4), seed };
         let download = Download::new(MISSION, autopilot_window(autopilot));
         match download_from(&server, download, faults, now) {
             Some(Ok(Downloaded { items, .. })) => {
@@ -130,7 +126,7 @@ proptest! {
             }
             // PX4 ends its transfer when a reordered copy of an old request arrives out of
             // turn; ArduPilot answers every request, so its downloads complete.
-            Some(Err(ProtoError::Timeout { .. })) if px4_mode && reorder > 0.0 => {}
+            Some(Err(ProtoError::Timeout { .. })) if px4_mode && faults.reorder > 0.0 => {}
             other => prop_assert!(false, "{autopilot:?}: {other:?}"),
         }
     }

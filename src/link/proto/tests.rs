@@ -488,6 +488,20 @@ fn message(input: &Input) -> Option<MavMessage> {
 
 /// Feeds `inputs` to `client`, then lets time run out; returns the outcome and the seqs of
 /// the items the client sent.
+/// Faults on the simulated link: loss up to `max_loss`, up to 30% duplicates and
+/// reordering, 4 ms each way.
+pub(super) fn faults(max_loss: f64) -> impl Strategy<Value = Faults> {
+    (1u64..10_000, 0.0..max_loss, 0.0f64..0.3, 0.0f64..0.3).prop_map(
+        |(seed, loss, duplicate, reorder)| Faults {
+            loss,
+            duplicate,
+            reorder,
+            delay: Duration::from_millis(4),
+            seed,
+        },
+    )
+}
+
 pub(super) fn feed<Op: Operation>(
     mut client: Client<Op>,
     inputs: &[Input],
@@ -555,15 +569,11 @@ proptest! {
 
     #[test]
     fn lossy_pairs_end_well_within_bounded_steps(
-        seed in 1u64..10_000,
-        loss in 0.0f64..0.35,
-        duplicate in 0.0f64..0.3,
-        reorder in 0.0f64..0.3,
+        faults in faults(0.35),
         n in 1u16..60,
         px4_mode in any::<bool>(),
     ) {
         let config = if px4_mode { px4() } else { Config::default() };
-        let faults = Faults { loss, duplicate, reorder, delay: Duration::from_millis(4), seed };
         let mut sim = upload_sim(n, config.clone(), faults, lossy_settings());
         let outcome = sim.run(500_000);
         prop_assert!(outcome.is_some(), "no outcome within the step bound");
