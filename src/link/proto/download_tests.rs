@@ -1,9 +1,11 @@
 //! Download tests on a fake clock: the pipelined download against the server under
 //! dropped, duplicated and reordered messages yields exactly the vehicle's items, and a
-//! download from PX4 keeps to one request at a time, which PX4's transfer sequence needs.
+//! download from PX4 keeps to one request at a time, which PX4's transfer sequence needs,
+//! and starts over when PX4 ends the transfer.
 
 use std::time::{Duration, Instant};
 
+use mavlink::dialects::common::{MavMessage, MavMissionResult, MavMissionType};
 use mavlink::MavlinkVersion;
 use proptest::prelude::*;
 
@@ -15,8 +17,7 @@ use super::{ProtoError, Settings};
 use crate::link::faults::Faults;
 use crate::mission::{Autopilot, MissionItem};
 
-const MISSION: mavlink::dialects::common::MavMissionType =
-    mavlink::dialects::common::MavMissionType::MAV_MISSION_TYPE_MISSION;
+const MISSION: MavMissionType = MavMissionType::MAV_MISSION_TYPE_MISSION;
 
 /// A server of `autopilot` holding the `n`-item test mission, uploaded over a clean link.
 fn holding(n: u16, autopilot: Autopilot) -> (Server, Instant) {
@@ -106,6 +107,47 @@ fn a_pipelined_download_from_px4_is_aborted_where_one_at_a_time_completes() {
     }
     // A lost request followed by the next one is out of turn: PX4 ends the transfer.
     assert_eq!(pipelined_failed, 5);
+}
+
+#[test]
+fn an_error_one_request_at_a_time_starts_the_download_over_from_the_list() {
+    let now = Instant::now();
+    let download = Download::new(MISSION, 1);
+    let mut client = Client::new(GCS, VEHICLE, Settings::default(), download, now);
+    let sent = |client: &mut Client<Download>| -> Vec<MavMessage> {
+        std::iter::from_fn(|| client.poll_transmit()).collect()
+    };
+    let feed = |client: &mut Client<Download>, input: Input| {
+        let msg = super::tests::message(&input).expect("a message");
+        client.handle_message(VEHICLE, &msg, now);
+    };
+    sent(&mut client);
+    feed(&mut client, Input::Count(3));
+    feed(&mut client, Input::Item(0));
+    sent(&mut client);
+    feed(
+        &mut client,
+        Input::Ack(MavMissionResult::MAV_MISSION_ERROR as u8),
+    );
+    let again = sent(&mut client);
+    assert!(
+        matches!(again.as_slice(), [MavMessage::MISSION_REQUEST_LIST(_)]),
+        "{again:?}"
+    );
+    feed(&mut client, Input::Count(3));
+    for seq in 0..3 {
+        let asked = sent(&mut client);
+        assert!(
+            matches!(asked.as_slice(), [MavMessage::MISSION_REQUEST_INT(r)] if r.seq == seq),
+            "seq {seq} asked again from 0: {asked:?}"
+        );
+        feed(&mut client, Input::Item(seq));
+    }
+    let Some(Ok(Downloaded { items, .. })) = client.outcome() else {
+        panic!("{:?}", client.outcome());
+    };
+    let seqs: Vec<u16> = items.iter().map(|i| i.seq).collect();
+    assert_eq!(seqs, [0, 1, 2], "each item once");
 }
 
 proptest! {

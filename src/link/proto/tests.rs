@@ -440,7 +440,7 @@ pub(super) fn input() -> impl Strategy<Value = Input> {
     ]
 }
 
-fn message(input: &Input) -> Option<MavMessage> {
+pub(super) fn message(input: &Input) -> Option<MavMessage> {
     use num_traits::FromPrimitive;
     let target_system = GCS.system;
     let target_component = GCS.component;
