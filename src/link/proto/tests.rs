@@ -240,7 +240,14 @@ fn download_clear_and_set_current_against_the_server() {
         ..Faults::default()
     };
     let mut down = Sim::new(
-        Client::download(GCS, VEHICLE, MISSION, Settings::default(), now),
+        Client::download(
+            GCS,
+            VEHICLE,
+            MISSION,
+            Some(Autopilot::ArduPilot),
+            Settings::default(),
+            now,
+        ),
         Config::default(),
         lossy(3),
         now,
@@ -414,8 +421,8 @@ fn cancel_tells_the_vehicle() {
 }
 
 /// One thing that can happen to a client: a message from the vehicle, or time passing.
-#[derive(Debug, Clone)]
-enum Input {
+#[derive(Debug, Clone, PartialEq)]
+pub(super) enum Input {
     Request { seq: u16, int: bool },
     Ack(u8),
     Count(u16),
@@ -423,7 +430,7 @@ enum Input {
     Wait(u16),
 }
 
-fn input() -> impl Strategy<Value = Input> {
+pub(super) fn input() -> impl Strategy<Value = Input> {
     prop_oneof![
         (0u16..12, any::<bool>()).prop_map(|(seq, int)| Input::Request { seq, int }),
         (0u8..16).prop_map(Input::Ack),
@@ -433,7 +440,7 @@ fn input() -> impl Strategy<Value = Input> {
     ]
 }
 
-fn message(input: &Input) -> Option<MavMessage> {
+pub(super) fn message(input: &Input) -> Option<MavMessage> {
     use num_traits::FromPrimitive;
     let target_system = GCS.system;
     let target_component = GCS.component;
@@ -481,7 +488,21 @@ fn message(input: &Input) -> Option<MavMessage> {
 
 /// Feeds `inputs` to `client`, then lets time run out; returns the outcome and the seqs of
 /// the items the client sent.
-fn feed<Op: Operation>(
+/// Faults on the simulated link: loss up to `max_loss`, up to 30% duplicates and
+/// reordering, 4 ms each way.
+pub(super) fn faults(max_loss: f64) -> impl Strategy<Value = Faults> {
+    (1u64..10_000, 0.0..max_loss, 0.0f64..0.3, 0.0f64..0.3).prop_map(
+        |(seed, loss, duplicate, reorder)| Faults {
+            loss,
+            duplicate,
+            reorder,
+            delay: Duration::from_millis(4),
+            seed,
+        },
+    )
+}
+
+pub(super) fn feed<Op: Operation>(
     mut client: Client<Op>,
     inputs: &[Input],
     mut now: Instant,
@@ -547,30 +568,12 @@ proptest! {
     }
 
     #[test]
-    fn download_never_panics_and_returns_only_what_came(
-        inputs in proptest::collection::vec(input(), 0..120),
-    ) {
-        let now = Instant::now();
-        let client = Client::download(GCS, VEHICLE, MISSION, Settings::default(), now);
-        let (outcome, _) = feed(client, &inputs, now);
-        if let Ok(Downloaded { items, .. }) = outcome {
-            for (i, item) in items.iter().enumerate() {
-                prop_assert_eq!(usize::from(item.seq), i);
-            }
-        }
-    }
-
-    #[test]
     fn lossy_pairs_end_well_within_bounded_steps(
-        seed in 1u64..10_000,
-        loss in 0.0f64..0.35,
-        duplicate in 0.0f64..0.3,
-        reorder in 0.0f64..0.3,
+        faults in faults(0.35),
         n in 1u16..60,
         px4_mode in any::<bool>(),
     ) {
         let config = if px4_mode { px4() } else { Config::default() };
-        let faults = Faults { loss, duplicate, reorder, delay: Duration::from_millis(4), seed };
         let mut sim = upload_sim(n, config.clone(), faults, lossy_settings());
         let outcome = sim.run(500_000);
         prop_assert!(outcome.is_some(), "no outcome within the step bound");
