@@ -12,6 +12,7 @@ the frames are the same as with the fields present and 0. The Rust test builds t
 messages itself and needs no Python.
 """
 
+import hashlib
 import inspect
 import math
 import os
@@ -84,9 +85,21 @@ V1 = ["heartbeat_gcs", "heartbeat_ardupilot", "mission_count", "mission_request"
       "mission_item_int_waypoint", "mission_ack_accepted", "mission_request_list"]
 
 
-def frame(dialect, sender, sequence, encode, fields):
+# Signed MAVLink 2 frames (name of the unsigned frame, link id, timestamp): signed with
+# SIGNING_KEY, the key of the passphrase "mavplan" (SHA-256 of its bytes, as MAVProxy makes
+# it). The Rust test signs the same messages at the same link id and timestamp.
+SIGNING_KEY = hashlib.sha256(b"mavplan").digest()
+SIGNED = [("mission_request_list", 0, 0x3a_5f12_3456),
+          ("mission_item_int_waypoint", 7, 123456789)]
+
+
+def frame(dialect, sender, sequence, encode, fields, signing=None):
     mav = dialect.MAVLink(None, srcSystem=sender[0], srcComponent=sender[1])
     mav.seq = sequence
+    if signing is not None:
+        mav.signing.secret_key = SIGNING_KEY
+        mav.signing.link_id, mav.signing.timestamp = signing
+        mav.signing.sign_outgoing = True
     method = getattr(mav, encode + "_encode")
     known = inspect.signature(method).parameters
     return method(**{k: v for k, v in fields.items() if k in known}).pack(mav)
@@ -94,10 +107,13 @@ def frame(dialect, sender, sequence, encode, fields):
 
 def main():
     os.makedirs(OUT, exist_ok=True)
+    signed = {name: (link_id, timestamp) for name, link_id, timestamp in SIGNED}
     for name, sender, sequence, encode, fields in messages():
-        versions = [("v2", m)] + ([("v1", m1)] if name in V1 else [])
-        for prefix, dialect in versions:
-            data = frame(dialect, sender, sequence, encode, fields)
+        versions = [("v2", m, None)] + ([("v1", m1, None)] if name in V1 else [])
+        if name in signed:
+            versions.append(("v2_signed", m, signed[name]))
+        for prefix, dialect, signing in versions:
+            data = frame(dialect, sender, sequence, encode, fields, signing)
             path = os.path.join(OUT, f"{prefix}_{name}.hex")
             with open(path, "w") as f:
                 f.write(" ".join(f"{b:02x}" for b in data) + "\n")

@@ -15,4 +15,5 @@ pub mod frame;
 pub mod mock;
 pub mod proto;
 pub mod session;
+pub mod signing;
 pub mod transport;

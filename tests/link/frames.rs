@@ -1,7 +1,8 @@
 //! The frame codec against golden frames made by pymavlink (`sitl/golden_frames.py`, the
 //! bytes in `tests/data/mavlink/*.hex`): our encoder writes exactly those bytes, and our
 //! decoder reads them back as the same sender, sequence and message. MAVLink 2 and
-//! MAVLink 1, for the messages the link sends and reads. Needs no Python: regenerate the
+//! MAVLink 1, for the messages the link sends and reads, and signed MAVLink 2 frames at a
+//! fixed link id and timestamp (our signature is pymavlink's, and we accept its frames). Needs no Python: regenerate the
 //! files with `python3 sitl/golden_frames.py` only when the list changes.
 #![allow(deprecated)] // MISSION_REQUEST and MISSION_SET_CURRENT are what autopilots use
 
@@ -17,6 +18,7 @@ use mavlink::dialects::common::{
 use mavlink::{MavHeader, MavlinkVersion};
 use mavplan::link::frame::{self, Decoded};
 use mavplan::link::proto::Peer;
+use mavplan::link::signing::{SecretKey, Signer, Verifier};
 use mavplan::link::transport;
 
 const MISSION: MavMissionType = MavMissionType::MAV_MISSION_TYPE_MISSION;
@@ -36,6 +38,17 @@ const IN_V1: [&str; 7] = [
     "mission_ack_accepted",
     "mission_request_list",
 ];
+
+/// Frames also written signed (name, link id, timestamp), as `sitl/golden_frames.py` signs
+/// them with the key of the passphrase "mavplan".
+const SIGNED: [(&str, u8, u64); 2] = [
+    ("mission_request_list", 0, 0x3a_5f12_3456),
+    ("mission_item_int_waypoint", 7, 123_456_789),
+];
+
+fn signing_key() -> SecretKey {
+    SecretKey::from_passphrase("mavplan")
+}
 
 fn item(seq: u16, frame: MavFrame, command: MavCmd, params: [f32; 4]) -> MISSION_ITEM_INT_DATA {
     MISSION_ITEM_INT_DATA {
@@ -285,12 +298,14 @@ fn same(a: &MavMessage, b: &MavMessage) -> bool {
 fn our_frames_are_pymavlink_frames_byte_for_byte_and_read_back() {
     let mut checked = 0;
     for (name, sender, sequence, msg) in messages() {
-        let versions = if IN_V1.contains(&name) {
-            vec![("v2", MavlinkVersion::V2), ("v1", MavlinkVersion::V1)]
-        } else {
-            vec![("v2", MavlinkVersion::V2)]
-        };
-        for (prefix, version) in versions {
+        let mut versions = vec![("v2", MavlinkVersion::V2, None)];
+        if IN_V1.contains(&name) {
+            versions.push(("v1", MavlinkVersion::V1, None));
+        }
+        if let Some(&(_, link_id, timestamp)) = SIGNED.iter().find(|s| s.0 == name) {
+            versions.push(("v2_signed", MavlinkVersion::V2, Some((link_id, timestamp))));
+        }
+        for (prefix, version, signing) in versions {
             let file = format!("{prefix}_{name}.hex");
             let expected = golden(&file);
             let header = MavHeader {
@@ -299,7 +314,19 @@ fn our_frames_are_pymavlink_frames_byte_for_byte_and_read_back() {
                 sequence,
             };
             let mut got = Vec::new();
-            frame::encode(version, header, &msg, &mut got).unwrap();
+            match signing {
+                None => frame::encode(version, header, &msg, &mut got).unwrap(),
+                Some((link_id, timestamp)) => {
+                    let mut signer = Signer::new(signing_key(), link_id, 0..u64::MAX);
+                    let raw = signer.sign(header, &msg, timestamp).unwrap();
+                    got.extend_from_slice(raw.raw_bytes());
+                    assert_eq!(
+                        Verifier::new(signing_key()).check(&expected),
+                        Ok(()),
+                        "{file}"
+                    );
+                }
+            }
             assert_eq!(
                 hex(&got),
                 hex(&expected),
