@@ -4,7 +4,8 @@
 //! - 0: success, also when stdout is closed under us (`mavplan sweep … | head -1`).
 //! - 1: the work failed (solver, converter, link, vehicle) or mavplan itself is at fault.
 //! - 2: bad input: a scenario, plan.json or mission file that cannot be used, a start
-//!   trajectory the scenario cannot fly, a file that cannot be read, a mission that does not fit the link, an argument (clap's own code).
+//!   trajectory the scenario cannot fly, a file that cannot be read, a mission that does
+//!   not fit the link, a signing key that cannot be used, an argument (clap's own code).
 //! - 130: Ctrl-C. During a link operation it cancels the operation (the vehicle is told)
 //!   and the command ends with 130 and what the operation reached; elsewhere the default
 //!   signal action ends the process, which the shell reports as 130 too.
@@ -21,6 +22,7 @@ use mavplan::planner::job::StartError;
 use mavplan::scenario::ScenarioError;
 
 use super::io::ReadError;
+use super::signing::SigningArgError;
 
 /// The work failed.
 pub const EXIT_FAILURE: u8 = 1;
@@ -83,7 +85,8 @@ fn classify(e: &(dyn Error + 'static)) -> Option<u8> {
         || e.is::<PlanError>()
         || e.is::<FormatError>()
         || e.is::<MissionError>()
-        || e.is::<StartError>();
+        || e.is::<StartError>()
+        || e.is::<SigningArgError>();
     if input {
         return Some(EXIT_INPUT);
     }

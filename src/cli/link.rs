@@ -1,4 +1,5 @@
-//! The link subcommands: `upload`, `download`, `clear`, `set-current` and `mock`.
+//! The link subcommands: `upload`, `download`, `clear`, `set-current` and `mock`, each
+//! with MAVLink 2 signing when a key is given ([`super::signing`]).
 //!
 //! Owns their arguments, the mission files they read and write (atomically), the progress
 //! bar (on a terminal only), Ctrl-C, and the final report line. The protocol, sockets and
@@ -16,6 +17,7 @@ use mavlink::MavlinkVersion;
 
 use super::exit::{Interrupted, VehicleMission};
 use super::io::{read_text, write_atomic};
+use super::signing::{SigningArgError, SigningArgs};
 use super::{parse_geodetic, parse_number};
 use mavplan::formats::{self, Format};
 use mavplan::geo::{deg_to_e7, Geodetic};
@@ -26,6 +28,7 @@ use mavplan::link::proto::client::Downloaded;
 use mavplan::link::proto::server::{Config, SITL_HOME};
 use mavplan::link::proto::{parse_mission_result, Event, Peer, Settings};
 use mavplan::link::session::{Cancel, Session, SessionError, Verified};
+use mavplan::link::transport::Signing;
 use mavplan::mission::{Autopilot, Home, Mission, MissionItem};
 
 /// How to reach the vehicle and pace the protocol (shared by the vehicle commands).
@@ -59,6 +62,8 @@ pub struct LinkArgs {
     /// How long to wait for the vehicle's HEARTBEAT.
     #[arg(long, default_value_t = 10_000)]
     pub heartbeat_wait_ms: u64,
+    #[command(flatten)]
+    pub signing: SigningArgs,
 }
 
 impl LinkArgs {
@@ -163,6 +168,12 @@ pub struct MockArgs {
     /// The mock's system id.
     #[arg(long, default_value_t = 1)]
     pub sysid: u8,
+    #[command(flatten)]
+    pub signing: SigningArgs,
+    /// Refuse SETUP_SIGNING on the unsigned link (by default it is taken, as ArduPilot
+    /// takes it on a port without a key).
+    #[arg(long)]
+    pub no_setup_signing: bool,
 }
 
 fn parse_address(text: &str) -> Result<Address, String> {
@@ -210,7 +221,7 @@ fn home_at(g: Geodetic) -> Home {
     }
 }
 
-fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {
+pub(super) fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {
     tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()
@@ -247,7 +258,7 @@ fn observe(bar: &ProgressBar) -> impl FnMut(&Event) + '_ {
 
 /// Sets up Ctrl-C to cancel: the operation in progress tells the vehicle and stops, and
 /// [`after_ctrl_c`] marks its error for exit code 130.
-fn ctrl_c_cancels() -> Cancel {
+pub(super) fn ctrl_c_cancels() -> Cancel {
     let (tx, rx) = tokio::sync::watch::channel(false);
     tokio::spawn(async move {
         if tokio::signal::ctrl_c().await.is_ok() {
@@ -259,15 +270,23 @@ fn ctrl_c_cancels() -> Cancel {
 
 /// `result`, its error marked [`Interrupted`] when Ctrl-C was pressed (the error says what
 /// the cancelled operation reached, e.g. that ArduPilot may hold a mix of missions).
-fn after_ctrl_c<T>(result: Result<T, SessionError>, cancel: &Cancel) -> anyhow::Result<T> {
+pub(super) fn after_ctrl_c<T>(
+    result: Result<T, SessionError>,
+    cancel: &Cancel,
+) -> anyhow::Result<T> {
     match result {
         Err(err) if *cancel.borrow() => Err(anyhow::Error::new(err).context(Interrupted)),
         other => Ok(other?),
     }
 }
 
-/// Opens the link and finds the vehicle; Ctrl-C while waiting ends the command.
-async fn connect(args: &LinkArgs, cancel: &Cancel) -> anyhow::Result<Session> {
+/// Opens the link, signed with `signing` if given, and finds the vehicle; Ctrl-C while
+/// waiting ends the command.
+pub(super) async fn connect(
+    args: &LinkArgs,
+    signing: Option<Signing>,
+    cancel: &Cancel,
+) -> anyhow::Result<Session> {
     let mut cancel = cancel.clone();
     tokio::select! {
         vehicle = Session::connect(
@@ -276,11 +295,25 @@ async fn connect(args: &LinkArgs, cancel: &Cancel) -> anyhow::Result<Session> {
             args.target,
             Duration::from_millis(args.heartbeat_wait_ms),
             args.settings(),
+            signing,
         ) => Ok(vehicle?),
         _ = cancel.wait_for(|c| *c) => {
             Err(anyhow::Error::new(Interrupted).context("waiting for the vehicle"))
         }
     }
+}
+
+/// Opens the link with the key the arguments give (checked before anything is sent).
+async fn connect_signed(args: &LinkArgs, cancel: &Cancel) -> anyhow::Result<Session> {
+    let signing = args.signing.link_signing()?;
+    connect(args, signing, cancel).await
+}
+
+/// What signing dropped on `vehicle`'s link, for the report line (empty without a key).
+pub(super) fn drops_text(vehicle: &Session) -> String {
+    vehicle.connection.drops().map_or_else(String::new, |d| {
+        format!("; signing dropped {} frames ({d})", d.total())
+    })
 }
 
 fn plan_id_text(opaque_id: Option<u32>) -> String {
@@ -299,7 +332,7 @@ pub fn upload(args: UploadArgs) -> anyhow::Result<()> {
         .with_context(|| format!("cannot read {}", args.file.display()))?;
     runtime()?.block_on(async {
         let cancel = ctrl_c_cancels();
-        let mut vehicle = connect(&args.link, &cancel).await?;
+        let mut vehicle = connect_signed(&args.link, &cancel).await?;
         let bar = progress_bar("upload");
         let result = vehicle
             .upload_written_for(
@@ -321,11 +354,12 @@ pub fn upload(args: UploadArgs) -> anyhow::Result<()> {
             }
         };
         outln!(
-            "uploaded {} items in {:.2} s, {} resends, {}; {how}",
+            "uploaded {} items in {:.2} s, {} resends, {}; {how}{}",
             report.items,
             report.elapsed.as_secs_f64(),
             report.resends,
             plan_id_text(report.opaque_id),
+            drops_text(&vehicle),
         )
     })
 }
@@ -337,7 +371,7 @@ pub fn download(args: DownloadArgs) -> anyhow::Result<()> {
         .with_context(|| format!("cannot write {}", args.output.display()))?;
     runtime()?.block_on(async {
         let cancel = ctrl_c_cancels();
-        let mut vehicle = connect(&args.link, &cancel).await?;
+        let mut vehicle = connect_signed(&args.link, &cancel).await?;
         let start = Instant::now();
         let bar = progress_bar("download");
         let result = vehicle.download(&mut observe(&bar), &cancel).await;
@@ -356,10 +390,11 @@ pub fn download(args: DownloadArgs) -> anyhow::Result<()> {
             formats::export_document(format, &doc).as_bytes(),
         )?;
         outln!(
-            "downloaded {n} items in {:.2} s to {}, {}",
+            "downloaded {n} items in {:.2} s to {}, {}{}",
             start.elapsed().as_secs_f64(),
             args.output.display(),
-            plan_id_text(opaque_id)
+            plan_id_text(opaque_id),
+            drops_text(&vehicle),
         )
     })
 }
@@ -368,9 +403,13 @@ pub fn download(args: DownloadArgs) -> anyhow::Result<()> {
 pub fn clear(args: ClearArgs) -> anyhow::Result<()> {
     runtime()?.block_on(async {
         let cancel = ctrl_c_cancels();
-        let mut vehicle = connect(&args.link, &cancel).await?;
+        let mut vehicle = connect_signed(&args.link, &cancel).await?;
         after_ctrl_c(vehicle.clear(&mut |_| {}, &cancel).await, &cancel)?;
-        outln!("cleared the mission of {}", vehicle.found.target)
+        outln!(
+            "cleared the mission of {}{}",
+            vehicle.found.target,
+            drops_text(&vehicle)
+        )
     })
 }
 
@@ -378,21 +417,26 @@ pub fn clear(args: ClearArgs) -> anyhow::Result<()> {
 pub fn set_current(args: SetCurrentArgs) -> anyhow::Result<()> {
     runtime()?.block_on(async {
         let cancel = ctrl_c_cancels();
-        let mut vehicle = connect(&args.link, &cancel).await?;
+        let mut vehicle = connect_signed(&args.link, &cancel).await?;
         after_ctrl_c(
             vehicle.set_current(args.seq, &mut |_| {}, &cancel).await,
             &cancel,
         )?;
         outln!(
-            "item {} is now current on {}",
+            "item {} is now current on {}{}",
             args.seq,
-            vehicle.found.target
+            vehicle.found.target,
+            drops_text(&vehicle)
         )
     })
 }
 
 /// `mavplan mock`.
 pub fn mock(args: MockArgs) -> anyhow::Result<()> {
+    let key = args.signing.key_from_env()?;
+    if key.is_some() && args.mavlink1 {
+        return Err(SigningArgError::MavlinkV1.into());
+    }
     let config = MockConfig {
         listen: args.listen.clone(),
         autopilot: Config {
@@ -423,6 +467,8 @@ pub fn mock(args: MockArgs) -> anyhow::Result<()> {
             delay: Duration::from_millis(args.delay_ms),
             seed: args.seed,
         },
+        signing: key,
+        setup_signing: !args.no_setup_signing,
     };
     runtime()?.block_on(async {
         let handle = mock::start(config).await?;

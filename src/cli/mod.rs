@@ -23,6 +23,7 @@ pub mod link;
 pub mod mission;
 pub mod plan;
 pub mod plots;
+pub mod signing;
 
 /// Plan energy-minimal UAV edge-computing missions and hand them to autopilots.
 #[derive(Debug, Parser)]
@@ -58,6 +59,9 @@ pub enum Command {
     SetCurrent(link::SetCurrentArgs),
     /// Run a mock autopilot on UDP (ArduCopter behaviour; --px4 for PX4's).
     Mock(link::MockArgs),
+    /// MAVLink 2 message signing: give a vehicle our key.
+    #[command(subcommand)]
+    Signing(signing::SigningCommand),
 }
 
 /// Runs one parsed command line.
@@ -73,6 +77,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Clear(args) => link::clear(args),
         Command::SetCurrent(args) => link::set_current(args),
         Command::Mock(args) => link::mock(args),
+        Command::Signing(command) => signing::run(command),
     }
 }
 

@@ -236,12 +236,20 @@ pub fn frame_from_parts(
 
 /// Every frame of one datagram, with an error for each stretch of bytes that is not one.
 pub fn decode_datagram(buf: &[u8]) -> Vec<Result<Frame, FrameError>> {
+    frames_in(buf)
+        .into_iter()
+        .map(|r| r.map(|(frame, _)| frame))
+        .collect()
+}
+
+/// As [`decode_datagram`], each frame with its bytes (which a signature covers).
+pub fn frames_in(buf: &[u8]) -> Vec<Result<(Frame, &[u8]), FrameError>> {
     let mut out = Vec::new();
     let mut offset = 0;
     while offset < buf.len() {
         match decode_one(&buf[offset..], offset) {
             Decoded::Frame(frame, used) => {
-                out.push(Ok(*frame));
+                out.push(Ok((*frame, &buf[offset..offset + used])));
                 offset += used;
             }
             Decoded::Bad(err, skip) => {

@@ -10,15 +10,19 @@
 //! place. With [`Autopilot::Px4`](crate::mission::Autopilot::Px4) it behaves like PX4
 //! instead (see the server module). Faults ([`Faults`], as the protocol tests' simulated
 //! link has them): loss, duplication and reordering in each direction, drawn from one
-//! seeded RNG; a fixed delay on what it sends. Owns: the socket loop and the faults;
-//! reports mission changes on a watch channel (the CLI's `--dump` writes them). Must not:
-//! decide protocol answers (the server does), touch files or print.
+//! seeded RNG; a fixed delay on what it sends. Signing as ArduPilot does it: with a key it
+//! signs everything and answers only frames signed with that key (counting the rest by
+//! reason); without one it takes SETUP_SIGNING (unless told not to) and from then on
+//! requires that key; SETUP_SIGNING with the all-zero key, signed with the key in use,
+//! turns signing off. Owns: the socket loop, the faults and the link's signing; reports
+//! mission changes and signing drops on watch channels (the CLI's `--dump` writes the
+//! missions). Must not: decide protocol answers (the server does), touch files or print.
 
 use std::net::SocketAddr;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-use mavlink::dialects::common::MavMissionType;
+use mavlink::dialects::common::{MavMessage, MavMissionType, SETUP_SIGNING_DATA};
 use mavlink::MavlinkVersion;
 use tokio::sync::{oneshot, watch};
 use tokio::task::JoinHandle;
@@ -27,7 +31,8 @@ use super::address::Address;
 use super::faults::{DelayLine, FaultError, Faults, Injector};
 use super::frame::Frame;
 use super::proto::server::{Config, Out, Server};
-use super::transport::{Connection, TransportError};
+use super::signing::{Drops, SecretKey};
+use super::transport::{ClockLeases, Connection, Signing, TransportError};
 use crate::mission::MissionItem;
 
 /// Everything the mock needs.
@@ -42,6 +47,10 @@ pub struct MockConfig {
     pub version: MavlinkVersion,
     /// Faults injected on the socket.
     pub faults: Faults,
+    /// The signing key it starts with (`None`: unsigned until a SETUP_SIGNING).
+    pub signing: Option<SecretKey>,
+    /// Whether it takes SETUP_SIGNING on an unsigned link (ArduPilot does).
+    pub setup_signing: bool,
 }
 
 /// Why the mock could not start or stopped.
@@ -66,6 +75,7 @@ pub struct MockHandle {
     addr: SocketAddr,
     state: Arc<Mutex<Server>>,
     changes: watch::Receiver<Vec<MissionItem>>,
+    drops: watch::Receiver<Drops>,
     stop: Option<oneshot::Sender<()>>,
     task: JoinHandle<Result<(), MockError>>,
 }
@@ -85,6 +95,11 @@ impl MockHandle {
     /// upload, a clear, or an upload that failed half-way (ArduPilot keeps the mix).
     pub fn changes(&self) -> watch::Receiver<Vec<MissionItem>> {
         self.changes.clone()
+    }
+
+    /// Frames dropped by signing so far (since the key now in use was set), by reason.
+    pub fn drops(&self) -> Drops {
+        *self.drops.borrow()
     }
 
     /// Stops the mock and returns how its loop ended.
@@ -118,6 +133,7 @@ pub async fn start(config: MockConfig) -> Result<MockHandle, MockError> {
     config.faults.check()?;
     let mut link = Connection::open(&config.listen, config.autopilot.me).await?;
     link.set_version(config.version);
+    link.set_signing(config.signing.clone().map(|key| signing(key, 0)));
     let addr = link
         .local_addr()
         .ok_or_else(|| MockError::NotUdp(config.listen.clone()))?;
@@ -127,21 +143,56 @@ pub async fn start(config: MockConfig) -> Result<MockHandle, MockError> {
     )));
     let (stop_tx, stop_rx) = oneshot::channel();
     let (changes_tx, changes) = watch::channel(Vec::new());
-    let task = tokio::spawn(run(link, state.clone(), config, changes_tx, stop_rx));
+    let (drops_tx, drops) = watch::channel(Drops::default());
+    let watches = Watches {
+        changes: changes_tx,
+        drops: drops_tx,
+    };
+    let task = tokio::spawn(run(link, state.clone(), config, watches, stop_rx));
     Ok(MockHandle {
         addr,
         state,
         changes,
+        drops,
         stop: Some(stop_tx),
         task,
     })
+}
+
+/// The autopilot's signing with `key`: timestamps from its clock, none below `floor`.
+fn signing(key: SecretKey, floor: u64) -> Signing {
+    Signing::new(key, 0, Box::new(ClockLeases), floor)
+}
+
+/// Takes SETUP_SIGNING as ArduPilot does on a non-USB port: when the link has no key (and
+/// `unsigned_setup` allows it), or when it came signed with the key in use (only such
+/// frames reach here then). The all-zero key turns signing off.
+fn setup_signing(link: &mut Connection, setup: &SETUP_SIGNING_DATA, unsigned_setup: bool) {
+    if link.signing_key().is_none() && !unsigned_setup {
+        tracing::info!("SETUP_SIGNING refused (--no-setup-signing)");
+        return;
+    }
+    let key = SecretKey::new(setup.secret_key);
+    if key == SecretKey::DISABLED {
+        tracing::info!("signing turned off by SETUP_SIGNING");
+        link.set_signing(None);
+    } else {
+        tracing::info!(key = ?key, "signing key set by SETUP_SIGNING");
+        link.set_signing(Some(signing(key, setup.initial_timestamp)));
+    }
+}
+
+/// What the mock reports while it runs.
+struct Watches {
+    changes: watch::Sender<Vec<MissionItem>>,
+    drops: watch::Sender<Drops>,
 }
 
 async fn run(
     mut link: Connection,
     state: Arc<Mutex<Server>>,
     config: MockConfig,
-    changes: watch::Sender<Vec<MissionItem>>,
+    watches: Watches,
     mut stop: oneshot::Receiver<()>,
 ) -> Result<(), MockError> {
     let delay = config.faults.delay;
@@ -149,6 +200,12 @@ async fn run(
     let mut incoming: DelayLine<Frame> = DelayLine::default();
     let mut outgoing: DelayLine<Out> = DelayLine::default();
     loop {
+        // Rejected frames never come out of `recv`: the count is fresh at least once a
+        // second (the heartbeat wakes the loop).
+        let drops = link.drops().unwrap_or_default();
+        watches
+            .drops
+            .send_if_modified(|d| std::mem::replace(d, drops) != drops);
         let now = Instant::now();
         let (deadline, changed) = {
             let mut ap = lock(&state);
@@ -164,7 +221,7 @@ async fn run(
             (ap.deadline(), dump)
         };
         if let Some(items) = changed {
-            changes.send_replace(items);
+            watches.changes.send_replace(items);
         }
         while let Some(out) = outgoing.pop_due(now) {
             link.send(out.to, &out.msg).await?;
@@ -179,6 +236,12 @@ async fn run(
                 let frame = frame?;
                 if frame.version != config.version {
                     tracing::debug!(version = ?frame.version, "frame in the other MAVLink version, dropped");
+                    continue;
+                }
+                if let MavMessage::SETUP_SIGNING(setup) = &frame.msg {
+                    if config.autopilot.me.is_addressed_by(&frame.msg) {
+                        setup_signing(&mut link, setup, config.setup_signing);
+                    }
                     continue;
                 }
                 faults.inject(&mut incoming, Duration::ZERO, Instant::now(), frame);

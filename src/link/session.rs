@@ -9,14 +9,15 @@
 
 use std::time::{Duration, Instant};
 
-use mavlink::dialects::common::MavMissionType;
+use mavlink::dialects::common::{MavMessage, MavMissionType, SETUP_SIGNING_DATA};
 use tokio::sync::watch;
 
 use super::address::Address;
 use super::autopilot::{self, Mismatch};
 use super::proto::client::{Client, Downloaded, Operation, Unconfirmed, Uploaded};
 use super::proto::{Event, Peer, ProtoError, Settings};
-use super::transport::{self, Connection, Found, TransportError};
+use super::signing::SecretKey;
+use super::transport::{self, Connection, Found, Signing, TransportError};
 use crate::mission::{Autopilot, Home, Mission, MissionError};
 
 const MISSION: MavMissionType = MavMissionType::MAV_MISSION_TYPE_MISSION;
@@ -110,18 +111,21 @@ pub struct Session {
 }
 
 impl Session {
-    /// Opens `address` as `me` and waits up to `wait` for `target`'s (or any autopilot's)
-    /// HEARTBEAT.
+    /// Opens `address` as `me`, signing with `signing` if given, and waits up to `wait`
+    /// for `target`'s (or any autopilot's) HEARTBEAT.
     ///
-    /// Fails when the connection cannot be opened or no such HEARTBEAT comes in time.
+    /// Fails when the connection cannot be opened or no such HEARTBEAT comes in time (with
+    /// signing: none that verifies, which says so when frames did come).
     pub async fn connect(
         address: &Address,
         me: Peer,
         target: Option<Peer>,
         wait: Duration,
         settings: Settings,
+        signing: Option<Signing>,
     ) -> Result<Self, SessionError> {
         let mut connection = Connection::open(address, me).await?;
+        connection.set_signing(signing);
         let found = transport::find_target(&mut connection, target, wait).await?;
         tracing::info!(target = %found.target, autopilot = ?found.autopilot, version = ?found.version, "vehicle found");
         Ok(Self {
@@ -257,6 +261,27 @@ impl Session {
             Verified::Downloaded
         };
         Ok(report)
+    }
+
+    /// Sends SETUP_SIGNING: the vehicle signs with `key` from `initial_timestamp` on and
+    /// from then on requires it ([`SecretKey::DISABLED`] and 0 turn signing off). The
+    /// vehicle does not answer; an exchange after it tells whether it was taken.
+    ///
+    /// Fails when the link does.
+    pub async fn send_setup_signing(
+        &mut self,
+        key: &SecretKey,
+        initial_timestamp: u64,
+    ) -> Result<(), SessionError> {
+        let target = self.found.target;
+        let msg = MavMessage::SETUP_SIGNING(SETUP_SIGNING_DATA {
+            initial_timestamp,
+            target_system: target.system,
+            target_component: target.component,
+            secret_key: key.bytes(),
+        });
+        self.connection.send(Some(target), &msg).await?;
+        Ok(())
     }
 
     /// Downloads the vehicle's mission: its items and plan id (where it sends one).

@@ -5,24 +5,31 @@
 //! only for framing (so a udpin link answers the target's own address, not whoever spoke
 //! last, and malformed datagrams are reported, not hidden); TCP and serial use the crate's
 //! connections. Also owns our HEARTBEAT (once a second) and finding the target by its
-//! HEARTBEAT. Must not: decide anything about the mission protocol (that is
-//! [`crate::link::proto`]) or touch files and the terminal.
+//! HEARTBEAT, and signing on the wire when a key is set ([`Signing`]: everything sent is
+//! signed, and what arrives is checked before anyone sees it, by the policy of
+//! [`crate::link::signing`]). Must not: decide anything about the mission protocol (that
+//! is [`crate::link::proto`]) or touch files and the terminal (signing timestamps are
+//! leased through [`Leases`], which the edge implements).
 
 use std::collections::{HashMap, VecDeque};
 use std::future::Future;
 use std::net::SocketAddr;
-use std::time::{Duration, Instant};
+use std::ops::Range;
+use std::time::{Duration, Instant, SystemTime};
 
 use mavlink::dialects::common::{
     MavAutopilot, MavMessage, MavModeFlag, MavState, MavType, HEARTBEAT_DATA,
 };
-use mavlink::{AsyncMavConnection, MavHeader, MavlinkVersion};
+use mavlink::{
+    AsyncMavConnection, MAVLinkMessageRaw, MAVLinkV2MessageRaw, MavHeader, MavlinkVersion, Message,
+};
 use tokio::net::UdpSocket;
 
 use super::address::Address;
 use super::frame::{self, Frame, FrameError};
 use super::proto::client::{Client, Operation};
 use super::proto::{Event, Peer, ProtoError};
+use super::signing::{self, Drops, LeaseSpent, SecretKey, Signer, Verifier};
 use crate::mission::Autopilot;
 
 /// Why the link itself failed.
@@ -52,6 +59,22 @@ pub enum TransportError {
     /// a MAVLink 1 link).
     #[error("cannot write a message: {0}")]
     Write(#[source] mavlink::error::MessageWriteError),
+    /// Signing timestamps could not be had.
+    #[error(transparent)]
+    Lease(#[from] LeaseError),
+    /// A fresh lease of signing timestamps was spent at once (an empty lease).
+    #[error(transparent)]
+    LeaseSpent(#[from] LeaseSpent),
+    /// Signing on a MAVLink 1 link, which cannot carry a signature.
+    #[error("MAVLink 1 frames cannot be signed (the vehicle speaks MAVLink 1)")]
+    Unsignable,
+    /// Frames arrived but none was signed with our key.
+    #[error("no signed reply with this key on {address} within {waited_ms} ms (wrong key, or the vehicle has another): dropped {drops}")]
+    NoSignedReply {
+        address: String,
+        waited_ms: u64,
+        drops: Drops,
+    },
     /// No HEARTBEAT from an autopilot in time.
     #[error("no HEARTBEAT from {wanted} on {address} within {waited_ms} ms (is the vehicle on, and the connection string right?)")]
     NoHeartbeat {
@@ -68,9 +91,101 @@ enum Io {
         fixed: Option<SocketAddr>,
         /// udpin: the last address each peer spoke from.
         peers: HashMap<Peer, SocketAddr>,
+        /// The last address each peer sent a frame from that signing dropped: heard but
+        /// not believed: it gets what goes to every peer (heartbeats, as a vehicle's port
+        /// sends them), never what is addressed to a peer whose own address is known.
+        unverified: HashMap<Peer, SocketAddr>,
         buf: Vec<u8>,
     },
     Crate(Box<mavlink::AsyncConnection<MavMessage>>),
+}
+
+/// Why signing timestamps could not be leased (the edge's store failed).
+#[derive(Debug, thiserror::Error)]
+#[error("cannot reserve signing timestamps")]
+pub struct LeaseError(#[source] pub Box<dyn std::error::Error + Send + Sync>);
+
+/// Where a signer's timestamps come from: the edge's store (so that no two runs sign with
+/// the same timestamp), or the clock alone.
+pub trait Leases: Send {
+    /// A span of timestamps for `key`, none below `now`.
+    ///
+    /// Fails when the store cannot be read or written.
+    fn lease(&mut self, key: &SecretKey, now: u64) -> Result<Range<u64>, LeaseError>;
+}
+
+/// Timestamps from the clock alone, without end (an autopilot keeps no store here).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct ClockLeases;
+
+impl Leases for ClockLeases {
+    fn lease(&mut self, _key: &SecretKey, now: u64) -> Result<Range<u64>, LeaseError> {
+        Ok(now..u64::MAX)
+    }
+}
+
+/// Signing on a connection: everything sent is signed, and only frames signed with the
+/// same key reach the reader.
+pub struct Signing {
+    signer: Signer,
+    verifier: Verifier,
+    leases: Box<dyn Leases>,
+}
+
+impl Signing {
+    /// Signs as `link_id` with `key`, with timestamps leased from `leases` and none below
+    /// `floor`, and accepts only frames signed with `key`.
+    pub fn new(key: SecretKey, link_id: u8, leases: Box<dyn Leases>, floor: u64) -> Self {
+        Self {
+            signer: Signer::new(key.clone(), link_id, floor..floor),
+            verifier: Verifier::new(key),
+            leases,
+        }
+    }
+
+    /// The key.
+    pub fn key(&self) -> &SecretKey {
+        self.verifier.key()
+    }
+
+    fn sign(
+        &mut self,
+        header: MavHeader,
+        msg: &MavMessage,
+    ) -> Result<MAVLinkV2MessageRaw, TransportError> {
+        let now = clock_timestamp();
+        if let Err(spent) = self.signer.next_timestamp(now) {
+            let lease = self.leases.lease(self.signer.key(), now.max(spent.end))?;
+            self.signer.renew(lease);
+        }
+        Ok(self.signer.sign(header, msg, now)?)
+    }
+
+    /// Whether `frame` (whose bytes are `bytes`) passes; a drop is logged (seen with -v).
+    fn accept(&mut self, frame: &Frame, bytes: &[u8]) -> bool {
+        match self.verifier.check(bytes) {
+            Ok(()) => true,
+            Err(reason) => {
+                tracing::info!(from = %frame.from, message = frame.msg.message_name(), "dropped a frame: {reason}");
+                false
+            }
+        }
+    }
+}
+
+/// The signing timestamp of the system clock now.
+pub fn clock_timestamp() -> u64 {
+    // A clock before 1970 signs from 0; leases keep timestamps rising regardless.
+    signing::timestamp_at(
+        SystemTime::now()
+            .duration_since(SystemTime::UNIX_EPOCH)
+            .unwrap_or_default(),
+    )
+}
+
+/// Whether a frame reaches the reader: always without signing.
+fn passes(signing: &mut Option<Signing>, frame: &Frame, bytes: &[u8]) -> bool {
+    signing.as_mut().is_none_or(|s| s.accept(frame, bytes))
 }
 
 /// An open connection to a vehicle (or, for the mock, to ground stations).
@@ -83,6 +198,7 @@ pub struct Connection {
     pending: VecDeque<Frame>,
     malformed: u64,
     out: Vec<u8>,
+    signing: Option<Signing>,
 }
 
 async fn resolve(host: &str, port: u16) -> Result<SocketAddr, TransportError> {
@@ -118,6 +234,7 @@ impl Connection {
                     socket,
                     fixed: None,
                     peers: HashMap::new(),
+                    unverified: HashMap::new(),
                     buf: vec![0; 65536],
                 }
             }
@@ -133,6 +250,7 @@ impl Connection {
                     socket,
                     fixed: Some(remote),
                     peers: HashMap::new(),
+                    unverified: HashMap::new(),
                     buf: vec![0; 65536],
                 }
             }
@@ -153,6 +271,7 @@ impl Connection {
             pending: VecDeque::new(),
             malformed: 0,
             out: Vec::with_capacity(300),
+            signing: None,
         })
     }
 
@@ -177,6 +296,22 @@ impl Connection {
         }
     }
 
+    /// Signs everything from now on and accepts only frames signed with its key (`None`:
+    /// neither; the counts of frames dropped so far go with the old signing).
+    pub fn set_signing(&mut self, signing: Option<Signing>) {
+        self.signing = signing;
+    }
+
+    /// The key we sign with, if any.
+    pub fn signing_key(&self) -> Option<&SecretKey> {
+        self.signing.as_ref().map(Signing::key)
+    }
+
+    /// Frames dropped by signing so far, by reason; `None` without signing.
+    pub fn drops(&self) -> Option<Drops> {
+        self.signing.as_ref().map(|s| s.verifier.drops())
+    }
+
     /// Datagrams or bytes dropped so far because they were not valid frames.
     pub fn malformed(&self) -> u64 {
         self.malformed
@@ -191,14 +326,22 @@ impl Connection {
             }
             match &mut self.io {
                 Io::Udp {
-                    socket, peers, buf, ..
+                    socket,
+                    peers,
+                    unverified,
+                    buf,
+                    ..
                 } => {
                     let (n, from) = socket.recv_from(buf).await?;
-                    for result in frame::decode_datagram(&buf[..n]) {
+                    for result in frame::frames_in(&buf[..n]) {
                         match result {
-                            Ok(frame) => {
-                                peers.insert(frame.from, from);
-                                self.pending.push_back(frame);
+                            Ok((frame, bytes)) => {
+                                if passes(&mut self.signing, &frame, bytes) {
+                                    peers.insert(frame.from, from);
+                                    self.pending.push_back(frame);
+                                } else {
+                                    unverified.insert(frame.from, from);
+                                }
                             }
                             Err(err) => {
                                 self.malformed += 1;
@@ -217,7 +360,15 @@ impl Connection {
                         raw.message_id(),
                         raw.payload(),
                     ) {
-                        Ok(frame) => return Ok(frame),
+                        Ok(frame) => {
+                            let bytes = match &raw {
+                                MAVLinkMessageRaw::V1(v1) => v1.raw_bytes(),
+                                MAVLinkMessageRaw::V2(v2) => v2.raw_bytes(),
+                            };
+                            if passes(&mut self.signing, &frame, bytes) {
+                                return Ok(frame);
+                            }
+                        }
                         Err(err) => {
                             self.malformed += 1;
                             tracing::warn!("malformed frame: {err}");
@@ -242,20 +393,32 @@ impl Connection {
             sequence: self.sequence,
         };
         self.sequence = self.sequence.wrapping_add(1);
+        let signed = match &mut self.signing {
+            Some(_) if self.version == MavlinkVersion::V1 => {
+                return Err(TransportError::Unsignable)
+            }
+            Some(signing) => Some(signing.sign(header, msg)?),
+            None => None,
+        };
         match &mut self.io {
             Io::Udp {
                 socket,
                 fixed,
                 peers,
+                unverified,
                 ..
             } => {
                 self.out.clear();
-                frame::encode(self.version, header, msg, &mut self.out)?;
+                match &signed {
+                    Some(raw) => self.out.extend_from_slice(raw.raw_bytes()),
+                    None => frame::encode(self.version, header, msg, &mut self.out)?,
+                }
                 let mut dests: Vec<SocketAddr> = match to.and_then(|p| peers.get(&p)) {
                     Some(addr) => vec![*addr],
                     None if to.is_some() && fixed.is_some() => fixed.iter().copied().collect(),
                     None => peers
                         .values()
+                        .chain(unverified.values())
                         .copied()
                         .chain(fixed.iter().copied())
                         .collect(),
@@ -270,7 +433,10 @@ impl Connection {
                 }
                 Ok(())
             }
-            Io::Crate(conn) => match conn.send(&header, msg).await {
+            Io::Crate(conn) => match match signed {
+                Some(raw) => conn.send_raw(&MAVLinkMessageRaw::V2(raw)).await,
+                None => conn.send(&header, msg).await,
+            } {
                 Ok(_) => Ok(()),
                 Err(mavlink::error::MessageWriteError::Io(e)) => Err(e.into()),
                 Err(err) => Err(TransportError::Write(err)),
@@ -334,10 +500,18 @@ pub async fn find_target(
             }
             _ = beat.tick() => connection.send(None, &gcs_heartbeat()).await?,
             _ = tokio::time::sleep_until(deadline) => {
+                let waited_ms = u64::try_from(wait.as_millis()).unwrap_or(u64::MAX);
+                if let Some(drops) = connection.drops().filter(|d| d.total() > 0) {
+                    return Err(TransportError::NoSignedReply {
+                        address: connection.address().to_string(),
+                        waited_ms,
+                        drops,
+                    });
+                }
                 return Err(TransportError::NoHeartbeat {
                     address: connection.address().to_string(),
                     wanted: wanted.map_or_else(|| "any autopilot".to_string(), |p| format!("system {p}")),
-                    waited_ms: u64::try_from(wait.as_millis()).unwrap_or(u64::MAX),
+                    waited_ms,
                 });
             }
         }

@@ -18,6 +18,7 @@ impl MockProcess {
         let mut child = Command::new(BIN)
             .args(["mock", "--listen", "udpin:127.0.0.1:0"])
             .args(args)
+            .env_remove("MAVPLAN_SIGNING_PASSPHRASE")
             .stdout(Stdio::piped())
             .stderr(Stdio::null())
             .spawn()
@@ -49,9 +50,16 @@ impl Drop for MockProcess {
 }
 
 /// Runs mavplan with `args` under a safety bound; returns (exit code, stdout, stderr).
+/// Signing timestamps go to a store of the tests' own, and no passphrase comes from the
+/// caller's environment.
 fn mavplan(args: &[&str]) -> (i32, String, String) {
     let mut child = Command::new(BIN)
         .args(args)
+        .env(
+            "MAVPLAN_STATE_DIR",
+            std::env::temp_dir().join("mavplan-link-cli-tests"),
+        )
+        .env_remove("MAVPLAN_SIGNING_PASSPHRASE")
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
@@ -203,4 +211,89 @@ fn no_vehicle_is_a_clear_timeout() {
     ]);
     assert_eq!(code, 1);
     assert!(err.contains("no HEARTBEAT"), "{err}");
+}
+
+#[test]
+fn signing_setup_then_only_the_key_is_answered_until_disabled() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = mission_file(dir.path(), 10);
+    let f = file.to_str().unwrap();
+    let mock = MockProcess::start(&[]);
+    let url = mock.url();
+    let key = ["--signing-passphrase", "cli secret"];
+    let (code, out, err) = mavplan(&[&["signing", "setup", "--url", &url][..], &key].concat());
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("signing key set on 1:1"), "{out}");
+
+    let (code, out, err) = mavplan(&[&["upload", f, "--url", &url][..], &key].concat());
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("uploaded 10 items") && out.contains("signing dropped 0 frames"),
+        "{out}"
+    );
+    let quick = ["--timeout-ms", "300", "--retries", "1"];
+    let (code, _, _) = mavplan(&[&["clear", "--url", &url][..], &quick].concat());
+    assert_eq!(code, 1, "an unsigned clear is ignored");
+    let (code, _, err) = mavplan(&[
+        "clear",
+        "--url",
+        &url,
+        "--signing-passphrase",
+        "other",
+        "--heartbeat-wait-ms",
+        "2500",
+    ]);
+    assert_eq!(code, 1);
+    assert!(err.contains("no signed reply with this key"), "{err}");
+
+    let (code, out, err) =
+        mavplan(&[&["signing", "setup", "--disable", "--url", &url][..], &key].concat());
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("signing turned off") && out.contains("10 mission items"),
+        "{out}"
+    );
+    let (code, _, err) = mavplan(&["clear", "--url", &url]);
+    assert_eq!(code, 0, "unsigned again: {err}");
+}
+
+#[test]
+fn unusable_signing_keys_are_argument_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = mission_file(dir.path(), 3);
+    let f = file.to_str().unwrap();
+    let short = dir.path().join("short.key");
+    std::fs::write(&short, [7u8; 31]).unwrap();
+    let not_hex = dir.path().join("text.key");
+    std::fs::write(&not_hex, "z".repeat(64)).unwrap();
+    let url = ["--url", "udpout:127.0.0.1:9"];
+    for (args, needle) in [
+        (
+            vec![
+                "--signing-key",
+                short.to_str().unwrap(),
+                "--signing-passphrase",
+                "x",
+            ],
+            "--signing-key and --signing-passphrase",
+        ),
+        (
+            vec!["--signing-key", short.to_str().unwrap()],
+            "not 31 bytes",
+        ),
+        (
+            vec!["--signing-key", not_hex.to_str().unwrap()],
+            "hex digits",
+        ),
+    ] {
+        let (code, _, err) = mavplan(&[&["upload", f][..], &url, &args].concat());
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: {err}");
+    }
+    let (code, _, err) = mavplan(&["mock", "--mavlink1", "--signing-passphrase", "x"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("MAVLink 1"), "{err}");
+    let (code, _, err) = mavplan(&[&["signing", "setup"][..], &url].concat());
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("needs a key"), "{err}");
 }

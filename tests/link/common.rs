@@ -12,8 +12,9 @@ use mavplan::link::faults::Faults;
 use mavplan::link::mock::{self, MockConfig, MockHandle};
 use mavplan::link::proto::server::Config;
 use mavplan::link::proto::{Peer, Settings};
-use mavplan::link::session::Session;
-use mavplan::link::transport::{Connection, Found};
+use mavplan::link::session::{Session, SessionError};
+use mavplan::link::signing::SecretKey;
+use mavplan::link::transport::{ClockLeases, Connection, Found, Signing};
 use mavplan::mission::{Autopilot, Mission, MissionItem, FRAME_RELATIVE_ALT_INT};
 
 pub const MISSION: MavMissionType = MavMissionType::MAV_MISSION_TYPE_MISSION;
@@ -51,6 +52,17 @@ pub fn mission(n: u16) -> Mission {
 
 /// Starts a mock on an ephemeral loopback port.
 pub async fn start_mock(autopilot: Config, version: MavlinkVersion, faults: Faults) -> MockHandle {
+    start_signed_mock(autopilot, version, faults, None).await
+}
+
+/// Starts a mock on an ephemeral loopback port that signs with `key` (and, without one,
+/// takes SETUP_SIGNING).
+pub async fn start_signed_mock(
+    autopilot: Config,
+    version: MavlinkVersion,
+    faults: Faults,
+    key: Option<SecretKey>,
+) -> MockHandle {
     mock::start(MockConfig {
         listen: Address::UdpIn {
             host: "127.0.0.1".into(),
@@ -59,6 +71,8 @@ pub async fn start_mock(autopilot: Config, version: MavlinkVersion, faults: Faul
         autopilot,
         version,
         faults,
+        signing: key,
+        setup_signing: true,
     })
     .await
     .expect("mock starts on 127.0.0.1:0")
@@ -66,6 +80,19 @@ pub async fn start_mock(autopilot: Config, version: MavlinkVersion, faults: Faul
 
 /// Connects a ground station to `addr` (udpout) with `settings`.
 pub async fn connect_to(addr: std::net::SocketAddr, settings: Settings) -> Session {
+    connect_signed(addr, settings, None, Duration::from_secs(20))
+        .await
+        .expect("the mock heartbeats")
+}
+
+/// Connects a ground station to the mock 1:1 at `addr` (udpout), signing with `key` if
+/// given, waiting `wait` for its HEARTBEAT.
+pub async fn connect_signed(
+    addr: std::net::SocketAddr,
+    settings: Settings,
+    key: Option<SecretKey>,
+    wait: Duration,
+) -> Result<Session, SessionError> {
     let url: Address = format!("udpout:{addr}").parse().expect("valid url");
     Session::connect(
         &url,
@@ -74,11 +101,11 @@ pub async fn connect_to(addr: std::net::SocketAddr, settings: Settings) -> Sessi
             system: 1,
             component: 1,
         }),
-        Duration::from_secs(20),
+        wait,
         settings,
+        key.map(|key| Signing::new(key, 0, Box::new(ClockLeases), 0)),
     )
     .await
-    .expect("the mock heartbeats")
 }
 
 /// A session with the `autopilot` vehicle 1:1 at `addr` (udpout, MAVLink 2), without

@@ -4,5 +4,6 @@ mod common;
 
 mod cli;
 mod frames;
+mod signing;
 mod tcp;
 mod udp;

@@ -72,6 +72,7 @@ async fn upload_over_tcpout_verifies() {
             None,
             Duration::from_secs(10),
             Settings::default(),
+            None,
         )
         .await
         .expect("the TCP vehicle heartbeats");
