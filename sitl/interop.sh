@@ -2,7 +2,9 @@
 # Interop on 127.0.0.1 only, each step bounded in time:
 #  1. mavplan against `mavplan mock` (via sitl/mock.sh), with 10% loss;
 #  2. mavplan against the pymavlink autopilot peer (sitl/peer.py), clean and with loss;
-#  3. a pymavlink ground station (sitl/gcs.py) against the mock, MAVLink 2 and 1.
+#  3. a pymavlink ground station (sitl/gcs.py) against the mock, MAVLink 2 and 1;
+#  4. mavplan signing against a pymavlink peer that requires it: a signed upload and
+#     download pass, an unsigned one and one with another key fail.
 # Needs python3 with pymavlink. MAVPLAN names the binary (default: target/debug/mavplan).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -68,4 +70,22 @@ MOCK_LISTEN=udpin:127.0.0.1:0 start mock2 sitl/mock.sh
 timeout 60 python3 sitl/gcs.py --port "$PORT" --items 40
 MOCK_LISTEN=udpin:127.0.0.1:0 start mock1 sitl/mock.sh --mavlink1
 timeout 60 python3 sitl/gcs.py --port "$PORT" --items 40 --mavlink1
+echo "== 4. signed mavplan -> pymavlink peer that requires signing"
+start signed-peer python3 sitl/peer.py --port 0 --signing-passphrase "interop secret" --dump "$work/signed.json"
+export MAVPLAN_STATE_DIR="$work/state"
+MAVPLAN_SIGNING_PASSPHRASE="interop secret" timeout 60 "$MAVPLAN" upload "$work/mission.json" \
+    --url "udpout:127.0.0.1:$PORT"
+MAVPLAN_SIGNING_PASSPHRASE="interop secret" timeout 60 "$MAVPLAN" download \
+    --url "udpout:127.0.0.1:$PORT" -o "$work/signed-back.json"
+test -s "$work/signed.json"
+if timeout 60 "$MAVPLAN" clear --url "udpout:127.0.0.1:$PORT" --timeout-ms 300 --retries 1; then
+    echo "an unsigned clear was answered by a peer that requires signing" >&2; exit 1
+fi
+set +e
+timeout 60 "$MAVPLAN" clear --url "udpout:127.0.0.1:$PORT" --signing-passphrase "other" \
+    --heartbeat-wait-ms 3000 2> "$work/wrong-key.err"
+code=$?
+set -e
+grep -q "no signed reply with this key" "$work/wrong-key.err" && [ "$code" = 1 ] \
+    || { echo "a wrong key gave exit $code:" >&2; cat "$work/wrong-key.err" >&2; exit 1; }
 echo "interop: all passed"

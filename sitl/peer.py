@@ -8,10 +8,16 @@ every 0.5 s, and answers downloads, MISSION_CLEAR_ALL and MAV_CMD_DO_SET_MISSION
 It heartbeats as a generic autopilot (sysid 1), so mavplan compares items exactly as sent.
 
     python3 sitl/peer.py --port 0 [--loss 0.1 --seed 1] [--dump FILE] [--mavlink1]
+                         [--signing-passphrase TEXT]
+
+With --signing-passphrase it requires MAVLink 2 signing with the key SHA-256(TEXT)
+(MAVProxy's convention), signs everything it sends and ignores anything else, as a
+vehicle with a signing key does.
 
 Prints "peer listening on 127.0.0.1:PORT" first. Loopback only.
 """
 import argparse
+import hashlib
 import json
 import math
 import os
@@ -25,6 +31,7 @@ parser.add_argument("--loss", type=float, default=0.0, help="fraction of incomin
 parser.add_argument("--seed", type=int, default=1)
 parser.add_argument("--dump", help="write the stored mission (mission.json schema) after each change")
 parser.add_argument("--mavlink1", action="store_true")
+parser.add_argument("--signing-passphrase", help="require signing with the key SHA-256(TEXT)")
 parser.add_argument("--lifetime", type=float, default=300.0, help="exit after this many seconds")
 args = parser.parse_args()
 if not 0.0 <= args.loss <= 1.0:
@@ -37,6 +44,9 @@ mavlink = mavutil.mavlink
 conn = mavutil.mavlink_connection(
     f"udpin:127.0.0.1:{args.port}", source_system=1, source_component=1, dialect="common"
 )
+if args.signing_passphrase is not None:
+    # No allow_unsigned_callback: unsigned frames and bad signatures are refused.
+    conn.setup_signing(hashlib.sha256(args.signing_passphrase.encode()).digest(), sign_outgoing=True)
 print(f"peer listening on 127.0.0.1:{conn.port.getsockname()[1]}", flush=True)
 rng = random.Random(args.seed)
 

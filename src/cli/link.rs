@@ -311,9 +311,11 @@ async fn connect_signed(args: &LinkArgs, cancel: &Cancel) -> anyhow::Result<Sess
 
 /// What signing dropped on `vehicle`'s link, for the report line (empty without a key).
 pub(super) fn drops_text(vehicle: &Session) -> String {
-    vehicle.connection.drops().map_or_else(String::new, |d| {
-        format!("; signing dropped {} frames ({d})", d.total())
-    })
+    match vehicle.connection.drops() {
+        None => String::new(),
+        Some(d) if d.total() == 0 => "; signed, no frame dropped".to_string(),
+        Some(d) => format!("; signing dropped {} frames ({d})", d.total()),
+    }
 }
 
 fn plan_id_text(opaque_id: Option<u32>) -> String {

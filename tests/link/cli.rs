@@ -228,7 +228,7 @@ fn signing_setup_then_only_the_key_is_answered_until_disabled() {
     let (code, out, err) = mavplan(&[&["upload", f, "--url", &url][..], &key].concat());
     assert_eq!(code, 0, "{err}");
     assert!(
-        out.contains("uploaded 10 items") && out.contains("signing dropped 0 frames"),
+        out.contains("uploaded 10 items") && out.contains("signed, no frame dropped"),
         "{out}"
     );
     let quick = ["--timeout-ms", "300", "--retries", "1"];
