@@ -5,8 +5,9 @@
 //! The store is `signing.json` in `$MAVPLAN_STATE_DIR`, else `$XDG_STATE_HOME/mavplan`,
 //! else `~/.local/state/mavplan`: for each key (named by SHA-256 of the key, never the key)
 //! the highest timestamp a run on this host may have used. A run reserves a span of
-//! timestamps under an exclusive lock on `signing.lock`, and the file is replaced
-//! atomically, so two runs never sign with the same timestamp. Also `mavplan signing
+//! timestamps under an exclusive lock on `signing.lock` (and gives back what it did not
+//! use when it ends), and the file is replaced atomically, so two runs never sign with the
+//! same timestamp. Also `mavplan signing
 //! setup`. Must not: sign or verify frames (that is [`mavplan::link::signing`]).
 
 use std::collections::BTreeMap;
@@ -260,6 +261,30 @@ impl TimestampStore {
     /// Fails when the folder cannot be created, locked, read or written, or the file is
     /// not a store.
     pub fn reserve(&self, key: &SecretKey, now: u64, span: u64) -> anyhow::Result<Range<u64>> {
+        self.update(key, |last| {
+            let start = last.map_or(now, |last| now.max(last + 1));
+            (Some(start + span - 1), start..start + span)
+        })
+    }
+
+    /// Gives back the `unused` end of the last reservation for `key`, if no reservation
+    /// came after it (the next then starts at `unused.start` or the clock).
+    ///
+    /// Fails as [`TimestampStore::reserve`] does.
+    pub fn release(&self, key: &SecretKey, unused: Range<u64>) -> anyhow::Result<()> {
+        self.update(key, |last| {
+            let ours = !unused.is_empty() && last == Some(unused.end - 1);
+            (ours.then(|| unused.start.saturating_sub(1)), ())
+        })
+    }
+
+    /// Reads the entry of `key`, lets `change` say its new value (`None`: unchanged), and
+    /// writes it back, all under the lock.
+    fn update<T>(
+        &self,
+        key: &SecretKey,
+        change: impl FnOnce(Option<u64>) -> (Option<u64>, T),
+    ) -> anyhow::Result<T> {
         std::fs::create_dir_all(&self.dir)
             .with_context(|| format!("cannot create {}", self.dir.display()))?;
         let lock_path = self.dir.join("signing.lock");
@@ -270,17 +295,15 @@ impl TimestampStore {
         let path = self.path();
         let mut stored = read_store(&path)?;
         let fingerprint = key.fingerprint();
-        let start = stored
-            .keys
-            .get(&fingerprint)
-            .map_or(now, |last| now.max(last + 1));
-        let range = start..start + span;
-        stored.keys.insert(fingerprint, range.end - 1);
-        let text = serde_json::to_string_pretty(&stored).context("cannot write the store")?;
-        write_atomic(&path, format!("{text}\n").as_bytes())?;
+        let (new, out) = change(stored.keys.get(&fingerprint).copied());
+        if let Some(new) = new {
+            stored.keys.insert(fingerprint, new);
+            let text = serde_json::to_string_pretty(&stored).context("cannot write the store")?;
+            write_atomic(&path, format!("{text}\n").as_bytes())?;
+        }
         // Dropping the file releases the lock.
         drop(lock);
-        Ok(range)
+        Ok(out)
     }
 }
 
@@ -288,6 +311,13 @@ impl Leases for TimestampStore {
     fn lease(&mut self, key: &SecretKey, now: u64) -> Result<Range<u64>, LeaseError> {
         self.reserve(key, now, LEASE_SPAN)
             .map_err(|err| LeaseError(err.into()))
+    }
+
+    fn release(&mut self, key: &SecretKey, unused: Range<u64>) {
+        if let Err(err) = TimestampStore::release(self, key, unused) {
+            // The reservation stands: the next run starts above it, which is safe.
+            tracing::warn!("{err:#}");
+        }
     }
 }
 
@@ -390,6 +420,13 @@ mod tests {
         assert_eq!(store.reserve(&key, 5, 10).unwrap(), 1010..1020);
         assert_eq!(store.reserve(&key, 5000, 10).unwrap(), 5000..5010);
         assert_eq!(store.reserve(&other, 5, 10).unwrap(), 5..15);
+        // What a run did not use goes back, unless someone reserved after it.
+        store.release(&key, 5003..5010).unwrap();
+        assert_eq!(store.reserve(&key, 0, 10).unwrap(), 5003..5013);
+        store.release(&key, 5003..5010).unwrap();
+        assert_eq!(store.reserve(&key, 0, 10).unwrap(), 5013..5023);
+        store.release(&key, 5023..5023).unwrap();
+        assert_eq!(store.reserve(&key, 0, 1).unwrap(), 5023..5024);
         let text = std::fs::read_to_string(dir.path().join("state/signing.json")).unwrap();
         assert!(text.contains(&key.fingerprint()), "{text}");
         assert!(!text.contains(&key.bytes().map(|b| format!("{b:02x}")).concat()));

@@ -157,6 +157,11 @@ impl Signer {
         }
     }
 
+    /// What is left of the lease: the timestamps not used (empty when spent).
+    pub fn unused(&self) -> Range<u64> {
+        self.next.min(self.end)..self.end
+    }
+
     /// Takes a new lease; timestamps still never go below those already used.
     pub fn renew(&mut self, lease: Range<u64>) {
         self.next = self.next.max(lease.start);
@@ -385,8 +390,10 @@ mod tests {
         // The lease is spent; a new one (even one that starts lower) goes on above.
         let spent = signer.sign(header(255), &msg(), 0).unwrap_err();
         assert_eq!(spent, LeaseSpent { end: 2003 });
+        assert!(signer.unused().is_empty());
         signer.renew(1500..3000);
         assert_eq!(signer.next_timestamp(0), Ok(2003));
+        assert_eq!(signer.unused(), 2003..3000);
         assert_eq!(verifier.drops(), Drops::default());
     }
 

@@ -112,6 +112,10 @@ pub trait Leases: Send {
     ///
     /// Fails when the store cannot be read or written.
     fn lease(&mut self, key: &SecretKey, now: u64) -> Result<Range<u64>, LeaseError>;
+
+    /// Gives back the `unused` end of the last lease for `key` (when signing ends), so
+    /// the next run need not start above it.
+    fn release(&mut self, key: &SecretKey, unused: Range<u64>);
 }
 
 /// Timestamps from the clock alone, without end (an autopilot keeps no store here).
@@ -122,6 +126,8 @@ impl Leases for ClockLeases {
     fn lease(&mut self, _key: &SecretKey, now: u64) -> Result<Range<u64>, LeaseError> {
         Ok(now..u64::MAX)
     }
+
+    fn release(&mut self, _key: &SecretKey, _unused: Range<u64>) {}
 }
 
 /// Signing on a connection: everything sent is signed, and only frames signed with the
@@ -170,6 +176,12 @@ impl Signing {
                 false
             }
         }
+    }
+}
+
+impl Drop for Signing {
+    fn drop(&mut self) {
+        self.leases.release(self.signer.key(), self.signer.unused());
     }
 }
 

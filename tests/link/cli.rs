@@ -5,6 +5,9 @@ use std::io::{BufRead, BufReader};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
+use mavplan::link::signing::SecretKey;
+use mavplan::link::transport;
+
 const BIN: &str = env!("CARGO_BIN_EXE_mavplan");
 
 /// A `mavplan mock` child on an ephemeral port, killed on drop.
@@ -245,6 +248,20 @@ fn signing_setup_then_only_the_key_is_answered_until_disabled() {
     ]);
     assert_eq!(code, 1);
     assert!(err.contains("no signed reply with this key"), "{err}");
+
+    // The store keeps the last timestamp used, not the rest of the run's reservation.
+    let store = std::env::temp_dir().join("mavplan-link-cli-tests/signing.json");
+    let stored: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(store).unwrap()).unwrap();
+    let fingerprint = SecretKey::from_passphrase("cli secret").fingerprint();
+    let last = stored["keys"][&fingerprint].as_u64().unwrap();
+    assert!(last <= transport::clock_timestamp(), "{stored}");
+    assert!(!stored.to_string().contains(
+        &SecretKey::from_passphrase("cli secret")
+            .bytes()
+            .map(|b| format!("{b:02x}"))
+            .concat()
+    ));
 
     let (code, out, err) =
         mavplan(&[&["signing", "setup", "--disable", "--url", &url][..], &key].concat());
