@@ -470,6 +470,7 @@ pub fn mock(args: MockArgs) -> anyhow::Result<()> {
             seed: args.seed,
         },
         signing: key,
+        signing_link_id: args.signing.signing_link_id,
         setup_signing: !args.no_setup_signing,
     };
     runtime()?.block_on(async {

@@ -49,6 +49,8 @@ pub struct MockConfig {
     pub faults: Faults,
     /// The signing key it starts with (`None`: unsigned until a SETUP_SIGNING).
     pub signing: Option<SecretKey>,
+    /// The signing link id of what it sends.
+    pub signing_link_id: u8,
     /// Whether it takes SETUP_SIGNING on an unsigned link (ArduPilot does).
     pub setup_signing: bool,
 }
@@ -133,7 +135,8 @@ pub async fn start(config: MockConfig) -> Result<MockHandle, MockError> {
     config.faults.check()?;
     let mut link = Connection::open(&config.listen, config.autopilot.me).await?;
     link.set_version(config.version);
-    link.set_signing(config.signing.clone().map(|key| signing(key, 0)));
+    let link_id = config.signing_link_id;
+    link.set_signing(config.signing.clone().map(|key| signing(key, link_id, 0)));
     let addr = link
         .local_addr()
         .ok_or_else(|| MockError::NotUdp(config.listen.clone()))?;
@@ -159,16 +162,17 @@ pub async fn start(config: MockConfig) -> Result<MockHandle, MockError> {
     })
 }
 
-/// The autopilot's signing with `key`: timestamps from its clock, none below `floor`.
-fn signing(key: SecretKey, floor: u64) -> Signing {
-    Signing::new(key, 0, Box::new(ClockLeases), floor)
+/// The autopilot's signing with `key` on `link_id`: timestamps from its clock, none below
+/// `floor`.
+fn signing(key: SecretKey, link_id: u8, floor: u64) -> Signing {
+    Signing::new(key, link_id, Box::new(ClockLeases), floor)
 }
 
 /// Takes SETUP_SIGNING as ArduPilot does on a non-USB port: when the link has no key (and
-/// `unsigned_setup` allows it), or when it came signed with the key in use (only such
-/// frames reach here then). The all-zero key turns signing off.
-fn setup_signing(link: &mut Connection, setup: &SETUP_SIGNING_DATA, unsigned_setup: bool) {
-    if link.signing_key().is_none() && !unsigned_setup {
+/// `config.setup_signing` allows it), or when it came signed with the key in use (only
+/// such frames reach here then). The all-zero key turns signing off.
+fn setup_signing(link: &mut Connection, setup: &SETUP_SIGNING_DATA, config: &MockConfig) {
+    if link.signing_key().is_none() && !config.setup_signing {
         tracing::info!("SETUP_SIGNING refused (--no-setup-signing)");
         return;
     }
@@ -178,7 +182,11 @@ fn setup_signing(link: &mut Connection, setup: &SETUP_SIGNING_DATA, unsigned_set
         link.set_signing(None);
     } else {
         tracing::info!(key = ?key, "signing key set by SETUP_SIGNING");
-        link.set_signing(Some(signing(key, setup.initial_timestamp)));
+        link.set_signing(Some(signing(
+            key,
+            config.signing_link_id,
+            setup.initial_timestamp,
+        )));
     }
 }
 
@@ -240,7 +248,7 @@ async fn run(
                 }
                 if let MavMessage::SETUP_SIGNING(setup) = &frame.msg {
                     if config.autopilot.me.is_addressed_by(&frame.msg) {
-                        setup_signing(&mut link, setup, config.setup_signing);
+                        setup_signing(&mut link, setup, &config);
                     }
                     continue;
                 }

@@ -314,3 +314,23 @@ fn unusable_signing_keys_are_argument_errors() {
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("needs a key"), "{err}");
 }
+
+#[test]
+fn a_mock_told_to_refuse_setup_signing_stays_unsigned() {
+    let mock = MockProcess::start(&["--no-setup-signing"]);
+    let url = mock.url();
+    let (code, _, err) = mavplan(&[
+        "signing",
+        "setup",
+        "--url",
+        &url,
+        "--signing-passphrase",
+        "refused",
+        "--heartbeat-wait-ms",
+        "2500",
+    ]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("did not take the key"), "{err}");
+    let (code, _, err) = mavplan(&["clear", "--url", &url]);
+    assert_eq!(code, 0, "still unsigned: {err}");
+}

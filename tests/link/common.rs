@@ -72,6 +72,7 @@ pub async fn start_signed_mock(
         version,
         faults,
         signing: key,
+        signing_link_id: 0,
         setup_signing: true,
     })
     .await
