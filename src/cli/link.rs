@@ -28,6 +28,7 @@ use mavplan::link::proto::client::Downloaded;
 use mavplan::link::proto::server::{Config, SITL_HOME};
 use mavplan::link::proto::{parse_mission_result, Event, Peer, Settings};
 use mavplan::link::session::{Cancel, Session, SessionError, Verified};
+use mavplan::link::signing::Drops;
 use mavplan::link::transport::Signing;
 use mavplan::mission::{Autopilot, Home, Mission, MissionItem};
 
@@ -314,8 +315,13 @@ pub(super) fn drops_text(vehicle: &Session) -> String {
     match vehicle.connection.drops() {
         None => String::new(),
         Some(d) if d.total() == 0 => "; signed, no frame dropped".to_string(),
-        Some(d) => format!("; signing dropped {} frames ({d})", d.total()),
+        Some(d) => format!("; {}", dropped(d)),
     }
+}
+
+/// What signing dropped, counted by reason.
+fn dropped(drops: Drops) -> String {
+    format!("signing dropped {} frames ({drops})", drops.total())
 }
 
 fn plan_id_text(opaque_id: Option<u32>) -> String {
@@ -497,7 +503,12 @@ pub fn mock(args: MockArgs) -> anyhow::Result<()> {
                 std::future::pending::<()>().await;
             }
         };
+        let drops = handle.watch_drops();
         handle.run_until(stop).await?;
+        let drops = *drops.borrow();
+        if drops.total() > 0 {
+            outln!("{}", dropped(drops))?;
+        }
         // Ctrl-C is how the mock ends.
         Err(Interrupted.into())
     })

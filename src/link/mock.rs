@@ -104,6 +104,11 @@ impl MockHandle {
         *self.drops.borrow()
     }
 
+    /// The drops of [`MockHandle::drops`] as they change, readable after the mock stops.
+    pub fn watch_drops(&self) -> watch::Receiver<Drops> {
+        self.drops.clone()
+    }
+
     /// Stops the mock and returns how its loop ended.
     pub async fn stop(mut self) -> Result<(), MockError> {
         if let Some(stop) = self.stop.take() {
