@@ -162,6 +162,9 @@ pub struct MockArgs {
     /// Heartbeat but never answer the mission protocol.
     #[arg(long)]
     pub silent: bool,
+    /// HEARTBEAT (and MISSION_CURRENT) period in ms; ArduPilot and PX4 stream once a second.
+    #[arg(long, default_value_t = 1000, value_parser = clap::value_parser!(u64).range(1..))]
+    pub heartbeat_ms: u64,
     /// Home as LAT,LON,ALT (degrees, degrees, metres AMSL), stored to the nearest degE7.
     #[arg(long, value_name = "LAT,LON,ALT", value_parser = parse_geodetic, allow_hyphen_values = true)]
     pub home: Option<Geodetic>,
@@ -475,6 +478,7 @@ pub fn mock(args: MockArgs) -> anyhow::Result<()> {
             nack_at: args.nack_at,
             request_with_v1_message: args.mavlink1,
             silent: args.silent,
+            stream_period: Duration::from_millis(args.heartbeat_ms),
         },
         version: if args.mavlink1 {
             MavlinkVersion::V1

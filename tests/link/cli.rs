@@ -19,7 +19,15 @@ struct MockProcess {
 impl MockProcess {
     fn start(args: &[&str]) -> Self {
         let mut child = Command::new(BIN)
-            .args(["mock", "--listen", "udpin:127.0.0.1:0"])
+            // A heartbeat every 100 ms instead of ArduPilot's second: each command finds the
+            // vehicle at once (finding it at the real pace is `udp.rs`'s to test).
+            .args([
+                "mock",
+                "--listen",
+                "udpin:127.0.0.1:0",
+                "--heartbeat-ms",
+                "100",
+            ])
             .args(args)
             .env_remove("MAVPLAN_SIGNING_PASSPHRASE")
             .stdout(Stdio::piped())
@@ -244,7 +252,7 @@ fn signing_setup_then_only_the_key_is_answered_until_disabled() {
         "--signing-passphrase",
         "other",
         "--heartbeat-wait-ms",
-        "2500",
+        "800",
     ]);
     assert_eq!(code, 1);
     assert!(err.contains("no signed reply with this key"), "{err}");
@@ -327,7 +335,7 @@ fn a_mock_told_to_refuse_setup_signing_stays_unsigned() {
         "--signing-passphrase",
         "refused",
         "--heartbeat-wait-ms",
-        "2500",
+        "800",
     ]);
     assert_eq!(code, 1, "{err}");
     assert!(err.contains("did not take the key"), "{err}");

@@ -52,12 +52,26 @@ pub fn mission(n: u16) -> Mission {
 
 /// Starts a mock on an ephemeral loopback port.
 pub async fn start_mock(autopilot: Config, version: MavlinkVersion, faults: Faults) -> MockHandle {
-    start_signed_mock(autopilot, version, faults, None).await
+    launch(autopilot, version, faults, None).await
 }
 
 /// Starts a mock on an ephemeral loopback port that signs with `key` (and, without one,
-/// takes SETUP_SIGNING).
+/// takes SETUP_SIGNING). It heartbeats every 100 ms, so the signing tests find it at once;
+/// finding a vehicle at ArduPilot's once-a-second pace is [`start_mock`]'s.
 pub async fn start_signed_mock(
+    autopilot: Config,
+    version: MavlinkVersion,
+    faults: Faults,
+    key: Option<SecretKey>,
+) -> MockHandle {
+    let autopilot = Config {
+        stream_period: Duration::from_millis(100),
+        ..autopilot
+    };
+    launch(autopilot, version, faults, key).await
+}
+
+async fn launch(
     autopilot: Config,
     version: MavlinkVersion,
     faults: Faults,

@@ -105,7 +105,7 @@ async fn a_wrong_key_is_no_signed_reply_and_bad_signatures_on_both_sides() {
             mock.local_addr(),
             Settings::default(),
             Some(key("wrong")),
-            Duration::from_millis(2500),
+            Duration::from_millis(800),
         )
         .await
         .err()

@@ -53,6 +53,8 @@ pub struct Config {
     pub request_with_v1_message: bool,
     /// Heartbeat, but never answer the mission protocol.
     pub silent: bool,
+    /// HEARTBEAT and MISSION_CURRENT period: 1 s, as ArduPilot and PX4 stream them.
+    pub stream_period: Duration,
 }
 
 impl Default for Config {
@@ -68,6 +70,7 @@ impl Default for Config {
             nack_at: None,
             request_with_v1_message: false,
             silent: false,
+            stream_period: STREAM_PERIOD,
         }
     }
 }
@@ -102,7 +105,7 @@ const ARDUPILOT_GIVE_UP: Duration = Duration::from_secs(8);
 const PX4_REREQUEST: Duration = Duration::from_millis(270);
 /// PX4 aborts an upload this long after the last item, with a STATUSTEXT and no ACK.
 const PX4_GIVE_UP: Duration = Duration::from_secs(5);
-/// HEARTBEAT and MISSION_CURRENT period.
+/// HEARTBEAT and MISSION_CURRENT period of both autopilots.
 const STREAM_PERIOD: Duration = Duration::from_secs(1);
 
 /// The autopilot: its missions, its upload state, and what it has to say.
@@ -288,7 +291,7 @@ impl Server {
     /// Runs the periodic streams and the upload timers due at `now`.
     pub fn handle_timeout(&mut self, now: Instant) {
         if now >= self.next_stream_at {
-            self.next_stream_at = now + STREAM_PERIOD;
+            self.next_stream_at = now + self.config.stream_period;
             self.stream();
         }
         let (rerequest, give_up) = self.timers();
