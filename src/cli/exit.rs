@@ -22,7 +22,7 @@ use mavplan::planner::job::StartError;
 use mavplan::scenario::ScenarioError;
 
 use super::io::ReadError;
-use super::signing::SigningArgError;
+use super::keys::SigningArgError;
 
 /// The work failed.
 pub const EXIT_FAILURE: u8 = 1;

@@ -17,7 +17,7 @@ use mavlink::MavlinkVersion;
 
 use super::exit::{Interrupted, VehicleMission};
 use super::io::{read_text, write_atomic};
-use super::signing::{SigningArgError, SigningArgs};
+use super::keys::{SigningArgError, SigningArgs};
 use super::{parse_geodetic, parse_number};
 use mavplan::formats::{self, Format};
 use mavplan::geo::{deg_to_e7, Geodetic};

@@ -19,6 +19,7 @@ macro_rules! outln {
 pub mod check;
 pub mod exit;
 pub mod io;
+pub mod keys;
 pub mod link;
 pub mod mission;
 pub mod plan;
