@@ -2,10 +2,13 @@
 //! fails, 2 for bad input, 130 for Ctrl-C; and errors that say where a file is wrong.
 
 use std::io::{BufRead, BufReader};
+use std::net::UdpSocket;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use crate::common::{mavplan, paper_optimum, plan_json, read_data};
+use mavlink::{MavHeader, MavlinkVersion};
+use mavplan::link::{frame, transport};
 use mavplan::scenario::PAPER_TOML;
 
 const BIN: &str = env!("CARGO_BIN_EXE_mavplan");
@@ -23,6 +26,21 @@ fn wait(child: &mut Child) -> Option<i32> {
         }
         std::thread::sleep(Duration::from_millis(20));
     }
+}
+
+/// A loopback UDP socket whose reads give up after 10 s.
+fn listener() -> UdpSocket {
+    let socket = UdpSocket::bind("127.0.0.1:0").unwrap();
+    socket
+        .set_read_timeout(Some(Duration::from_secs(10)))
+        .unwrap();
+    socket
+}
+
+/// Waits for a datagram on `socket` (at most its read timeout).
+fn heard_from(socket: &UdpSocket) {
+    let mut buf = [0u8; 512];
+    socket.recv_from(&mut buf).expect("a datagram within 10 s");
 }
 
 fn interrupt(child: &Child) {
@@ -128,7 +146,13 @@ fn a_closed_stdout_ends_quietly_with_success() {
 fn ctrl_c_exits_130() {
     // The mock runs until Ctrl-C.
     let mut mock = Command::new(BIN)
-        .args(["mock", "--listen", "udpin:127.0.0.1:0"])
+        .args([
+            "mock",
+            "--listen",
+            "udpin:127.0.0.1:0",
+            "--heartbeat-ms",
+            "100",
+        ])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
@@ -137,13 +161,32 @@ fn ctrl_c_exits_130() {
     BufReader::new(mock.stdout.take().unwrap())
         .read_line(&mut line)
         .unwrap();
-    assert!(line.contains("listening"), "{line}");
-    // Its Ctrl-C handler is in place once it waits (printing comes just before).
-    std::thread::sleep(Duration::from_millis(300));
+    let address = line
+        .trim()
+        .rsplit_once("udpin:")
+        .map(|(_, a)| a.to_string())
+        .unwrap_or_else(|| panic!("the mock prints its address: {line}"));
+    // Its Ctrl-C handler is in place once its loop runs: a HEARTBEAT back to a ground
+    // station that spoke to it says so.
+    let gcs = listener();
+    let mut hello = Vec::new();
+    frame::encode(
+        MavlinkVersion::V2,
+        MavHeader {
+            system_id: 255,
+            component_id: 190,
+            sequence: 0,
+        },
+        &transport::gcs_heartbeat(),
+        &mut hello,
+    )
+    .unwrap();
+    gcs.send_to(&hello, &address).unwrap();
+    heard_from(&gcs);
     interrupt(&mock);
     assert_eq!(wait(&mut mock), Some(130));
     // A vehicle command waiting for a HEARTBEAT that never comes.
-    let silent = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+    let silent = listener();
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join("m.waypoints");
     std::fs::write(&file, read_data("mission_planner.waypoints")).unwrap();
@@ -155,7 +198,8 @@ fn ctrl_c_exits_130() {
         .stderr(Stdio::piped())
         .spawn()
         .expect("mavplan upload starts");
-    std::thread::sleep(Duration::from_millis(500));
+    // It heartbeats once it waits for the vehicle, the wait in which its Ctrl-C handler runs.
+    heard_from(&silent);
     interrupt(&upload);
     assert_eq!(wait(&mut upload), Some(130));
     let mut err = String::new();
