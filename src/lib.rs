@@ -3,6 +3,8 @@
 //! # Layout
 //! The vocabulary, pure, used by everything else:
 //! - [`plane`]: plane geometry on the local frame's east/north metres.
+//! - [`airframe`]: the vehicle: propulsion models (the paper's, rotary-wing) and the
+//!   acceleration and rest limits, with the scenario's `[vehicle]` table.
 //! - [`geo`]: WGS-84 latitude/longitude ↔ ECEF ↔ the plan's local east/north metres.
 //! - [`scenario`]: scenario TOML files, validated into typed SI values, with the model's
 //!   one-line formulas (slot lengths, gains, harvest, computing and offloading energies).
@@ -21,6 +23,7 @@
 //!
 //! The command line (`src/main.rs` and `src/cli/`) is the binary's, not the library's: it
 //! is the only code that touches files and the terminal.
+pub mod airframe;
 pub mod convert;
 pub mod formats;
 pub mod geo;

@@ -5,6 +5,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::airframe::{Airframe, VehicleError, VehicleFile};
 use crate::geo::Geodetic;
 use crate::plane::dist;
 
@@ -43,6 +44,28 @@ pub enum ScenarioError {
         duration_s: f64,
         distance_m: f64,
         max_speed_mps: f64,
+        shortest_s: f64,
+    },
+    /// The `[vehicle]` table is invalid (the error names the key).
+    #[error(transparent)]
+    Vehicle(#[from] VehicleError),
+    /// The end cannot be reached in the horizon under the acceleration limit and rest at
+    /// the ends (C9, C10 with C6), counted on the slot clock as the checker does.
+    #[error(
+        "`duration_s` = {duration_s}: flying {distance_m:.6} m from `start_m` to `end_m` in \
+         {slots} slots under `vehicle.max_acceleration_mps2` = {max_acceleration_mps2}{rest} \
+         and `max_speed_mps` = {max_speed_mps} reaches at most {reach_m:.6} m; it needs at \
+         least {shortest_s:.6} s"
+    )]
+    UnreachableEnd {
+        duration_s: f64,
+        distance_m: f64,
+        slots: usize,
+        max_acceleration_mps2: f64,
+        /// Which ends are at rest, as the message spells it.
+        rest: &'static str,
+        max_speed_mps: f64,
+        reach_m: f64,
         shortest_s: f64,
     },
     /// A user's workload exceeds what it could process even with the UAV above it throughout.
@@ -93,6 +116,9 @@ pub struct ScenarioFile {
     /// above mean sea level (the ground level under the flight, from which `altitude_m` counts).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub origin: Option<Geodetic>,
+    /// The vehicle (propulsion model and dynamic limits); absent = the paper's model.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vehicle: Option<VehicleFile>,
     pub users: Vec<UserFile>,
 }
 
@@ -142,6 +168,8 @@ pub struct Scenario {
     pub tolerance_j: f64,
     pub users: Vec<User>,
     pub origin: Option<Geodetic>,
+    /// The vehicle: propulsion model and C9/C10 limits (the paper's, unlimited, by default).
+    pub airframe: Airframe,
     file: ScenarioFile,
 }
 
@@ -155,8 +183,9 @@ impl Scenario {
     /// Parses and validates a scenario TOML text.
     ///
     /// Fails with a [`ScenarioError`] that names the key: malformed TOML, an unknown or
-    /// missing key, a value out of range, two users of one name, an end that cannot be
-    /// reached in T, or a workload no trajectory can serve.
+    /// missing key, a value out of range, two users of one name, an invalid `[vehicle]`
+    /// table, an end that cannot be reached in T (at Vmax, or under the acceleration limit
+    /// and rest at the ends), or a workload no trajectory can serve.
     pub fn from_toml(text: &str) -> Result<Self, ScenarioError> {
         let file: ScenarioFile = toml::from_str(text)?;
         Self::from_file(file)
@@ -243,6 +272,32 @@ impl Scenario {
                 shortest_s: distance_m / f.max_speed_mps,
             });
         }
+        let airframe = match &f.vehicle {
+            Some(v) => v.resolve(f.mass_kg)?,
+            None => Airframe::default(),
+        };
+        let dynamics = airframe.dynamics;
+        if let Some(a) = dynamics.max_acceleration_mps2 {
+            let reach_m = dynamics.reach_m(f.duration_s, f.slots, f.max_speed_mps);
+            if distance_m > reach_m {
+                let rest = match (dynamics.start_at_rest, dynamics.end_at_rest) {
+                    (true, true) => " from rest to rest",
+                    (true, false) => " from rest",
+                    (false, true) => " to rest",
+                    (false, false) => "",
+                };
+                return Err(ScenarioError::UnreachableEnd {
+                    duration_s: f.duration_s,
+                    distance_m,
+                    slots: f.slots,
+                    max_acceleration_mps2: a,
+                    rest,
+                    max_speed_mps: f.max_speed_mps,
+                    reach_m,
+                    shortest_s: dynamics.shortest_duration_s(distance_m, f.slots, f.max_speed_mps),
+                });
+            }
+        }
         let scenario = Self {
             name: f.name.clone().unwrap_or_else(|| "scenario".into()),
             altitude_m: f.altitude_m,
@@ -271,6 +326,7 @@ impl Scenario {
                 })
                 .collect(),
             origin: f.origin,
+            airframe,
             file,
         };
         // Hovering straight above gives every user the same best gain β0/H².

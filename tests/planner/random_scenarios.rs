@@ -63,6 +63,7 @@ fn file(shape: &Shape, rng: &mut Rng) -> ScenarioFile {
         tolerance_m: 1e-4,
         tolerance_j: 1e-4,
         origin: None,
+        vehicle: None,
         users: (0..shape.users)
             .map(|k| UserFile {
                 name: format!("u{k}"),
