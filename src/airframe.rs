@@ -225,14 +225,26 @@ impl Dynamics {
             .sum()
     }
 
+    /// Whether `distance_m` is within [`Self::reach_m`], up to a relative 1e-12 for the
+    /// rounding of its sum (so that the horizon the limit gives exactly, e.g. 2√(d/a), passes).
+    pub fn reaches(
+        &self,
+        distance_m: f64,
+        duration_s: f64,
+        slots: usize,
+        max_speed_mps: f64,
+    ) -> bool {
+        distance_m <= self.reach_m(duration_s, slots, max_speed_mps) * (1.0 + 1e-12)
+    }
+
     /// The shortest horizon T in which `slots` slots reach `distance_m` ([`Self::reach_m`]),
     /// seconds. Reach grows strictly with T (every slot's cap and length grow), so a
-    /// bisection finds it; the result is rounded up, so that it reaches.
+    /// bisection finds it; the result is the upper end of the last bracket, so it [`Self::reaches`].
     pub fn shortest_duration_s(&self, distance_m: f64, slots: usize, max_speed_mps: f64) -> f64 {
         if distance_m <= 0.0 {
             return 0.0;
         }
-        let reaches = |t: f64| self.reach_m(t, slots, max_speed_mps) >= distance_m;
+        let reaches = |t: f64| self.reaches(distance_m, t, slots, max_speed_mps);
         let mut hi = distance_m / max_speed_mps;
         while !reaches(hi) {
             hi *= 2.0;

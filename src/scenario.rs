@@ -278,8 +278,7 @@ impl Scenario {
         };
         let dynamics = airframe.dynamics;
         if let Some(a) = dynamics.max_acceleration_mps2 {
-            let reach_m = dynamics.reach_m(f.duration_s, f.slots, f.max_speed_mps);
-            if distance_m > reach_m {
+            if !dynamics.reaches(distance_m, f.duration_s, f.slots, f.max_speed_mps) {
                 let rest = match (dynamics.start_at_rest, dynamics.end_at_rest) {
                     (true, true) => " from rest to rest",
                     (true, false) => " from rest",
@@ -293,7 +292,7 @@ impl Scenario {
                     max_acceleration_mps2: a,
                     rest,
                     max_speed_mps: f.max_speed_mps,
-                    reach_m,
+                    reach_m: dynamics.reach_m(f.duration_s, f.slots, f.max_speed_mps),
                     shortest_s: dynamics.shortest_duration_s(distance_m, f.slots, f.max_speed_mps),
                 });
             }

@@ -8,3 +8,4 @@ mod paper;
 mod random;
 mod reference;
 mod scenario_errors;
+mod scenario_vehicle;
