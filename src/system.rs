@@ -1,5 +1,7 @@
-//! The paper's system model (MODEL.md): channel gains, harvested energy, computing and
-//! offloading energies, propulsion, and the independent checker of constraints C1–C8.
+//! The paper's system model (MODEL.md, `docs/model.md`): channel gains, harvested energy,
+//! computing and offloading energies, propulsion by the scenario's model (the paper's or
+//! the rotary wing's), and the independent checker of constraints C1–C8 and, where the
+//! vehicle has an acceleration limit, C9 and C10.
 //!
 //! Pure functions of a [`Scenario`], a trajectory and an allocation. The planner builds its
 //! conic programs from the same formulas but never calls back into this checker's logic to
@@ -8,7 +10,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::plane::{dist, sub};
+use crate::airframe::Propulsion;
+use crate::plane::{dist, norm, sub};
 use crate::scenario::Scenario;
 
 /// Horizontal UAV positions q[0..=N] in metres (east, north); point i is at t = i·δ.
@@ -63,7 +66,8 @@ pub struct Allocation {
 /// The UAV's energies in joules; `objective` = propulsion + UAV computing (without T·Pu).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Energies {
-    /// `Σ κ v[n]²` (the paper's term, J·s in truth: see MODEL.md).
+    /// By the scenario's model: the paper's `Σ κ v[n]²` (J·s in truth: see MODEL.md) or
+    /// the rotary wing's `Σ δ P(V[n])`.
     pub propulsion: f64,
     /// `Σ_{n≥1} γc δ f_u[n]³`.
     pub uav_computing: f64,
@@ -85,8 +89,9 @@ pub enum ShapeError {
     },
 }
 
-/// Relative violation of each constraint C1..C8, on MODEL.md's scales (0 = satisfied).
-/// A NaN anywhere counts as an infinite violation.
+/// Relative violation of each constraint C1..C8, on MODEL.md's scales (0 = satisfied), and
+/// of C9 and C10 on the scale a_max δ where the scenario has them (absent otherwise, so a
+/// plan without dynamic limits reports exactly C1..C8). A NaN counts as infinite.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Violations {
     #[serde(rename = "C1")]
@@ -105,32 +110,62 @@ pub struct Violations {
     pub c7: f64,
     #[serde(rename = "C8")]
     pub c8: f64,
+    /// Acceleration, `‖v[n+1] − v[n]‖ ≤ a_max δ`: present when the vehicle has a_max.
+    #[serde(rename = "C9", default, skip_serializing_if = "Option::is_none")]
+    pub c9: Option<f64>,
+    /// Rest at the ends, `‖v[0]‖, ‖v[N−1]‖ ≤ a_max δ/2` (each where asked): present when
+    /// the vehicle has a_max, 0 when neither end is at rest.
+    #[serde(rename = "C10", default, skip_serializing_if = "Option::is_none")]
+    pub c10: Option<f64>,
 }
 
 impl Violations {
-    /// The worst of the eight.
+    /// The worst of those present.
     pub fn max(&self) -> f64 {
         self.as_array().into_iter().fold(0.0, f64::max)
     }
 
-    /// The eight values in order C1..C8.
-    pub fn as_array(&self) -> [f64; 8] {
+    /// The values present, in order C1..C8, then C9 and C10 (index i is C(i+1)).
+    pub fn as_array(&self) -> Vec<f64> {
         [
             self.c1, self.c2, self.c3, self.c4, self.c5, self.c6, self.c7, self.c8,
         ]
+        .into_iter()
+        .chain(self.c9)
+        .chain(self.c10)
+        .collect()
     }
 }
 
-/// `Σ κ v[n]²`, `v[n] = ‖q[n+1] − q[n]‖/δ`: the paper's propulsion term, joules.
+/// Propulsion energy by the scenario's model, joules, with `V[n] = ‖q[n+1] − q[n]‖/δ`:
+/// the paper's `Σ κ V[n]²`, or the rotary wing's exact `Σ δ P(V[n])`.
 pub fn propulsion_j(s: &Scenario, trajectory: &[[f64; 2]]) -> f64 {
+    let delta = s.slot_s();
+    let speeds = trajectory.windows(2).map(|w| dist(w[0], w[1]) / delta);
+    match &s.airframe.propulsion {
+        Propulsion::Paper => speeds.map(|v| s.kappa() * v * v).sum(),
+        Propulsion::Rotary(r) => speeds.map(|v| delta * r.power_w(v)).sum(),
+    }
+}
+
+/// v[n] = (q[n+1] − q[n]) / δ for n = 0..N−1, m/s (east, north).
+pub fn velocities_mps(s: &Scenario, trajectory: &[[f64; 2]]) -> Vec<[f64; 2]> {
     let delta = s.slot_s();
     trajectory
         .windows(2)
         .map(|w| {
-            let v = dist(w[0], w[1]) / delta;
-            s.kappa() * v * v
+            let d = sub(w[1], w[0]);
+            [d[0] / delta, d[1] / delta]
         })
-        .sum()
+        .collect()
+}
+
+/// The largest ‖v[n+1] − v[n]‖ / δ of a trajectory, m/s² (what C9 bounds by a_max).
+pub fn max_acceleration_mps2(s: &Scenario, trajectory: &[[f64; 2]]) -> f64 {
+    velocities_mps(s, trajectory)
+        .windows(2)
+        .map(|w| norm(sub(w[1], w[0])) / s.slot_s())
+        .fold(0.0, f64::max)
 }
 
 /// Every energy of a plan. The caller must have checked shapes (see [`check`]).
@@ -184,7 +219,8 @@ pub fn check_shapes(
     Ok(())
 }
 
-/// The independent checker: relative violation of every constraint C1–C8 of MODEL.md.
+/// The independent checker: relative violation of every constraint C1–C8 of MODEL.md, and
+/// of C9, C10 (`docs/model.md`) when the scenario's vehicle has an acceleration limit.
 ///
 /// Fails only when the shapes are wrong (see [`check_shapes`]); a violated constraint is
 /// a value in the result, not an error.
@@ -205,6 +241,8 @@ pub fn check(
         c6: 0.0,
         c7: 0.0,
         c8: 0.0,
+        c9: None,
+        c10: None,
     };
     for (k, user) in s.users.iter().enumerate() {
         let (l, f) = (&alloc.offload_bits[k], &alloc.user_cpu_hz[k]);
@@ -255,6 +293,27 @@ pub fn check(
     let scale = dist(s.start_m, s.end_m).max(step_max);
     let end_error = dist(trajectory[0], s.start_m).max(dist(trajectory[n_slots], s.end_m));
     worst(&mut v.c7, end_error / scale);
+    // C9, C10: acceleration limit and rest at the ends, on the scale a_max δ.
+    let dynamics = s.airframe.dynamics;
+    if let Some(a) = dynamics.max_acceleration_mps2 {
+        let step = a * s.slot_s();
+        let vel = velocities_mps(s, trajectory);
+        let (mut c9, mut c10) = (0.0, 0.0);
+        for w in vel.windows(2) {
+            worst(&mut c9, (norm(sub(w[1], w[0])) - step).max(0.0) / step);
+        }
+        let ends = [
+            (dynamics.start_at_rest, vel[0]),
+            (dynamics.end_at_rest, vel[n_slots - 1]),
+        ];
+        for (at_rest, v_end) in ends {
+            if at_rest {
+                worst(&mut c10, (norm(v_end) - step / 2.0).max(0.0) / step);
+            }
+        }
+        v.c9 = Some(c9);
+        v.c10 = Some(c10);
+    }
     Ok(v)
 }
 

@@ -9,3 +9,4 @@ mod random;
 mod reference;
 mod scenario_errors;
 mod scenario_vehicle;
+mod system_vehicle;
