@@ -5,11 +5,17 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::airframe::{Propulsion, RotaryWing};
+use crate::plane::norm;
 use crate::scenario::{Scenario, ScenarioError, ScenarioFile};
 use crate::system::{self, Allocation, Energies, ShapeError, Trajectory, Violations};
 
-/// The plan.json schema version this build writes and reads.
-pub const SCHEMA_VERSION: u64 = 1;
+/// The plan.json schema version this build writes.
+pub const SCHEMA_VERSION: u64 = 2;
+
+/// The versions this build reads: 1 is 2 without `vehicle` and `dynamics` (and without
+/// `[vehicle]` in the echoed scenario), so it reads as a plan for the paper's vehicle.
+pub const READABLE_VERSIONS: [u64; 2] = [1, 2];
 
 /// A plan.json that cannot be used.
 #[derive(Debug, thiserror::Error)]
@@ -21,7 +27,7 @@ pub enum PlanError {
     #[error("key `kind`: found {0:?}, expected \"plan\"")]
     Kind(String),
     /// A schema version this build cannot read.
-    #[error("key `schema_version`: found {found}, this mavplan reads {SCHEMA_VERSION}")]
+    #[error("key `schema_version`: found {found}, this mavplan reads 1 and 2")]
     Version { found: u64 },
     /// The echoed scenario is invalid.
     #[error("key `scenario`")]
@@ -85,6 +91,106 @@ pub struct Baselines {
     pub alternating_semicircle: BaselineEntry,
 }
 
+/// The vehicle a plan was planned for, resolved: the model, every parameter with the
+/// defaults filled, the derived quantities, and the dynamic limits.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VehicleRecord {
+    /// "paper" or "rotary".
+    pub model: String,
+    /// The rotary-wing parameters (rotary model only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rotary_wing: Option<RotaryWing>,
+    /// What they give (rotary model only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub derived: Option<RotaryDerived>,
+    /// a_max of C9, m/s²; absent = unlimited.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_acceleration_mps2: Option<f64>,
+    /// C10 at the start.
+    pub start_at_rest: bool,
+    /// C10 at the end.
+    pub end_at_rest: bool,
+}
+
+/// The rotary-wing model's derived quantities (Zeng-Xu-Zhang 2019, eq. (12)).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RotaryDerived {
+    /// P0, blade profile power in hover, W.
+    pub blade_profile_power_w: f64,
+    /// Pi, induced power in hover, W.
+    pub induced_power_w: f64,
+    /// U_tip = ΩR, m/s.
+    pub tip_speed_mps: f64,
+    /// v0, mean rotor induced velocity in hover, m/s.
+    pub mean_induced_velocity_mps: f64,
+    /// The speed of least power within Vmax, m/s.
+    pub min_power_speed_mps: f64,
+    /// That power, W.
+    pub min_power_w: f64,
+}
+
+impl VehicleRecord {
+    /// The record of the scenario's resolved airframe.
+    pub fn new(s: &Scenario) -> Self {
+        let a = s.airframe;
+        let (rotary_wing, derived) = match a.propulsion {
+            Propulsion::Paper => (None, None),
+            Propulsion::Rotary(r) => {
+                let (min_power_speed_mps, min_power_w) = r.min_power(s.max_speed_mps);
+                let derived = RotaryDerived {
+                    blade_profile_power_w: r.blade_profile_w(),
+                    induced_power_w: r.induced_w(),
+                    tip_speed_mps: r.tip_speed_mps(),
+                    mean_induced_velocity_mps: r.mean_induced_velocity_mps(),
+                    min_power_speed_mps,
+                    min_power_w,
+                };
+                (Some(r), Some(derived))
+            }
+        };
+        VehicleRecord {
+            model: a.propulsion.name().into(),
+            rotary_wing,
+            derived,
+            max_acceleration_mps2: a.dynamics.max_acceleration_mps2,
+            start_at_rest: a.dynamics.start_at_rest,
+            end_at_rest: a.dynamics.end_at_rest,
+        }
+    }
+}
+
+/// How the plan flies: its largest speed and acceleration and its propulsion power.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DynamicsRecord {
+    /// The largest ‖v[n]‖, m/s.
+    pub max_speed_mps: f64,
+    /// The largest ‖v[n+1] − v[n]‖ / δ, m/s².
+    pub max_acceleration_mps2: f64,
+    /// Propulsion energy / T, W.
+    pub mean_power_w: f64,
+    /// Propulsion energy, watt-hours.
+    pub propulsion_wh: f64,
+}
+
+impl DynamicsRecord {
+    /// The figures of `trajectory` under the scenario's model.
+    pub fn new(s: &Scenario, trajectory: &[[f64; 2]]) -> Self {
+        let propulsion_j = system::propulsion_j(s, trajectory);
+        DynamicsRecord {
+            max_speed_mps: system::velocities_mps(s, trajectory)
+                .into_iter()
+                .map(norm)
+                .fold(0.0, f64::max),
+            max_acceleration_mps2: system::max_acceleration_mps2(s, trajectory),
+            mean_power_w: propulsion_j / s.duration_s,
+            propulsion_wh: propulsion_j / 3600.0,
+        }
+    }
+}
+
 /// plan.json. Arrays are 0-based (MODEL.md): `offload_bits[k][N-1] = 0`, `uav_cpu_hz[0] = 0`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -92,12 +198,18 @@ pub struct PlanFile {
     pub kind: String,
     pub schema_version: u64,
     pub scenario: ScenarioFile,
+    /// The resolved vehicle; present when the scenario has a `[vehicle]` table.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vehicle: Option<VehicleRecord>,
     pub algorithm: String,
     pub trajectory: Vec<TimedPoint>,
     pub offload_bits: Vec<Vec<f64>>,
     pub user_cpu_hz: Vec<Vec<f64>>,
     pub uav_cpu_hz: Vec<f64>,
     pub energy_j: EnergyJ,
+    /// The plan's speeds, accelerations and power; present with `vehicle`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dynamics: Option<DynamicsRecord>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub lower_bound_j: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -111,7 +223,9 @@ pub struct PlanFile {
 
 impl PlanFile {
     /// A plan.json for `trajectory` and `allocation` with energies and violations computed
-    /// here; the optional sections are empty, for the caller to fill.
+    /// here, and `vehicle` and `dynamics` when the scenario has a `[vehicle]` table (so a
+    /// paper scenario's plan.json has only the keys of version 1); the other optional
+    /// sections are empty, for the caller to fill.
     ///
     /// Errors: when the arrays do not have the scenario's K and N.
     pub fn new(
@@ -121,16 +235,19 @@ impl PlanFile {
         allocation: &Allocation,
     ) -> Result<Self, ShapeError> {
         let violations = system::check(s, trajectory, allocation)?;
+        let has_vehicle = s.file().vehicle.is_some();
         Ok(Self {
             kind: "plan".into(),
             schema_version: SCHEMA_VERSION,
             scenario: s.file().clone(),
+            vehicle: has_vehicle.then(|| VehicleRecord::new(s)),
             algorithm: algorithm.into(),
             trajectory: timed(s, trajectory),
             offload_bits: allocation.offload_bits.clone(),
             user_cpu_hz: allocation.user_cpu_hz.clone(),
             uav_cpu_hz: allocation.uav_cpu_hz.clone(),
             energy_j: system::energies(s, trajectory, allocation),
+            dynamics: has_vehicle.then(|| DynamicsRecord::new(s, trajectory)),
             lower_bound_j: None,
             gap: None,
             iterations: Vec::new(),
@@ -197,7 +314,7 @@ pub fn parse_plan_json(text: &str) -> Result<LoadedPlan, PlanError> {
         other => return Err(PlanError::Kind(other.unwrap_or("<missing>").to_string())),
     }
     if let Some(found) = value.get("schema_version").and_then(|v| v.as_u64()) {
-        if found != SCHEMA_VERSION {
+        if !READABLE_VERSIONS.contains(&found) {
             return Err(PlanError::Version { found });
         }
     }

@@ -5,6 +5,7 @@ mod random_scenarios;
 mod field_scenario;
 mod job;
 mod paper;
+mod plan_vehicle;
 mod random;
 mod reference;
 mod scenario_errors;
