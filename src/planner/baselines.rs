@@ -1,20 +1,35 @@
 //! The paper's benchmark trajectories: Scheme 1 (straight line) and Scheme 2 (half circle).
 //!
-//! Owns: the geometry of both, and their feasibility (speed limit).
+//! Owns: the geometry of both, their timing and their feasibility (speed limit, and the
+//! vehicle's acceleration limit and rest at the ends, C9 and C10). Without an acceleration
+//! limit both are flown at constant speed, as in the paper; with one, each keeps its path
+//! and is re-timed with the fastest trapezoidal speed profile that meets C6, C9 and C10
+//! and ends at T.
 //! Must not: allocate (callers pair them with [`super::allocate`]).
 use super::program::straight_line;
 use super::PlannerError;
-use crate::plane::{dist, dot, sub};
+use crate::airframe::Dynamics;
+use crate::plane::{dist, dot, lerp, norm, sub};
 use crate::scenario::Scenario;
-use crate::system::Trajectory;
+use crate::system::{self, Trajectory};
+
+/// Ramp accelerations tried for a curved path, as fractions j/RAMP_STEPS of a_max
+/// (j = RAMP_STEPS down to 1): the fastest whose sampled path meets C9 is kept.
+const RAMP_STEPS: usize = 64;
+
+/// Relative slack on C6, C9 and C10 when judging a re-timed path: rounding only, far
+/// inside the checker's [`super::FEASIBILITY_TOL`].
+const RETIME_TOL: f64 = 1e-9;
 
 fn span_m(s: &Scenario) -> f64 {
     dist(s.start_m, s.end_m)
 }
 
-/// Scheme 1: q0 → qF on a straight line at constant speed.
+/// Scheme 1: q0 → qF on a straight line, at constant speed or, under an acceleration
+/// limit, on the fastest trapezoidal speed profile that meets C9 and C10.
 ///
-/// Errors: infeasible when ‖qF − q0‖ > Vmax·T (the message gives the shortest T).
+/// Errors: infeasible when ‖qF − q0‖ > Vmax·T (the message gives the shortest T), or
+/// beyond the reach of the acceleration limit in T (which the scenario already rejects).
 pub fn straight(s: &Scenario) -> Result<Trajectory, PlannerError> {
     let length_m = span_m(s);
     if length_m > s.max_speed_mps * s.duration_s {
@@ -26,14 +41,21 @@ pub fn straight(s: &Scenario) -> Result<Trajectory, PlannerError> {
             ),
         });
     }
-    Ok(straight_line(s))
+    if !s.airframe.dynamics.limited() {
+        return Ok(straight_line(s));
+    }
+    retimed(s, "the straight line", length_m, |w| {
+        lerp(s.start_m, s.end_m, w)
+    })
 }
 
-/// Scheme 2: the half circle with diameter q0–qF at constant speed, bulging toward the
-/// bit-weighted centroid of the users (to the left of q0 → qF on a tie).
+/// Scheme 2: the half circle with diameter q0–qF, bulging toward the bit-weighted
+/// centroid of the users (to the left of q0 → qF on a tie), at constant speed or, under an
+/// acceleration limit, on the fastest trapezoidal speed profile that meets C9 (turning
+/// included) and C10.
 ///
-/// Errors: infeasible when q0 = qF (no diameter) or when the arc, π‖qF − q0‖/2, is
-/// longer than Vmax·T.
+/// Errors: infeasible when q0 = qF (no diameter), when the arc, π‖qF − q0‖/2, is
+/// longer than Vmax·T, or when no trapezoidal profile flies it within a_max in T.
 pub fn semicircle(s: &Scenario) -> Result<Trajectory, PlannerError> {
     let length_m = span_m(s);
     if length_m == 0.0 {
@@ -75,6 +97,19 @@ pub fn semicircle(s: &Scenario) -> Result<Trajectory, PlannerError> {
         [-left[0], -left[1]]
     };
     let n = s.slots;
+    // The point at angle θ from q0 around the centre, toward the users.
+    let on_arc = |theta: f64| {
+        let (sin, cos) = theta.sin_cos();
+        [
+            centre[0] + radius * (cos * e[0] + sin * normal[0]),
+            centre[1] + radius * (cos * e[1] + sin * normal[1]),
+        ]
+    };
+    if s.airframe.dynamics.limited() {
+        return retimed(s, "the half circle", arc_m, |w| {
+            on_arc(std::f64::consts::PI * w)
+        });
+    }
     Ok((0..=n)
         .map(|i| {
             if i == 0 {
@@ -83,12 +118,127 @@ pub fn semicircle(s: &Scenario) -> Result<Trajectory, PlannerError> {
             if i == n {
                 return s.end_m;
             }
-            let theta = std::f64::consts::PI * i as f64 / n as f64;
-            let (sin, cos) = theta.sin_cos();
-            [
-                centre[0] + radius * (cos * e[0] + sin * normal[0]),
-                centre[1] + radius * (cos * e[1] + sin * normal[1]),
-            ]
+            on_arc(std::f64::consts::PI * i as f64 / n as f64)
         })
         .collect())
+}
+
+/// The path `point_at(w)` from q0 to qF (w ∈ [0, 1] the fraction of its length `length_m`
+/// flown) sampled
+/// on the slot clock under the fastest trapezoidal speed profile that meets C6, C9, C10.
+///
+/// The profile is the discrete trapezoid of [`Dynamics::speed_cap_mps`]
+/// at a ramp acceleration a ≤ a_max, cut at the cruise speed that covers `length_m` in N
+/// slots: slot n is flown at min(V_c, cap_n(a)) along the path. The slot means of a
+/// continuous ramp at a differ by a·δ and start at a·δ/2, so on a straight path a = a_max
+/// meets C9 and C10 exactly; a curved path turns as well, so ramps from a_max down are
+/// tried and the first (fastest) whose sampled chords meet C6, C9, C10 is kept.
+///
+/// Errors: infeasible when no ramp flies the path in T.
+fn retimed(
+    s: &Scenario,
+    what: &str,
+    length_m: f64,
+    point_at: impl Fn(f64) -> [f64; 2],
+) -> Result<Trajectory, PlannerError> {
+    let d = s.airframe.dynamics;
+    let a_max = d.max_acceleration_mps2.unwrap_or(f64::INFINITY);
+    let n = s.slots;
+    // Both paths run from q0 to qF: the ends are pinned exactly (C7).
+    let sample = |fractions: &[f64]| -> Trajectory {
+        let mut path: Trajectory = fractions.iter().map(|&w| point_at(w)).collect();
+        path[0] = s.start_m;
+        path[n] = s.end_m;
+        path
+    };
+    // Neither end at rest: the constant speed is the only profile that ends at T with
+    // no time lost; C9 then only limits how the path turns.
+    if !(d.start_at_rest || d.end_at_rest) {
+        let path = sample(&(0..=n).map(|i| i as f64 / n as f64).collect::<Vec<_>>());
+        return match excess(s, &path) {
+            None => Ok(path),
+            Some(a) => Err(turns_too_hard(what, length_m, s, a, a_max)),
+        };
+    }
+    let mut worst = f64::INFINITY;
+    for j in (1..=RAMP_STEPS).rev() {
+        let ramp = a_max * j as f64 / RAMP_STEPS as f64;
+        let ramp_dynamics = Dynamics {
+            max_acceleration_mps2: Some(ramp),
+            ..d
+        };
+        if !ramp_dynamics.reaches(length_m, s.duration_s, n, s.max_speed_mps) {
+            // Slower ramps reach even less.
+            break;
+        }
+        let path = sample(&trapezoid_fractions(s, &ramp_dynamics, length_m));
+        match excess(s, &path) {
+            None => return Ok(path),
+            Some(a) => worst = worst.min(a),
+        }
+    }
+    if worst.is_finite() {
+        Err(turns_too_hard(what, length_m, s, worst, a_max))
+    } else {
+        Err(PlannerError::Infeasible {
+            reason: format!(
+                "{what} is {length_m} m, beyond what a_max = {a_max} m/s² allows in T = {} s                  from or to rest; the shortest feasible duration is {} s",
+                s.duration_s,
+                d.shortest_duration_s(length_m, n, s.max_speed_mps)
+            ),
+        })
+    }
+}
+
+fn turns_too_hard(what: &str, length_m: f64, s: &Scenario, a: f64, a_max: f64) -> PlannerError {
+    PlannerError::Infeasible {
+        reason: format!(
+            "{what} ({length_m} m in T = {} s) cannot be re-timed within a_max = {a_max} m/s²:              its gentlest trapezoidal profile still accelerates at {a} m/s² (turning included)",
+            s.duration_s
+        ),
+    }
+}
+
+/// Fractions of the length flown at t = i·δ under the trapezoid min(V_c, cap_n) whose slots
+/// cover `length_m`; V_c in [0, Vmax] by bisection (the distance grows with it).
+fn trapezoid_fractions(s: &Scenario, d: &Dynamics, length_m: f64) -> Vec<f64> {
+    let (n, slot_s) = (s.slots, s.slot_s());
+    let caps: Vec<f64> = (0..n).map(|k| d.speed_cap_mps(k, n, slot_s)).collect();
+    let covered = |v: f64| caps.iter().map(|c| c.min(v) * slot_s).sum::<f64>();
+    let (mut lo, mut hi) = (0.0, s.max_speed_mps);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if covered(mid) < length_m {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let mut flown = Vec::with_capacity(n + 1);
+    flown.push(0.0);
+    for c in &caps {
+        flown.push(flown[flown.len() - 1] + c.min(hi) * slot_s);
+    }
+    let total = flown[n];
+    flown.iter().map(|x| x / total).collect()
+}
+
+/// `None` when `path` meets C6, C9 and C10 of the scenario (to [`RETIME_TOL`]), else its
+/// largest acceleration ‖v[n+1] − v[n]‖/δ, m/s² (for the message).
+fn excess(s: &Scenario, path: &[[f64; 2]]) -> Option<f64> {
+    let d = s.airframe.dynamics;
+    let a_max = d.max_acceleration_mps2.unwrap_or(f64::INFINITY);
+    let v = system::velocities_mps(s, path);
+    let speed_ok = v
+        .iter()
+        .all(|&x| norm(x) <= s.max_speed_mps * (1.0 + RETIME_TOL));
+    let half = a_max * s.slot_s() / 2.0 * (1.0 + RETIME_TOL);
+    let rest_ok = (!d.start_at_rest || norm(v[0]) <= half)
+        && (!d.end_at_rest || norm(v[s.slots - 1]) <= half);
+    let a = system::max_acceleration_mps2(s, path);
+    if speed_ok && rest_ok && a <= a_max * (1.0 + RETIME_TOL) {
+        None
+    } else {
+        Some(a)
+    }
 }

@@ -2,6 +2,7 @@
 
 mod random_scenarios;
 
+mod baselines_vehicle;
 mod field_scenario;
 mod job;
 mod paper;
