@@ -44,6 +44,12 @@ pub fn export(
         .or(plan.scenario.origin)
         .ok_or(ConvertError::NoOrigin)?;
     let altitude_m = plan.scenario.altitude_m;
+    let rest_mps = (plan.scenario.airframe.dynamics.max_acceleration_mps2)
+        .map(|a| a * plan.scenario.slot_s() / 2.0);
+    let options = &Options {
+        rest_mps: options.rest_mps.or(rest_mps),
+        ..*options
+    };
     let points = plan.trajectory();
     let trajectory = Timed {
         points_m: &points,

@@ -132,3 +132,32 @@ fn a_rotary_plan_round_trips() {
     );
     assert!(schema_errors(&v).is_empty(), "{:?}", schema_errors(&v));
 }
+
+#[test]
+fn a_plan_at_rest_exports_without_a_run_up() {
+    // The re-timed line from rest to rest: its end slots are flown at a δ/2.
+    let text = format!(
+        "{PAPER}\n[vehicle]\nmodel = \"rotary\"\nmax_acceleration_mps2 = 2.5\n\
+         start_at_rest = true\nend_at_rest = true\n"
+    )
+    .replacen("duration_s = 2.0", "duration_s = 20.0", 1);
+    let s = Scenario::from_toml(&text).unwrap();
+    let q = mavplan::planner::baselines::straight(&s).unwrap();
+    let n = s.slots;
+    let a = Allocation {
+        offload_bits: vec![vec![0.0; n]; s.user_count()],
+        user_cpu_hz: vec![vec![0.0; n]; s.user_count()],
+        uav_cpu_hz: vec![0.0; n],
+    };
+    let file = PlanFile::new(&s, "joint", &q, &a).unwrap();
+    let loaded = plan::parse_plan_json(&plan::write_plan_json(&file)).unwrap();
+    let options = mavplan::convert::Options::default();
+    let exported = mavplan::convert::export(&loaded, None, &options).unwrap();
+    let mission: Value = serde_json::from_str(&exported.mission_json).unwrap();
+    assert_eq!(mission["fidelity"]["run_up_m"], 0.0, "{}", mission["fidelity"]);
+    let warnings = mission["fidelity"]["warnings"].as_array().unwrap();
+    assert!(
+        warnings.iter().all(|w| !w.as_str().unwrap().contains("stops dead")),
+        "{warnings:?}"
+    );
+}
