@@ -171,11 +171,11 @@ impl RotaryWing {
 /// Dynamic limits, for either propulsion model (C9, C10).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Dynamics {
-    /// a_max: C9 ‖v[n+1] − v[n]‖ ≤ a_max δ; `None` = unlimited, as in the paper.
+    /// a_max: C9 `‖v[n+1] − v[n]‖ ≤ a_max δ`; `None` = unlimited, as in the paper.
     pub max_acceleration_mps2: Option<f64>,
-    /// C10 at the start: ‖v[0]‖ ≤ a_max δ/2 (needs `max_acceleration_mps2`).
+    /// C10 at the start: `‖v[0]‖ ≤ a_max δ/2` (needs `max_acceleration_mps2`).
     pub start_at_rest: bool,
-    /// C10 at the end: ‖v[N−1]‖ ≤ a_max δ/2 (needs `max_acceleration_mps2`).
+    /// C10 at the end: `‖v[N−1]‖ ≤ a_max δ/2` (needs `max_acceleration_mps2`).
     pub end_at_rest: bool,
 }
 

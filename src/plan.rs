@@ -165,9 +165,9 @@ impl VehicleRecord {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DynamicsRecord {
-    /// The largest ‖v[n]‖, m/s.
+    /// The largest `‖v[n]‖`, m/s.
     pub max_speed_mps: f64,
-    /// The largest ‖v[n+1] − v[n]‖ / δ, m/s².
+    /// The largest `‖v[n+1] − v[n]‖ / δ`, m/s².
     pub max_acceleration_mps2: f64,
     /// Propulsion energy / T, W.
     pub mean_power_w: f64,

@@ -148,7 +148,7 @@ pub fn propulsion_j(s: &Scenario, trajectory: &[[f64; 2]]) -> f64 {
     }
 }
 
-/// v[n] = (q[n+1] − q[n]) / δ for n = 0..N−1, m/s (east, north).
+/// `v[n] = (q[n+1] − q[n]) / δ` for n = 0..N−1, m/s (east, north).
 pub fn velocities_mps(s: &Scenario, trajectory: &[[f64; 2]]) -> Vec<[f64; 2]> {
     let delta = s.slot_s();
     trajectory
@@ -160,7 +160,7 @@ pub fn velocities_mps(s: &Scenario, trajectory: &[[f64; 2]]) -> Vec<[f64; 2]> {
         .collect()
 }
 
-/// The largest ‖v[n+1] − v[n]‖ / δ of a trajectory, m/s² (what C9 bounds by a_max).
+/// The largest `‖v[n+1] − v[n]‖ / δ` of a trajectory, m/s² (what C9 bounds by a_max).
 pub fn max_acceleration_mps2(s: &Scenario, trajectory: &[[f64; 2]]) -> f64 {
     velocities_mps(s, trajectory)
         .windows(2)

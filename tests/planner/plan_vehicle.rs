@@ -154,10 +154,16 @@ fn a_plan_at_rest_exports_without_a_run_up() {
     let options = mavplan::convert::Options::default();
     let exported = mavplan::convert::export(&loaded, None, &options).unwrap();
     let mission: Value = serde_json::from_str(&exported.mission_json).unwrap();
-    assert_eq!(mission["fidelity"]["run_up_m"], 0.0, "{}", mission["fidelity"]);
+    assert_eq!(
+        mission["fidelity"]["run_up_m"], 0.0,
+        "{}",
+        mission["fidelity"]
+    );
     let warnings = mission["fidelity"]["warnings"].as_array().unwrap();
     assert!(
-        warnings.iter().all(|w| !w.as_str().unwrap().contains("stops dead")),
+        warnings
+            .iter()
+            .all(|w| !w.as_str().unwrap().contains("stops dead")),
         "{warnings:?}"
     );
 }
