@@ -5,19 +5,10 @@
 use mavplan::plane::dist;
 use mavplan::planner::baselines::{semicircle, straight};
 use mavplan::planner::PlannerError;
-use mavplan::scenario::{Scenario, PAPER_TOML as PAPER};
-use mavplan::system::{self, Allocation, Trajectory};
+use mavplan::scenario::Scenario;
+use mavplan::system::{self, Trajectory};
 
-/// The paper's users with Table I's 20 N quadrotor, horizon T and these `[vehicle]` lines.
-fn rotary(duration: &str, lines: &[&str]) -> Scenario {
-    let text = format!(
-        "{PAPER}\n[vehicle]\nmodel = \"rotary\"\n{}\n",
-        lines.join("\n")
-    )
-    .replacen("duration_s = 2.0", &format!("duration_s = {duration}"), 1)
-    .replacen("mass_kg = 9.65", "mass_kg = 2.0394324", 1);
-    Scenario::from_toml(&text).unwrap_or_else(|e| panic!("{e}"))
-}
+use super::vehicle_support::{rotary, zero_allocation};
 
 fn rest_to_rest(a: &str) -> [String; 3] {
     [
@@ -33,13 +24,7 @@ fn lines(v: &[String]) -> Vec<&str> {
 
 /// C6, C7, C9, C10 of the checker (the allocation does not enter them).
 fn dynamic_violations(s: &Scenario, q: &Trajectory) -> [f64; 4] {
-    let (k, n) = (s.user_count(), s.slots);
-    let a = Allocation {
-        offload_bits: vec![vec![0.0; n]; k],
-        user_cpu_hz: vec![vec![0.0; n]; k],
-        uav_cpu_hz: vec![0.0; n],
-    };
-    let v = system::check(s, q, &a).unwrap();
+    let v = system::check(s, q, &zero_allocation(s)).unwrap();
     [v.c6, v.c7, v.c9.unwrap(), v.c10.unwrap()]
 }
 

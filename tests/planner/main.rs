@@ -12,3 +12,4 @@ mod reference;
 mod scenario_errors;
 mod scenario_vehicle;
 mod system_vehicle;
+mod vehicle_support;

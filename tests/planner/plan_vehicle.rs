@@ -2,31 +2,22 @@
 //! `[vehicle]` table, nothing new without one, version 1 still read, and the schema.
 
 use mavplan::plan::{self, PlanFile, SCHEMA_VERSION};
-use mavplan::scenario::{Scenario, PAPER_TOML as PAPER};
-use mavplan::system::{self, Allocation};
+use mavplan::scenario::Scenario;
+use mavplan::system;
+
+use super::vehicle_support::{rotary, vehicle_scenario, zero_allocation, REST_TO_REST};
 use serde_json::Value;
 
 /// The paper's users with Table I's 20 N quadrotor, from rest to rest at 2.5 m/s² in 4 s.
-fn rotary() -> Scenario {
-    let text = format!(
-        "{PAPER}\n[vehicle]\nmodel = \"rotary\"\nmax_acceleration_mps2 = 2.5\n\
-         start_at_rest = true\nend_at_rest = true\n"
-    )
-    .replacen("duration_s = 2.0", "duration_s = 4.0", 1)
-    .replacen("mass_kg = 9.65", "mass_kg = 2.0394324", 1);
-    Scenario::from_toml(&text).unwrap_or_else(|e| panic!("{e}"))
+fn rotary_4s() -> Scenario {
+    rotary("4.0", &REST_TO_REST)
 }
 
 /// The straight line at constant speed and an allocation of the right shape.
 fn line_plan(s: &Scenario) -> PlanFile {
     let n = s.slots;
     let q: Vec<[f64; 2]> = (0..=n).map(|i| [10.0 * i as f64 / n as f64, 0.0]).collect();
-    let a = Allocation {
-        offload_bits: vec![vec![0.0; n]; s.user_count()],
-        user_cpu_hz: vec![vec![0.0; n]; s.user_count()],
-        uav_cpu_hz: vec![0.0; n],
-    };
-    PlanFile::new(s, "joint", &q, &a).unwrap()
+    PlanFile::new(s, "joint", &q, &zero_allocation(s)).unwrap()
 }
 
 fn schema_errors(plan: &Value) -> Vec<String> {
@@ -64,7 +55,7 @@ fn version_1_is_still_read_and_others_are_named() {
 
 #[test]
 fn a_rotary_plan_records_its_vehicle_and_how_it_flies() {
-    let s = rotary();
+    let s = rotary_4s();
     let file = line_plan(&s);
     let v = serde_json::to_value(&file).unwrap();
     assert!(schema_errors(&v).is_empty(), "{:?}", schema_errors(&v));
@@ -113,13 +104,12 @@ fn a_rotary_plan_records_its_vehicle_and_how_it_flies() {
 
 #[test]
 fn a_rotary_plan_round_trips() {
-    let file = line_plan(&rotary());
+    let file = line_plan(&rotary_4s());
     let loaded = plan::parse_plan_json(&plan::write_plan_json(&file)).unwrap();
     assert_eq!(loaded.file, file);
-    assert_eq!(loaded.scenario, rotary());
+    assert_eq!(loaded.scenario, rotary_4s());
     // The paper model with a limit records just the model and the limits.
-    let text = format!("{PAPER}\n[vehicle]\nmax_acceleration_mps2 = 2.5\n");
-    let s = Scenario::from_toml(&text).unwrap();
+    let s = vehicle_scenario("2.0", None, &["max_acceleration_mps2 = 2.5"]);
     let v = serde_json::to_value(line_plan(&s)).unwrap();
     assert_eq!(
         v["vehicle"],
@@ -136,20 +126,9 @@ fn a_rotary_plan_round_trips() {
 #[test]
 fn a_plan_at_rest_exports_without_a_run_up() {
     // The re-timed line from rest to rest: its end slots are flown at a δ/2.
-    let text = format!(
-        "{PAPER}\n[vehicle]\nmodel = \"rotary\"\nmax_acceleration_mps2 = 2.5\n\
-         start_at_rest = true\nend_at_rest = true\n"
-    )
-    .replacen("duration_s = 2.0", "duration_s = 20.0", 1);
-    let s = Scenario::from_toml(&text).unwrap();
+    let s = vehicle_scenario("20.0", None, &REST_TO_REST);
     let q = mavplan::planner::baselines::straight(&s).unwrap();
-    let n = s.slots;
-    let a = Allocation {
-        offload_bits: vec![vec![0.0; n]; s.user_count()],
-        user_cpu_hz: vec![vec![0.0; n]; s.user_count()],
-        uav_cpu_hz: vec![0.0; n],
-    };
-    let file = PlanFile::new(&s, "joint", &q, &a).unwrap();
+    let file = PlanFile::new(&s, "joint", &q, &zero_allocation(&s)).unwrap();
     let loaded = plan::parse_plan_json(&plan::write_plan_json(&file)).unwrap();
     let options = mavplan::convert::Options::default();
     let exported = mavplan::convert::export(&loaded, None, &options).unwrap();

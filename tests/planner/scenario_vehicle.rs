@@ -4,6 +4,8 @@
 use mavplan::airframe::{Airframe, Dynamics, Propulsion, RotaryWing, G0_MPS2};
 use mavplan::scenario::{Scenario, ScenarioError, PAPER_TOML as PAPER};
 
+use super::vehicle_support;
+
 /// Every rotary-wing key with a valid value.
 const ROTARY_KEYS: [(&str, &str); 8] = [
     ("rotor_radius_m", "0.4"),
@@ -18,7 +20,7 @@ const ROTARY_KEYS: [(&str, &str); 8] = [
 
 /// The paper scenario with a `[vehicle]` table of these lines.
 fn with_vehicle(lines: &[&str]) -> String {
-    format!("{PAPER}\n[vehicle]\n{}\n", lines.join("\n"))
+    vehicle_support::with_vehicle("2.0", None, lines)
 }
 
 fn load(text: &str) -> Scenario {

@@ -2,43 +2,10 @@
 //! exact P(V), C9 and C10 on the scale a_max δ, and the paper model untouched without one.
 
 use mavplan::airframe::Propulsion;
-use mavplan::scenario::{Scenario, PAPER_TOML as PAPER};
-use mavplan::system::{self, Allocation};
+use mavplan::scenario::Scenario;
+use mavplan::system;
 
-/// 2.5 m/s², at rest at both ends.
-const REST_TO_REST: [&str; 3] = [
-    "max_acceleration_mps2 = 2.5",
-    "start_at_rest = true",
-    "end_at_rest = true",
-];
-
-/// The paper scenario with these `[vehicle]` lines and horizon T.
-fn scenario(duration: &str, lines: &[&str]) -> Scenario {
-    let text = format!("{PAPER}\n[vehicle]\n{}\n", lines.join("\n")).replacen(
-        "duration_s = 2.0",
-        &format!("duration_s = {duration}"),
-        1,
-    );
-    Scenario::from_toml(&text).unwrap_or_else(|e| panic!("{e}"))
-}
-
-/// Table I's 20 N quadrotor (mass 2.0394324 kg) over the paper's users.
-fn rotary(duration: &str) -> Scenario {
-    let s = scenario(duration, &["model = \"rotary\""]);
-    let mut file = s.file().clone();
-    file.mass_kg = 2.0394324;
-    Scenario::from_file(file).unwrap_or_else(|e| panic!("{e}"))
-}
-
-/// An allocation of the scenario's shape (the energies and C9/C10 do not depend on it).
-fn zero_allocation(s: &Scenario) -> Allocation {
-    let (k, n) = (s.user_count(), s.slots);
-    Allocation {
-        offload_bits: vec![vec![0.0; n]; k],
-        user_cpu_hz: vec![vec![0.0; n]; k],
-        uav_cpu_hz: vec![0.0; n],
-    }
-}
+use super::vehicle_support::{rotary, vehicle_scenario, zero_allocation, REST_TO_REST};
 
 /// q0 → qF along x with slot lengths `steps_m` (N of them).
 fn along_x(steps_m: &[f64]) -> Vec<[f64; 2]> {
@@ -53,7 +20,7 @@ fn along_x(steps_m: &[f64]) -> Vec<[f64; 2]> {
 
 #[test]
 fn rotary_propulsion_is_the_sum_of_slot_powers() {
-    let s = rotary("2.0");
+    let s = rotary("2.0", &[]);
     let Propulsion::Rotary(r) = s.airframe.propulsion else {
         panic!("rotary expected");
     };
@@ -79,7 +46,11 @@ fn rotary_propulsion_is_the_sum_of_slot_powers() {
 #[test]
 fn the_paper_model_is_unchanged_with_or_without_the_table() {
     let paper = Scenario::paper();
-    let limited = scenario("2.0", &["model = \"paper\"", "max_acceleration_mps2 = 2.5"]);
+    let limited = vehicle_scenario(
+        "2.0",
+        None,
+        &["model = \"paper\"", "max_acceleration_mps2 = 2.5"],
+    );
     let line = along_x(&[0.2; 50]);
     // κ v² per slot: 0.5 · 9.65 · 0.04 · 5² · 50 = 241.25 J, as the paper's Scheme 1.
     for s in [&paper, &limited] {
@@ -102,7 +73,7 @@ fn the_paper_model_is_unchanged_with_or_without_the_table() {
 fn c9_is_the_velocity_change_over_a_max_delta() {
     // 2.5 m/s², δ = 0.04 s: a_max δ = 0.1 m/s. Speed 4 → 6 m/s in one slot is a change of
     // 2 m/s, a relative violation (2 − 0.1)/0.1 = 19.
-    let s = scenario("2.0", &["max_acceleration_mps2 = 2.5"]);
+    let s = vehicle_scenario("2.0", None, &["max_acceleration_mps2 = 2.5"]);
     let steps: Vec<f64> = (0..50).map(|n| if n < 25 { 0.16 } else { 0.24 }).collect();
     let v = system::check(&s, &along_x(&steps), &zero_allocation(&s)).unwrap();
     assert!((v.c9.unwrap() - 19.0).abs() < 1e-9, "{v:?}");
@@ -122,14 +93,15 @@ fn c9_is_the_velocity_change_over_a_max_delta() {
 fn c10_bounds_the_first_and_last_velocities_by_half_a_max_delta() {
     // T = 4 s (the shortest for 10 m from rest to rest at 2.5 m/s²), δ = 0.08 s,
     // a_max δ = 0.2 m/s. At a constant 2.5 m/s each end is (2.5 − 0.1)/0.2 = 12 over.
-    let s = scenario("4.0", &REST_TO_REST);
+    let s = vehicle_scenario("4.0", None, &REST_TO_REST);
     let line = along_x(&[0.2; 50]);
     let v = system::check(&s, &line, &zero_allocation(&s)).unwrap();
     assert!((v.c10.unwrap() - 12.0).abs() < 1e-9, "{v:?}");
     assert_eq!(v.c9, Some(0.0));
     // Only the end asked for counts: a start at rest and a fast end.
-    let start_only = scenario(
+    let start_only = vehicle_scenario(
         "4.0",
+        None,
         &["max_acceleration_mps2 = 2.5", "start_at_rest = true"],
     );
     let mut steps = vec![0.2; 50];
@@ -143,7 +115,7 @@ fn c10_bounds_the_first_and_last_velocities_by_half_a_max_delta() {
 fn the_discrete_trapezoid_at_the_reach_meets_c9_and_c10_exactly() {
     // The cap profile of `Dynamics::reach_m` flown straight: it reaches qF exactly at the
     // shortest T and holds C6, C7, C9, C10 to rounding.
-    let s = scenario("4.0", &REST_TO_REST);
+    let s = vehicle_scenario("4.0", None, &REST_TO_REST);
     let d = s.airframe.dynamics;
     let steps: Vec<f64> = (0..s.slots)
         .map(|n| d.speed_cap_mps(n, s.slots, s.slot_s()).min(s.max_speed_mps) * s.slot_s())
