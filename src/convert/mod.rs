@@ -35,9 +35,6 @@ pub const GOAL_POSITION_M: f64 = 2.0;
 /// … and arrive at qF within this many seconds of T.
 pub const GOAL_ARRIVAL_S: f64 = 1.0;
 
-/// Relative slack on the rest bound: a plan meets C10 within the checker's tolerance.
-const REST_TOL: f64 = 1e-6;
-
 /// Shaping replays at most this many times.
 const SHAPING_ITERATIONS: usize = 40;
 
@@ -131,18 +128,15 @@ pub struct Options {
     /// passes q0 at the planned speed instead of starting there from rest.
     pub run_up: bool,
     pub vehicle: Vehicle,
-    /// The plan's rest bound a_max δ/2 (C10), when its vehicle has an acceleration limit
-    /// ([`export`](mod@export) fills it from the plan's scenario): a first planned speed
-    /// within it is a start from rest (no run-up), a last one an arrival at rest (no stop
-    /// dead). `None`: the plan has no such bound.
+    /// The plan's C10 bound a_max δ/2 ([`export`](mod@export) takes it from the scenario):
+    /// a first (last) planned speed within it starts (ends) at rest: no run-up, no stop dead.
     pub rest_mps: Option<f64>,
 }
 
 impl Options {
-    /// Whether a planned end speed `speed_mps` is at rest by the plan's C10 bound.
+    /// Whether an end speed is at rest by the plan's bound (to the checker's 1e-6).
     fn at_rest(&self, speed_mps: f64) -> bool {
-        self.rest_mps
-            .is_some_and(|bound| speed_mps <= bound * (1.0 + REST_TOL))
+        self.rest_mps.is_some_and(|b| speed_mps <= b * (1.0 + 1e-6))
     }
 }
 
@@ -568,56 +562,6 @@ mod tests {
         );
         let e = run(&[0.0, 1.0], 1.0, 0.0).unwrap_err();
         assert!(e.to_string().contains("altitude_m = 0"), "{e}");
-    }
-
-    #[test]
-    fn a_plan_at_rest_at_both_ends_has_no_run_up_and_does_not_stop_dead() {
-        // 1 s slots under a_max = 2.5 m/s² from rest to rest: 1.25 m/s (a δ/2) in the first
-        // and last slots, changes of at most a δ between slots.
-        let steps = [1.25, 3.75, 5.0, 5.0, 5.0, 5.0, 5.0, 5.0, 3.75, 1.25];
-        let east: Vec<f64> = std::iter::once(0.0)
-            .chain(steps.iter().scan(0.0, |x, d| {
-                *x += d;
-                Some(*x)
-            }))
-            .collect();
-        let points: Vec<[f64; 2]> = east.iter().map(|&x| [x, 0.0]).collect();
-        let input = Input {
-            trajectory: Timed {
-                points_m: &points,
-                slot_s: 1.0,
-            },
-            altitude_m: 10.0,
-            origin: ORIGIN,
-        };
-        let stops_dead = |c: &Converted| c.report.warnings.iter().any(|w| w.contains("stops dead"));
-        // Without the bound the 1.25 m/s ends look like a moving start and a stop dead.
-        let moving = convert(&input, &Options::default()).unwrap();
-        assert!(moving.report.run_up_m > 0.0);
-        assert!(stops_dead(&moving), "{:?}", moving.report.warnings);
-        // With the plan's bound a δ/2 = 1.25 m/s they are rest.
-        let rest = Options {
-            rest_mps: Some(1.25),
-            ..Options::default()
-        };
-        let at_rest = convert(&input, &rest).unwrap();
-        assert_eq!(at_rest.report.run_up_m, 0.0);
-        assert!(
-            at_rest
-                .report
-                .warnings
-                .iter()
-                .all(|w| !w.contains("stops dead") && !w.contains("no run-up")),
-            "{:?}",
-            at_rest.report.warnings
-        );
-        // A tighter bound leaves them moving again.
-        let tighter = Options {
-            rest_mps: Some(1.0),
-            ..Options::default()
-        };
-        let c = convert(&input, &tighter).unwrap();
-        assert!(c.report.run_up_m > 0.0 && stops_dead(&c));
     }
 
     #[test]
