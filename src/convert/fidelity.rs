@@ -1,18 +1,20 @@
-//! A pure kinematic replay of a multirotor flying a mission, against the timed plan.
+//! A pure kinematic replay of a multirotor flying a mission.
 //!
-//! Owns the vehicle model and the two figures the converter is judged by: the largest
-//! distance between the replayed and the planned position at the same instant, and the
-//! arrival error at qF in seconds. The model is fixed from what a real ArduCopter SITL did
-//! (see [`Vehicle::ARDUCOPTER`] in [`super::vehicle`]) and is never tuned to improve a grade; the converter shapes
-//! the mission against it. Must not: read files, know about formats, or print.
+//! Owns [`Flyer`], a steppable multirotor flying a [`Route`] in AUTO (the replay's vehicle,
+//! also flown by simulated autopilots), and [`replay`], which flies a route with it and
+//! records the flight from time zero; [`super::deviation`] judges the record against the
+//! timed plan. The model's constants are [`Vehicle::ARDUCOPTER`] in [`super::vehicle`]; the
+//! converter shapes the mission against the replay. Must not: read files, know about
+//! formats, or print.
 //!
-//! The replay flies a [`Route`] in the plan's local frame: straight legs between waypoints,
-//! rounded at fly-through corners by a circular arc tangent to both legs, a speed along the
-//! path that follows the commanded speed with jerk-limited acceleration and braking, and
-//! slows to each corner's speed and stops at hold waypoints and at the last one.
+//! The vehicle flies a [`Route`] in the plan's local frame along the geometry of
+//! `convert/path.rs` (straight legs, fly-through corners rounded by an arc), at a speed along
+//! the path that follows the commanded speed with jerk-limited acceleration and braking,
+//! slowing to each corner's speed and stopping at hold waypoints and at the last one.
 
+use super::path::Path;
 use super::vehicle::Vehicle;
-use crate::plane::{along, norm, sub, turn, unit};
+use crate::plane::{norm, sub};
 
 /// One leg of a route: fly to `to_m` at `speed_mps` (the speed command in force for this
 /// leg, applied when the previous waypoint completes), then hold `hold_s` there.
@@ -65,150 +67,6 @@ pub(crate) const DT_S: f64 = 0.01;
 /// Speed of the last nudge onto a stop waypoint when braking ended short of it.
 const CRAWL_MPS: f64 = 0.2;
 
-#[derive(Debug, Clone, Copy)]
-enum Piece {
-    Line {
-        from: [f64; 2],
-        dir: [f64; 2],
-    },
-    Arc {
-        center: [f64; 2],
-        radius_m: f64,
-        start_angle: f64,
-        /// +1 turning left (counter-clockwise), -1 right.
-        sign: f64,
-    },
-}
-
-/// The geometry of a route: pieces by arc length, and where each waypoint lies on it.
-struct Path {
-    /// (start s, length, piece)
-    pieces: Vec<(f64, f64, Piece)>,
-    waypoints: Vec<WaypointOnPath>,
-}
-
-#[derive(Debug, Clone, Copy)]
-struct WaypointOnPath {
-    /// Arc length of the waypoint's passage (the corner arc's midpoint, or the point).
-    s_pass: f64,
-    /// Arc length from which the waypoint counts as complete (fly-through only).
-    s_complete: f64,
-    /// Speed limit over [s_limit_start, s_limit_end]: the corner speed, or 0 for a stop.
-    s_limit_start: f64,
-    s_limit_end: f64,
-    limit_mps: f64,
-    stop: bool,
-}
-
-impl Path {
-    fn new(route: &Route, vehicle: &Vehicle) -> Self {
-        let points: Vec<[f64; 2]> = std::iter::once(route.start_m)
-            .chain(route.legs.iter().map(|l| l.to_m))
-            .collect();
-        let n = route.legs.len();
-        let len = |k: usize| norm(sub(points[k], points[k - 1]));
-        // Tangent length and turn at each waypoint k = 1..=n (0 for stops).
-        let corner: Vec<(f64, f64, f64)> = (1..=n)
-            .map(|k| {
-                let fly_through = k < n && route.legs[k - 1].hold_s <= 0.0;
-                if !fly_through || len(k) < 1e-9 || len(k + 1) < 1e-9 {
-                    return (0.0, 0.0, 1.0);
-                }
-                let u = unit(sub(points[k], points[k - 1]));
-                let v = unit(sub(points[k + 1], points[k]));
-                let (theta, sign) = turn(u, v);
-                if theta < 1e-9 {
-                    return (0.0, 0.0, sign);
-                }
-                let tangent = vehicle.wp_radius_m.min(len(k) / 2.0).min(len(k + 1) / 2.0);
-                (tangent, theta, sign)
-            })
-            .collect();
-        let mut pieces = Vec::new();
-        let mut waypoints = Vec::new();
-        let mut s = 0.0;
-        let mut from = points[0];
-        let mut last_complete = 0.0_f64;
-        for k in 1..=n {
-            let (tangent, theta, sign) = corner[k - 1];
-            let dir = unit(sub(points[k], points[k - 1]));
-            let arc_start = along(points[k], dir, -tangent);
-            let line_len = norm(sub(arc_start, from));
-            pieces.push((s, line_len, Piece::Line { from, dir }));
-            s += line_len;
-            let stop = k == n || route.legs[k - 1].hold_s > 0.0;
-            if theta > 0.0 {
-                let radius_m = tangent / (theta / 2.0).tan();
-                let normal = [-sign * dir[1], sign * dir[0]];
-                let center = along(arc_start, normal, radius_m);
-                let r0 = sub(arc_start, center);
-                let arc_len = radius_m * theta;
-                pieces.push((
-                    s,
-                    arc_len,
-                    Piece::Arc {
-                        center,
-                        radius_m,
-                        start_angle: r0[1].atan2(r0[0]),
-                        sign,
-                    },
-                ));
-                let complete = (s - (vehicle.wp_radius_m - tangent)).max(last_complete);
-                waypoints.push(WaypointOnPath {
-                    s_pass: s + arc_len / 2.0,
-                    s_complete: complete,
-                    s_limit_start: s,
-                    s_limit_end: s + arc_len,
-                    limit_mps: vehicle.corner_speed_mps(theta, tangent),
-                    stop,
-                });
-                last_complete = complete;
-                s += arc_len;
-                let v = unit(sub(points[k + 1], points[k]));
-                from = along(points[k], v, tangent);
-            } else {
-                let complete = (s - vehicle.wp_radius_m).max(last_complete);
-                waypoints.push(WaypointOnPath {
-                    s_pass: s,
-                    s_complete: complete,
-                    s_limit_start: s,
-                    s_limit_end: s,
-                    limit_mps: if stop { 0.0 } else { f64::INFINITY },
-                    stop,
-                });
-                last_complete = complete;
-                from = points[k];
-            }
-        }
-        Self { pieces, waypoints }
-    }
-
-    fn position(&self, s: f64, hint: &mut usize) -> [f64; 2] {
-        while *hint + 1 < self.pieces.len() && self.pieces[*hint + 1].0 <= s {
-            *hint += 1;
-        }
-        let Some(&(s0, len, piece)) = self.pieces.get(*hint) else {
-            return [0.0, 0.0];
-        };
-        let ds = (s - s0).clamp(0.0, len);
-        match piece {
-            Piece::Line { from, dir } => along(from, dir, ds),
-            Piece::Arc {
-                center,
-                radius_m,
-                start_angle,
-                sign,
-            } => {
-                let a = start_angle + sign * ds / radius_m;
-                [
-                    center[0] + radius_m * a.cos(),
-                    center[1] + radius_m * a.sin(),
-                ]
-            }
-        }
-    }
-}
-
 /// The jerk-limited speed tracker: one step toward `target` from (v, a).
 fn track(vehicle: &Vehicle, v: f64, a: f64, target: f64, dt: f64) -> (f64, f64) {
     let j = vehicle.jerk_mps3;
@@ -248,37 +106,120 @@ fn track(vehicle: &Vehicle, v: f64, a: f64, target: f64, dt: f64) -> (f64, f64) 
     (v_next, a_next)
 }
 
-/// Flies `route` with `vehicle` and records the flight from time zero.
-pub fn replay(route: &Route, vehicle: &Vehicle) -> Flight {
-    let path = Path::new(route, vehicle);
-    let n = route.legs.len();
-    let mut samples = Vec::new();
-    let mut passages = Vec::with_capacity(n);
-    let (mut t, mut s, mut v, mut a) = (0.0_f64, 0.0_f64, 0.0_f64, 0.0_f64);
-    let mut hint = 0;
-    // The leg being flown (its speed command in force), and the next waypoint to pass.
-    let mut leg = 0;
-    let mut next_pass = 0;
-    let mut hold_until: Option<f64> = None;
-    let mut arrived_s = 0.0;
-    // The waypoints whose limits the vehicle is braking for (active leg's, previous one's).
-    let mut braking = [usize::MAX; 2];
-    let mut crawling = false;
-    let mut previous = route.start_m;
-    let t_max = 600.0
-        + 3.0
-            * route
-                .legs
-                .iter()
-                .map(|l| {
-                    let d = norm(sub(l.to_m, std::mem::replace(&mut previous, l.to_m)));
-                    l.hold_s.max(0.0) + d / l.speed_mps.max(0.1)
-                })
-                .sum::<f64>();
-    samples.push([t, route.start_m[0], route.start_m[1]]);
-    while next_pass < n && t < t_max {
+/// A multirotor flying a [`Route`] in AUTO, one step at a time: the replay's vehicle, for
+/// anything that needs to fly a mission on its own clock (the replay, a simulated
+/// autopilot).
+///
+/// It starts at rest at the route's start (after the takeoff). Each leg's speed item
+/// applies once the waypoint before it completes; [`Flyer::command_speed`] (a
+/// DO_CHANGE_SPEED command) overrides it until the next waypoint completes. Corners and
+/// stops limit the speed as the [`Vehicle`] says, hold waypoints are waited out, and the
+/// flight is done once stopped at the last waypoint. Times are from the start.
+#[derive(Debug, Clone)]
+pub struct Flyer {
+    path: Path,
+    legs: Vec<Leg>,
+    vehicle: Vehicle,
+    t: f64,
+    /// Arc length flown, speed and acceleration along the path.
+    s: f64,
+    v: f64,
+    a: f64,
+    hint: usize,
+    position: [f64; 2],
+    /// The leg being flown (its speed in force), and the next waypoint to pass.
+    leg: usize,
+    next_pass: usize,
+    hold_until: Option<f64>,
+    arrived_s: f64,
+    /// The waypoints whose limits the vehicle is braking for (active leg's, previous one's).
+    braking: [usize; 2],
+    crawling: bool,
+    /// A speed command in force until the active leg's waypoint completes.
+    commanded_mps: Option<f64>,
+    passages: Vec<Passage>,
+}
+
+impl Flyer {
+    /// A vehicle at rest at `route`'s start, about to fly its first leg.
+    pub fn new(route: &Route, vehicle: Vehicle) -> Self {
+        Self {
+            path: Path::new(route, &vehicle),
+            legs: route.legs.clone(),
+            vehicle,
+            t: 0.0,
+            s: 0.0,
+            v: 0.0,
+            a: 0.0,
+            hint: 0,
+            position: route.start_m,
+            leg: 0,
+            next_pass: 0,
+            hold_until: None,
+            arrived_s: 0.0,
+            braking: [usize::MAX; 2],
+            crawling: false,
+            commanded_mps: None,
+            passages: Vec::with_capacity(route.legs.len()),
+        }
+    }
+
+    /// A ground speed command (DO_CHANGE_SPEED as a command): in force from now until the
+    /// waypoint the vehicle is flying to completes, when the next leg's own speed applies.
+    pub fn command_speed(&mut self, speed_mps: f64) {
+        self.commanded_mps = Some(speed_mps);
+    }
+
+    /// Time since the start (s).
+    pub fn time_s(&self) -> f64 {
+        self.t
+    }
+
+    /// Where the vehicle is, in the route's local metres.
+    pub fn position_m(&self) -> [f64; 2] {
+        self.position
+    }
+
+    /// Its velocity (m/s, east and north).
+    pub fn velocity_mps(&self) -> [f64; 2] {
+        let mut hint = self.hint;
+        let d = self.path.direction(self.s, &mut hint);
+        [d[0] * self.v, d[1] * self.v]
+    }
+
+    /// The leg being flown: its index in the route's legs, whose waypoint the vehicle is
+    /// heading for (MISSION_CURRENT). It moves on when that waypoint completes, a waypoint
+    /// radius before passing a fly-through one.
+    pub fn leg(&self) -> usize {
+        self.leg.min(self.legs.len().saturating_sub(1))
+    }
+
+    /// The waypoints passed so far, in order (MISSION_ITEM_REACHED): times from the start.
+    pub fn passages(&self) -> &[Passage] {
+        &self.passages
+    }
+
+    /// Stopped at the last waypoint: further steps hover there.
+    pub fn done(&self) -> bool {
+        self.next_pass >= self.legs.len()
+    }
+
+    /// Flies `dt_s` seconds on.
+    pub fn step(&mut self, dt_s: f64) {
+        self.t += dt_s;
+        if self.done() {
+            return;
+        }
+        let vehicle = &self.vehicle;
+        let path = &self.path;
+        let n = self.legs.len();
+        let leg = self.leg;
         let mark = path.waypoints[leg];
-        let mut target = route.legs[leg].speed_mps.clamp(0.0, vehicle.max_speed_mps);
+        let mut target = self
+            .commanded_mps
+            .unwrap_or(self.legs[leg].speed_mps)
+            .clamp(0.0, vehicle.max_speed_mps);
+        let (mut s, mut v, mut a) = (self.s, self.v, self.a);
         // Known limits: the corner or stop being approached (the active leg's end) and any
         // corner the vehicle is still inside. Braking for one, once begun, goes through:
         // the braking distance assumes the whole jerk-limited profile.
@@ -294,81 +235,110 @@ pub fn replay(route: &Route, vehicle: &Vehicle) -> Flight {
                 continue;
             }
             // Brake when the braking distance reaches the limit within half a step.
-            let gap = m.s_limit_start - s - 0.5 * v * DT_S;
-            if braking.contains(&k) || gap <= vehicle.braking_m(v, m.limit_mps) {
-                braking[usize::from(k != leg)] = k;
+            let gap = m.s_limit_start - s - 0.5 * v * dt_s;
+            if self.braking.contains(&k) || gap <= vehicle.braking_m(v, m.limit_mps) {
+                self.braking[usize::from(k != leg)] = k;
                 target = target.min(m.limit_mps);
             }
         }
         let gap_m = mark.s_pass - s;
-        if hold_until.is_some() {
+        if self.hold_until.is_some() {
             (v, a) = (0.0, 0.0);
-        } else if mark.stop && gap_m < 0.1 && (crawling || v == 0.0) {
+        } else if mark.stop && gap_m < 0.1 && (self.crawling || v == 0.0) {
             // Braking ended a few centimetres short: the position controller nudges the
             // vehicle onto the point at a crawl.
-            crawling = true;
-            v = CRAWL_MPS.min(gap_m / DT_S);
+            self.crawling = true;
+            v = CRAWL_MPS.min(gap_m / dt_s);
             a = 0.0;
-            s += v * DT_S;
+            s += v * dt_s;
         } else {
-            let (v_next, a_next) = track(vehicle, v, a, target, DT_S);
-            s += 0.5 * (v + v_next) * DT_S;
+            let (v_next, a_next) = track(vehicle, v, a, target, dt_s);
+            s += 0.5 * (v + v_next) * dt_s;
             (v, a) = (v_next, a_next);
         }
         // A stop waypoint is never overshot: braking starts once the jerk-limited braking
         // distance reaches it, and arriving ends the motion.
         if mark.stop && s >= mark.s_pass - 1e-9 {
             (s, v, a) = (mark.s_pass, 0.0, 0.0);
-            crawling = false;
+            self.crawling = false;
         }
-        t += DT_S;
-        let p = path.position(s, &mut hint);
-        samples.push([t, p[0], p[1]]);
+        (self.s, self.v, self.a) = (s, v, a);
+        let t = self.t;
+        self.position = path.position(s, &mut self.hint);
         // Passages of fly-through waypoints.
-        while next_pass < n
-            && !path.waypoints[next_pass].stop
-            && s >= path.waypoints[next_pass].s_pass
+        while self.next_pass < n
+            && !path.waypoints[self.next_pass].stop
+            && s >= path.waypoints[self.next_pass].s_pass
         {
-            passages.push(Passage {
+            self.passages.push(Passage {
                 arrive_s: t,
                 depart_s: t,
             });
-            next_pass += 1;
+            self.next_pass += 1;
         }
         // Completion of the active leg's waypoint: the next leg's speed command applies.
         if !mark.stop {
             if s >= mark.s_complete {
-                leg += 1;
+                self.complete();
             }
-            continue;
+            return;
         }
         if s < mark.s_pass || v > 0.0 {
-            continue;
+            return;
         }
-        match hold_until {
+        match self.hold_until {
             None if leg + 1 == n => {
-                passages.push(Passage {
+                self.passages.push(Passage {
                     arrive_s: t,
                     depart_s: t,
                 });
-                next_pass = n;
+                self.next_pass = n;
             }
             None => {
-                arrived_s = t;
-                hold_until = Some(t + route.legs[leg].hold_s.max(0.0));
+                self.arrived_s = t;
+                self.hold_until = Some(t + self.legs[leg].hold_s.max(0.0));
             }
             Some(until) if t >= until - 1e-9 => {
-                hold_until = None;
-                passages.push(Passage {
-                    arrive_s: arrived_s,
+                self.hold_until = None;
+                self.passages.push(Passage {
+                    arrive_s: self.arrived_s,
                     depart_s: t,
                 });
-                next_pass += 1;
-                leg += 1;
+                self.next_pass += 1;
+                self.complete();
             }
             Some(_) => {}
         }
     }
+
+    /// The active leg's waypoint is complete: the next leg and its own speed apply.
+    fn complete(&mut self) {
+        self.leg += 1;
+        self.commanded_mps = None;
+    }
+}
+
+/// Flies `route` with `vehicle` and records the flight from time zero.
+pub fn replay(route: &Route, vehicle: &Vehicle) -> Flight {
+    let mut flyer = Flyer::new(route, *vehicle);
+    let mut previous = route.start_m;
+    let t_max = 600.0
+        + 3.0
+            * route
+                .legs
+                .iter()
+                .map(|l| {
+                    let d = norm(sub(l.to_m, std::mem::replace(&mut previous, l.to_m)));
+                    l.hold_s.max(0.0) + d / l.speed_mps.max(0.1)
+                })
+                .sum::<f64>();
+    let mut samples = vec![[0.0, route.start_m[0], route.start_m[1]]];
+    while !flyer.done() && flyer.time_s() < t_max {
+        flyer.step(DT_S);
+        let p = flyer.position_m();
+        samples.push([flyer.time_s(), p[0], p[1]]);
+    }
+    let mut passages = flyer.passages;
     // Time zero: leaving the start, or passing q0 at the end of a run-up.
     let t0 = if route.run_up {
         passages.first().map_or(0.0, |p| p.arrive_s)
@@ -520,5 +490,71 @@ mod tests {
         let e = super::super::deviation::compare(&flight, plan);
         // Cruising matches; braking to a stop at qF costs about half the braking time.
         assert!(e.max_position_m < 3.0 && e.arrival_s > 0.5, "{e:?}");
+    }
+
+    #[test]
+    fn a_speed_command_lasts_until_the_next_waypoint_completes() {
+        // Two 100 m legs east at 3 m/s; 6 m/s commanded at 20 m: flown until 2 m before
+        // the first waypoint, where the second leg's own 3 m/s applies again.
+        let route = Route {
+            start_m: [0.0, 0.0],
+            legs: vec![leg(100.0, 0.0, 3.0), leg(200.0, 0.0, 3.0)],
+            run_up: false,
+        };
+        let mut flyer = Flyer::new(&route, V);
+        while flyer.position_m()[0] < 20.0 {
+            flyer.step(DT_S);
+        }
+        assert!((flyer.velocity_mps()[0] - 3.0).abs() < 1e-9);
+        flyer.command_speed(6.0);
+        while flyer.leg() == 0 {
+            flyer.step(DT_S);
+        }
+        let v = flyer.velocity_mps();
+        assert!((v[0] - 6.0).abs() < 1e-9 && v[1] == 0.0, "{v:?}");
+        assert!((flyer.position_m()[0] - 98.0).abs() < 0.1);
+        assert!(flyer.passages().is_empty(), "completes before passing");
+        while flyer.passages().is_empty() {
+            flyer.step(DT_S);
+        }
+        // Braking back to 3 m/s takes 2√3 = 3.5 s (jerk-limited).
+        for _ in 0..500 {
+            flyer.step(DT_S);
+        }
+        assert!((flyer.velocity_mps()[0] - 3.0).abs() < 1e-9);
+        while !flyer.done() {
+            flyer.step(DT_S);
+        }
+        assert_eq!(flyer.passages().len(), 2);
+        assert_eq!(flyer.position_m(), [200.0, 0.0]);
+        assert_eq!(flyer.velocity_mps(), [0.0, 0.0]);
+        // Done: it hovers at the last waypoint while time goes on.
+        let t = flyer.time_s();
+        flyer.step(1.0);
+        assert_eq!(flyer.position_m(), [200.0, 0.0]);
+        assert!((flyer.time_s() - t - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_velocity_follows_the_corner_arc() {
+        let route = Route {
+            start_m: [0.0, 0.0],
+            legs: vec![leg(50.0, 0.0, 5.0), leg(50.0, 50.0, 5.0)],
+            run_up: false,
+        };
+        let mut flyer = Flyer::new(&route, V);
+        let mut previous = flyer.position_m();
+        while !flyer.done() {
+            flyer.step(DT_S);
+            let p = flyer.position_m();
+            let v = flyer.velocity_mps();
+            // The velocity agrees with the motion over the step within the step's change.
+            let moved = [(p[0] - previous[0]) / DT_S, (p[1] - previous[1]) / DT_S];
+            assert!(
+                (moved[0] - v[0]).hypot(moved[1] - v[1]) < 0.1,
+                "{moved:?} vs {v:?} at {p:?}"
+            );
+            previous = p;
+        }
     }
 }

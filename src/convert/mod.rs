@@ -12,6 +12,7 @@
 pub mod deviation;
 pub mod export;
 pub mod fidelity;
+mod path;
 pub mod resample;
 pub mod vehicle;
 
