@@ -75,8 +75,8 @@ fn main() {
         median(pick).as_secs_f64() * 1e3,
         median(whole).as_secs_f64() * 1e3,
         c.mission.len(),
-        c.report.errors.max_position_m,
-        c.report.errors.max_position_at_s,
-        c.report.errors.arrival_s
+        c.report.figures.max_deviation_m,
+        c.report.figures.max_deviation_at_s,
+        c.report.figures.arrival_error_s.unwrap()
     );
 }

@@ -101,7 +101,9 @@ fn classify(e: &(dyn Error + 'static)) -> Option<u8> {
             | ConvertError::MaxItemsTooSmall { .. }
             | ConvertError::NoOrigin => EXIT_INPUT,
             // The converter's own items: a fault of mavplan, not of the plan.
-            ConvertError::Mission(_) | ConvertError::Replay(_) => EXIT_FAILURE,
+            ConvertError::Mission(_) | ConvertError::Replay(_) | ConvertError::Figures(_) => {
+                EXIT_FAILURE
+            }
         });
     }
     if let Some(e) = e.downcast_ref::<ProtoError>() {

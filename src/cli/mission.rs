@@ -143,11 +143,12 @@ pub fn export_plan(
     )?;
     // Printed (and flushed) before the warnings go to stderr, also when both share a pipe.
     outln!(
-        "fidelity (ArduCopter kinematic replay): max position error {:.2} m at t = {:.1} s, rms {:.2} m, arrival at qF {:+.2} s, legs within {:.2} m of the path{}",
-        r.errors.max_position_m,
-        r.errors.max_position_at_s,
-        r.errors.rms_position_m,
-        r.errors.arrival_s,
+        "fidelity (ArduCopter kinematic replay): max deviation {:.2} m at t = {:.1} s, rms {:.2} m, flown path within {:.2} m, arrival within 2 m of qF {:+.2} s, legs within {:.2} m of the path{}",
+        r.figures.max_deviation_m,
+        r.figures.max_deviation_at_s,
+        r.figures.rms_deviation_m,
+        r.figures.path_deviation_m,
+        r.figures.arrival_error_s.unwrap_or(0.0),
         r.path_deviation_m,
         if r.run_up_m > 0.0 {
             format!(", run-up {:.1} m before q0", r.run_up_m)

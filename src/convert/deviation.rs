@@ -1,14 +1,16 @@
-//! How far a replayed flight strays from the timed plan: the figures the converter is
-//! judged by.
+//! How far a replayed flight strays from the timed plan at every replay step: the
+//! objective the converter's shaping minimises.
 //!
-//! Owns the comparison at the same instants from time zero, and the planned position at
-//! any time. Must not: replay (see [`super::fidelity`]), read files or print.
+//! Owns the dense comparison at the same instants from time zero (every 10 ms step, and
+//! a vehicle waiting at qF while the plan still moves), and the planned position at any
+//! time. The figures a flight is judged and reported by are [`super::figures`]'s. Must
+//! not: replay (see [`super::fidelity`]), read files or print.
 
 use super::fidelity::{Flight, DT_S};
 use crate::plane::{dist, lerp};
 use crate::system::Timed;
 
-/// The figures a replay is judged by.
+/// The shaping's view of a replay: dense in time, arrival as stopping at qF.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Deviation {
     /// Largest distance between flown and planned positions at the same instant.

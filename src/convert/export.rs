@@ -95,9 +95,9 @@ pub fn export(
         mission: converted.mission.clone(),
         fidelity: Some(mission_json::Fidelity {
             vehicle: VEHICLE_MODEL.into(),
-            max_position_error_m: r.errors.max_position_m,
-            rms_position_error_m: r.errors.rms_position_m,
-            arrival_error_s: r.errors.arrival_s,
+            max_position_error_m: r.figures.max_deviation_m,
+            rms_position_error_m: r.figures.rms_deviation_m,
+            arrival_error_s: r.figures.arrival_error_s.unwrap_or(0.0),
             path_deviation_m: r.path_deviation_m,
             run_up_m: r.run_up_m,
             warnings: r.warnings.clone(),

@@ -49,7 +49,8 @@ pub struct Passage {
 /// A replayed flight: positions every step and the waypoint passages.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Flight {
-    /// (t_s, x_m, y_m) from time zero.
+    /// (t_s, x_m, y_m) from the start, on a clock whose zero is time zero (negative
+    /// times fly the run-up).
     pub samples: Vec<[f64; 3]>,
     /// One per leg, in order.
     pub passages: Vec<Passage>,
@@ -352,9 +353,6 @@ pub fn replay(route: &Route, vehicle: &Vehicle) -> Flight {
         p.arrive_s -= t0;
         p.depart_s -= t0;
     }
-    if route.run_up {
-        samples.retain(|p| p[0] >= -1e-9);
-    }
     Flight { samples, passages }
 }
 
@@ -480,8 +478,9 @@ mod tests {
             run_up: true,
         };
         let flight = replay(&route, &V);
-        let first = flight.samples[0];
+        let first = flight.samples.iter().find(|p| p[0] >= -1e-9).unwrap();
         assert!(first[0].abs() < 0.011 && first[1].abs() < 0.05, "{first:?}");
+        assert!(flight.samples[0][1] < -19.0, "the run-up is recorded");
         let points: Vec<[f64; 2]> = (0..=25).map(|i| [4.0 * f64::from(i), 0.0]).collect();
         let plan = Timed {
             points_m: &points,

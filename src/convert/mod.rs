@@ -12,6 +12,7 @@
 pub mod deviation;
 pub mod export;
 pub mod fidelity;
+pub mod figures;
 mod path;
 pub mod resample;
 pub mod vehicle;
@@ -26,8 +27,8 @@ use crate::mission::{
 };
 use crate::plane::dist;
 use crate::system::Timed;
-use deviation::Deviation;
 use fidelity::Route;
+use figures::{Departure, Figures, FiguresError};
 use resample::Tolerances;
 use vehicle::Vehicle;
 
@@ -67,6 +68,9 @@ pub enum ConvertError {
     /// A mission the replay cannot fly.
     #[error("cannot replay the mission: {0}")]
     Replay(#[from] RouteError),
+    /// A replay the flight figures cannot judge (a bug if it ever happens).
+    #[error("the replay's figures: {0}")]
+    Figures(#[from] FiguresError),
 }
 
 /// Why a mission's items describe no route the replay can fly.
@@ -78,6 +82,9 @@ pub enum RouteError {
     /// … and needs a NAV_WAYPOINT after it.
     #[error("no NAV_WAYPOINT after the takeoff")]
     NoWaypoint,
+    /// The replayed vehicle never came within 2 m of qF after half the plan.
+    #[error("the replayed vehicle never reaches qF")]
+    NeverArrives,
 }
 
 /// What the mission does after the last waypoint (qF).
@@ -162,8 +169,9 @@ pub struct Input<'a> {
 /// The converter's report on the finished mission.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Report {
-    /// The replay of the mission items (decoded back from degE7) against the plan.
-    pub errors: Deviation,
+    /// The replay of the mission items (decoded back from degE7) against the plan, by the
+    /// flight figures' definitions ([`figures`]).
+    pub figures: Figures,
     /// Largest distance of a planned point from the mission's straight legs.
     pub path_deviation_m: f64,
     /// Length of the run-up before q0 (0 without one).
@@ -292,10 +300,18 @@ pub fn convert(input: &Input<'_>, options: &Options) -> Result<Converted, Conver
     let mission = build_mission(&route, &frame, input.altitude_m, home, options)?;
     // The honest figures: replay what the items say, not the route they came from.
     let flown = route_from_mission(&mission, &frame, route.run_up, vehicle)?;
-    let errors = deviation::compare(&fidelity::replay(&flown, vehicle), plan);
+    let departure = if flown.run_up {
+        Departure::Moving
+    } else {
+        Departure::FromRest
+    };
+    let figures = figures::figures(&fidelity::replay(&flown, vehicle).samples, plan, departure)?;
+    if figures.arrival_error_s.is_none() {
+        return Err(RouteError::NeverArrives.into());
+    }
     let path_deviation_m = resample::path_deviation_m(plan, plan.points_m[0], &marks);
     let mut report = Report {
-        errors,
+        figures,
         path_deviation_m,
         run_up_m,
         tolerance_scale: scale,
@@ -494,18 +510,19 @@ fn warnings(plan: Timed<'_>, report: &Report, options: &Options) -> Vec<String> 
             options.max_items, report.tolerance_scale, report.path_deviation_m
         ));
     }
-    let e = &report.errors;
-    if e.max_position_m > GOAL_POSITION_M {
+    let f = &report.figures;
+    if f.max_deviation_m > GOAL_POSITION_M {
         out.push(format!(
             "THE VEHICLE CANNOT FLY THIS PLAN ON TIME: the replay strays {:.2} m from the plan (at t = {:.2} s; goal {GOAL_POSITION_M} m)",
-            e.max_position_m, e.max_position_at_s
+            f.max_deviation_m, f.max_deviation_at_s
         ));
     }
-    if e.arrival_s.abs() > GOAL_ARRIVAL_S {
+    let arrival_s = f.arrival_error_s.unwrap_or(0.0);
+    if arrival_s.abs() > GOAL_ARRIVAL_S {
         out.push(format!(
-            "the replay reaches qF {:.2} s {} (goal {GOAL_ARRIVAL_S} s)",
-            e.arrival_s.abs(),
-            if e.arrival_s > 0.0 { "late" } else { "early" }
+            "the replay comes within 2 m of qF {:.2} s {} (goal {GOAL_ARRIVAL_S} s)",
+            arrival_s.abs(),
+            if arrival_s > 0.0 { "late" } else { "early" }
         ));
     }
     out

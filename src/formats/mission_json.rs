@@ -61,11 +61,12 @@ pub struct ConverterOptions {
 pub struct Fidelity {
     /// The vehicle model replayed.
     pub vehicle: String,
-    /// Largest distance between the replayed and the planned position at the same instant.
+    /// Largest distance between the replayed and the planned position at the same plan
+    /// time, over the plan's samples (`convert::figures`).
     pub max_position_error_m: f64,
-    /// Root mean square of the same, over the flight.
+    /// Root mean square of the same.
     pub rms_position_error_m: f64,
-    /// Replayed arrival at qF minus the planned time T (positive: late).
+    /// Replayed first time within 2 m of qF minus the plan's own (positive: late).
     pub arrival_error_s: f64,
     /// Largest distance of a planned point from the mission's straight legs.
     pub path_deviation_m: f64,

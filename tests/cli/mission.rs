@@ -24,7 +24,7 @@ fn mission_writes_four_files_that_agree() {
     let (code, text) = mavplan(&["mission", &plan, "--out", out.to_str().unwrap()]);
     assert_eq!(code, 0, "{text}");
     assert!(
-        text.contains("max position error") && text.contains("arrival at qF"),
+        text.contains("max deviation") && text.contains("arrival within 2 m of qF"),
         "{text}"
     );
     assert!(

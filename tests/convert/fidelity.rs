@@ -77,11 +77,14 @@ fn field_like_pass_replays_within_2_m_and_1_s() {
         let r = &c.report;
         println!(
             "field-like {name}: {} items, {} waypoints, max error {:.2} m at {:.1} s, rms {:.2} m, arrival {:+.2} s, path deviation {:.2} m, run-up {:.1} m, warnings {:?}",
-            c.mission.len(), r.waypoints, r.errors.max_position_m, r.errors.max_position_at_s,
-            r.errors.rms_position_m, r.errors.arrival_s, r.path_deviation_m, r.run_up_m, r.warnings
+            c.mission.len(), r.waypoints, r.figures.max_deviation_m, r.figures.max_deviation_at_s,
+            r.figures.rms_deviation_m, r.figures.arrival_error_s.unwrap(), r.path_deviation_m, r.run_up_m, r.warnings
         );
-        assert!(r.errors.max_position_m < 2.0, "{name}: {r:?}");
-        assert!(r.errors.arrival_s.abs() < 1.0, "{name}: {r:?}");
+        assert!(r.figures.max_deviation_m < 2.0, "{name}: {r:?}");
+        assert!(
+            r.figures.arrival_error_s.unwrap().abs() < 1.0,
+            "{name}: {r:?}"
+        );
         assert!(
             r.path_deviation_m <= options.tolerances.max_deviation_m + 1e-9,
             "{name}: {r:?}"
@@ -114,8 +117,8 @@ fn paper_plan_is_reported_as_beyond_the_vehicle() {
         let r = &c.report;
         println!(
             "paper {name}: {} items, max error {:.2} m at {:.2} s, rms {:.2} m, arrival {:+.2} s, warnings {:#?}",
-            c.mission.len(), r.errors.max_position_m, r.errors.max_position_at_s,
-            r.errors.rms_position_m, r.errors.arrival_s, r.warnings
+            c.mission.len(), r.figures.max_deviation_m, r.figures.max_deviation_at_s,
+            r.figures.rms_deviation_m, r.figures.arrival_error_s.unwrap(), r.warnings
         );
         // 10 m at 5 m/s, then a dead stop: the vehicle needs 11 m to stop.
         assert!(

@@ -38,18 +38,18 @@ fn field_plan_replays_within_2_m_and_1_s() {
     };
     for (name, options) in [("default", Options::default()), ("tight", tight)] {
         let c = convert::convert(&input, &options).unwrap();
-        let e = &c.report.errors;
+        let e = &c.report.figures;
         println!(
             "field {name}: {} items, max error {:.2} m at {:.1} s, rms {:.2} m, arrival {:+.2} s, warnings {:?}",
             c.mission.len(),
-            e.max_position_m,
-            e.max_position_at_s,
-            e.rms_position_m,
-            e.arrival_s,
+            e.max_deviation_m,
+            e.max_deviation_at_s,
+            e.rms_deviation_m,
+            e.arrival_error_s.unwrap(),
             c.report.warnings
         );
         assert!(
-            e.max_position_m < 2.0 && e.arrival_s.abs() < 1.0,
+            e.max_deviation_m < 2.0 && e.arrival_error_s.unwrap().abs() < 1.0,
             "{name}: {:?}",
             c.report
         );

@@ -3,7 +3,7 @@
 //! further than the shaped one on the same waypoints.
 
 use mavlink::dialects::common::{MavCmd, MavFrame};
-use mavplan::convert::{self, deviation, fidelity, resample, EndAction, Input, Options};
+use mavplan::convert::{self, deviation, fidelity, figures, resample, EndAction, Input, Options};
 use mavplan::geo::{e7_to_deg, Geodetic, LocalFrame};
 use mavplan::mission::{Autopilot, FRAME_RELATIVE_ALT_INT};
 use mavplan::system::Timed;
@@ -104,7 +104,8 @@ fn items_follow_what_autopilots_accept() {
         };
         assert_eq!(last.command, want);
         assert!(
-            c.report.errors.max_position_m < 2.0 && c.report.errors.arrival_s.abs() < 1.0,
+            c.report.figures.max_deviation_m < 2.0
+                && c.report.figures.arrival_error_s.unwrap().abs() < 1.0,
             "{:?}",
             c.report
         );
@@ -148,9 +149,12 @@ fn a_dwell_becomes_a_hold_that_keeps_time() {
     assert_eq!(holds.len(), 1, "{holds:?}");
     // 20 s planned, less the braking and accelerating the vehicle does around it.
     assert!((10.0..20.0).contains(&holds[0]), "{holds:?}");
-    let e = &c.report.errors;
+    let e = &c.report.figures;
     println!("dwell: {e:?} {:?}", c.report.warnings);
-    assert!(e.max_position_m < 2.0 && e.arrival_s.abs() < 1.0, "{e:?}");
+    assert!(
+        e.max_deviation_m < 2.0 && e.arrival_error_s.unwrap().abs() < 1.0,
+        "{e:?}"
+    );
 }
 
 #[test]
@@ -219,18 +223,22 @@ fn three_leg_plan_naive_versus_converted() {
             .collect(),
         run_up: false,
     };
-    let naive = deviation::compare(&fidelity::replay(&naive_route, &vehicle), one_second(&plan));
+    let naive = figures::figures(
+        &fidelity::replay(&naive_route, &vehicle).samples,
+        one_second(&plan),
+        figures::Departure::FromRest,
+    )
+    .unwrap();
     let c = convert(&plan, &Options::default());
     println!(
         "three legs: naive {naive:?}\nconverted {:?} {:?}",
-        c.report.errors, c.report.warnings
+        c.report.figures, c.report.warnings
     );
-    assert!(naive.max_position_m > 3.0, "{naive:?}");
-    assert!(
-        resample::score(&c.report.errors) < resample::score(&naive),
-        "{:?}",
-        c.report
-    );
+    assert!(naive.max_deviation_m > 3.0, "{naive:?}");
+    // The worse of the two goals (2 m, 1 s), each as a fraction of its bound.
+    let score =
+        |f: &figures::Figures| (f.max_deviation_m / 2.0).max(f.arrival_error_s.unwrap().abs());
+    assert!(score(&c.report.figures) < score(&naive), "{:?}", c.report);
     assert!(
         c.report.path_deviation_m < 1e-6,
         "the path itself is kept exactly"
@@ -268,6 +276,9 @@ fn speed_steps() -> Vec<[f64; 2]> {
 #[test]
 fn speed_steps_are_flown_on_time() {
     let c = convert(&speed_steps(), &Options::default());
-    println!("speed steps: {:?} {:?}", c.report.errors, c.report.warnings);
-    assert!(c.report.errors.max_position_m < 2.0, "{:?}", c.report);
+    println!(
+        "speed steps: {:?} {:?}",
+        c.report.figures, c.report.warnings
+    );
+    assert!(c.report.figures.max_deviation_m < 2.0, "{:?}", c.report);
 }

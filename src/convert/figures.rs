@@ -1,0 +1,378 @@
+//! The flight figures: how closely a flown track kept to the timed plan, by one set of
+//! definitions for every flight, replayed or real.
+//!
+//! Owns time zero (passing q0), the deviation at plan time t (max and rms over the plan's
+//! samples), the path deviation and the arrival error, over a track of
+//! `[t_s, east_m, north_m]` samples on the vehicle's own clock (so a simulator running
+//! faster than real time measures the same). Must not: replay, read files or print.
+
+use crate::plane::{along, dist, dot, segment_distance, sub};
+use crate::system::Timed;
+
+/// Passing q0 this close counts as coming to it; moving this far away again ends the
+/// search for time zero.
+pub const NEAR_Q0_M: f64 = 5.0;
+/// Leaving q0 from rest: time zero is the last moment within this distance of the
+/// closest approach.
+pub const LEAVING_M: f64 = 0.3;
+/// Within this distance of qF (after half the plan) counts as arriving.
+pub const ARRIVED_M: f64 = 2.0;
+
+/// How the vehicle leaves q0, which decides how time zero is found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Departure {
+    /// Passing q0 moving after a run-up: time zero is the closest approach.
+    Moving,
+    /// Leaving q0 from rest: time zero is the last moment within [`LEAVING_M`] of the
+    /// closest approach.
+    FromRest,
+}
+
+/// The figures a flight is judged by (issue 11's definitions).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Figures {
+    /// Time zero on the track's clock (s): when the vehicle passed q0.
+    pub time_zero_s: f64,
+    /// Largest horizontal distance between the vehicle at time zero + t (interpolated
+    /// between samples) and the plan at t, over the plan's samples.
+    pub max_deviation_m: f64,
+    /// The plan time t of that largest distance (s).
+    pub max_deviation_at_s: f64,
+    /// Root mean square of the same distances.
+    pub rms_deviation_m: f64,
+    /// Largest distance from the flown track, time zero to arrival, to the planned
+    /// polyline.
+    pub path_deviation_m: f64,
+    /// (Vehicle's first time within [`ARRIVED_M`] of qF after half the plan − time zero)
+    /// − (the plan's own first time within it after half the plan), s; `None` when the
+    /// track never comes that close.
+    pub arrival_error_s: Option<f64>,
+    /// Track samples the figures were computed from.
+    pub samples: usize,
+}
+
+/// Why a track yields no figures.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum FiguresError {
+    /// Fewer than two samples, or a plan of fewer than two points.
+    #[error(
+        "the track has {track} samples and the plan {plan} points: expected at least 2 of each"
+    )]
+    TooShort { track: usize, plan: usize },
+    /// A sample with a non-finite value or a time before the previous sample's.
+    #[error("track sample {index} (t_s = {t_s}): expected finite values at non-decreasing times")]
+    BadSample { index: usize, t_s: f64 },
+    /// The vehicle never came within [`NEAR_Q0_M`] of q0.
+    #[error("the vehicle never came within {NEAR_Q0_M} m of q0 (closest {closest_m:.2} m)")]
+    NeverNearQ0 { closest_m: f64 },
+}
+
+/// Position on `track` at `t_s`, linear between samples and held at the ends; `hint` is
+/// the sample index to search forward from (times only grow between calls).
+pub fn position_at(track: &[[f64; 3]], t_s: f64, hint: &mut usize) -> [f64; 2] {
+    let (Some(first), Some(last)) = (track.first(), track.last()) else {
+        return [0.0, 0.0];
+    };
+    if t_s <= first[0] {
+        return [first[1], first[2]];
+    }
+    if t_s >= last[0] {
+        return [last[1], last[2]];
+    }
+    while *hint + 2 < track.len() && track[*hint + 1][0] <= t_s {
+        *hint += 1;
+    }
+    let (a, b) = (track[*hint], track[*hint + 1]);
+    let w = if b[0] > a[0] {
+        (t_s - a[0]) / (b[0] - a[0])
+    } else {
+        0.0
+    };
+    [a[1] + w * (b[1] - a[1]), a[2] + w * (b[2] - a[2])]
+}
+
+/// Where on the segment from sample `a` to sample `b` the vehicle crosses the circle of
+/// radius `r` around `c`: the fraction of the way, entering (`entering`) or leaving it.
+fn circle_crossing(a: [f64; 3], b: [f64; 3], c: [f64; 2], r: f64, entering: bool) -> Option<f64> {
+    let p = [a[1] - c[0], a[2] - c[1]];
+    let d = [b[1] - a[1], b[2] - a[2]];
+    let (qa, qb, qc) = (dot(d, d), 2.0 * dot(p, d), dot(p, p) - r * r);
+    if qa == 0.0 {
+        return None;
+    }
+    let disc = qb * qb - 4.0 * qa * qc;
+    if disc < 0.0 {
+        return None;
+    }
+    let root = disc.sqrt();
+    let w = if entering {
+        (-qb - root) / (2.0 * qa)
+    } else {
+        (-qb + root) / (2.0 * qa)
+    };
+    (0.0..=1.0).contains(&w).then_some(w)
+}
+
+/// The time between samples `a` and `b` a fraction `w` of the way.
+fn time_at(a: [f64; 3], b: [f64; 3], w: f64) -> f64 {
+    a[0] + w * (b[0] - a[0])
+}
+
+fn point(sample: [f64; 3]) -> [f64; 2] {
+    [sample[1], sample[2]]
+}
+
+/// When the vehicle passed `q0` (on the track's clock): the closest approach before it
+/// first gets more than [`NEAR_Q0_M`] away after coming within it; leaving from rest,
+/// the last moment within [`LEAVING_M`] of that closest distance. Fails when the track
+/// never comes within [`NEAR_Q0_M`] of q0.
+pub fn time_zero_s(
+    track: &[[f64; 3]],
+    q0: [f64; 2],
+    departure: Departure,
+) -> Result<f64, FiguresError> {
+    let d = |k: usize| dist(point(track[k]), q0);
+    let Some(near) = (0..track.len()).find(|&k| d(k) <= NEAR_Q0_M) else {
+        let closest_m = (0..track.len()).map(d).fold(f64::INFINITY, f64::min);
+        return Err(FiguresError::NeverNearQ0 { closest_m });
+    };
+    let far = (near..track.len())
+        .find(|&k| d(k) > NEAR_Q0_M)
+        .unwrap_or(track.len());
+    // Closest approach over the segments inside the window (and the one entering it).
+    let (mut closest_m, mut at_s) = (d(near), track[near][0]);
+    let mut closest_segment = near;
+    for k in near.saturating_sub(1)..far.min(track.len()).saturating_sub(1) {
+        let (a, b) = (track[k], track[k + 1]);
+        let seg = sub(point(b), point(a));
+        let len2 = dot(seg, seg);
+        let w = if len2 > 0.0 {
+            (dot(sub(q0, point(a)), seg) / len2).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let here = dist(along(point(a), seg, w), q0);
+        if here < closest_m {
+            (closest_m, at_s, closest_segment) = (here, time_at(a, b, w), k);
+        }
+    }
+    if departure == Departure::Moving {
+        return Ok(at_s);
+    }
+    // From rest: the moment the vehicle last leaves the circle of closest + 0.3 m.
+    let r = closest_m + LEAVING_M;
+    let mut leaving_s = at_s;
+    for k in closest_segment..far.min(track.len()).saturating_sub(1) {
+        let (a, b) = (track[k], track[k + 1]);
+        if dist(point(a), q0) <= r && dist(point(b), q0) > r {
+            if let Some(w) = circle_crossing(a, b, q0, r, false) {
+                leaving_s = time_at(a, b, w);
+            }
+        }
+    }
+    Ok(leaving_s.max(at_s))
+}
+
+/// The first time at or after `after_s` that `track` comes within `r` of `c`.
+fn first_within(track: &[[f64; 3]], c: [f64; 2], r: f64, after_s: f64) -> Option<f64> {
+    for k in 0..track.len().saturating_sub(1) {
+        let (a, b) = (track[k], track[k + 1]);
+        if b[0] < after_s {
+            continue;
+        }
+        let w = if dist(point(a), c) <= r {
+            Some(0.0)
+        } else {
+            circle_crossing(a, b, c, r, true)
+        };
+        if let Some(w) = w {
+            let t = time_at(a, b, w);
+            // A segment that enters before `after_s` but ends inside counts from then.
+            if t >= after_s || dist(point(b), c) <= r {
+                return Some(t.max(after_s));
+            }
+        }
+    }
+    track
+        .last()
+        .filter(|p| p[0] >= after_s && dist(point(**p), c) <= r)
+        .map(|p| p[0])
+}
+
+/// The figures of `track` (samples `[t_s, east_m, north_m]` on the vehicle's clock)
+/// against `plan`, with time zero found as `departure` says. Fails when the track or the
+/// plan is too short, a sample is not finite or goes back in time, or the vehicle never
+/// came near q0.
+pub fn figures(
+    track: &[[f64; 3]],
+    plan: Timed<'_>,
+    departure: Departure,
+) -> Result<Figures, FiguresError> {
+    let points = plan.points_m;
+    if track.len() < 2 || points.len() < 2 {
+        return Err(FiguresError::TooShort {
+            track: track.len(),
+            plan: points.len(),
+        });
+    }
+    for (index, s) in track.iter().enumerate() {
+        let back = index > 0 && s[0] < track[index - 1][0];
+        if back || !s.iter().all(|v| v.is_finite()) {
+            return Err(FiguresError::BadSample { index, t_s: s[0] });
+        }
+    }
+    let (q0, qf) = (points[0], points[points.len() - 1]);
+    let t0 = time_zero_s(track, q0, departure)?;
+    // Deviation at the plan's own samples.
+    let (mut worst, mut worst_at, mut sum_sq) = (0.0_f64, 0.0, 0.0);
+    let mut hint = 0;
+    for (i, &q) in points.iter().enumerate() {
+        let t = plan.t_s(i);
+        let d = dist(position_at(track, t0 + t, &mut hint), q);
+        if d > worst {
+            (worst, worst_at) = (d, t);
+        }
+        sum_sq += d * d;
+    }
+    // Arrival: the vehicle's and the plan's first time within 2 m of qF after half the plan.
+    let plan_track: Vec<[f64; 3]> = points
+        .iter()
+        .enumerate()
+        .map(|(i, p)| [plan.t_s(i), p[0], p[1]])
+        .collect();
+    let half_s = 0.5 * (plan.t_s(0) + plan.end_s());
+    let plan_arrival = first_within(&plan_track, qf, ARRIVED_M, half_s).unwrap_or(plan.end_s());
+    let arrival = first_within(track, qf, ARRIVED_M, t0 + half_s);
+    // Path deviation from time zero to arrival (or the track's end).
+    let t_end = arrival.unwrap_or(f64::INFINITY);
+    let mut hint = 0;
+    let flown = std::iter::once(position_at(track, t0, &mut hint))
+        .chain(
+            track
+                .iter()
+                .filter(|s| s[0] > t0 && s[0] < t_end)
+                .map(|s| point(*s)),
+        )
+        .chain(arrival.map(|t| position_at(track, t, &mut 0)));
+    let path_deviation_m = flown
+        .map(|p| {
+            points
+                .windows(2)
+                .map(|w| segment_distance(p, w[0], w[1]))
+                .fold(f64::INFINITY, f64::min)
+        })
+        .fold(0.0, f64::max);
+    Ok(Figures {
+        time_zero_s: t0,
+        max_deviation_m: worst,
+        max_deviation_at_s: worst_at,
+        rms_deviation_m: (sum_sq / points.len() as f64).sqrt(),
+        path_deviation_m,
+        arrival_error_s: arrival.map(|t| t - t0 - plan_arrival),
+        samples: track.len(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A straight pass east along y = 0 at `speed` m/s, sampled every `dt` s from `t_from`
+    /// to `t_to`, crossing x = 0 at `t_cross` (vehicle clock).
+    fn pass(speed: f64, t_cross: f64, dt: f64, t_from: f64, t_to: f64) -> Vec<[f64; 3]> {
+        let n = ((t_to - t_from) / dt).round() as usize;
+        (0..=n)
+            .map(|k| {
+                let t = t_from + k as f64 * dt;
+                [t, speed * (t - t_cross), 0.0]
+            })
+            .collect()
+    }
+
+    /// The figures of `track` against a plan flying east at `speed` m/s for `slots` s.
+    fn against_plan_east(track: &[[f64; 3]], speed: f64, slots: usize) -> Figures {
+        let points: Vec<[f64; 2]> = (0..=slots).map(|i| [speed * i as f64, 0.0]).collect();
+        let plan = Timed {
+            points_m: &points,
+            slot_s: 1.0,
+        };
+        figures(track, plan, Departure::Moving).unwrap()
+    }
+
+    #[test]
+    fn a_perfect_pass_has_zero_figures_between_samples() {
+        // 2 m/s, samples 0.1 s apart offset so q0 falls between two of them.
+        let track = pass(2.0, 100.037, 0.1, 95.0, 160.0);
+        let f = against_plan_east(&track, 2.0, 50);
+        assert!((f.time_zero_s - 100.037).abs() < 1e-9, "{f:?}");
+        assert!(
+            f.max_deviation_m < 1e-9 && f.rms_deviation_m < 1e-9,
+            "{f:?}"
+        );
+        assert!(f.path_deviation_m < 1e-9, "{f:?}");
+        assert!(f.arrival_error_s.unwrap().abs() < 1e-9, "{f:?}");
+        assert_eq!(f.samples, track.len());
+    }
+
+    #[test]
+    fn a_vehicle_ahead_leads_by_its_offset_and_arrives_early() {
+        // Passes q0 on time but flies 10% fast: at plan time t it is 0.2 t m ahead.
+        let track = pass(2.2, 10.0, 0.1, 0.0, 60.0);
+        let f = against_plan_east(&track, 2.0, 40);
+        assert!((f.max_deviation_m - 8.0).abs() < 1e-9, "{f:?}");
+        assert_eq!(f.max_deviation_at_s, 40.0);
+        // rms of 0.2 t over t = 0..40: 0.2 √(Σt²/41).
+        let rms = 0.2 * ((0..=40).map(|t| f64::from(t * t)).sum::<f64>() / 41.0).sqrt();
+        assert!((f.rms_deviation_m - rms).abs() < 1e-9, "{f:?}");
+        // Within 2 m of qF (80, 0) at x = 78: the plan at 39 s, the vehicle at 78/2.2 s.
+        let early = 78.0 / 2.2 - 39.0;
+        assert!((f.arrival_error_s.unwrap() - early).abs() < 1e-9, "{f:?}");
+    }
+
+    #[test]
+    fn leaving_from_rest_is_the_last_moment_near_q0() {
+        // Hovers at q0 from t = 0 to 5 s, then flies off east at 1 m/s; the hover wobbles
+        // 0.1 m, so the closest approach is 0 and time zero is leaving 0.3 m.
+        let mut track: Vec<[f64; 3]> = (0..50)
+            .map(|k| {
+                let t = f64::from(k) * 0.1;
+                [t, if k % 2 == 0 { 0.0 } else { -0.1 }, 0.0]
+            })
+            .collect();
+        track.extend((0..=300).map(|k| {
+            let t = 5.0 + f64::from(k) * 0.1;
+            [t, t - 5.0, 0.0]
+        }));
+        let t0 = time_zero_s(&track, [0.0, 0.0], Departure::FromRest).unwrap();
+        assert!((t0 - 5.3).abs() < 1e-9, "{t0}");
+        let moving = time_zero_s(&track, [0.0, 0.0], Departure::Moving).unwrap();
+        assert!(moving < 5.0, "{moving}");
+    }
+
+    #[test]
+    fn a_cut_corner_is_the_path_deviation_and_bad_tracks_are_named() {
+        // The plan turns a right angle at (10, 0); the vehicle cuts it through (9, 1).
+        let points = vec![[0.0, 0.0], [10.0, 0.0], [10.0, 10.0]];
+        let plan = Timed {
+            points_m: &points,
+            slot_s: 5.0,
+        };
+        let track = vec![
+            [0.0, -5.0, 0.0],
+            [5.0, 0.0, 0.0],
+            [10.0, 9.0, 1.0],
+            [15.0, 10.0, 10.0],
+        ];
+        let f = figures(&track, plan, Departure::Moving).unwrap();
+        assert!((f.path_deviation_m - 1.0).abs() < 1e-9, "{f:?}");
+        assert_eq!(f.time_zero_s, 5.0);
+        let far: Vec<[f64; 3]> = track.iter().map(|s| [s[0], s[1], s[2] + 50.0]).collect();
+        assert!(matches!(
+            figures(&far, plan, Departure::Moving),
+            Err(FiguresError::NeverNearQ0 { .. })
+        ));
+        let back = vec![track[1], track[0]];
+        let e = figures(&back, plan, Departure::Moving).unwrap_err();
+        assert!(e.to_string().contains("track sample 1"), "{e}");
+    }
+}
