@@ -12,6 +12,8 @@
 //! the path that follows the commanded speed with jerk-limited acceleration and braking,
 //! slowing to each corner's speed and stopping at hold waypoints and at the last one.
 
+use std::collections::VecDeque;
+
 use super::path::Path;
 use super::vehicle::Vehicle;
 use crate::plane::{norm, sub};
@@ -111,11 +113,15 @@ fn track(vehicle: &Vehicle, v: f64, a: f64, target: f64, dt: f64) -> (f64, f64) 
 /// anything that needs to fly a mission on its own clock (the replay, a simulated
 /// autopilot).
 ///
-/// It starts at rest at the route's start (after the takeoff). Each leg's speed item
-/// applies once the waypoint before it completes; [`Flyer::command_speed`] (a
-/// DO_CHANGE_SPEED command) overrides it until the next waypoint completes. Corners and
-/// stops limit the speed as the [`Vehicle`] says, hold waypoints are waited out, and the
-/// flight is done once stopped at the last waypoint. Times are from the start.
+/// It starts at rest at the route's start (after the takeoff). A waypoint completes as the
+/// vehicle passes it (the corner's apex) or at the end of its hold; a leg's own speed item
+/// takes effect [`Vehicle::speed_item_delay_s`] after a fly-through waypoint completes (at
+/// once after a hold). [`Flyer::command_speed`] (a DO_CHANGE_SPEED command) takes effect
+/// at once and stays in force until a later leg's own speed item does. A leg has its own
+/// speed item when its speed differs from the leg before (the converter writes one only
+/// there). Corners and stops limit the speed as the [`Vehicle`] says, hold waypoints are
+/// waited out, and the flight is done once stopped at the last waypoint. Times are from
+/// the start.
 #[derive(Debug, Clone)]
 pub struct Flyer {
     path: Path,
@@ -128,15 +134,18 @@ pub struct Flyer {
     a: f64,
     hint: usize,
     position: [f64; 2],
-    /// The leg being flown (its speed in force), and the next waypoint to pass.
+    /// The leg whose speed item is in force, and the next waypoint to pass.
     leg: usize,
     next_pass: usize,
+    /// When the speed items of the legs after fly-through waypoints already passed take
+    /// effect.
+    completing: VecDeque<f64>,
     hold_until: Option<f64>,
     arrived_s: f64,
-    /// The waypoints whose limits the vehicle is braking for (active leg's, previous one's).
-    braking: [usize; 2],
+    /// Per waypoint: braking for its limit has begun (and, once begun, goes through).
+    braking: Vec<bool>,
     crawling: bool,
-    /// A speed command in force until the active leg's waypoint completes.
+    /// A speed command in force until the next waypoint completes.
     commanded_mps: Option<f64>,
     passages: Vec<Passage>,
 }
@@ -156,17 +165,18 @@ impl Flyer {
             position: route.start_m,
             leg: 0,
             next_pass: 0,
+            completing: VecDeque::new(),
             hold_until: None,
             arrived_s: 0.0,
-            braking: [usize::MAX; 2],
+            braking: vec![false; route.legs.len()],
             crawling: false,
             commanded_mps: None,
             passages: Vec::with_capacity(route.legs.len()),
         }
     }
 
-    /// A ground speed command (DO_CHANGE_SPEED as a command): in force from now until the
-    /// waypoint the vehicle is flying to completes, when the next leg's own speed applies.
+    /// A ground speed command (DO_CHANGE_SPEED as a command): in force from now until a
+    /// later leg's own speed item takes effect.
     pub fn command_speed(&mut self, speed_mps: f64) {
         self.commanded_mps = Some(speed_mps);
     }
@@ -188,11 +198,18 @@ impl Flyer {
         [d[0] * self.v, d[1] * self.v]
     }
 
-    /// The leg being flown: its index in the route's legs, whose waypoint the vehicle is
-    /// heading for (MISSION_CURRENT). It moves on when that waypoint completes, a waypoint
-    /// radius before passing a fly-through one.
+    /// The leg being flown: the index in the route's legs of the waypoint the vehicle flies
+    /// to (MISSION_CURRENT). It moves on as the vehicle passes a fly-through waypoint (the
+    /// apex of its corner) or leaves a hold.
     pub fn leg(&self) -> usize {
-        self.leg.min(self.legs.len().saturating_sub(1))
+        self.next_pass.min(self.legs.len().saturating_sub(1))
+    }
+
+    /// The ground speed in force (m/s): the last speed command, or the speed item of the
+    /// leg whose item took effect last.
+    pub fn speed_in_force_mps(&self) -> f64 {
+        self.commanded_mps
+            .unwrap_or(self.legs[self.leg.min(self.legs.len().saturating_sub(1))].speed_mps)
     }
 
     /// The waypoints passed so far, in order (MISSION_ITEM_REACHED): times from the start.
@@ -211,34 +228,34 @@ impl Flyer {
         if self.done() {
             return;
         }
+        let t = self.t;
+        while self.completing.front().is_some_and(|&at| at <= t + 1e-9) {
+            self.completing.pop_front();
+            self.complete();
+        }
         let vehicle = &self.vehicle;
         let path = &self.path;
         let n = self.legs.len();
-        let leg = self.leg;
-        let mark = path.waypoints[leg];
-        let mut target = self
-            .commanded_mps
-            .unwrap_or(self.legs[leg].speed_mps)
-            .clamp(0.0, vehicle.max_speed_mps);
+        let mark = path.waypoints[self.next_pass];
+        let mut target = self.speed_in_force_mps().clamp(0.0, vehicle.max_speed_mps);
         let (mut s, mut v, mut a) = (self.s, self.v, self.a);
-        // Known limits: the corner or stop being approached (the active leg's end) and any
-        // corner the vehicle is still inside. Braking for one, once begun, goes through:
-        // the braking distance assumes the whole jerk-limited profile.
-        for (k, m) in path
-            .waypoints
-            .iter()
-            .enumerate()
-            .take(leg + 1)
-            .skip(leg.saturating_sub(1))
-        {
+        // Known limits: the corner or stop being approached and any corner the vehicle is
+        // still inside. Braking for one, once begun, goes through: the braking distance
+        // assumes the whole jerk-limited profile.
+        let from = self
+            .next_pass
+            .saturating_sub(1)
+            .min(self.leg.saturating_sub(1));
+        for k in from..=self.next_pass {
+            let m = &path.waypoints[k];
             // A stop already left, or a corner already flown, limits nothing.
-            if (k < leg && m.stop) || s > m.s_limit_end + 1e-9 {
+            if (k < self.next_pass && m.stop) || s > m.s_limit_end + 1e-9 {
                 continue;
             }
             // Brake when the braking distance reaches the limit within half a step.
             let gap = m.s_limit_start - s - 0.5 * v * dt_s;
-            if self.braking.contains(&k) || gap <= vehicle.braking_m(v, m.limit_mps) {
-                self.braking[usize::from(k != leg)] = k;
+            if self.braking[k] || gap <= vehicle.braking_m(v, m.limit_mps) {
+                self.braking[k] = true;
                 target = target.min(m.limit_mps);
             }
         }
@@ -264,9 +281,8 @@ impl Flyer {
             self.crawling = false;
         }
         (self.s, self.v, self.a) = (s, v, a);
-        let t = self.t;
         self.position = path.position(s, &mut self.hint);
-        // Passages of fly-through waypoints.
+        // Passages of fly-through waypoints; the next leg's speed takes effect later.
         while self.next_pass < n
             && !path.waypoints[self.next_pass].stop
             && s >= path.waypoints[self.next_pass].s_pass
@@ -276,19 +292,14 @@ impl Flyer {
                 depart_s: t,
             });
             self.next_pass += 1;
+            self.completing
+                .push_back(t + self.vehicle.speed_item_delay_s(v));
         }
-        // Completion of the active leg's waypoint: the next leg's speed command applies.
-        if !mark.stop {
-            if s >= mark.s_complete {
-                self.complete();
-            }
-            return;
-        }
-        if s < mark.s_pass || v > 0.0 {
+        if !mark.stop || s < mark.s_pass || v > 0.0 {
             return;
         }
         match self.hold_until {
-            None if leg + 1 == n => {
+            None if self.next_pass + 1 == n => {
                 self.passages.push(Passage {
                     arrive_s: t,
                     depart_s: t,
@@ -297,7 +308,7 @@ impl Flyer {
             }
             None => {
                 self.arrived_s = t;
-                self.hold_until = Some(t + self.legs[leg].hold_s.max(0.0));
+                self.hold_until = Some(t + self.legs[self.next_pass].hold_s.max(0.0));
             }
             Some(until) if t >= until - 1e-9 => {
                 self.hold_until = None;
@@ -306,16 +317,26 @@ impl Flyer {
                     depart_s: t,
                 });
                 self.next_pass += 1;
+                // The next leg's speed applies at once, and any still pending before it.
+                self.completing.clear();
+                self.leg = self.next_pass - 1;
                 self.complete();
             }
             Some(_) => {}
         }
     }
 
-    /// The active leg's waypoint is complete: the next leg and its own speed apply.
+    /// The next leg's speed item takes effect, replacing any speed command, if the leg
+    /// has one of its own (its speed differs from the leg before).
     fn complete(&mut self) {
         self.leg += 1;
-        self.commanded_mps = None;
+        let own_item = match (self.legs.get(self.leg), self.legs.get(self.leg - 1)) {
+            (Some(next), Some(before)) => next.speed_mps != before.speed_mps,
+            _ => false,
+        };
+        if own_item {
+            self.commanded_mps = None;
+        }
     }
 }
 
@@ -434,8 +455,9 @@ mod tests {
     }
 
     #[test]
-    fn speed_change_applies_only_after_the_waypoint_completes() {
-        // Leg 2 is faster; the vehicle keeps 3 m/s until 2 m before the first waypoint.
+    fn a_speed_item_applies_half_a_ramp_and_a_lag_after_the_waypoint() {
+        // Leg 2 is faster; the vehicle keeps 3 m/s past the first waypoint, for half its
+        // 0 → 3 m/s ramp (√3 s) and the lag: 2.25 s, 6.76 m.
         let route = Route {
             start_m: [0.0, 0.0],
             legs: vec![leg(60.0, 0.0, 3.0), leg(160.0, 0.0, 6.0)],
@@ -446,8 +468,12 @@ mod tests {
             let w = flight.samples.windows(2).find(|w| w[1][1] >= x).unwrap();
             (w[1][1] - w[0][1]) / DT_S
         };
-        assert!((speed_at(57.0) - 3.0).abs() < 0.01, "{}", speed_at(57.0));
-        assert!(speed_at(59.5) > 3.0);
+        let delay_m = 3.0 * V.speed_item_delay_s(3.0);
+        assert!((delay_m - 3.0 * (3f64.sqrt() + V.speed_item_lag_s)).abs() < 1e-9);
+        assert!((speed_at(59.9 + delay_m) - 3.0).abs() < 1e-9);
+        // 3 m on (0.95 s) the jerk-limited ramp has gained ½·j·t² = 0.45 m/s.
+        let gained = speed_at(63.0 + delay_m) - 3.0;
+        assert!((gained - 0.45).abs() < 0.02, "{gained}");
     }
 
     #[test]
@@ -492,45 +518,53 @@ mod tests {
     }
 
     #[test]
-    fn a_speed_command_lasts_until_the_next_waypoint_completes() {
-        // Two 100 m legs east at 3 m/s; 6 m/s commanded at 20 m: flown until 2 m before
-        // the first waypoint, where the second leg's own 3 m/s applies again.
+    fn a_speed_command_lasts_until_a_leg_with_its_own_speed_item() {
+        // Legs at 3, 4 and 4 m/s (the third has no speed item of its own).
         let route = Route {
             start_m: [0.0, 0.0],
-            legs: vec![leg(100.0, 0.0, 3.0), leg(200.0, 0.0, 3.0)],
+            legs: vec![
+                leg(100.0, 0.0, 3.0),
+                leg(200.0, 0.0, 4.0),
+                leg(300.0, 0.0, 4.0),
+            ],
             run_up: false,
         };
         let mut flyer = Flyer::new(&route, V);
-        while flyer.position_m()[0] < 20.0 {
-            flyer.step(DT_S);
-        }
+        let fly_to = |flyer: &mut Flyer, x: f64| {
+            while flyer.position_m()[0] < x {
+                flyer.step(DT_S);
+            }
+        };
+        fly_to(&mut flyer, 20.0);
         assert!((flyer.velocity_mps()[0] - 3.0).abs() < 1e-9);
+        assert_eq!((flyer.leg(), flyer.speed_in_force_mps()), (0, 3.0));
         flyer.command_speed(6.0);
-        while flyer.leg() == 0 {
-            flyer.step(DT_S);
-        }
+        fly_to(&mut flyer, 100.0);
         let v = flyer.velocity_mps();
         assert!((v[0] - 6.0).abs() < 1e-9 && v[1] == 0.0, "{v:?}");
-        assert!((flyer.position_m()[0] - 98.0).abs() < 0.1);
-        assert!(flyer.passages().is_empty(), "completes before passing");
-        while flyer.passages().is_empty() {
-            flyer.step(DT_S);
-        }
-        // Braking back to 3 m/s takes 2√3 = 3.5 s (jerk-limited).
-        for _ in 0..500 {
-            flyer.step(DT_S);
-        }
-        assert!((flyer.velocity_mps()[0] - 3.0).abs() < 1e-9);
+        // Passing the waypoint moves MISSION_CURRENT on; leg 2's own 4 m/s takes effect
+        // half a 0 → 6 m/s ramp (2.5 s) and the lag later.
+        assert_eq!((flyer.leg(), flyer.passages().len()), (1, 1));
+        let delay_m = 6.0 * V.speed_item_delay_s(6.0);
+        fly_to(&mut flyer, 99.0 + delay_m);
+        assert_eq!(flyer.speed_in_force_mps(), 6.0);
+        fly_to(&mut flyer, 101.0 + delay_m);
+        assert_eq!(flyer.speed_in_force_mps(), 4.0);
+        // A command on leg 2 outlasts the third waypoint, whose leg has no speed item.
+        fly_to(&mut flyer, 150.0);
+        flyer.command_speed(5.0);
+        fly_to(&mut flyer, 250.0);
+        assert_eq!((flyer.leg(), flyer.speed_in_force_mps()), (2, 5.0));
         while !flyer.done() {
             flyer.step(DT_S);
         }
-        assert_eq!(flyer.passages().len(), 2);
-        assert_eq!(flyer.position_m(), [200.0, 0.0]);
+        assert_eq!(flyer.passages().len(), 3);
+        assert_eq!(flyer.position_m(), [300.0, 0.0]);
         assert_eq!(flyer.velocity_mps(), [0.0, 0.0]);
         // Done: it hovers at the last waypoint while time goes on.
         let t = flyer.time_s();
         flyer.step(1.0);
-        assert_eq!(flyer.position_m(), [200.0, 0.0]);
+        assert_eq!(flyer.position_m(), [300.0, 0.0]);
         assert!((flyer.time_s() - t - 1.0).abs() < 1e-12);
     }
 

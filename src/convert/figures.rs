@@ -273,6 +273,27 @@ pub fn figures(
     })
 }
 
+/// How closely two tracks of the same mission agree: the RMS and the largest distance
+/// between them at the same time from their own time zeros (`a_zero_s`, `b_zero_s`), over
+/// `a`'s samples from its time zero on (`b` interpolated). `(0, 0)` when `a` has none.
+pub fn agreement_m(a: &[[f64; 3]], a_zero_s: f64, b: &[[f64; 3]], b_zero_s: f64) -> (f64, f64) {
+    let mut hint = 0;
+    let (mut sum_sq, mut count, mut max) = (0.0, 0usize, 0.0_f64);
+    for s in a.iter().filter(|s| s[0] >= a_zero_s) {
+        let d = dist(
+            position_at(b, b_zero_s + s[0] - a_zero_s, &mut hint),
+            point(*s),
+        );
+        sum_sq += d * d;
+        count += 1;
+        max = max.max(d);
+    }
+    if count == 0 {
+        return (0.0, 0.0);
+    }
+    ((sum_sq / count as f64).sqrt(), max)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -347,6 +368,24 @@ mod tests {
         assert!((t0 - 5.3).abs() < 1e-9, "{t0}");
         let moving = time_zero_s(&track, [0.0, 0.0], Departure::Moving).unwrap();
         assert!(moving < 5.0, "{moving}");
+    }
+
+    #[test]
+    fn tracks_agree_by_their_own_time_zeros() {
+        // The same pass on two clocks, one 0.5 m off to the side.
+        let a = pass(2.0, 100.0, 0.1, 95.0, 120.0);
+        let b: Vec<[f64; 3]> = pass(2.0, 7.0, 0.01, 0.0, 30.0)
+            .iter()
+            .map(|s| [s[0], s[1], s[2] + 0.5])
+            .collect();
+        let (rms, max) = agreement_m(&a, 100.0, &b, 7.0);
+        assert!(
+            (rms - 0.5).abs() < 1e-9 && (max - 0.5).abs() < 1e-9,
+            "{rms} {max}"
+        );
+        // Misaligned by 1 s at 2 m/s: 2 m along the track as well.
+        let (rms, _) = agreement_m(&a, 100.0, &b, 8.0);
+        assert!((rms - 2f64.hypot(0.5)).abs() < 1e-6, "{rms}");
     }
 
     #[test]

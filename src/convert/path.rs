@@ -1,6 +1,6 @@
 //! The geometry of a route as a multirotor flies it: straight legs between waypoints,
 //! rounded at fly-through corners by a circular arc tangent to both legs, with the arc
-//! length at which each waypoint is passed, completes and limits the speed.
+//! length at which each waypoint is passed and limits the speed.
 //!
 //! Owns positions and directions by arc length; [`super::fidelity::Flyer`] moves along it.
 //! Must not: keep time, read files or print.
@@ -36,8 +36,6 @@ pub(crate) struct Path {
 pub(crate) struct WaypointOnPath {
     /// Arc length of the waypoint's passage (the corner arc's midpoint, or the point).
     pub(crate) s_pass: f64,
-    /// Arc length from which the waypoint counts as complete (fly-through only).
-    pub(crate) s_complete: f64,
     /// Speed limit over [s_limit_start, s_limit_end]: the corner speed, or 0 for a stop.
     pub(crate) s_limit_start: f64,
     pub(crate) s_limit_end: f64,
@@ -73,7 +71,6 @@ impl Path {
         let mut waypoints = Vec::new();
         let mut s = 0.0;
         let mut from = points[0];
-        let mut last_complete = 0.0_f64;
         for k in 1..=n {
             let (tangent, theta, sign) = corner[k - 1];
             let dir = unit(sub(points[k], points[k - 1]));
@@ -98,30 +95,24 @@ impl Path {
                         sign,
                     },
                 ));
-                let complete = (s - (vehicle.wp_radius_m - tangent)).max(last_complete);
                 waypoints.push(WaypointOnPath {
                     s_pass: s + arc_len / 2.0,
-                    s_complete: complete,
                     s_limit_start: s,
                     s_limit_end: s + arc_len,
                     limit_mps: vehicle.corner_speed_mps(theta, tangent),
                     stop,
                 });
-                last_complete = complete;
                 s += arc_len;
                 let v = unit(sub(points[k + 1], points[k]));
                 from = along(points[k], v, tangent);
             } else {
-                let complete = (s - vehicle.wp_radius_m).max(last_complete);
                 waypoints.push(WaypointOnPath {
                     s_pass: s,
-                    s_complete: complete,
                     s_limit_start: s,
                     s_limit_end: s,
                     limit_mps: if stop { 0.0 } else { f64::INFINITY },
                     stop,
                 });
-                last_complete = complete;
                 from = points[k];
             }
         }

@@ -4,7 +4,8 @@
 //! path turns or the speed changes beyond the tolerances, plus hold waypoints where the
 //! plan dwells or crawls; fly-through corners are also kept gentle enough for the vehicle
 //! to take at the planned speed. [`lead_ins`] adds a waypoint before each speed step so
-//! that the speed command, which applies only once the waypoint before it completes,
+//! that the speed item, which applies only a while after the vehicle passes the waypoint
+//! before it,
 //! starts the vehicle's ramp early enough. [`shape`] then chooses each leg's commanded
 //! speed and each hold's time against the replay of [`super::fidelity`], so that the
 //! vehicle passes the waypoints when the plan does. Must not: read files, know about formats or geodesy.
@@ -155,8 +156,9 @@ pub fn waypoints(plan: Timed<'_>, tol: &Tolerances, vehicle: &Vehicle, scale: f6
 }
 
 /// Inserts a lead-in waypoint before each fly-through waypoint where the planned speed
-/// steps, so that the vehicle's speed ramp (which starts when the waypoint before the new
-/// speed command completes, a radius short of it) is centred on the plan's step: the
+/// steps, so that the vehicle's speed ramp (which starts a while after the vehicle passes
+/// the waypoint before the new speed item, [`Vehicle::speed_item_delay_s`]) is centred on
+/// the plan's step: the
 /// vehicle then leads the plan by half the ramp's lag and trails it by the other half,
 /// instead of trailing by all of it.
 pub fn lead_ins(plan: Timed<'_>, marks: &[Mark], vehicle: &Vehicle) -> Vec<Mark> {
@@ -175,14 +177,15 @@ pub fn lead_ins(plan: Timed<'_>, marks: &[Mark], vehicle: &Vehicle) -> Vec<Mark>
     let mut out = Vec::with_capacity(marks.len());
     for (k, m) in marks.iter().enumerate() {
         let next_moves = marks.get(k + 1).is_some_and(|n| !n.hold);
-        if !m.hold && next_moves && k > 0 && !marks[k - 1].hold {
+        if !m.hold && next_moves && (k == 0 || !marks[k - 1].hold) {
             let ((v_in, from), (v_out, _)) = (speed(k), speed(k + 1));
             let limit = if v_out > v_in {
                 vehicle.accel_mps2
             } else {
                 vehicle.brake_mps2
             };
-            let early_s = 0.5 * vehicle.ramp_s(v_out - v_in, limit) - vehicle.wp_radius_m / v_in;
+            let early_s =
+                0.5 * vehicle.ramp_s(v_out - v_in, limit) + vehicle.speed_item_delay_s(v_in);
             let leg_m = dist(from, m.at_m);
             let lead_m = (v_in * early_s).min(leg_m - 2.0 * vehicle.wp_radius_m);
             if (v_out - v_in).abs() > 0.1 && lead_m > 0.5 {
@@ -322,7 +325,7 @@ pub fn shape(
             let error_s = p.arrive_s - arrive;
             worst_s = worst_s.max(error_s.abs());
             // Time scales as 1/speed while cruising; the step is damped (legs couple: a
-            // speed command applies from a radius before the previous waypoint).
+            // leg's speed item applies a while after the previous waypoint).
             let factor = if flown > 0.05 && wanted > 0.05 {
                 (flown / wanted).powf(0.8)
             } else if error_s > 0.0 {

@@ -7,8 +7,8 @@
 /// The replayed multirotor.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Vehicle {
-    /// Waypoint radius: a fly-through waypoint is complete when the vehicle comes within it,
-    /// and the next speed command applies from then (ArduCopter WPNAV_RADIUS, 2 m).
+    /// Waypoint radius: fly-through corners are cut by an arc tangent to both legs at most
+    /// this far from the corner (ArduCopter WPNAV_RADIUS, 2 m).
     pub wp_radius_m: f64,
     /// Lateral acceleration in a corner: the corner speed is √(a·r) on an arc of radius r
     /// tangent to both legs at most `wp_radius_m` from the corner.
@@ -23,15 +23,23 @@ pub struct Vehicle {
     pub max_speed_mps: f64,
     /// Speed flown before the first speed command.
     pub default_speed_mps: f64,
+    /// The part of [`Vehicle::speed_item_delay_s`] beyond half the acceleration ramp.
+    pub speed_item_lag_s: f64,
 }
 
 impl Vehicle {
-    /// ArduCopter as a real SITL flew it: DO_CHANGE_SPEED applied once the waypoint before
-    /// it is complete; fly-through corners slowing to about 2.1 m/s at 90° and passing
-    /// about 1 m inside with a 2 m waypoint radius (an arc tangent 2 m from the corner has
-    /// radius 2 m, passes 0.83 m inside, and √(2.2 · 2) = 2.10 m/s); about 2 m/s²
-    /// acceleration and 2.6 m/s² braking, jerk-limited at WPNAV_JERK's default 1 m/s³;
-    /// WPNAV_SPEED's range tops out at 20 m/s and defaults to 10 m/s.
+    /// ArduCopter as a real SITL flew it. From earlier SITL runs: fly-through corners
+    /// slowing to about 2.1 m/s at 90° and passing about 1 m inside with a 2 m waypoint
+    /// radius (an arc tangent 2 m from the corner has radius 2 m, passes 0.83 m inside,
+    /// and √(2.2 · 2) = 2.10 m/s); about 2 m/s² acceleration and 2.6 m/s² braking,
+    /// jerk-limited at WPNAV_JERK's default 1 m/s³; WPNAV_SPEED's range tops out at
+    /// 20 m/s and defaults to 10 m/s. Fitted to the recorded field flight
+    /// (tests/data/flights/field-arducopter, ArduCopter 4.7 SITL, default parameters) by
+    /// `cargo run --example fit_flight` (docs/converter.md): a leg's DO_CHANGE_SPEED takes
+    /// effect half an acceleration ramp and `speed_item_lag_s` = 0.52 s after the vehicle
+    /// passes the waypoint before it, which puts the replay within 0.057 m rms of the
+    /// recorded positions from time zero (0.29 m with no lag, 1.80 m when the speed
+    /// applied 2 m before the waypoint).
     pub const ARDUCOPTER: Vehicle = Vehicle {
         wp_radius_m: 2.0,
         corner_accel_mps2: 2.2,
@@ -40,6 +48,7 @@ impl Vehicle {
         jerk_mps3: 1.0,
         max_speed_mps: 20.0,
         default_speed_mps: 10.0,
+        speed_item_lag_s: 0.52,
     };
 
     /// Duration of a jerk-limited speed change by `dv_mps` at most `accel_mps2`, from and
@@ -52,6 +61,17 @@ impl Vehicle {
         } else {
             2.0 * (dv / j).sqrt()
         }
+    }
+
+    /// How long after passing a fly-through waypoint at `speed_mps` the next leg's speed
+    /// item takes effect. ArduCopter (AC_WPNav's S-curves) starts the next leg from rest
+    /// before the corner and blends it with the current leg's stop, so at the apex the next
+    /// leg is half way through its acceleration to the old speed; a new speed is applied
+    /// only once that acceleration phase ends (SCurve::set_speed_max), half a ramp plus
+    /// `speed_item_lag_s` (its raised-cosine jerk is slower than this model's constant jerk)
+    /// after the apex.
+    pub fn speed_item_delay_s(&self, speed_mps: f64) -> f64 {
+        0.5 * self.ramp_s(speed_mps, self.accel_mps2) + self.speed_item_lag_s
     }
 
     /// Distance needed to brake from `from_mps` to `to_mps`.

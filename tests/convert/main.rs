@@ -5,5 +5,6 @@ mod common;
 
 mod fidelity;
 mod field;
+mod flight;
 mod geo;
 mod mission;
