@@ -170,7 +170,7 @@ pub struct Input<'a> {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Report {
     /// The replay of the mission items (decoded back from degE7) against the plan, by the
-    /// flight figures' definitions ([`figures`]).
+    /// flight figures' definitions ([`figures`]); its arrival is always set.
     pub figures: Figures,
     /// Largest distance of a planned point from the mission's straight legs.
     pub path_deviation_m: f64,
