@@ -6,5 +6,6 @@ mod common;
 mod at_rest;
 mod fidelity;
 mod field;
+mod flight;
 mod geo;
 mod mission;
