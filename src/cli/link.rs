@@ -23,12 +23,13 @@ use mavplan::formats::{self, Format};
 use mavplan::geo::{deg_to_e7, Geodetic};
 use mavplan::link::address::Address;
 use mavplan::link::faults::Faults;
-use mavplan::link::mock::{self, MockConfig};
+use mavplan::link::mock::{self, Flying, MockConfig};
 use mavplan::link::proto::client::Downloaded;
 use mavplan::link::proto::server::{Config, SITL_HOME};
 use mavplan::link::proto::{parse_mission_result, Event, Peer, Settings};
 use mavplan::link::session::{Cancel, Session, SessionError, Verified};
 use mavplan::link::signing::Drops;
+use mavplan::link::sim_vehicle::SimConfig;
 use mavplan::link::transport::Signing;
 use mavplan::mission::{Autopilot, Home, Mission, MissionItem};
 
@@ -166,8 +167,27 @@ pub struct MockArgs {
     #[arg(long, default_value_t = 1000, value_parser = clap::value_parser!(u64).range(1..))]
     pub heartbeat_ms: u64,
     /// Home as LAT,LON,ALT (degrees, degrees, metres AMSL), stored to the nearest degE7.
+    /// Flying, the vehicle stays there; without it, it starts at ArduPilot SITL's home and
+    /// moves to each uploaded mission's home (PX4: its first position).
     #[arg(long, value_name = "LAT,LON,ALT", value_parser = parse_geodetic, allow_hyphen_values = true)]
     pub home: Option<Geodetic>,
+    /// Simulate the vehicle flying: modes, arming (after a simulated GPS fix), take-off,
+    /// AUTO with the stored mission, position targets, and GLOBAL_POSITION_INT.
+    #[arg(long)]
+    pub fly: bool,
+    /// Flying: the vehicle flies this many times each commanded ground speed.
+    #[arg(long, default_value_t = 1.0, value_parser = parse_positive, requires = "fly")]
+    pub speed_scale: f64,
+    /// Flying: standard deviation of the reported position's noise, metres east and north
+    /// (seeded by --seed).
+    #[arg(long, default_value_t = 0.0, value_parser = parse_non_negative, requires = "fly")]
+    pub gps_noise_m: f64,
+    /// Flying: simulated seconds per wall-clock second (time_boot_ms is simulated time).
+    #[arg(long, default_value_t = 1.0, value_parser = parse_positive, requires = "fly")]
+    pub time_scale: f64,
+    /// Flying: simulated seconds after start until the GPS fix (arming is refused before).
+    #[arg(long, default_value_t = 3.0, value_parser = parse_non_negative, requires = "fly")]
+    pub gps_fix_s: f64,
     /// Write the stored mission as mission.json here after every change.
     #[arg(long)]
     pub dump: Option<PathBuf>,
@@ -201,6 +221,14 @@ fn parse_fraction(text: &str) -> Result<f64, String> {
         |p| (0.0..=1.0).contains(&p),
         "a fraction between 0 and 1",
     )
+}
+
+fn parse_positive(text: &str) -> Result<f64, String> {
+    parse_number(text, |v| v > 0.0, "a positive number")
+}
+
+fn parse_non_negative(text: &str) -> Result<f64, String> {
+    parse_number(text, |v| v >= 0.0, "a number of at least 0")
 }
 
 fn parse_nack(text: &str) -> Result<(u16, MavMissionResult), String> {
@@ -461,19 +489,34 @@ pub fn mock(args: MockArgs) -> anyhow::Result<()> {
     if key.is_some() && args.mavlink1 {
         return Err(SigningArgError::MavlinkV1.into());
     }
+    let autopilot = if args.px4 {
+        Autopilot::Px4
+    } else {
+        Autopilot::ArduPilot
+    };
+    let me = Peer {
+        system: args.sysid,
+        component: 1,
+    };
+    let home = args.home.map_or(SITL_HOME, home_at);
+    let fly = args.fly.then(|| Flying {
+        vehicle: SimConfig {
+            me,
+            stay_at_home: args.home.is_some(),
+            speed_scale: args.speed_scale,
+            gps_noise_m: args.gps_noise_m,
+            seed: args.seed,
+            gps_fix_after: Duration::from_secs_f64(args.gps_fix_s),
+            ..SimConfig::new(autopilot, home)
+        },
+        time_scale: args.time_scale,
+    });
     let config = MockConfig {
         listen: args.listen.clone(),
         autopilot: Config {
-            autopilot: if args.px4 {
-                Autopilot::Px4
-            } else {
-                Autopilot::ArduPilot
-            },
-            me: Peer {
-                system: args.sysid,
-                component: 1,
-            },
-            home: args.home.map_or(SITL_HOME, home_at),
+            autopilot,
+            me,
+            home,
             capacity: args.capacity,
             nack_at: args.nack_at,
             request_with_v1_message: args.mavlink1,
@@ -495,17 +538,14 @@ pub fn mock(args: MockArgs) -> anyhow::Result<()> {
         signing: key,
         signing_link_id: args.signing.signing_link_id,
         setup_signing: !args.no_setup_signing,
+        fly,
     };
     runtime()?.block_on(async {
         let handle = mock::start(config).await?;
         outln!("mock autopilot listening on udpin:{}", handle.local_addr())?;
         if let Some(path) = args.dump.clone() {
             let mut changes = handle.changes();
-            let convention = if args.px4 {
-                Autopilot::Px4
-            } else {
-                Autopilot::ArduPilot
-            };
+            let convention = autopilot;
             tokio::spawn(async move {
                 while changes.changed().await.is_ok() {
                     let items = changes.borrow_and_update().clone();
@@ -563,6 +603,8 @@ mod tests {
             assert!(err.contains(bad), "{err}");
         }
         assert!(parse_fraction("1.5").unwrap_err().contains("1.5"));
+        assert!(parse_positive("0").unwrap_err().contains("positive"));
+        assert!(parse_non_negative("-1").unwrap_err().contains("-1"));
         assert!(parse_peer("1").unwrap_err().contains("SYS:COMP"));
         let home = home_at(parse_geodetic("-35.36326104,149.1652300,584").unwrap());
         assert_eq!((home.lat_e7, home.lon_e7), (-353_632_610, 1_491_652_300));

@@ -1,9 +1,10 @@
 //! Link faults as data: loss, duplication, reordering and delay drawn from one seeded RNG,
-//! and the delay line that holds messages until they are due.
+//! the delay line that holds messages until they are due, and the flying mock's GPS noise.
 //!
 //! Owns the fault settings and their draws, shared by the mock autopilot (on its socket)
-//! and the protocol tests' simulated link. Must not: read the clock (every call takes
-//! `now`), touch sockets or know what the messages mean.
+//! and the protocol tests' simulated link, and the seeded position noise the simulated
+//! vehicle reports with. Must not: read the clock (every call takes `now`), touch sockets
+//! or know what the messages mean.
 
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
@@ -160,6 +161,37 @@ impl Injector {
     }
 }
 
+/// Seeded GPS noise: independent Gaussian errors east and north, drawn for each reported
+/// position.
+#[derive(Debug, Clone)]
+pub struct GpsNoise {
+    sigma_m: f64,
+    rng: SmallRng,
+}
+
+impl GpsNoise {
+    /// Errors of standard deviation `sigma_m` in each axis (0: none), from an RNG seeded
+    /// with `seed`.
+    pub fn new(sigma_m: f64, seed: u64) -> Self {
+        Self {
+            sigma_m,
+            rng: SmallRng::seed_from_u64(seed),
+        }
+    }
+
+    /// The next error, metres east and north (Box–Muller from two uniform draws).
+    pub fn draw(&mut self) -> [f64; 2] {
+        if self.sigma_m <= 0.0 {
+            return [0.0; 2];
+        }
+        // 1 − u is in (0, 1], so the logarithm is finite.
+        let u: f64 = 1.0 - self.rng.random::<f64>();
+        let angle = std::f64::consts::TAU * self.rng.random::<f64>();
+        let r = self.sigma_m * (-2.0 * u.ln()).sqrt();
+        [r * angle.cos(), r * angle.sin()]
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -204,5 +236,23 @@ mod tests {
         let first = draw();
         assert_eq!(first, draw());
         assert!(first.len() < 260 && first.len() > 140, "{}", first.len());
+    }
+
+    #[test]
+    fn gps_noise_has_the_asked_spread_and_repeats_with_its_seed() {
+        let draws = |seed| {
+            let mut noise = GpsNoise::new(0.3, seed);
+            (0..4000).map(|_| noise.draw()).collect::<Vec<_>>()
+        };
+        let a = draws(5);
+        assert_eq!(a, draws(5));
+        assert_ne!(a, draws(6));
+        let n = a.len() as f64;
+        for axis in 0..2 {
+            let mean = a.iter().map(|d| d[axis]).sum::<f64>() / n;
+            let sd = (a.iter().map(|d| (d[axis] - mean).powi(2)).sum::<f64>() / n).sqrt();
+            assert!(mean.abs() < 0.02 && (sd - 0.3).abs() < 0.02, "{mean} {sd}");
+        }
+        assert_eq!(GpsNoise::new(0.0, 5).draw(), [0.0; 2]);
     }
 }

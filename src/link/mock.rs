@@ -14,9 +14,15 @@
 //! signs everything and answers only frames signed with that key (counting the rest by
 //! reason); without one it takes SETUP_SIGNING (unless told not to) and from then on
 //! requires that key; SETUP_SIGNING with the all-zero key, signed with the key in use,
-//! turns signing off. Owns: the socket loop, the faults and the link's signing; reports
+//! turns signing off. Flying ([`MockConfig::fly`]), it also runs a
+//! [`SimVehicle`] on a simulated clock [`Flying::time_scale`] times the wall clock's pace:
+//! the server hands it each mission stored, it answers the commands and position targets,
+//! and the server's HEARTBEAT and MISSION_CURRENT (once a simulated second) say its mode,
+//! state and current item; the mission protocol's own timers stay on the wall clock.
+//! Owns: the socket loop, the faults, the link's signing and the simulated clock; reports
 //! mission changes and signing drops on watch channels (the CLI's `--dump` writes the
-//! missions). Must not: decide protocol answers (the server does), touch files or print.
+//! missions). Must not: decide protocol answers or how the vehicle flies (the server and
+//! the vehicle do), touch files or print.
 
 use std::net::SocketAddr;
 use std::sync::{Arc, Mutex};
@@ -32,6 +38,7 @@ use super::faults::{DelayLine, FaultError, Faults, Injector};
 use super::frame::Frame;
 use super::proto::server::{Config, Out, Server};
 use super::signing::{Drops, SecretKey};
+use super::sim_vehicle::{SimConfig, SimVehicle};
 use super::transport::{ClockLeases, Connection, Signing, TransportError};
 use crate::mission::MissionItem;
 
@@ -53,6 +60,43 @@ pub struct MockConfig {
     pub signing_link_id: u8,
     /// Whether it takes SETUP_SIGNING on an unsigned link (ArduPilot does).
     pub setup_signing: bool,
+    /// Fly a simulated vehicle (`None`: a parked autopilot that only stores missions).
+    pub fly: Option<Flying>,
+}
+
+/// The flying mock's vehicle and its clock.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Flying {
+    /// The vehicle (its autopilot, system and home should be the server's).
+    pub vehicle: SimConfig,
+    /// Simulated seconds per wall-clock second (1: real time).
+    pub time_scale: f64,
+}
+
+/// The simulated clock: `scale` times the wall clock's pace since `start`.
+#[derive(Debug, Clone, Copy)]
+struct SimClock {
+    start: Instant,
+    scale: f64,
+}
+
+impl SimClock {
+    fn sim(&self, now: Instant) -> Duration {
+        now.saturating_duration_since(self.start)
+            .mul_f64(self.scale)
+    }
+
+    /// The wall-clock instant at simulated time `at` (a microsecond late, so the
+    /// simulated time read then has surely reached it).
+    fn wall(&self, at: Duration) -> Instant {
+        self.start + at.div_f64(self.scale) + Duration::from_micros(1)
+    }
+}
+
+/// The autopilot the loop runs: the server and, flying, the vehicle.
+struct State {
+    server: Server,
+    vehicle: Option<SimVehicle>,
 }
 
 /// Why the mock could not start or stopped.
@@ -70,12 +114,15 @@ pub enum MockError {
     /// The mock's task panicked or was cancelled.
     #[error("the mock's task ended abnormally: {0}")]
     Task(#[from] tokio::task::JoinError),
+    /// The time scale is not a positive number.
+    #[error("the time scale is {0}, expected a positive number")]
+    TimeScale(f64),
 }
 
 /// A running mock: its address, its state, and a way to stop it.
 pub struct MockHandle {
     addr: SocketAddr,
-    state: Arc<Mutex<Server>>,
+    state: Arc<Mutex<State>>,
     changes: watch::Receiver<Vec<MissionItem>>,
     drops: watch::Receiver<Drops>,
     stop: Option<oneshot::Sender<()>>,
@@ -90,7 +137,12 @@ impl MockHandle {
 
     /// The stored mission of `mission_type`, as a download would return it.
     pub fn mission(&self, mission_type: MavMissionType) -> Vec<MissionItem> {
-        lock(&self.state).mission(mission_type)
+        lock(&self.state).server.mission(mission_type)
+    }
+
+    /// The simulated vehicle as it is now (`None` unless flying).
+    pub fn vehicle(&self) -> Option<SimVehicle> {
+        lock(&self.state).vehicle.clone()
     }
 
     /// The stored mission (as a download returns it) after each completed change: an
@@ -131,7 +183,7 @@ impl MockHandle {
     }
 }
 
-fn lock(state: &Mutex<Server>) -> std::sync::MutexGuard<'_, Server> {
+fn lock(state: &Mutex<State>) -> std::sync::MutexGuard<'_, State> {
     // The state is plain data; a panic elsewhere cannot leave it half-updated in a way
     // that matters to a mock, so a poisoned lock is still usable.
     state.lock().unwrap_or_else(|p| p.into_inner())
@@ -139,10 +191,17 @@ fn lock(state: &Mutex<Server>) -> std::sync::MutexGuard<'_, Server> {
 
 /// Starts the mock on its own tokio task.
 ///
-/// Fails when a fault probability is not a fraction, the address is not UDP, or the
-/// socket cannot be bound.
-pub async fn start(config: MockConfig) -> Result<MockHandle, MockError> {
+/// Fails when a fault probability is not a fraction, the time scale is not positive, the
+/// address is not UDP, or the socket cannot be bound.
+pub async fn start(mut config: MockConfig) -> Result<MockHandle, MockError> {
     config.faults.check()?;
+    if let Some(fly) = &config.fly {
+        if !(fly.time_scale.is_finite() && fly.time_scale > 0.0) {
+            return Err(MockError::TimeScale(fly.time_scale));
+        }
+        // HEARTBEAT and MISSION_CURRENT once a simulated second, as the vehicle's own.
+        config.autopilot.stream_period = config.autopilot.stream_period.div_f64(fly.time_scale);
+    }
     let mut link = Connection::open(&config.listen, config.autopilot.me).await?;
     link.set_version(config.version);
     let link_id = config.signing_link_id;
@@ -150,10 +209,13 @@ pub async fn start(config: MockConfig) -> Result<MockHandle, MockError> {
     let addr = link
         .local_addr()
         .ok_or_else(|| MockError::NotUdp(config.listen.clone()))?;
-    let state = Arc::new(Mutex::new(Server::new(
-        config.autopilot.clone(),
-        Instant::now(),
-    )));
+    let state = Arc::new(Mutex::new(State {
+        server: Server::new(config.autopilot.clone(), Instant::now()),
+        vehicle: config
+            .fly
+            .as_ref()
+            .map(|f| SimVehicle::new(f.vehicle.clone())),
+    }));
     let (stop_tx, stop_rx) = oneshot::channel();
     let (changes_tx, changes) = watch::channel(Vec::new());
     let (drops_tx, drops) = watch::channel(Drops::default());
@@ -208,7 +270,7 @@ struct Watches {
 
 async fn run(
     mut link: Connection,
-    state: Arc<Mutex<Server>>,
+    state: Arc<Mutex<State>>,
     config: MockConfig,
     watches: Watches,
     mut stop: oneshot::Receiver<()>,
@@ -217,6 +279,10 @@ async fn run(
     let mut faults = Injector::new(config.faults);
     let mut incoming: DelayLine<Frame> = DelayLine::default();
     let mut outgoing: DelayLine<Out> = DelayLine::default();
+    let clock = SimClock {
+        start: Instant::now(),
+        scale: config.fly.as_ref().map_or(1.0, |f| f.time_scale),
+    };
     loop {
         // Rejected frames never come out of `recv`: the count is fresh at least once a
         // second (the heartbeat wakes the loop).
@@ -226,17 +292,42 @@ async fn run(
             .send_if_modified(|d| std::mem::replace(d, drops) != drops);
         let now = Instant::now();
         let (deadline, changed) = {
-            let mut ap = lock(&state);
+            let mut guard = lock(&state);
+            let State {
+                server: ap,
+                vehicle,
+            } = &mut *guard;
+            let sim_now = clock.sim(now);
+            let current_before = ap.current_seq();
             while let Some(frame) = incoming.pop_due(now) {
                 ap.handle_message(frame.from, &frame.msg, now);
+                if let Some(v) = vehicle.as_mut() {
+                    v.handle_message(frame.from, &frame.msg, sim_now);
+                }
+            }
+            let changed = !ap.is_receiving() && ap.take_changed();
+            let mut deadline = ap.deadline();
+            if let Some(v) = vehicle.as_mut() {
+                if changed {
+                    v.set_mission(ap.uploaded(MavMissionType::MAV_MISSION_TYPE_MISSION));
+                    ap.set_home(v.home());
+                } else if ap.current_seq() != current_before {
+                    v.set_current(ap.current_seq());
+                }
+                v.advance_to(sim_now);
+                ap.set_current_seq(v.current_seq());
+                ap.set_status(v.status());
+                while let Some(out) = v.poll_transmit() {
+                    faults.inject(&mut outgoing, delay, now, out);
+                }
+                deadline = deadline.min(clock.wall(v.deadline()));
             }
             ap.handle_timeout(now);
             while let Some(out) = ap.poll_transmit() {
                 faults.inject(&mut outgoing, delay, now, out);
             }
-            let changed = !ap.is_receiving() && ap.take_changed();
             let dump = changed.then(|| ap.mission(MavMissionType::MAV_MISSION_TYPE_MISSION));
-            (ap.deadline(), dump)
+            (deadline.min(ap.deadline()), dump)
         };
         if let Some(items) = changed {
             watches.changes.send_replace(items);

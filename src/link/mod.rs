@@ -2,10 +2,11 @@
 //! machines ([`proto`]), MAVLink framing ([`frame`]), the connections that carry it
 //! ([`transport`]), link faults as data ([`faults`]), a mock autopilot ([`mock`]),
 //! connection strings ([`address`]), what autopilots do to a mission's spelling
-//! ([`autopilot`]) and whole operations with one vehicle ([`session`]).
+//! ([`autopilot`]), whole operations with one vehicle ([`session`]) and the flying mock's
+//! simulated vehicle ([`sim_vehicle`]).
 //!
 //! Dependencies point one way: `proto`, `frame`, `faults` and `autopilot` use the mission
-//! vocabulary only; `transport`, `mock` and `session` add tokio and sockets. Nothing here
+//! vocabulary only (`sim_vehicle` adds the converter's vehicle model); `transport`, `mock` and `session` add tokio and sockets. Nothing here
 //! touches files or the terminal.
 
 pub mod address;
@@ -16,4 +17,5 @@ pub mod mock;
 pub mod proto;
 pub mod session;
 pub mod signing;
+pub mod sim_vehicle;
 pub mod transport;

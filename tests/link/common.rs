@@ -88,6 +88,7 @@ async fn launch(
         signing: key,
         signing_link_id: 0,
         setup_signing: true,
+        fly: None,
     })
     .await
     .expect("mock starts on 127.0.0.1:0")

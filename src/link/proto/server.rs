@@ -2,7 +2,9 @@
 //! 2026) behave in SITL: the state machine behind the mock autopilot.
 //!
 //! Owns the stored missions, the upload answers, the autopilots' own re-request and
-//! give-up timers, HEARTBEAT and MISSION_CURRENT; the download answers (PX4's transfer
+//! give-up timers; HEARTBEAT and MISSION_CURRENT (saying what the flying mock's vehicle
+//! sets with [`Server::set_status`] and [`Server::set_current_seq`]) are in
+//! `server/stream.rs`, and the download answers (PX4's transfer
 //! sequence among them, as PX4's source has it) are in `server/download.rs`. Must not:
 //! touch sockets, read the clock or inject faults (the mock does that around it).
 
@@ -11,15 +13,15 @@
 #![allow(deprecated)]
 
 mod download;
+mod stream;
 
 use std::collections::{BTreeMap, VecDeque};
 use std::time::{Duration, Instant};
 
 use mavlink::dialects::common::{
-    MavAutopilot, MavCmd, MavMessage, MavMissionResult, MavMissionType, MavModeFlag, MavResult,
-    MavSeverity, MavState, MavType, MissionState, COMMAND_ACK_DATA, HEARTBEAT_DATA,
-    MISSION_ACK_DATA, MISSION_COUNT_DATA, MISSION_CURRENT_DATA, MISSION_REQUEST_DATA,
-    MISSION_REQUEST_INT_DATA, STATUSTEXT_DATA,
+    MavCmd, MavMessage, MavMissionResult, MavMissionType, MavResult, MavSeverity, COMMAND_ACK_DATA,
+    MISSION_ACK_DATA, MISSION_COUNT_DATA, MISSION_REQUEST_DATA, MISSION_REQUEST_INT_DATA,
+    STATUSTEXT_DATA,
 };
 
 use super::Peer;
@@ -27,6 +29,7 @@ use crate::link::autopilot::ardupilot_view;
 use crate::mission::{
     is_do_command, is_global_frame, mission_type_id, Autopilot, Home, MissionItem,
 };
+pub use stream::Status;
 
 /// ArduPilot SITL's default home (CMAC, Canberra), the mock's unless told otherwise.
 pub const SITL_HOME: Home = Home {
@@ -126,6 +129,7 @@ pub struct Server {
     outbox: VecDeque<Out>,
     next_stream_at: Instant,
     changed: bool,
+    status: Status,
 }
 
 /// PX4's plan id: a CRC32 over the items' fields, never 0 (0 means "no id").
@@ -146,6 +150,18 @@ pub fn plan_id(items: &[MissionItem]) -> u32 {
     crc.get_crc().max(1)
 }
 
+/// The COMMAND_ACK of `command` with `result`, for `to`.
+pub fn command_ack(to: Peer, command: MavCmd, result: MavResult) -> MavMessage {
+    MavMessage::COMMAND_ACK(COMMAND_ACK_DATA {
+        command,
+        result,
+        progress: 0,
+        result_param2: 0,
+        target_system: to.system,
+        target_component: to.component,
+    })
+}
+
 impl Server {
     /// A fresh autopilot with no mission.
     pub fn new(config: Config, now: Instant) -> Self {
@@ -160,7 +176,20 @@ impl Server {
             outbox: VecDeque::new(),
             next_stream_at: now,
             changed: false,
+            status: Status::default(),
         }
+    }
+
+    /// The stored mission of `mission_type` exactly as uploaded (ArduPilot's seq 0 as the
+    /// ground station sent it, not home).
+    pub fn uploaded(&self, mission_type: MavMissionType) -> &[MissionItem] {
+        self.stored(mission_type)
+    }
+
+    /// Home from now on (ArduPilot's seq 0 on download): where the flying mock's vehicle
+    /// stands.
+    pub fn set_home(&mut self, home: Home) {
+        self.config.home = home;
     }
 
     /// The mission of `mission_type` as a download returns it (ArduPilot: home at seq 0,
@@ -324,46 +353,6 @@ impl Server {
         }
     }
 
-    fn stream(&mut self) {
-        let autopilot = match self.config.autopilot {
-            Autopilot::ArduPilot => MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA,
-            Autopilot::Px4 => MavAutopilot::MAV_AUTOPILOT_PX4,
-        };
-        self.send(
-            None,
-            MavMessage::HEARTBEAT(HEARTBEAT_DATA {
-                custom_mode: 0,
-                mavtype: MavType::MAV_TYPE_QUADROTOR,
-                autopilot,
-                base_mode: MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
-                    | MavModeFlag::MAV_MODE_FLAG_STABILIZE_ENABLED,
-                system_status: MavState::MAV_STATE_STANDBY,
-                mavlink_version: 3,
-            }),
-        );
-        if self.config.silent {
-            return;
-        }
-        let mission = MavMissionType::MAV_MISSION_TYPE_MISSION;
-        let total = self.mission_count_for_download(mission);
-        self.send(
-            None,
-            MavMessage::MISSION_CURRENT(MISSION_CURRENT_DATA {
-                seq: self.current_seq,
-                total,
-                mission_state: if self.stored(mission).is_empty() {
-                    MissionState::MISSION_STATE_NO_MISSION
-                } else {
-                    MissionState::MISSION_STATE_NOT_STARTED
-                },
-                mission_mode: 0,
-                mission_id: self.plan_id_of(mission),
-                fence_id: 0,
-                rally_points_id: 0,
-            }),
-        );
-    }
-
     /// Feeds one message from `from`; messages addressed to other systems are ignored.
     pub fn handle_message(&mut self, from: Peer, msg: &MavMessage, now: Instant) {
         if self.config.silent || !self.config.me.is_addressed_by(msg) {
@@ -414,17 +403,7 @@ impl Server {
                 } else {
                     MavResult::MAV_RESULT_DENIED
                 };
-                self.send(
-                    Some(from),
-                    MavMessage::COMMAND_ACK(COMMAND_ACK_DATA {
-                        command: cmd.command,
-                        result,
-                        progress: 0,
-                        result_param2: 0,
-                        target_system: from.system,
-                        target_component: from.component,
-                    }),
-                );
+                self.send(Some(from), command_ack(from, cmd.command, result));
                 if result == MavResult::MAV_RESULT_ACCEPTED {
                     self.stream();
                 }

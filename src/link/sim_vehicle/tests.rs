@@ -1,0 +1,497 @@
+//! The simulated vehicle on simulated time: arming against the GPS fix, take-off, AUTO
+//! against the converter's replay, speed commands and the speed fault, position targets,
+//! OFFBOARD's rules, and the telemetry's rate.
+
+use std::time::Duration;
+
+use mavlink::dialects::common::{
+    MavCmd, MavFrame, MavMessage, MavMissionType, MavModeFlag, MavResult, MissionState,
+    PositionTargetTypemask, SET_POSITION_TARGET_GLOBAL_INT_DATA,
+};
+
+use super::*;
+use crate::convert::fidelity::{replay, Leg, Route};
+use crate::link::proto::server::SITL_HOME;
+use crate::mission::FRAME_RELATIVE_ALT_INT;
+
+const GCS: Peer = Peer::GROUND_STATION;
+
+/// A vehicle, its simulated time, and everything it sent with the time it was sent.
+struct Sim {
+    v: SimVehicle,
+    log: Vec<(f64, MavMessage)>,
+}
+
+impl Sim {
+    fn new(config: SimConfig) -> Self {
+        Self {
+            v: SimVehicle::new(config),
+            log: Vec::new(),
+        }
+    }
+
+    fn ardupilot() -> Self {
+        Self::new(SimConfig::new(Autopilot::ArduPilot, SITL_HOME))
+    }
+
+    fn px4() -> Self {
+        Self::new(SimConfig::new(Autopilot::Px4, SITL_HOME))
+    }
+
+    fn t(&self) -> f64 {
+        self.v.time().as_secs_f64()
+    }
+
+    fn drain(&mut self) {
+        let t = self.t();
+        while let Some(out) = self.v.poll_transmit() {
+            self.log.push((t, out.msg));
+        }
+    }
+
+    fn send(&mut self, msg: MavMessage) {
+        let now = self.v.time();
+        self.v.handle_message(GCS, &msg, now);
+        self.drain();
+    }
+
+    /// Sends a COMMAND_LONG and returns its COMMAND_ACK's result.
+    fn command(&mut self, command: MavCmd, p: [f32; 7]) -> MavResult {
+        let from = self.log.len();
+        self.send(command_long(self.v.config.me, command, p));
+        let acks: Vec<_> = self.log[from..]
+            .iter()
+            .filter_map(|(_, m)| match m {
+                MavMessage::COMMAND_ACK(a) if a.command == command => Some(a.result),
+                _ => None,
+            })
+            .collect();
+        assert_eq!(acks.len(), 1, "one COMMAND_ACK for {command:?}");
+        acks[0]
+    }
+
+    fn set_mode(&mut self, main: f32, sub: f32) -> MavResult {
+        self.command(
+            MavCmd::MAV_CMD_DO_SET_MODE,
+            [1.0, main, sub, 0.0, 0.0, 0.0, 0.0],
+        )
+    }
+
+    fn arm(&mut self) -> MavResult {
+        self.command(
+            MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
+            [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        )
+    }
+
+    /// Flies on `secs` simulated seconds.
+    fn run(&mut self, secs: f64) {
+        let end = self.v.time() + Duration::from_secs_f64(secs);
+        while self.v.time() < end {
+            let next = self.v.time() + STEP;
+            self.v.advance_to(next);
+            self.drain();
+        }
+    }
+
+    /// Flies on until `done` holds, at most `max_s` simulated seconds; true if it held.
+    fn run_until(&mut self, max_s: f64, done: impl Fn(&SimVehicle) -> bool) -> bool {
+        let end = self.t() + max_s;
+        while self.t() < end {
+            if done(&self.v) {
+                return true;
+            }
+            self.run(STEP.as_secs_f64());
+        }
+        done(&self.v)
+    }
+
+    /// MISSION_ITEM_REACHED seqs with their times.
+    fn reached(&self) -> Vec<(f64, u16)> {
+        self.log
+            .iter()
+            .filter_map(|(t, m)| match m {
+                MavMessage::MISSION_ITEM_REACHED(r) => Some((*t, r.seq)),
+                _ => None,
+            })
+            .collect()
+    }
+
+    /// GUIDED, armed once the GPS has its fix, and climbed to `alt` m (ArduCopter).
+    fn guided_takeoff(&mut self, alt: f32) {
+        self.run(3.5);
+        assert_eq!(self.set_mode(4.0, 0.0), MavResult::MAV_RESULT_ACCEPTED);
+        assert_eq!(self.arm(), MavResult::MAV_RESULT_ACCEPTED);
+        let takeoff = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, alt];
+        let result = self.command(MavCmd::MAV_CMD_NAV_TAKEOFF, takeoff);
+        assert_eq!(result, MavResult::MAV_RESULT_ACCEPTED);
+        let up = f64::from(alt) - 0.1;
+        assert!(self.run_until(60.0, |v| v.position_m()[2] >= up), "climbed");
+    }
+}
+
+/// A mission as the converter writes it for `autopilot`: (home row,) take-off to 10 m, a
+/// ground speed of `speed`, then waypoints at `points` (metres east and north of home).
+fn mission(autopilot: Autopilot, speed: f32, points: &[[f64; 2]]) -> Vec<MissionItem> {
+    let frame = frame_at(SITL_HOME);
+    let at = |p: [f64; 2]| {
+        let g = frame.to_geodetic([p[0], p[1], 10.0]);
+        (deg_to_e7(g.lat_deg), deg_to_e7(g.lon_deg), 10.0)
+    };
+    let nan = f32::NAN;
+    let mut items = Vec::new();
+    if autopilot == Autopilot::ArduPilot {
+        items.push(SITL_HOME.item());
+    }
+    items.push(MissionItem::mission(
+        MavCmd::MAV_CMD_NAV_TAKEOFF,
+        FRAME_RELATIVE_ALT_INT,
+        [0.0, 0.0, 0.0, nan],
+        at([0.0, 0.0]),
+    ));
+    items.push(MissionItem::mission(
+        MavCmd::MAV_CMD_DO_CHANGE_SPEED,
+        MavFrame::MAV_FRAME_MISSION,
+        [1.0, speed, -1.0, 0.0],
+        (0, 0, 0.0),
+    ));
+    for p in points {
+        items.push(MissionItem::mission(
+            MavCmd::MAV_CMD_NAV_WAYPOINT,
+            FRAME_RELATIVE_ALT_INT,
+            [0.0, 0.0, 0.0, nan],
+            at(*p),
+        ));
+    }
+    for (seq, item) in items.iter_mut().enumerate() {
+        item.seq = seq as u16;
+        item.mission_type = MavMissionType::MAV_MISSION_TYPE_MISSION;
+    }
+    items
+}
+
+fn near(a: [f64; 3], b: [f64; 2], within: f64) -> bool {
+    (a[0] - b[0]).hypot(a[1] - b[1]) < within
+}
+
+#[test]
+fn arming_is_refused_until_the_gps_fix_then_accepted() {
+    let mut sim = Sim::ardupilot();
+    sim.run(1.0);
+    assert_eq!(sim.arm(), MavResult::MAV_RESULT_TEMPORARILY_REJECTED);
+    assert!(!sim.v.is_armed());
+    let said = sim.log.iter().any(|(_, m)| {
+        matches!(m, MavMessage::STATUSTEXT(s) if s.text.to_str().unwrap_or("").contains("GPS"))
+    });
+    assert!(said, "the refusal says why");
+    // GUIDED needs a position too.
+    assert_eq!(sim.set_mode(4.0, 0.0), MavResult::MAV_RESULT_FAILED);
+    sim.run(2.5);
+    assert_eq!(sim.arm(), MavResult::MAV_RESULT_ACCEPTED);
+    let status = sim.v.status();
+    assert!(status
+        .base_mode
+        .contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED));
+    assert_eq!(status.custom_mode, 0, "STABILIZE");
+    assert_eq!(status.system_status, MavState::MAV_STATE_ACTIVE);
+}
+
+#[test]
+fn guided_takeoff_reaches_its_altitude_and_holds_there() {
+    let mut sim = Sim::ardupilot();
+    sim.run(3.5);
+    // Take-off needs GUIDED and the motors armed.
+    let takeoff = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 15.0];
+    assert_eq!(
+        sim.command(MavCmd::MAV_CMD_NAV_TAKEOFF, takeoff),
+        MavResult::MAV_RESULT_FAILED
+    );
+    sim.guided_takeoff(15.0);
+    sim.run(5.0);
+    let p = sim.v.position_m();
+    assert!(
+        (p[2] - 15.0).abs() < 0.1 && near(p, [0.0, 0.0], 0.01),
+        "{p:?}"
+    );
+    assert_eq!(sim.v.mode(), Mode::Guided);
+    let last = sim.log.iter().rev().find_map(|(_, m)| match m {
+        MavMessage::GLOBAL_POSITION_INT(g) => Some(g.clone()),
+        _ => None,
+    });
+    let g = last.expect("GLOBAL_POSITION_INT at its default rate");
+    assert!((g.relative_alt - 15_000).abs() < 100, "{g:?}");
+    assert!((g.alt - (584_000 + 15_000)).abs() < 100, "{g:?}");
+}
+
+/// Flies `points` in AUTO at `speed` with the speed fault `scale`: the flight's log and the
+/// time its AUTO route started (the take-off item reached).
+fn fly_auto(points: &[[f64; 2]], speed: f32, scale: f64) -> (Sim, f64) {
+    let config = SimConfig {
+        speed_scale: scale,
+        ..SimConfig::new(Autopilot::ArduPilot, SITL_HOME)
+    };
+    let mut sim = Sim::new(config);
+    sim.v
+        .set_mission(&mission(Autopilot::ArduPilot, speed, points));
+    sim.guided_takeoff(10.0);
+    assert_eq!(sim.set_mode(3.0, 0.0), MavResult::MAV_RESULT_ACCEPTED);
+    let done = sim.run_until(600.0, |v| {
+        v.status().mission_state == Some(MissionState::MISSION_STATE_COMPLETE)
+    });
+    assert!(done, "the mission ends");
+    let start = sim.reached()[0].0;
+    (sim, start)
+}
+
+#[test]
+fn auto_flies_a_small_mission_to_its_end_reaching_each_item_in_order() {
+    let points = [[60.0, 0.0], [60.0, 60.0], [0.0, 60.0]];
+    let (sim, _) = fly_auto(&points, 5.0, 1.0);
+    let seqs: Vec<u16> = sim.reached().iter().map(|r| r.1).collect();
+    // The take-off (1), then the waypoints (3, 4, 5); the speed item (2) is no NAV item.
+    assert_eq!(seqs, [1, 3, 4, 5]);
+    assert!(near(sim.v.position_m(), [0.0, 60.0], 0.05));
+    assert_eq!(sim.v.mode(), Mode::Auto, "ArduCopter stays in AUTO");
+    assert_eq!(sim.v.current_seq(), 6);
+}
+
+#[test]
+fn auto_flies_the_route_as_the_replay_does_and_the_speed_fault_scales_it() {
+    let points = [[300.0, 0.0]];
+    let route = |speed_mps| Route {
+        start_m: [0.0, 0.0],
+        legs: vec![Leg {
+            to_m: points[0],
+            speed_mps,
+            hold_s: 0.0,
+        }],
+        run_up: false,
+    };
+    let v = Vehicle::ARDUCOPTER;
+    let mut times = Vec::new();
+    for scale in [1.0, 0.8] {
+        let (sim, start) = fly_auto(&points, 6.0, scale);
+        let arrival = sim.reached().last().unwrap().0 - start;
+        let expected = replay(&route(6.0 * scale), &v).arrival_s();
+        assert!((arrival - expected).abs() < 0.05, "{arrival} vs {expected}");
+        times.push(arrival);
+    }
+    // The cruise (most of the leg) takes 1/0.8 as long; the ramps at 4.8 m/s are shorter.
+    let ratio = times[1] / times[0];
+    assert!((1.2..1.25).contains(&ratio), "{ratio}");
+}
+
+#[test]
+fn a_speed_command_is_acked_and_flown_and_refused_where_arducopter_refuses_it() {
+    let mut sim = Sim::ardupilot();
+    sim.run(3.5);
+    let speed = [1.0, 8.0, -1.0, 0.0, 0.0, 0.0, 0.0];
+    assert_eq!(
+        sim.command(MavCmd::MAV_CMD_DO_CHANGE_SPEED, speed),
+        MavResult::MAV_RESULT_FAILED,
+        "not in STABILIZE"
+    );
+    sim.v
+        .set_mission(&mission(Autopilot::ArduPilot, 4.0, &[[400.0, 0.0]]));
+    sim.guided_takeoff(10.0);
+    assert_eq!(sim.set_mode(3.0, 0.0), MavResult::MAV_RESULT_ACCEPTED);
+    sim.run(15.0);
+    let before = sim.v.velocity_mps()[0];
+    assert!((before - 4.0).abs() < 0.01, "{before}");
+    assert_eq!(
+        sim.command(MavCmd::MAV_CMD_DO_CHANGE_SPEED, speed),
+        MavResult::MAV_RESULT_ACCEPTED
+    );
+    sim.run(10.0);
+    let after = sim.v.velocity_mps()[0];
+    assert!((after - 8.0).abs() < 0.01, "{after}");
+    let nonsense = [1.0, f32::NAN, -1.0, 0.0, 0.0, 0.0, 0.0];
+    assert_eq!(
+        sim.command(MavCmd::MAV_CMD_DO_CHANGE_SPEED, nonsense),
+        MavResult::MAV_RESULT_DENIED
+    );
+    let unknown = [0.0; 7];
+    assert_eq!(
+        sim.command(MavCmd::MAV_CMD_DO_FENCE_ENABLE, unknown),
+        MavResult::MAV_RESULT_UNSUPPORTED
+    );
+}
+
+/// A position target in frame 6 at `p` (east, north) and 10 m, moving at `v` east/north.
+#[allow(deprecated)] // frame 6 is what autopilots take
+fn target(p: [f64; 2], v: [f64; 2]) -> MavMessage {
+    let frame = frame_at(SITL_HOME);
+    let g = frame.to_geodetic([p[0], p[1], 0.0]);
+    MavMessage::SET_POSITION_TARGET_GLOBAL_INT(SET_POSITION_TARGET_GLOBAL_INT_DATA {
+        time_boot_ms: 0,
+        lat_int: deg_to_e7(g.lat_deg),
+        lon_int: deg_to_e7(g.lon_deg),
+        alt: 10.0,
+        vx: v[1] as f32,
+        vy: v[0] as f32,
+        vz: 0.0,
+        afx: 0.0,
+        afy: 0.0,
+        afz: 0.0,
+        yaw: 0.0,
+        yaw_rate: 0.0,
+        // Position and velocity: accelerations, yaw and yaw rate ignored.
+        type_mask: PositionTargetTypemask::from_bits_truncate(0x1C0 | 0xC00),
+        target_system: 1,
+        target_component: 1,
+        coordinate_frame: MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+    })
+}
+
+/// Streams a target moving east at 4 m/s from (0, 20) at 10 Hz for `secs`, from `t0`;
+/// returns the largest distance from it over the last `settled` seconds.
+fn stream(sim: &mut Sim, t0: f64, secs: f64, settled: f64) -> f64 {
+    let mut worst: f64 = 0.0;
+    let end = sim.t() + secs;
+    while sim.t() < end - 1e-9 {
+        let t = sim.t() - t0;
+        let at = |t: f64| [4.0 * t, 20.0];
+        sim.send(target(at(t), [4.0, 0.0]));
+        for _ in 0..10 {
+            sim.run(STEP.as_secs_f64());
+            if sim.t() > end - settled {
+                let p = sim.v.position_m();
+                worst = worst.max((p[0] - at(sim.t() - t0)[0]).hypot(p[1] - 20.0));
+            }
+        }
+    }
+    worst
+}
+
+#[test]
+fn guided_follows_a_moving_position_target_and_converges_on_it() {
+    let mut sim = Sim::ardupilot();
+    sim.guided_takeoff(10.0);
+    let t0 = sim.t();
+    let worst = stream(&mut sim, t0, 40.0, 10.0);
+    assert!(worst < 0.05, "{worst}");
+    let v = sim.v.velocity_mps();
+    assert!((v[0] - 4.0).abs() < 0.01 && v[1].abs() < 0.01, "{v:?}");
+    // Its acceleration never exceeded the vehicle model's.
+    let a = Vehicle::ARDUCOPTER.brake_mps2;
+    let speeds: Vec<f64> = sim
+        .log
+        .iter()
+        .filter_map(|(_, m)| match m {
+            MavMessage::GLOBAL_POSITION_INT(g) => Some(f64::from(g.vy) / 100.0),
+            _ => None,
+        })
+        .collect();
+    assert!(speeds
+        .windows(2)
+        .all(|w| (w[1] - w[0]).abs() <= a * 1.0 + 0.02));
+}
+
+#[test]
+fn offboard_is_refused_without_targets_and_a_stalled_stream_drops_to_hold() {
+    let mut sim = Sim::px4();
+    sim.run(3.5);
+    assert_eq!(sim.arm(), MavResult::MAV_RESULT_ACCEPTED);
+    let takeoff = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, f32::NAN];
+    assert_eq!(
+        sim.command(MavCmd::MAV_CMD_NAV_TAKEOFF, takeoff),
+        MavResult::MAV_RESULT_ACCEPTED
+    );
+    assert_eq!(sim.v.mode(), Mode::Takeoff);
+    assert!(
+        sim.run_until(30.0, |v| v.mode() == Mode::Loiter),
+        "AUTO.LOITER after take-off"
+    );
+    assert_eq!(
+        sim.set_mode(6.0, 0.0),
+        MavResult::MAV_RESULT_TEMPORARILY_REJECTED
+    );
+    assert_eq!(sim.v.mode(), Mode::Loiter);
+    let t0 = sim.t();
+    stream(&mut sim, t0, 1.0, 0.0);
+    assert_eq!(sim.set_mode(6.0, 0.0), MavResult::MAV_RESULT_ACCEPTED);
+    assert_eq!(sim.v.status().custom_mode, 6 << 16, "OFFBOARD");
+    let worst = stream(&mut sim, t0 + 0.0, 40.0, 10.0);
+    assert!(worst < 0.05, "{worst}");
+    sim.run(0.9);
+    assert_eq!(sim.v.mode(), Mode::Offboard);
+    sim.run(0.3);
+    assert_eq!(sim.v.mode(), Mode::Loiter, "HOLD once the stream stalls");
+    assert_eq!(sim.v.status().custom_mode, (4 << 16) | (3 << 24));
+}
+
+#[test]
+fn px4_mission_start_takes_off_flies_and_holds_at_the_end() {
+    let mut sim = Sim::px4();
+    let points = [[40.0, 0.0], [40.0, 30.0]];
+    sim.v.set_mission(&mission(Autopilot::Px4, 5.0, &points));
+    sim.run(3.5);
+    assert_eq!(sim.arm(), MavResult::MAV_RESULT_ACCEPTED);
+    let start = [0.0; 7];
+    assert_eq!(
+        sim.command(MavCmd::MAV_CMD_MISSION_START, start),
+        MavResult::MAV_RESULT_ACCEPTED
+    );
+    assert_eq!(
+        sim.v.status().custom_mode,
+        (4 << 16) | (4 << 24),
+        "AUTO.MISSION"
+    );
+    assert!(
+        sim.run_until(120.0, |v| v.mode() == Mode::Loiter),
+        "HOLD at the end"
+    );
+    let seqs: Vec<u16> = sim.reached().iter().map(|r| r.1).collect();
+    assert_eq!(seqs, [0, 2, 3]);
+    assert!(near(sim.v.position_m(), [40.0, 30.0], 0.05));
+}
+
+#[test]
+fn position_reports_come_at_the_requested_interval_of_simulated_time() {
+    let mut sim = Sim::ardupilot();
+    let every_100_ms = [33.0, 100_000.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+    assert_eq!(
+        sim.command(MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL, every_100_ms),
+        MavResult::MAV_RESULT_ACCEPTED
+    );
+    let from = sim.log.len();
+    sim.run(2.0);
+    let times: Vec<u32> = sim.log[from..]
+        .iter()
+        .filter_map(|(_, m)| match m {
+            MavMessage::GLOBAL_POSITION_INT(g) => Some(g.time_boot_ms),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(times.len(), 20, "{times:?}");
+    assert!(times.windows(2).all(|w| w[1] - w[0] == 100), "{times:?}");
+    let off = [33.0, -1.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+    sim.command(MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL, off);
+    let from = sim.log.len();
+    sim.run(2.0);
+    assert!(!sim.log[from..]
+        .iter()
+        .any(|(_, m)| matches!(m, MavMessage::GLOBAL_POSITION_INT(_))));
+}
+
+#[test]
+fn a_mission_moves_a_parked_vehicle_to_its_home_unless_told_to_stay() {
+    let mut items = mission(Autopilot::ArduPilot, 5.0, &[[10.0, 0.0]]);
+    let elsewhere = Home {
+        lat_e7: SITL_HOME.lat_e7 + 10_000,
+        ..SITL_HOME
+    };
+    items[0] = MissionItem {
+        seq: 0,
+        ..elsewhere.item()
+    };
+    let mut sim = Sim::ardupilot();
+    sim.v.set_mission(&items);
+    assert_eq!(sim.v.home(), elsewhere);
+    let mut stays = Sim::new(SimConfig {
+        stay_at_home: true,
+        ..SimConfig::new(Autopilot::ArduPilot, SITL_HOME)
+    });
+    stays.v.set_mission(&items);
+    assert_eq!(stays.v.home(), SITL_HOME);
+}
