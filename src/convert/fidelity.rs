@@ -244,9 +244,13 @@ impl Flyer {
         let gap_m = mark.s_pass - s;
         if self.hold_until.is_some() {
             (v, a) = (0.0, 0.0);
-        } else if mark.stop && gap_m < 0.1 && (self.crawling || v == 0.0) {
-            // Braking ended a few centimetres short: the position controller nudges the
-            // vehicle onto the point at a crawl.
+        } else if mark.stop
+            && (self.crawling || v == 0.0)
+            && (gap_m < 0.1 || self.braking.contains(&leg))
+        {
+            // Braking ended short (by a few centimetres, or more after braking from a
+            // corner at speed): the position controller nudges the vehicle onto the point
+            // at a crawl.
             self.crawling = true;
             v = CRAWL_MPS.min(gap_m / dt_s);
             a = 0.0;

@@ -256,6 +256,16 @@ fn auto_flies_a_small_mission_to_its_end_reaching_each_item_in_order() {
 }
 
 #[test]
+fn a_stop_the_braking_falls_short_of_is_still_reached() {
+    // At 8.8 m/s, braking after the second corner ends 0.15 m short of the last waypoint;
+    // the flyer crawls onto it instead of stopping there for good.
+    let points = [[60.0, 0.0], [60.0, 60.0], [0.0, 60.0]];
+    let (sim, start) = fly_auto(&points, 8.0, 1.1);
+    assert!(near(sim.v.position_m(), [0.0, 60.0], 0.01));
+    assert!(sim.t() - start < 60.0, "{}", sim.t() - start);
+}
+
+#[test]
 fn auto_flies_the_route_as_the_replay_does_and_the_speed_fault_scales_it() {
     let points = [[300.0, 0.0]];
     let route = |speed_mps| Route {
