@@ -11,13 +11,13 @@ use mavplan::link::transport;
 const BIN: &str = env!("CARGO_BIN_EXE_mavplan");
 
 /// A `mavplan mock` child on an ephemeral port, killed on drop.
-struct MockProcess {
+pub(crate) struct MockProcess {
     child: Child,
     port: u16,
 }
 
 impl MockProcess {
-    fn start(args: &[&str]) -> Self {
+    pub(crate) fn start(args: &[&str]) -> Self {
         let mut child = Command::new(BIN)
             // A heartbeat every 100 ms instead of ArduPilot's second: each command finds the
             // vehicle at once (finding it at the real pace is `udp.rs`'s to test).
@@ -48,7 +48,7 @@ impl MockProcess {
         Self { child, port }
     }
 
-    fn url(&self) -> String {
+    pub(crate) fn url(&self) -> String {
         format!("udpout:127.0.0.1:{}", self.port)
     }
 }
@@ -63,7 +63,7 @@ impl Drop for MockProcess {
 /// Runs mavplan with `args` under a safety bound; returns (exit code, stdout, stderr).
 /// Signing timestamps go to a store of the tests' own, and no passphrase comes from the
 /// caller's environment.
-fn mavplan(args: &[&str]) -> (i32, String, String) {
+pub(crate) fn mavplan(args: &[&str]) -> (i32, String, String) {
     let mut child = Command::new(BIN)
         .args(args)
         .env(

@@ -1,10 +1,11 @@
-//! The flying mock over real loopback UDP at 50× simulated time: a mission uploaded, the
-//! vehicle moved to its home, GUIDED and arming retried until the simulated GPS fix,
-//! take-off, AUTO to the last waypoint with MISSION_ITEM_REACHED in order, all under a
-//! safety bound with bounded loops.
+//! The flying mock over real loopback UDP at 50× simulated time, in-process and as the
+//! binary with its fault flags: a mission uploaded, the vehicle moved to its home, GUIDED
+//! and arming retried until the simulated GPS fix, take-off, AUTO to the last waypoint
+//! with MISSION_ITEM_REACHED in order, all under a safety bound with bounded loops.
 
 use std::time::{Duration, Instant};
 
+use crate::cli::{mavplan, MockProcess};
 use crate::common::{attach, bounded, MISSION};
 use mavlink::dialects::common::{
     MavCmd, MavFrame, MavMessage, MavModeFlag, MavResult, GLOBAL_POSITION_INT_DATA,
@@ -86,13 +87,19 @@ struct Heard {
     reached: Vec<u16>,
     position: Option<GLOBAL_POSITION_INT_DATA>,
     heartbeat: Option<(u32, MavModeFlag)>,
+    /// The fastest ground speed reported, m/s.
+    top_speed_mps: f64,
 }
 
 impl Heard {
     fn note(&mut self, msg: &MavMessage) {
         match msg {
             MavMessage::MISSION_ITEM_REACHED(r) => self.reached.push(r.seq),
-            MavMessage::GLOBAL_POSITION_INT(g) => self.position = Some(g.clone()),
+            MavMessage::GLOBAL_POSITION_INT(g) => {
+                let speed = f64::from(g.vx).hypot(f64::from(g.vy)) / 100.0;
+                self.top_speed_mps = self.top_speed_mps.max(speed);
+                self.position = Some(g.clone());
+            }
             MavMessage::HEARTBEAT(h) => self.heartbeat = Some((h.custom_mode, h.base_mode)),
             _ => {}
         }
@@ -129,7 +136,8 @@ async fn command(
     panic!("no COMMAND_ACK for {command:?}");
 }
 
-/// Repeats a command until it is accepted, up to `tries` times, 50 ms apart.
+/// Repeats a command until it is accepted, up to `tries` times, 50 ms apart; returns how
+/// many times it was refused.
 async fn until_accepted(
     link: &mut Connection,
     heard: &mut Heard,
@@ -163,6 +171,67 @@ async fn until(
     assert!(done(heard), "not reached within {frames} frames");
 }
 
+/// Uploads the mission to the flying mock at `addr`, then GUIDED, arm (each retried while
+/// refused), take-off to 10 m, AUTO, and waits for the last waypoint: what was heard, and
+/// how many times GUIDED and arming were refused.
+async fn fly(addr: std::net::SocketAddr) -> (Heard, u32) {
+    let mut gcs = attach(addr, Settings::default(), Autopilot::ArduPilot).await;
+    gcs.upload(&mission(), true, &mut |_| {}, &never_cancel())
+        .await
+        .expect("the upload verifies");
+    let link = &mut gcs.connection;
+    let mut heard = Heard::default();
+    let every_100_ms = [33.0, 100_000.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+    let interval = command(
+        link,
+        &mut heard,
+        MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL,
+        every_100_ms,
+    )
+    .await;
+    assert_eq!(interval, MavResult::MAV_RESULT_ACCEPTED);
+    let guided = [1.0, 4.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+    let mut refused =
+        until_accepted(link, &mut heard, MavCmd::MAV_CMD_DO_SET_MODE, guided, 400).await;
+    let arm = [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+    refused += until_accepted(
+        link,
+        &mut heard,
+        MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
+        arm,
+        200,
+    )
+    .await;
+    let takeoff = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 10.0];
+    let result = command(link, &mut heard, MavCmd::MAV_CMD_NAV_TAKEOFF, takeoff).await;
+    assert_eq!(result, MavResult::MAV_RESULT_ACCEPTED);
+    until(link, &mut heard, 20_000, |h| {
+        h.position.is_some() && h.local()[2] > 9.9
+    })
+    .await;
+    let start = heard.local();
+    assert!(
+        start[0].hypot(start[1]) < 0.05,
+        "took off at the mission's home: {start:?}"
+    );
+    let auto = [1.0, 3.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+    let result = command(link, &mut heard, MavCmd::MAV_CMD_DO_SET_MODE, auto).await;
+    assert_eq!(result, MavResult::MAV_RESULT_ACCEPTED);
+    until(link, &mut heard, 100_000, |h| h.reached.contains(&5)).await;
+    assert_eq!(heard.reached, [1, 3, 4, 5]);
+    heard.heartbeat = None;
+    until(link, &mut heard, 1000, |h| h.heartbeat.is_some()).await;
+    let (custom_mode, base_mode) = heard.heartbeat.expect("heard");
+    assert_eq!(custom_mode, 3, "AUTO");
+    assert!(base_mode.contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED));
+    until(link, &mut heard, 100_000, |h| {
+        let p = h.local();
+        p[0].hypot(p[1] - 60.0) < 0.05
+    })
+    .await;
+    (heard, refused)
+}
+
 #[tokio::test]
 async fn the_flying_mock_flies_an_uploaded_mission_in_auto_over_udp() {
     bounded(60, async {
@@ -173,7 +242,12 @@ async fn the_flying_mock_flies_an_uploaded_mission_in_auto_over_udp() {
                 port: 0,
             },
             fly: Some(Flying {
-                vehicle: SimConfig::new(Autopilot::ArduPilot, autopilot.home),
+                // The fix 5 simulated minutes (6 s of wall time) after start: well after
+                // the upload, so the first GUIDED is refused.
+                vehicle: SimConfig {
+                    gps_fix_after: Duration::from_secs(300),
+                    ..SimConfig::new(Autopilot::ArduPilot, autopilot.home)
+                },
                 time_scale: 50.0,
             }),
             autopilot,
@@ -186,70 +260,73 @@ async fn the_flying_mock_flies_an_uploaded_mission_in_auto_over_udp() {
         .await
         .expect("the mock starts on 127.0.0.1:0");
         let wall = Instant::now();
-        let mut gcs = attach(mock.local_addr(), Settings::default(), Autopilot::ArduPilot).await;
-        gcs.upload(&mission(), true, &mut |_| {}, &never_cancel())
-            .await
-            .expect("the upload verifies");
+        let (heard, refused) = fly(mock.local_addr()).await;
+        assert!(
+            refused > 0,
+            "GUIDED and arming are refused until the simulated GPS fix"
+        );
         assert_eq!(
             mock.mission(MISSION)[0].x,
             HOME.lat_e7,
             "home is the mission's"
         );
-        let link = &mut gcs.connection;
-        let mut heard = Heard::default();
-        let every_100_ms = [33.0, 100_000.0, 0.0, 0.0, 0.0, 0.0, 0.0];
-        let interval = command(
-            link,
-            &mut heard,
-            MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL,
-            every_100_ms,
-        )
-        .await;
-        assert_eq!(interval, MavResult::MAV_RESULT_ACCEPTED);
-        let guided = [1.0, 4.0, 0.0, 0.0, 0.0, 0.0, 0.0];
-        until_accepted(link, &mut heard, MavCmd::MAV_CMD_DO_SET_MODE, guided, 200).await;
-        let arm = [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
-        until_accepted(
-            link,
-            &mut heard,
-            MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
-            arm,
-            200,
-        )
-        .await;
-        let takeoff = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 10.0];
-        let result = command(link, &mut heard, MavCmd::MAV_CMD_NAV_TAKEOFF, takeoff).await;
-        assert_eq!(result, MavResult::MAV_RESULT_ACCEPTED);
-        until(link, &mut heard, 20_000, |h| {
-            h.position.is_some() && h.local()[2] > 9.9
-        })
-        .await;
-        let start = heard.local();
         assert!(
-            start[0].hypot(start[1]) < 0.05,
-            "took off at the mission's home: {start:?}"
+            (heard.top_speed_mps - 8.0).abs() < 0.05,
+            "{}",
+            heard.top_speed_mps
         );
-        let auto = [1.0, 3.0, 0.0, 0.0, 0.0, 0.0, 0.0];
-        let result = command(link, &mut heard, MavCmd::MAV_CMD_DO_SET_MODE, auto).await;
-        assert_eq!(result, MavResult::MAV_RESULT_ACCEPTED);
-        until(link, &mut heard, 100_000, |h| h.reached.contains(&5)).await;
-        assert_eq!(heard.reached, [1, 3, 4, 5]);
-        until(link, &mut heard, 1000, |h| h.heartbeat.is_some()).await;
-        let (custom_mode, base_mode) = heard.heartbeat.expect("heard");
-        assert_eq!(custom_mode, 3, "AUTO");
-        assert!(base_mode.contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED));
-        until(link, &mut heard, 100_000, |h| {
-            let p = h.local();
-            (p[0] - 0.0).hypot(p[1] - 60.0) < 0.05
-        })
-        .await;
         // time_boot_ms is simulated time: it ran well ahead of the wall clock.
         let boot_s = f64::from(heard.position.as_ref().expect("heard").time_boot_ms) / 1000.0;
         assert!(
             boot_s > 10.0 * wall.elapsed().as_secs_f64(),
             "{boot_s} s simulated"
         );
+        let vehicle = mock.vehicle().expect("flying");
+        assert!(vehicle.is_armed());
         mock.stop().await.expect("the mock stops cleanly");
     })
     .await;
+}
+
+#[tokio::test]
+async fn the_mock_binary_flies_with_its_fault_flags() {
+    bounded(60, async {
+        let flags = [
+            "--fly",
+            "--time-scale",
+            "50",
+            "--speed-scale",
+            "1.1",
+            "--gps-fix-s",
+            "0",
+        ];
+        let mock = MockProcess::start(&flags);
+        let addr = mock
+            .url()
+            .trim_start_matches("udpout:")
+            .parse()
+            .expect("an address");
+        let (heard, refused) = fly(addr).await;
+        assert_eq!(refused, 0, "the GPS has its fix at once");
+        // The mission's 8 m/s, flown 1.1 times as fast.
+        assert!(
+            (heard.top_speed_mps - 8.8).abs() < 0.05,
+            "{}",
+            heard.top_speed_mps
+        );
+    })
+    .await;
+}
+
+#[test]
+fn the_fault_flags_need_fly_and_name_bad_values() {
+    for (args, expected) in [
+        (vec!["mock", "--speed-scale", "0.9"], "--fly"),
+        (vec!["mock", "--fly", "--time-scale", "0"], "positive"),
+        (vec!["mock", "--fly", "--gps-noise-m", "-1"], "-1"),
+    ] {
+        let (code, _, err) = mavplan(&args);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(err.contains(expected), "{args:?}: {err}");
+    }
 }
