@@ -116,7 +116,7 @@ impl Auto {
             Phase::Takeoff { alt_m } => {
                 let (alt_m, xy) = (*alt_m, kin.xy());
                 kin.pursue_xy(xy, [0.0; 2], max_speed, cx.vehicle, dt);
-                kin.pursue_z(alt_m, cx.vertical, false, dt);
+                kin.pursue_z(alt_m, cx.vertical, dt);
                 if kin.p[2] >= alt_m - ALTITUDE_REACHED_M {
                     self.finish_item(events);
                 }
@@ -131,7 +131,7 @@ impl Auto {
                 let p = flyer.position_m();
                 let v = flyer.velocity_mps();
                 (kin.p[0], kin.p[1], kin.v[0], kin.v[1]) = (p[0], p[1], v[0], v[1]);
-                kin.pursue_z(alts[flyer.leg()], cx.vertical, false, dt);
+                kin.pursue_z(alts[flyer.leg()], cx.vertical, dt);
                 while *reported < flyer.passages().len() {
                     events.push(Event::Reached(seqs[*reported]));
                     *reported += 1;
@@ -153,7 +153,7 @@ impl Auto {
             Phase::Goto { to, land } => {
                 let (to, land) = (*to, *land);
                 kin.pursue_xy([to[0], to[1]], [0.0; 2], max_speed, cx.vehicle, dt);
-                kin.pursue_z(to[2], cx.vertical, false, dt);
+                kin.pursue_z(to[2], cx.vertical, dt);
                 let there = dist(kin.xy(), [to[0], to[1]]) < 0.5 && kin.ground_speed() < 0.2;
                 if there {
                     self.phase = if land {
@@ -167,7 +167,7 @@ impl Auto {
             Phase::Land => {
                 let xy = kin.xy();
                 kin.pursue_xy(xy, [0.0; 2], max_speed, cx.vehicle, dt);
-                kin.pursue_z(0.0, cx.vertical, true, dt);
+                kin.descend(cx.vertical, dt);
                 if kin.p[2] <= 0.0 {
                     events.push(Event::Reached(self.seq));
                     events.push(Event::Landed);
@@ -179,7 +179,7 @@ impl Auto {
                 let at = *at;
                 if at[2] > 0.0 {
                     kin.pursue_xy([at[0], at[1]], [0.0; 2], max_speed, cx.vehicle, dt);
-                    kin.pursue_z(at[2], cx.vertical, false, dt);
+                    kin.pursue_z(at[2], cx.vertical, dt);
                 }
             }
         }

@@ -376,11 +376,11 @@ impl SimVehicle {
                 let at = *at;
                 self.kin
                     .pursue_xy([at[0], at[1]], [0.0; 2], max_speed, &vehicle, dt);
-                self.kin.pursue_z(at[2], &self.vertical, false, dt);
+                self.kin.pursue_z(at[2], &self.vertical, dt);
             }
             Task::Climb { alt_m, then } => {
                 let (alt_m, then) = (*alt_m, *then);
-                self.kin.pursue_z(alt_m, &self.vertical, false, dt);
+                self.kin.pursue_z(alt_m, &self.vertical, dt);
                 if self.kin.p[2] >= alt_m - auto::ALTITUDE_REACHED_M {
                     self.mode = then;
                     let [x, y, _] = self.kin.p;
@@ -408,7 +408,7 @@ impl SimVehicle {
             Task::Land => {
                 let xy = self.kin.xy();
                 self.kin.pursue_xy(xy, [0.0; 2], max_speed, &vehicle, dt);
-                self.kin.pursue_z(0.0, &self.vertical, true, dt);
+                self.kin.descend(&self.vertical, dt);
                 if self.kin.p[2] <= 0.0 {
                     self.touch_down();
                 }
@@ -482,7 +482,7 @@ impl SimVehicle {
         let alt = target
             .alt_m
             .map_or(self.kin.p[2], |z| z + target.v[2] * flown);
-        self.kin.pursue_z(alt.max(0.0), &self.vertical, false, dt);
+        self.kin.pursue_z(alt.max(0.0), &self.vertical, dt);
     }
 
     /// Starts (or restarts) the mission at the current item; ArduPilot's seq 0 is home, so

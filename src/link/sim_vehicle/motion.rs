@@ -120,18 +120,26 @@ impl Kinematics {
         self.v[1] = v[1];
     }
 
-    /// One step of `dt` toward the altitude `target_m` at the rates of `vertical`
-    /// (landing rate when `landing`), never below the ground.
-    pub fn pursue_z(&mut self, target_m: f64, vertical: &Vertical, landing: bool, dt: f64) {
+    /// One step of `dt` toward the altitude `target_m` at the rates of `vertical`.
+    pub fn pursue_z(&mut self, target_m: f64, vertical: &Vertical, dt: f64) {
         let error = target_m - self.p[2];
         let cap = if error > 0.0 {
             vertical.up_mps
-        } else if landing {
-            vertical.land_mps
         } else {
             vertical.down_mps
         };
         let wanted = error.signum() * stopping_speed(error.abs(), vertical.accel_mps2).min(cap);
+        self.climb_at(wanted, vertical, dt);
+    }
+
+    /// One step of `dt` descending at the landing rate until on the ground.
+    pub fn descend(&mut self, vertical: &Vertical, dt: f64) {
+        self.climb_at(-vertical.land_mps, vertical, dt);
+    }
+
+    /// Steps the vertical speed toward `wanted` within the acceleration limit, never below
+    /// the ground.
+    fn climb_at(&mut self, wanted: f64, vertical: &Vertical, dt: f64) {
         let max = vertical.accel_mps2 * dt;
         let v = self.v[2] + (wanted - self.v[2]).clamp(-max, max);
         self.p[2] = (self.p[2] + 0.5 * (self.v[2] + v) * dt).max(0.0);
@@ -173,7 +181,7 @@ mod tests {
         let mut k = Kinematics::at_rest([0.0; 3]);
         let mut t = 0.0;
         while (k.p[2] - 20.0).abs() > 0.05 {
-            k.pursue_z(20.0, &Vertical::ARDUCOPTER, false, 0.01);
+            k.pursue_z(20.0, &Vertical::ARDUCOPTER, 0.01);
             assert!(k.v[2] <= 2.5 + 1e-9);
             t += 0.01;
             assert!(t < 60.0, "never reached");

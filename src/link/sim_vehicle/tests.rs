@@ -7,6 +7,7 @@ use std::time::Duration;
 use mavlink::dialects::common::{
     MavCmd, MavFrame, MavMessage, MavMissionType, MavModeFlag, MavResult, MissionState,
     PositionTargetTypemask, SET_POSITION_TARGET_GLOBAL_INT_DATA,
+    SET_POSITION_TARGET_LOCAL_NED_DATA,
 };
 
 use super::*;
@@ -504,4 +505,79 @@ fn a_mission_moves_a_parked_vehicle_to_its_home_unless_told_to_stay() {
     });
     stays.v.set_mission(&items);
     assert_eq!(stays.v.home(), SITL_HOME);
+}
+
+#[test]
+fn a_local_ned_target_is_flown_to_and_land_comes_down_and_disarms() {
+    let mut sim = Sim::ardupilot();
+    sim.guided_takeoff(10.0);
+    let target = MavMessage::SET_POSITION_TARGET_LOCAL_NED(SET_POSITION_TARGET_LOCAL_NED_DATA {
+        time_boot_ms: 0,
+        x: 30.0,
+        y: -20.0,
+        z: -12.0,
+        // Position only.
+        type_mask: PositionTargetTypemask::from_bits_truncate(0x1F8 | 0xC00),
+        target_system: 1,
+        target_component: 1,
+        coordinate_frame: MavFrame::MAV_FRAME_LOCAL_NED,
+        ..SET_POSITION_TARGET_LOCAL_NED_DATA::DEFAULT
+    });
+    sim.send(target);
+    sim.run(30.0);
+    let p = sim.v.position_m();
+    // North 30, east -20, 12 m up.
+    assert!(
+        near(p, [-20.0, 30.0], 0.01) && (p[2] - 12.0).abs() < 0.01,
+        "{p:?}"
+    );
+    let land = [0.0; 7];
+    assert_eq!(
+        sim.command(MavCmd::MAV_CMD_NAV_LAND, land),
+        MavResult::MAV_RESULT_ACCEPTED
+    );
+    assert!(
+        sim.run_until(30.0, |v| !v.is_armed()),
+        "landed and disarmed"
+    );
+    let p = sim.v.position_m();
+    assert!(near(p, [-20.0, 30.0], 0.01) && p[2] == 0.0, "{p:?}");
+    assert_eq!(sim.v.mode(), Mode::Land);
+}
+
+#[test]
+fn reported_positions_carry_the_seeded_gps_noise_once_there_is_a_fix() {
+    let noisy = |seed| {
+        let mut sim = Sim::new(SimConfig {
+            gps_noise_m: 0.5,
+            seed,
+            position_interval: Some(Duration::from_millis(100)),
+            ..SimConfig::new(Autopilot::ArduPilot, SITL_HOME)
+        });
+        sim.run(203.0);
+        let frame = frame_at(SITL_HOME);
+        sim.log
+            .iter()
+            .filter_map(|(t, m)| match m {
+                MavMessage::GLOBAL_POSITION_INT(g) => Some((*t, g.lat, g.lon)),
+                _ => None,
+            })
+            .map(|(t, lat, lon)| {
+                let p = frame.to_enu(&Geodetic {
+                    lat_deg: e7_to_deg(lat),
+                    lon_deg: e7_to_deg(lon),
+                    alt_m: 584.0,
+                });
+                (t, p[0], p[1])
+            })
+            .collect::<Vec<_>>()
+    };
+    let a = noisy(3);
+    assert_eq!(a, noisy(3));
+    let (before, after): (Vec<&(f64, f64, f64)>, Vec<_>) = a.iter().partition(|s| s.0 < 3.0);
+    assert!(before.iter().all(|s| s.1.abs() < 0.01 && s.2.abs() < 0.01));
+    // The vehicle is parked at home: the spread is the noise's (degE7 rounding is ~1 cm).
+    let n = after.len() as f64;
+    let sd = (after.iter().map(|s| s.1 * s.1 + s.2 * s.2).sum::<f64>() / (2.0 * n)).sqrt();
+    assert!(n > 1900.0 && (sd - 0.5).abs() < 0.03, "{n} {sd}");
 }
