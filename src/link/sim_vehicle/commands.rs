@@ -9,8 +9,9 @@
 //! mission). Must not: move the vehicle itself (the tasks it sets do).
 
 use mavlink::dialects::common::{
-    MavCmd, MavFrame, MavMessage, MavResult, MavSeverity, PositionTargetTypemask, COMMAND_INT_DATA,
-    COMMAND_LONG_DATA, SET_POSITION_TARGET_GLOBAL_INT_DATA, SET_POSITION_TARGET_LOCAL_NED_DATA,
+    MavCmd, MavFrame, MavMessage, MavResult, MavSeverity, MissionState, PositionTargetTypemask,
+    COMMAND_INT_DATA, COMMAND_LONG_DATA, SET_POSITION_TARGET_GLOBAL_INT_DATA,
+    SET_POSITION_TARGET_LOCAL_NED_DATA,
 };
 use mavlink::MessageData;
 
@@ -171,8 +172,11 @@ impl SimVehicle {
             return refused;
         }
         let t = self.t_s();
+        // ArduPilot's seq 0 is home, not a mission item.
+        let first = usize::from(autopilot == Autopilot::ArduPilot);
+        let has_mission = self.mission.iter().skip(first).any(|i| !i.is_do_command());
         match mode {
-            Mode::Auto if !self.mission.iter().any(|i| !i.is_do_command()) => {
+            Mode::Auto if !has_mission => {
                 self.text(
                     MavSeverity::MAV_SEVERITY_CRITICAL,
                     "Mode change failed: no mission",
@@ -187,6 +191,12 @@ impl SimVehicle {
                 return refused;
             }
             _ => {}
+        }
+        if self.mode == Mode::Auto
+            && mode != Mode::Auto
+            && self.mission_state == MissionState::MISSION_STATE_ACTIVE
+        {
+            self.mission_state = MissionState::MISSION_STATE_PAUSED;
         }
         self.mode = mode;
         let flying = !self.on_ground();

@@ -188,6 +188,9 @@ fn arming_is_refused_until_the_gps_fix_then_accepted() {
     // GUIDED needs a position too.
     assert_eq!(sim.set_mode(4.0, 0.0), MavResult::MAV_RESULT_FAILED);
     sim.run(2.5);
+    // AUTO needs a mission (ArduPilot's home row alone is none).
+    sim.v.set_mission(&[SITL_HOME.item()]);
+    assert_eq!(sim.set_mode(3.0, 0.0), MavResult::MAV_RESULT_FAILED);
     assert_eq!(sim.arm(), MavResult::MAV_RESULT_ACCEPTED);
     let status = sim.v.status();
     assert!(status
@@ -325,7 +328,10 @@ fn a_speed_command_is_acked_and_flown_and_refused_where_arducopter_refuses_it() 
     assert_eq!(
         sim.command(MavCmd::MAV_CMD_DO_FENCE_ENABLE, unknown),
         MavResult::MAV_RESULT_UNSUPPORTED
-    );
+    ); // Leaving AUTO pauses the mission.
+    assert_eq!(sim.set_mode(5.0, 0.0), MavResult::MAV_RESULT_ACCEPTED);
+    let state = sim.v.status().mission_state;
+    assert_eq!(state, Some(MissionState::MISSION_STATE_PAUSED));
 }
 
 /// A position target in frame 6 at `p` (east, north) and 10 m, moving at `v` east/north.
