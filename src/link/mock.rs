@@ -306,7 +306,7 @@ async fn run(
                 }
             }
             let changed = !ap.is_receiving() && ap.take_changed();
-            let mut deadline = ap.deadline();
+            let mut vehicle_wake = None;
             if let Some(v) = vehicle.as_mut() {
                 if changed {
                     v.set_mission(ap.uploaded(MavMissionType::MAV_MISSION_TYPE_MISSION));
@@ -320,14 +320,15 @@ async fn run(
                 while let Some(out) = v.poll_transmit() {
                     faults.inject(&mut outgoing, delay, now, out);
                 }
-                deadline = deadline.min(clock.wall(v.deadline()));
+                vehicle_wake = Some(clock.wall(v.deadline()));
             }
             ap.handle_timeout(now);
             while let Some(out) = ap.poll_transmit() {
                 faults.inject(&mut outgoing, delay, now, out);
             }
             let dump = changed.then(|| ap.mission(MavMissionType::MAV_MISSION_TYPE_MISSION));
-            (deadline.min(ap.deadline()), dump)
+            let deadline = vehicle_wake.map_or(ap.deadline(), |w| w.min(ap.deadline()));
+            (deadline, dump)
         };
         if let Some(items) = changed {
             watches.changes.send_replace(items);
