@@ -12,7 +12,7 @@ use std::time::{Duration, Instant};
 use anyhow::Context;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use mavlink::dialects::common::MavMissionResult;
+use mavlink::dialects::common::{MavCmd, MavMissionResult};
 use mavlink::MavlinkVersion;
 
 use super::exit::{Interrupted, VehicleMission};
@@ -31,7 +31,7 @@ use mavplan::link::session::{Cancel, Session, SessionError, Verified};
 use mavplan::link::signing::Drops;
 use mavplan::link::sim_vehicle::SimConfig;
 use mavplan::link::transport::Signing;
-use mavplan::mission::{Autopilot, Home, Mission, MissionItem};
+use mavplan::mission::{command_from_id, Autopilot, Home, Mission, MissionItem};
 
 /// How to reach the vehicle and pace the protocol (shared by the vehicle commands).
 #[derive(Debug, Clone, Args)]
@@ -188,6 +188,10 @@ pub struct MockArgs {
     /// Flying: simulated seconds after start until the GPS fix (arming is refused before).
     #[arg(long, default_value_t = 3.0, value_parser = parse_non_negative, requires = "fly")]
     pub gps_fix_s: f64,
+    /// Flying: answer this command (its MAV_CMD number, e.g. 178 for DO_CHANGE_SPEED) with
+    /// MAV_RESULT_DENIED whatever the state; repeatable.
+    #[arg(long, value_name = "ID", value_parser = parse_command, requires = "fly")]
+    pub deny_command: Vec<MavCmd>,
     /// Write the stored mission as mission.json here after every change.
     #[arg(long)]
     pub dump: Option<PathBuf>,
@@ -229,6 +233,14 @@ fn parse_positive(text: &str) -> Result<f64, String> {
 
 fn parse_non_negative(text: &str) -> Result<f64, String> {
     parse_number(text, |v| v >= 0.0, "a number of at least 0")
+}
+
+/// A MAV_CMD by number (178 is DO_CHANGE_SPEED).
+fn parse_command(text: &str) -> Result<MavCmd, String> {
+    let id = text
+        .parse::<u32>()
+        .map_err(|_| format!("{text:?} is not a MAV_CMD number (e.g. 178 for DO_CHANGE_SPEED)"))?;
+    command_from_id(id).map_err(|e| format!("{text:?}: {e}"))
 }
 
 fn parse_nack(text: &str) -> Result<(u16, MavMissionResult), String> {
@@ -507,6 +519,7 @@ pub fn mock(args: MockArgs) -> anyhow::Result<()> {
             gps_noise_m: args.gps_noise_m,
             seed: args.seed,
             gps_fix_after: Duration::from_secs_f64(args.gps_fix_s),
+            denied: args.deny_command.clone(),
             ..SimConfig::new(autopilot, home)
         },
         time_scale: args.time_scale,
@@ -604,6 +617,10 @@ mod tests {
         }
         assert!(parse_fraction("1.5").unwrap_err().contains("1.5"));
         assert!(parse_positive("0").unwrap_err().contains("positive"));
+        let speed = parse_command("178").unwrap();
+        assert_eq!(speed, MavCmd::MAV_CMD_DO_CHANGE_SPEED);
+        assert!(parse_command("BOGUS").unwrap_err().contains("BOGUS"));
+        assert!(parse_command("65000").unwrap_err().contains("65000"));
         assert!(parse_non_negative("-1").unwrap_err().contains("-1"));
         assert!(parse_peer("1").unwrap_err().contains("SYS:COMP"));
         let home = home_at(parse_geodetic("-35.36326104,149.1652300,584").unwrap());

@@ -5,7 +5,7 @@
 //! Owns which commands and mode changes are allowed when, and what they start: arming
 //! (refused until the GPS fix), modes, GUIDED and PX4 take-off, starting the mission,
 //! RTL and LAND, DO_CHANGE_SPEED, message intervals. Anything else is
-//! MAV_RESULT_UNSUPPORTED. MAV_CMD_DO_SET_MISSION_CURRENT is the server's (it owns the
+//! MAV_RESULT_UNSUPPORTED, and the commands the configuration denies are DENIED. MAV_CMD_DO_SET_MISSION_CURRENT is the server's (it owns the
 //! mission). Must not: move the vehicle itself (the tasks it sets do).
 
 use mavlink::dialects::common::{
@@ -82,6 +82,7 @@ impl SimVehicle {
         let result = match cmd.command {
             // The server's: it owns the mission.
             MavCmd::MAV_CMD_DO_SET_MISSION_CURRENT => return,
+            c if self.config.denied.contains(&c) => MavResult::MAV_RESULT_DENIED,
             MavCmd::MAV_CMD_COMPONENT_ARM_DISARM => self.arm_disarm(p1, p2),
             MavCmd::MAV_CMD_DO_SET_MODE => {
                 match Mode::commanded(self.config.autopilot, p2, p3)

@@ -23,7 +23,7 @@ use std::collections::VecDeque;
 use std::time::Duration;
 
 use mavlink::dialects::common::{
-    MavMessage, MavModeFlag, MavSeverity, MavState, MissionState, GLOBAL_POSITION_INT_DATA,
+    MavCmd, MavMessage, MavModeFlag, MavSeverity, MavState, MissionState, GLOBAL_POSITION_INT_DATA,
     MISSION_ITEM_REACHED_DATA, STATUSTEXT_DATA,
 };
 
@@ -78,6 +78,9 @@ pub struct SimConfig {
     pub gps_fix_after: Duration,
     /// GLOBAL_POSITION_INT's interval before any request (`None`: not sent).
     pub position_interval: Option<Duration>,
+    /// Commands answered MAV_RESULT_DENIED whatever the state (a fault: a vehicle that
+    /// rejects speed commands, say).
+    pub denied: Vec<MavCmd>,
 }
 
 impl SimConfig {
@@ -97,6 +100,7 @@ impl SimConfig {
             seed: 1,
             gps_fix_after: DEFAULT_GPS_FIX,
             position_interval: Some(DEFAULT_POSITION_INTERVAL),
+            denied: Vec::new(),
         }
     }
 }

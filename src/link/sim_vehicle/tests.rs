@@ -587,3 +587,26 @@ fn reported_positions_carry_the_seeded_gps_noise_once_there_is_a_fix() {
     let sd = (after.iter().map(|s| s.1 * s.1 + s.2 * s.2).sum::<f64>() / (2.0 * n)).sqrt();
     assert!(n > 1900.0 && (sd - 0.5).abs() < 0.03, "{n} {sd}");
 }
+
+#[test]
+fn a_denied_command_is_denied_whatever_the_state() {
+    let mut sim = Sim::new(SimConfig {
+        denied: vec![MavCmd::MAV_CMD_DO_CHANGE_SPEED],
+        ..SimConfig::new(Autopilot::ArduPilot, SITL_HOME)
+    });
+    sim.v
+        .set_mission(&mission(Autopilot::ArduPilot, 4.0, &[[400.0, 0.0]]));
+    sim.guided_takeoff(10.0);
+    assert_eq!(sim.set_mode(3.0, 0.0), MavResult::MAV_RESULT_ACCEPTED);
+    sim.run(15.0);
+    let speed = [1.0, 8.0, -1.0, 0.0, 0.0, 0.0, 0.0];
+    assert_eq!(
+        sim.command(MavCmd::MAV_CMD_DO_CHANGE_SPEED, speed),
+        MavResult::MAV_RESULT_DENIED
+    );
+    sim.run(10.0);
+    assert!(
+        (sim.v.velocity_mps()[0] - 4.0).abs() < 0.01,
+        "the mission's speed"
+    );
+}
