@@ -89,9 +89,9 @@ impl Auto {
         }
     }
 
-    /// A DO_CHANGE_SPEED command: the waypoint being flown to is flown at `speed_mps`
-    /// (scaled by `speed_scale`) until it completes, when its leg's own speed applies (the
-    /// flyer's rule); items flown outside a run of waypoints keep it.
+    /// A DO_CHANGE_SPEED command: flown at `speed_mps` (scaled by `speed_scale`) until a
+    /// later leg's own speed item takes effect (the flyer's rule); items flown outside a run
+    /// of waypoints keep it.
     pub fn command_speed(&mut self, speed_mps: f64, speed_scale: f64) {
         self.speed_mps = speed_mps;
         if let Phase::Legs { flyer, .. } = &mut self.phase {
