@@ -8,7 +8,10 @@
 //! `E_line + P2(h_k = β0/H² in every slot)`: propulsion of the straight line at constant
 //! speed is propulsion's minimum over all paths, and hovering above every user at once
 //! maximises every harvest and minimises every offloading cost, so P2's optimum there
-//! is at most the UAV computing of any plan.
+//! is at most the UAV computing of any plan. For the rotary model the propulsion part is
+//! `Σ_n δ min P(V)` over the speeds slot n can reach (Vmax, and C9/C10 from a rest end),
+//! and the certificate below does not apply (its disks rest on the paper's quadratic
+//! propulsion): the rotary bound is the simple one.
 //!
 //! # Certificate
 //! Let `E_inc` be any number (an incumbent's objective). With `q = p + d` (p the line,
@@ -34,6 +37,7 @@
 //! solved to Clarabel's default 1e-8; the simple bound and the rounds of (A) to
 //! [`SIZING_TOL`], because their values only size the disks.
 use super::program::{solve_program, straight_line, Alloc, Disks, Linearisation, Path, Spec};
+use super::propulsion;
 use super::solve::{self, Accuracy, Purpose};
 use super::{Observer, PlannerError};
 use crate::plane::dist;
@@ -129,8 +133,22 @@ fn line_propulsion_j(s: &Scenario) -> f64 {
     system::propulsion_j(s, &straight_line(s))
 }
 
-/// MODEL.md's simple bound in parts: `(E_line, UAV computing part)`, both certified, J,
-/// and Clarabel's time, s.
+/// The least propulsion any plan can have, J: the line's for the paper model; for the
+/// rotary model `Σ_n δ min P(V)` over the speeds slot n can reach (Vmax, and C9/C10 from
+/// a rest end), each minimum certified by [`propulsion::min_power_w`].
+fn propulsion_lb_j(s: &Scenario) -> f64 {
+    match propulsion::rotor(s) {
+        None => line_propulsion_j(s),
+        Some(rotor) => (0..s.slots)
+            .map(|n| {
+                s.slot_s() * propulsion::min_power_w(rotor, propulsion::reachable_speed_mps(s, n))
+            })
+            .sum(),
+    }
+}
+
+/// MODEL.md's simple bound in parts: `(least propulsion, UAV computing part)`, both
+/// certified, J, and Clarabel's time, s.
 ///
 /// Errors: when P2 above the users fails (infeasible or a solver failure).
 fn simple_parts(s: &Scenario) -> Result<(f64, f64, f64), PlannerError> {
@@ -153,11 +171,7 @@ fn simple_parts(s: &Scenario) -> Result<(f64, f64, f64), PlannerError> {
     let computing_j = certified_value(&out.solution, SIZING_TOL)
         .unwrap_or(0.0)
         .max(0.0);
-    Ok((
-        line_propulsion_j(s),
-        computing_j,
-        out.solution.solver_time_s,
-    ))
+    Ok((propulsion_lb_j(s), computing_j, out.solution.solver_time_s))
 }
 
 /// MODEL.md's simple bound, J.
@@ -231,6 +245,18 @@ pub fn certified(
     let line = straight_line(s);
     let simple_j = (line_j + computing_lb_j).min(incumbent_j);
     obs.on_iteration(0, simple_j);
+    if propulsion::rotor(s).is_some() {
+        // The disks rest on the paper's propulsion, a quadratic in the deviation from
+        // the line; the rotary bound is the simple one.
+        obs.on_iteration(1, simple_j);
+        return Ok(Bound {
+            lower_bound_j: simple_j,
+            simple_j,
+            rounds: Vec::new(),
+            final_radius_m: 0.0,
+            solver_time_s,
+        });
+    }
     let mut rounds = Vec::new();
     let mut radii = radii_m(s, incumbent_j - computing_lb_j - line_j);
     let max_of = |r: &[f64]| r.iter().cloned().fold(0.0, f64::max);

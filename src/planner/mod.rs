@@ -24,6 +24,7 @@ mod conic;
 pub mod job;
 pub mod joint;
 mod program;
+mod propulsion;
 mod solve;
 pub mod trajectory;
 

@@ -56,6 +56,7 @@
 //! linear in `Δζ` (Theorem 2's convex form). Every block has O(1) non-zeros per (k, n), so
 //! the matrix has O(N K) non-zeros.
 use super::conic::{Builder, Cone, Expr, Var};
+use super::propulsion;
 use super::solve::{solve, Purpose, Solution};
 use super::PlannerError;
 use crate::scenario::Scenario;
@@ -306,8 +307,11 @@ fn build(s: &Scenario, spec: &Spec<'_>) -> (Builder, Layout, Units) {
             }
         };
         // κ‖Δq‖²/δ² = (κD²/δ²) ‖Δd̂ + Δp/D‖²: its constant (the reference's propulsion)
-        // goes to c₀, so the solver sees only the change.
-        let w_prop = s.kappa() * dev_m * dev_m / (delta * delta);
+        // goes to c₀, so the solver sees only the change. The rotary profile term takes
+        // its place, with its other terms after the loop (`propulsion.rs`).
+        let rotor = propulsion::rotor(s);
+        let w_prop = propulsion::quadratic_weight(s, rotor, dev_m);
+        let mut steps = Vec::with_capacity(n_slots);
         for i in 0..n_slots {
             let mut step = [Expr::default(), Expr::default()];
             for (c, st) in step.iter_mut().enumerate() {
@@ -318,7 +322,7 @@ fn build(s: &Scenario, spec: &Spec<'_>) -> (Builder, Layout, Units) {
                     b.minimize_square(w_prop, st);
                 }
             }
-            let [sx, sy] = step;
+            let [sx, sy] = step.clone();
             b.constrain(
                 Cone::SecondOrder,
                 &[
@@ -327,7 +331,16 @@ fn build(s: &Scenario, spec: &Spec<'_>) -> (Builder, Layout, Units) {
                     sy,
                 ],
             );
+            steps.push(step);
         }
+        if let (true, Some(rotor)) = (spec.with_propulsion, rotor) {
+            let reference_steps: Vec<[f64; 2]> = p
+                .windows(2)
+                .map(|w| [(w[1][0] - w[0][0]) / dev_m, (w[1][1] - w[0][1]) / dev_m])
+                .collect();
+            propulsion::rotary_terms(&mut b, s, rotor, &steps, &reference_steps, dev_m);
+        }
+        propulsion::acceleration_rows(&mut b, s, &s.airframe.dynamics, &steps, dev_m, margin_speed);
         for i in 1..n_slots {
             let [dx, dy] = d[i - 1];
             if let Some(disks) = disks {

@@ -1,0 +1,184 @@
+//! Propulsion and acceleration rows of a program whose trajectory is free: the rotary-wing
+//! model's convex parts and its induced-power restriction, and C9/C10 for either model.
+//!
+//! Owns: the cones that state `Σ δ P(V[n])` (rotary) and `‖v[n+1] − v[n]‖ ≤ a δ`,
+//! `‖v[0]‖, ‖v[N−1]‖ ≤ a δ/2`, over the step expressions `program.rs` builds, and the
+//! sound per-slot minimum of `P(V)` the rotary bound reads.
+//! Must not: build the rest of the program, evaluate a plan's energy (`system.rs`), or
+//! call Clarabel.
+//!
+//! # Rotary propulsion (Zeng, Xu and Zhang 2019), steps `ŝ[n] = Δq[n]/D` in units of `D`
+//! `δ P(V) = δ P0 + δ (3P0/U²) V² + δ Pi y(V) + δ c V³`, `V = (D/δ)‖ŝ‖`, `c = ½ d0 ρ s A`,
+//! `y(V) = (√(1 + V⁴/4v0⁴) − V²/2v0²)^{1/2}`:
+//! - `δ P0` per slot is a constant (to c₀); the profile term `(3P0 D²/(U² δ)) ‖ŝ‖²` joins
+//!   the quadratic objective at the place of the paper's `κ‖Δq‖²/δ²`;
+//! - parasite: `ŵ ≥ ‖ŝ‖` (SOC₃) and `(t̂, 1, ŵ) ∈ Pow(1/3)`, so `t̂ ≥ ŵ³`, objective
+//!   `δ c (D/δ)³ t̂`;
+//! - induced: `y(V)` is the least `y > 0` with `y⁻² ≤ y² + V²/v0²`. The right side is
+//!   convex in `(y, Δq)`; its tangent at the reference `(y_j, Δq_j)`,
+//!   `L = 2 y_j y − y_j² + (2 Δq_j·Δq − ‖Δq_j‖²)/(v0² δ²)`, lies below it everywhere, so
+//!   `y⁻² ≤ L` (the cone `(y, L, 1) ∈ Pow(2/3)`, i.e. `y² L ≥ 1`) forces `y ≥ y(V)`:
+//!   the program's induced power `δ Pi y` is never below the true one, and equals it at
+//!   the reference (`y = y_j`). Every SCA iterate is therefore feasible and its true
+//!   objective is at most the program's, which at the previous iterate is the true one.
+//!
+//! # C9 and C10 (both models, when `max_acceleration_mps2` is given)
+//! `v[n] = (D/δ) ŝ[n]`, so `(a δ²/D, ŝ[n+1] − ŝ[n]) ∈ SOC₃` and, at rest,
+//! `(a δ²/(2D), ŝ[0]) ∈ SOC₃`, `(a δ²/(2D), ŝ[N−1]) ∈ SOC₃`, each tightened by the plan's
+//! speed margin.
+use super::conic::{Builder, Cone, Expr};
+use crate::airframe::{Dynamics, Propulsion, RotaryWing};
+use crate::scenario::Scenario;
+
+/// The rotary-wing model of the scenario, if it has one.
+pub(crate) fn rotor(s: &Scenario) -> Option<&RotaryWing> {
+    match &s.airframe.propulsion {
+        Propulsion::Paper => None,
+        Propulsion::Rotary(r) => Some(r),
+    }
+}
+
+/// The weight of `‖ŝ‖²` per slot (steps in units of `dev_m`): the paper's `κ D²/δ²`, or
+/// the rotary profile term's `3 P0 D²/(U² δ)`.
+pub(super) fn quadratic_weight(s: &Scenario, rotor: Option<&RotaryWing>, dev_m: f64) -> f64 {
+    let delta = s.slot_s();
+    match rotor {
+        None => s.kappa() * dev_m * dev_m / (delta * delta),
+        Some(r) => {
+            let u = r.tip_speed_mps();
+            3.0 * r.blade_profile_w() * dev_m * dev_m / (u * u * delta)
+        }
+    }
+}
+
+/// Adds the rotary model's constant, parasite and induced terms for `steps` (units of
+/// `dev_m`), the induced restriction linearised at `reference_steps` (the same units).
+pub(super) fn rotary_terms(
+    b: &mut Builder,
+    s: &Scenario,
+    rotor: &RotaryWing,
+    steps: &[[Expr; 2]],
+    reference_steps: &[[f64; 2]],
+    dev_m: f64,
+) {
+    let delta = s.slot_s();
+    let scale_mps = dev_m / delta;
+    let v0 = rotor.mean_induced_velocity_mps();
+    // (D/(v0 δ))²: V²/v0² per unit of ‖ŝ‖².
+    let speed2 = (scale_mps / v0).powi(2);
+    b.minimize_linear(&Expr::constant(
+        steps.len() as f64 * delta * rotor.blade_profile_w(),
+    ));
+    let parasite_j = delta * rotor.parasite_coefficient() * scale_mps.powi(3);
+    let induced_j = delta * rotor.induced_w();
+    for ([sx, sy], r) in steps.iter().zip(reference_steps) {
+        let w = b.var();
+        b.constrain(
+            Cone::SecondOrder,
+            &[Expr::term(w, 1.0), sx.clone(), sy.clone()],
+        );
+        let t = b.var();
+        b.constrain(
+            Cone::Power(1.0 / 3.0),
+            &[Expr::term(t, 1.0), Expr::constant(1.0), Expr::term(w, 1.0)],
+        );
+        b.minimize_linear(&Expr::term(t, parasite_j));
+        let y_j = rotor.induced_factor(scale_mps * r[0].hypot(r[1]));
+        let y = b.var();
+        let tangent = Expr::term(y, 2.0 * y_j)
+            .plus_const(-y_j * y_j - speed2 * (r[0] * r[0] + r[1] * r[1]))
+            .add_scaled(sx, 2.0 * speed2 * r[0])
+            .add_scaled(sy, 2.0 * speed2 * r[1]);
+        b.constrain(
+            Cone::Power(2.0 / 3.0),
+            &[Expr::term(y, 1.0), tangent, Expr::constant(1.0)],
+        );
+        b.minimize_linear(&Expr::term(y, induced_j));
+    }
+}
+
+/// Adds C9 and C10 for `steps` (units of `dev_m`) when the scenario limits acceleration,
+/// tightened by the relative `margin`.
+pub(super) fn acceleration_rows(
+    b: &mut Builder,
+    s: &Scenario,
+    dynamics: &Dynamics,
+    steps: &[[Expr; 2]],
+    dev_m: f64,
+    margin: f64,
+) {
+    let Some(a) = dynamics.max_acceleration_mps2 else {
+        return;
+    };
+    let delta = s.slot_s();
+    let limit = (1.0 - margin) * a * delta * delta / dev_m;
+    for w in steps.windows(2) {
+        b.constrain(
+            Cone::SecondOrder,
+            &[
+                Expr::constant(limit),
+                w[1][0].clone().add_scaled(&w[0][0], -1.0),
+                w[1][1].clone().add_scaled(&w[0][1], -1.0),
+            ],
+        );
+    }
+    let ends = [
+        (dynamics.start_at_rest, steps.first()),
+        (dynamics.end_at_rest, steps.last()),
+    ];
+    for (at_rest, step) in ends {
+        if let (true, Some([sx, sy])) = (at_rest, step) {
+            b.constrain(
+                Cone::SecondOrder,
+                &[Expr::constant(limit / 2.0), sx.clone(), sy.clone()],
+            );
+        }
+    }
+}
+
+/// The highest speed slot `n` can reach: Vmax, and C9/C10 from a rest end.
+pub(crate) fn reachable_speed_mps(s: &Scenario, n: usize) -> f64 {
+    s.airframe
+        .dynamics
+        .speed_cap_mps(n, s.slots, s.slot_s())
+        .min(s.max_speed_mps)
+}
+
+/// Intervals of the grid on which [`min_power_w`] bounds `P`.
+const POWER_GRID: usize = 4096;
+
+/// A certified lower bound on `min P(V)` over `0 ≤ V ≤ cap_mps`, W. `P = A + B` with
+/// `A` (profile and parasite) increasing and `B = Pi y(V)` decreasing in V, so on each
+/// grid interval `[v_i, v_{i+1}]`, `P ≥ A(v_i) + B(v_{i+1})`; the least of those, less a
+/// relative 1e-12 for rounding.
+pub(crate) fn min_power_w(rotor: &RotaryWing, cap_mps: f64) -> f64 {
+    let u = rotor.tip_speed_mps();
+    let increasing = |v: f64| {
+        rotor.blade_profile_w() * (1.0 + 3.0 * v * v / (u * u))
+            + rotor.parasite_coefficient() * v.powi(3)
+    };
+    let decreasing = |v: f64| rotor.induced_w() * rotor.induced_factor(v);
+    let at = |i: usize| cap_mps * i as f64 / POWER_GRID as f64;
+    let least = (0..POWER_GRID)
+        .map(|i| increasing(at(i)) + decreasing(at(i + 1)))
+        .fold(f64::INFINITY, f64::min);
+    least * (1.0 - 1e-12)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_power_bound_is_below_the_grid_and_close_to_it() {
+        let rotor = RotaryWing::table_i(20.0);
+        for cap in [0.5, 3.0, 10.0, 10.21, 20.0] {
+            let bound = min_power_w(&rotor, cap);
+            let sampled = (0..=100_000)
+                .map(|i| rotor.power_w(cap * i as f64 / 100_000.0))
+                .fold(f64::INFINITY, f64::min);
+            assert!(bound <= sampled, "cap {cap}: {bound} > {sampled}");
+            assert!(sampled - bound < 0.05, "cap {cap}: {bound} vs {sampled}");
+        }
+    }
+}
