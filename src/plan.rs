@@ -83,6 +83,13 @@ pub struct Baselines {
     pub semicircle: BaselineEntry,
     pub alternating_straight: BaselineEntry,
     pub alternating_semicircle: BaselineEntry,
+    /// The rotary model's joint runs from each start (absent otherwise).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub joint_straight: Option<BaselineEntry>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub joint_semicircle: Option<BaselineEntry>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub joint_loop: Option<BaselineEntry>,
 }
 
 /// plan.json. Arrays are 0-based (MODEL.md): `offload_bits[k][N-1] = 0`, `uav_cpu_hz[0] = 0`.

@@ -217,6 +217,9 @@ impl<'a> Stopwatch<'a> {
                 RunId::Semicircle => "scheme 2",
                 RunId::AlternatingStraight => "alternating (straight)",
                 RunId::AlternatingSemicircle => "alternating (semicircle)",
+                RunId::JointStraight => "joint (straight)",
+                RunId::JointSemicircle => "joint (semicircle)",
+                RunId::JointRacetrack => "joint (loop)",
             },
             Task::Start(_) => "start",
             Task::Bound => "bound",
@@ -307,7 +310,7 @@ fn table(s: &Scenario, job: &JobResult, watch: &Stopwatch) -> String {
         );
     };
     row(&mut out, job.algorithm.name(), &job.chosen, job.chosen_run);
-    for b in job.baselines.iter().flatten() {
+    for b in job.baselines.iter().flatten().chain(&job.starts) {
         match &b.result {
             Ok(run) => row(&mut out, b.run.name(), run, b.run),
             Err(e) => {
@@ -344,7 +347,7 @@ fn trajectories_svg(s: &Scenario, job: &JobResult) -> anyhow::Result<String> {
         name: job.algorithm.name(),
         points: points(&job.chosen.trajectory),
     }];
-    for b in job.baselines.iter().flatten() {
+    for b in job.baselines.iter().flatten().chain(&job.starts) {
         if let Ok(run) = &b.result {
             series.push(Series {
                 name: b.run.name(),
@@ -383,11 +386,8 @@ fn convergence_svg(s: &Scenario, job: &JobResult) -> anyhow::Result<String> {
         name: job.algorithm.name(),
         points: trace(&job.chosen),
     }];
-    for b in job.baselines.iter().flatten() {
-        let iterative = matches!(
-            b.run,
-            RunId::AlternatingStraight | RunId::AlternatingSemicircle
-        );
+    for b in job.baselines.iter().flatten().chain(&job.starts) {
+        let iterative = !matches!(b.run, RunId::Straight | RunId::Semicircle);
         if let (true, Ok(run)) = (iterative, &b.result) {
             series.push(Series {
                 name: b.run.name(),

@@ -30,13 +30,15 @@ pub struct Chart<'a> {
 const SIZE: (u32, u32) = (900, 640);
 
 /// Distinct, dark enough to read on white: the first series (the chosen plan) in red.
-const COLORS: [RGBColor; 6] = [
+const COLORS: [RGBColor; 8] = [
     RGBColor(214, 39, 40),
     RGBColor(31, 119, 180),
     RGBColor(44, 160, 44),
     RGBColor(148, 103, 189),
     RGBColor(255, 127, 14),
     RGBColor(23, 190, 207),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
 ];
 
 fn register() {

@@ -19,9 +19,9 @@
 
 use std::sync::{Mutex, PoisonError};
 
-use super::baselines;
 use super::bound::{self, Bound};
 use super::{alternating, alternating_from, joint, joint_from};
+use super::{baselines, propulsion, racetrack};
 use super::{Observer, PlannedRun, PlannerError, RunOptions, Start};
 use crate::plan::{self, BaselineEntry, Baselines, IterationRecord, PlanFile};
 use crate::scenario::Scenario;
@@ -79,6 +79,8 @@ pub enum StartId {
     Semicircle,
     /// The given trajectory of [`Init::Given`].
     Given,
+    /// The rotary model's racetrack ([`super::racetrack`]).
+    Racetrack,
 }
 
 /// One run of the job.
@@ -94,6 +96,12 @@ pub enum RunId {
     AlternatingStraight,
     /// Algorithm 1 from the half circle.
     AlternatingSemicircle,
+    /// Joint from the line, one of the rotary model's starts.
+    JointStraight,
+    /// Joint from the half circle, one of the rotary model's starts.
+    JointSemicircle,
+    /// Joint from the racetrack, one of the rotary model's starts.
+    JointRacetrack,
 }
 
 impl RunId {
@@ -113,8 +121,19 @@ impl RunId {
             RunId::Semicircle => "semicircle",
             RunId::AlternatingStraight => "alternating_straight",
             RunId::AlternatingSemicircle => "alternating_semicircle",
+            RunId::JointStraight => "joint_straight",
+            RunId::JointSemicircle => "joint_semicircle",
+            RunId::JointRacetrack => "joint_loop",
         }
     }
+
+    /// The joint runs of the rotary model's default job, in the order of
+    /// [`JobResult::starts`].
+    pub const STARTS: [RunId; 3] = [
+        RunId::JointStraight,
+        RunId::JointSemicircle,
+        RunId::JointRacetrack,
+    ];
 }
 
 /// What the job is working on.
@@ -185,6 +204,10 @@ pub struct JobResult {
     pub chosen: PlannedRun,
     /// The baselines in [`RunId::BASELINES`] order, unless the spec left them out.
     pub baselines: Option<[Baseline; 4]>,
+    /// The joint runs from each start in [`RunId::STARTS`] order, of which the chosen plan
+    /// is the best: the rotary model's default job (joint from the line, with baselines);
+    /// empty otherwise.
+    pub starts: Vec<Baseline>,
     /// The certified lower bound, unless the spec left it out.
     pub bound: Option<Result<Bound, PlannerError>>,
 }
@@ -250,15 +273,27 @@ pub fn run(
             chosen_run: RunId::Chosen,
             chosen,
             baselines: None,
+            starts: Vec::new(),
             bound: None,
         });
     }
     let shared = &shared;
-    // Phase 1: the two shared starts, one per thread.
-    let (line, semi) = std::thread::scope(|scope| {
-        let semi = scope.spawn(|| shared.begin(s, StartId::Semicircle, baselines::semicircle(s)));
+    // The rotary model's default job runs joint from the line, the half circle and the
+    // racetrack, and keeps the best.
+    let multistart = algorithm == Algorithm::Joint
+        && spec.init == Init::Straight
+        && propulsion::rotor(s).is_some();
+    // Phase 1: the shared starts, the line on this thread, the others on the second.
+    let (line, semi, track) = std::thread::scope(|scope| {
+        let side = scope.spawn(|| {
+            let semi = shared.begin(s, StartId::Semicircle, baselines::semicircle(s));
+            let track =
+                multistart.then(|| shared.begin(s, StartId::Racetrack, racetrack::racetrack(s)));
+            (semi, track)
+        });
         let line = shared.begin(s, StartId::Straight, baselines::straight(s));
-        (line, join(semi))
+        let (semi, track) = join(side);
+        (line, semi, track)
     });
     let objective = |b: &Begun| {
         b.start
@@ -266,15 +301,35 @@ pub fn run(
             .map_or(f64::INFINITY, |st| st.allocated.energies.objective)
     };
     let incumbent_j = objective(&line).min(objective(&semi));
-    // Phase 2: the bound on a second thread (when a scheme exists to be its incumbent),
-    // Algorithm 1 from both starts and the chosen algorithm on this one.
-    let (chosen_run, chosen, alternated, certified) = std::thread::scope(|scope| {
-        let side = incumbent_j
-            .is_finite()
-            .then(|| scope.spawn(|| shared.certify(s, incumbent_j)));
+    let joint_run = |run, begun: &Begun| {
+        shared.run_from(run, begun, |start, obs| joint_from(s, start, opts, obs))
+    };
+    // Phase 2: on a second thread the bound (when a scheme exists to be its incumbent)
+    // and joint from the half circle and the racetrack (multistart); on this one
+    // Algorithm 1 from both starts and the chosen algorithm.
+    let (chosen_run, chosen, alternated, certified, side_runs) = std::thread::scope(|scope| {
+        let side = scope.spawn(|| {
+            let bound = incumbent_j
+                .is_finite()
+                .then(|| shared.certify(s, incumbent_j));
+            let runs = track.as_ref().map(|track| {
+                [
+                    (
+                        RunId::JointSemicircle,
+                        joint_run(RunId::JointSemicircle, &semi),
+                    ),
+                    (
+                        RunId::JointRacetrack,
+                        joint_run(RunId::JointRacetrack, track),
+                    ),
+                ]
+            });
+            (bound, runs)
+        });
+        let alt_opts = alternating_options(s, algorithm, opts);
         let alternate = |run, begun: &Begun| {
             shared.run_from(run, begun, |start, obs| {
-                alternating_from(s, start, opts, obs)
+                alternating_from(s, start, &alt_opts, obs)
             })
         };
         let alternated = [
@@ -291,6 +346,7 @@ pub fn run(
             (Algorithm::Alternating, Init::Semicircle) => {
                 (RunId::AlternatingSemicircle, alternated[1].clone())
             }
+            _ if multistart => (RunId::JointStraight, joint_run(RunId::JointStraight, &line)),
             (algorithm, init_kind) => {
                 let begun = match init_kind {
                     Init::Straight => &line,
@@ -307,10 +363,33 @@ pub fn run(
                 (RunId::Chosen, chosen)
             }
         };
-        (chosen_run, chosen, alternated, side.map(join))
+        let (certified, side_runs) = join(side);
+        (chosen_run, chosen, alternated, certified, side_runs)
     });
-    let chosen = chosen.map_err(JobError::Run)?;
-    // Schemes 1 and 2 are their starts; then the bound again if a better plan needs it.
+    let first = chosen.map_err(JobError::Run)?;
+    // The multistart's runs (the line's is the first), and the best of them as the plan
+    // (the earlier on a tie).
+    let mut starts = Vec::new();
+    if let Some(runs) = side_runs {
+        starts.push(Baseline {
+            run: RunId::JointStraight,
+            result: Ok(first.clone()),
+        });
+        starts.extend(runs.map(|(run, result)| Baseline { run, result }));
+    }
+    let (chosen_run, chosen) = starts
+        .iter()
+        .filter_map(|b| Some((b.run, b.result.as_ref().ok()?)))
+        .fold((chosen_run, &first), |best, next| {
+            if next.1.energies.objective < best.1.energies.objective {
+                next
+            } else {
+                best
+            }
+        });
+    let chosen = chosen.clone();
+    // Schemes 1 and 2 are their starts; then the bound again if a better plan needs it
+    // (the rotary bound does not depend on the incumbent).
     let fixed = |run, begun: &Begun| shared.run_from(run, begun, PlannedRun::from_start);
     let [alt_line, alt_semi] = alternated;
     let baselines = [
@@ -326,7 +405,11 @@ pub fn run(
         .map(|r| r.energies.objective)
         .fold(chosen.energies.objective, f64::min);
     let bound = match certified {
-        Some(first) if !redo_bound(&first, incumbent_j, best_j) => first,
+        Some(first)
+            if propulsion::rotor(s).is_some() || !redo_bound(&first, incumbent_j, best_j) =>
+        {
+            first
+        }
         first => higher(shared.certify(s, best_j), first),
     };
     Ok(JobResult {
@@ -334,8 +417,25 @@ pub fn run(
         chosen_run,
         chosen,
         baselines: Some(baselines),
+        starts,
         bound: Some(bound),
     })
+}
+/// Outer iterations, and P4 steps in each inner loop, of Algorithm 1's baselines under
+/// the rotary model. Its P4 loop moves a long path a little per step (each step a
+/// restriction of the induced power), so a full run costs several times the joint runs;
+/// the baselines are capped here, and their stop says so.
+pub const ROTARY_ALTERNATING_ITERATIONS: usize = 5;
+
+/// The options of Algorithm 1's baseline runs: the job's, capped under the rotary model
+/// unless Algorithm 1 is the chosen algorithm.
+fn alternating_options(s: &Scenario, algorithm: Algorithm, opts: &RunOptions) -> RunOptions {
+    match (propulsion::rotor(s), algorithm) {
+        (None, _) | (_, Algorithm::Alternating) => *opts,
+        (Some(_), Algorithm::Joint) => RunOptions {
+            max_iterations: opts.max_iterations.min(ROTARY_ALTERNATING_ITERATIONS),
+        },
+    }
 }
 
 /// The trajectory `init` names, checked against the scenario.
@@ -503,11 +603,17 @@ impl JobResult {
         file.baselines = self
             .baselines
             .as_ref()
-            .map(|[straight, semi, alt_line, alt_semi]| Baselines {
-                straight: entry(straight),
-                semicircle: entry(semi),
-                alternating_straight: entry(alt_line),
-                alternating_semicircle: entry(alt_semi),
+            .map(|[straight, semi, alt_line, alt_semi]| {
+                let start = |run| self.starts.iter().find(|b| b.run == run).map(entry);
+                Baselines {
+                    straight: entry(straight),
+                    semicircle: entry(semi),
+                    alternating_straight: entry(alt_line),
+                    alternating_semicircle: entry(alt_semi),
+                    joint_straight: start(RunId::JointStraight),
+                    joint_semicircle: start(RunId::JointSemicircle),
+                    joint_loop: start(RunId::JointRacetrack),
+                }
             });
         file
     }

@@ -25,6 +25,7 @@ pub mod job;
 pub mod joint;
 mod program;
 mod propulsion;
+pub mod racetrack;
 mod solve;
 pub mod trajectory;
 
