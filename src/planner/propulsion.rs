@@ -167,7 +167,55 @@ pub(crate) fn min_power_w(rotor: &RotaryWing, cap_mps: f64) -> f64 {
 
 #[cfg(test)]
 mod tests {
+    use super::super::solve::{solve, Purpose, STANDARD};
     use super::*;
+    use crate::airframe::VehicleFile;
+    use proptest::prelude::*;
+
+    fn rotary_paper() -> Scenario {
+        let mut file = Scenario::paper().file().clone();
+        file.vehicle = Some(VehicleFile {
+            model: Some("rotary".into()),
+            ..VehicleFile::default()
+        });
+        Scenario::from_file(file).expect("the paper scenario with Table I's rotor is valid")
+    }
+
+    /// The induced factor the restriction gives a slot flying `step_m` (metres in one
+    /// slot), linearised at `at_m`: the least `y` of a one-slot program.
+    fn restricted_factor(s: &Scenario, step_m: [f64; 2], at_m: [f64; 2]) -> f64 {
+        let rotor = rotor(s).expect("rotary");
+        let mut b = Builder::new();
+        let steps = [[Expr::constant(step_m[0]), Expr::constant(step_m[1])]];
+        rotary_terms(&mut b, s, rotor, &steps, &[at_m], 1.0);
+        let sol = solve(&b.assemble(), STANDARD, Purpose::Relaxation, "test").expect("solves");
+        // Variables in the order rotary_terms makes them: ŵ, t̂, y.
+        sol.x[2]
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(48))]
+
+        /// The program's induced power is never below the true one, for any speed and any
+        /// linearisation point, and equals it at that point.
+        #[test]
+        fn the_induced_restriction_never_undercuts_the_true_power(
+            speed in 0.0f64..20.0, heading in 0.0f64..6.3,
+            at_speed in 0.0f64..20.0, at_heading in 0.0f64..6.3,
+        ) {
+            let s = rotary_paper();
+            let rotor = rotor(&s).expect("rotary");
+            let delta = s.slot_s();
+            let step = |v: f64, h: f64| [v * delta * h.cos(), v * delta * h.sin()];
+            let at = step(at_speed, at_heading);
+            let y = restricted_factor(&s, step(speed, heading), at);
+            let truth = rotor.induced_factor(speed);
+            prop_assert!(y >= truth * (1.0 - 1e-7), "{y} < {truth} at {speed} m/s");
+            let y_at = restricted_factor(&s, at, at);
+            let truth_at = rotor.induced_factor(at_speed);
+            prop_assert!((y_at - truth_at).abs() <= 1e-6 * truth_at, "{y_at} vs {truth_at}");
+        }
+    }
 
     #[test]
     fn the_power_bound_is_below_the_grid_and_close_to_it() {

@@ -137,14 +137,7 @@ impl Profile {
 
 /// Whether the discrete plan meets C6, C9 and C10 within [`MARGIN`] of each limit.
 fn flyable(s: &Scenario, q: &Trajectory) -> bool {
-    let delta = s.slot_s();
-    let v: Vec<[f64; 2]> = q
-        .windows(2)
-        .map(|w| {
-            let d = sub(w[1], w[0]);
-            [d[0] / delta, d[1] / delta]
-        })
-        .collect();
+    let v = system::velocities_mps(s, q);
     let speed = |v: &[f64; 2]| v[0].hypot(v[1]);
     if v.iter().any(|v| speed(v) > MARGIN * s.max_speed_mps) {
         return false;
@@ -153,7 +146,7 @@ fn flyable(s: &Scenario, q: &Trajectory) -> bool {
     let Some(a) = dynamics.max_acceleration_mps2 else {
         return true;
     };
-    let step = MARGIN * a * delta;
+    let step = MARGIN * a * s.slot_s();
     let rest_ok =
         |at_rest: bool, v: Option<&[f64; 2]>| !at_rest || v.is_none_or(|v| speed(v) <= step / 2.0);
     v.windows(2).all(|w| dist(w[1], w[0]) <= step)

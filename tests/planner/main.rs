@@ -1,4 +1,4 @@
-//! The planner and the model: the paper scenario against independent reference plans, seeded random scenarios, the default job, bad scenarios and the field scenario.
+//! The planner and the model: the paper scenario against independent reference plans, seeded random scenarios, the default job, bad scenarios, the field scenario and the rotary-wing model.
 
 mod random_scenarios;
 
@@ -7,6 +7,7 @@ mod job;
 mod paper;
 mod random;
 mod reference;
+mod rotary;
 mod scenario_errors;
 mod scenario_vehicle;
 mod system_vehicle;

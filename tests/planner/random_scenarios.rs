@@ -6,6 +6,7 @@
 //! computing only is feasible). Above 1 the users must offload; the workload is then
 //! scaled back by 0.9 until P2 on the straight line has an optimum, so every generated
 //! scenario is feasible.
+use mavplan::airframe::VehicleFile;
 use mavplan::scenario::{Scenario, ScenarioFile, UserFile};
 
 /// A small deterministic generator (SplitMix64), so that no dependency is needed.
@@ -108,4 +109,20 @@ pub fn scenario(shape: &Shape, seed: u64) -> Scenario {
             user.bits *= 0.9;
         }
     }
+}
+
+/// A seeded random scenario of `shape` under the rotary-wing model (Table I) with an
+/// acceleration limit of four times what the line needs to reach qF from rest: a rotary
+/// vehicle with time to spare, the straight line at constant speed feasible.
+pub fn rotary_scenario(shape: &Shape, seed: u64) -> Scenario {
+    let base = scenario(shape, seed);
+    let mut f = base.file().clone();
+    let span_m = f.end_m[0] - f.start_m[0];
+    f.max_speed_mps = f.max_speed_mps.max(12.0);
+    f.vehicle = Some(VehicleFile {
+        model: Some("rotary".into()),
+        max_acceleration_mps2: Some(16.0 * span_m / (f.duration_s * f.duration_s)),
+        ..VehicleFile::default()
+    });
+    Scenario::from_file(f).expect("the rotary variant is valid")
 }
