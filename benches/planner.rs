@@ -4,7 +4,8 @@
 //! plan` runs it (joint, Schemes 1 and 2, Algorithm 1 from the line and from the half
 //! circle, the certified bound, on two threads), and `joint` alone on seeded random
 //! scenarios against N and K (`--k=K`, `--n=N` pick rows; `--paper-only` stops after the
-//! first table). Wall time is measured here, at the edge; Clarabel's time is what it
+//! first table; `--rotary-only` after the rotary ones: the default job on
+//! `missions/field-rotary.toml` and joint on a random rotary scenario). Wall time is measured here, at the edge; Clarabel's time is what it
 //! reports for itself (setup + solve). In the second table "wall" is `joint` as
 //! `--no-baselines` runs it (the start's P2 beside the first step, on two threads); the
 //! same run is then repeated in its parts on one thread, the start's P2 and the steps,
@@ -38,7 +39,7 @@ fn default_job(s: &Scenario, tally: &Tally) -> (f64, f64) {
     };
     tally.take();
     let t0 = Instant::now();
-    let job = job::run(s, &spec, &mut ()).expect("the paper job runs");
+    let job = job::run(s, &spec, &mut ()).expect("the job runs");
     let wall = t0.elapsed().as_secs_f64();
     assert!(job.lower_bound_j().is_some(), "the bound is certified");
     (wall, tally.take().seconds)
@@ -98,6 +99,60 @@ impl<S: Subscriber> Layer<S> for Tally {
             t.iterations += fields.iterations;
         }
     }
+}
+
+/// The whole default job on `missions/field-rotary.toml` (three joint runs, the baselines,
+/// the rotary bound), three runs: wall time and the gap to the certified bound.
+fn rotary_field(tally: &Tally) {
+    let s = Scenario::from_toml(include_str!("../missions/field-rotary.toml"))
+        .expect("field-rotary is valid");
+    let runs = 3;
+    let mut walls = Vec::new();
+    let mut solver = 0.0;
+    for _ in 0..runs {
+        let (w, so) = default_job(&s, tally);
+        walls.push(w);
+        solver += so / runs as f64;
+    }
+    walls.sort_by(f64::total_cmp);
+    println!("Rotary field scenario, whole default job as `mavplan plan` runs it ({runs} runs):");
+    println!("| wall s, median | wall s, min–max | Clarabel s (both threads) |");
+    println!("|---|---|---|");
+    println!(
+        "| {:.2} | {:.2}–{:.2} | {solver:.2} |",
+        walls[runs / 2],
+        walls[0],
+        walls[runs - 1]
+    );
+}
+
+/// Joint from the line on a seeded random rotary scenario (K = 10, N = 200, C9 only).
+fn rotary_row(tally: &Tally) {
+    let shape = Shape {
+        users: 10,
+        slots: 200,
+        mass_kg: 2.0,
+        duration_s: 20.0,
+        load: 2.0,
+    };
+    let s = random_scenarios::rotary_scenario(&shape, 1);
+    let line = baselines::straight(&s).expect("line");
+    tally.take();
+    let t0 = Instant::now();
+    let run = joint(&s, &line, &RunOptions::default(), &mut ()).expect("joint runs");
+    let wall = t0.elapsed().as_secs_f64();
+    let solves = tally.take();
+    println!();
+    println!("joint --no-baselines, seeded random rotary scenario (K = 10, N = 200, T = 20 s):");
+    println!("| wall s | iterations | programs | Clarabel s | stop |");
+    println!("|---|---|---|---|---|");
+    println!(
+        "| {wall:.2} | {} | {} | {:.2} | {:?} |",
+        run.objectives_j.len() - 1,
+        solves.programs,
+        solves.seconds,
+        run.stop
+    );
 }
 
 fn joint_row(users: usize, slots: usize, tally: &Tally) {
@@ -174,6 +229,12 @@ fn main() {
         walls[runs - 1]
     );
     if std::env::args().any(|a| a == "--paper-only") {
+        return;
+    }
+    println!();
+    rotary_field(&tally);
+    rotary_row(&tally);
+    if std::env::args().any(|a| a == "--rotary-only") {
         return;
     }
     println!();
