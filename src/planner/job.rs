@@ -16,6 +16,15 @@
 //! incumbent (any incumbent is sound; a better one only shrinks the bound's disks). When
 //! a better plan is then known and the certificate's gap on it exceeds [`TIGHT_GAP`], the
 //! bound is certified again from that plan and the higher bound kept.
+//!
+//! # The rotary model's multistart
+//! Under the rotary-wing model, joint from the line (the default) becomes three runs: from
+//! the line, from the half circle and from the racetrack ([`super::racetrack`], solved
+//! beside the half circle in the first phase); the second thread runs the bound, then
+//! joint from the half circle and from the racetrack. The plan is the best of the three
+//! ([`JobResult::starts`] keeps each). The rotary bound does not depend on the
+//! incumbent, so it is never redone, and Algorithm 1's baselines are capped at
+//! [`ROTARY_ALTERNATING_ITERATIONS`].
 
 use std::sync::{Mutex, PoisonError};
 

@@ -1,7 +1,8 @@
 //! The planner: energy-minimal trajectory and allocation for a [`Scenario`].
 //!
 //! Owns: the optimisation (P2 allocation, P4 trajectory, Algorithm 1, the joint SCA,
-//! the paper's baselines and a certified lower bound), all of it through Clarabel.
+//! the paper's baselines and a certified lower bound), for the paper's propulsion model
+//! and the rotary-wing one, with or without C9/C10, all of it through Clarabel.
 //! Must not: evaluate the model a second way (energies and feasibility come from
 //! [`crate::system`]), read the clock, print, or touch files. Progress leaves through an
 //! [`Observer`] that the caller supplies and timestamps.
@@ -12,8 +13,11 @@
 //! - `conic`: a small builder over Clarabel's CSC form and cones.
 //! - `solve`: the only file that imports clarabel; status → error.
 //! - `program`: the P1-shaped conic program with per-slot models, shared by every step.
+//! - `propulsion`: its rows for the rotary-wing model (the induced power's restriction)
+//!   and for C9/C10, and the rotary bound's per-slot minimum power.
 //! - [`allocation`]: P2; [`trajectory`]: P4; [`alternating`](mod@alternating): Algorithm 1;
-//!   [`joint`](mod@joint): the default SCA; [`baselines`]: Schemes 1 and 2; [`bound`]: lower bounds.
+//!   [`joint`](mod@joint): the default SCA; [`baselines`]: Schemes 1 and 2;
+//!   [`racetrack`]: the rotary model's own start; [`bound`]: lower bounds.
 //! - [`job`]: the default job of `mavplan plan`: the chosen algorithm, the baselines and
 //!   the bound, on two threads, and its plan.json.
 pub mod allocation;

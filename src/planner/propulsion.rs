@@ -144,13 +144,15 @@ pub(crate) fn reachable_speed_mps(s: &Scenario, n: usize) -> f64 {
         .min(s.max_speed_mps)
 }
 
-/// Intervals of the grid on which [`min_power_w`] bounds `P`.
-const POWER_GRID: usize = 4096;
+/// Intervals of each level of the grid on which [`min_power_w`] bounds `P`.
+const POWER_GRID: usize = 1024;
 
 /// A certified lower bound on `min P(V)` over `0 ≤ V ≤ cap_mps`, W. `P = A + B` with
-/// `A` (profile and parasite) increasing and `B = Pi y(V)` decreasing in V, so on each
-/// grid interval `[v_i, v_{i+1}]`, `P ≥ A(v_i) + B(v_{i+1})`; the least of those, less a
-/// relative 1e-12 for rounding.
+/// `A` (profile and parasite) increasing and `B = Pi y(V)` decreasing in V, so on an
+/// interval `[a, b]`, `P ≥ A(a) + B(b)`. The bound is the least of those over a grid of
+/// [`POWER_GRID`] intervals, each interval whose bound is below the grid's least sampled
+/// `P` (the only ones that can hold the minimum) split again into [`POWER_GRID`], less a
+/// relative 1e-12 for rounding. It is within `A'·cap/POWER_GRID²` of the minimum.
 pub(crate) fn min_power_w(rotor: &RotaryWing, cap_mps: f64) -> f64 {
     let u = rotor.tip_speed_mps();
     let increasing = |v: f64| {
@@ -158,9 +160,23 @@ pub(crate) fn min_power_w(rotor: &RotaryWing, cap_mps: f64) -> f64 {
             + rotor.parasite_coefficient() * v.powi(3)
     };
     let decreasing = |v: f64| rotor.induced_w() * rotor.induced_factor(v);
-    let at = |i: usize| cap_mps * i as f64 / POWER_GRID as f64;
+    let lower = |a: f64, b: f64| increasing(a) + decreasing(b);
+    let at = |lo: f64, hi: f64, i: usize| lo + (hi - lo) * i as f64 / POWER_GRID as f64;
+    let sampled = (0..=POWER_GRID)
+        .map(|i| rotor.power_w(at(0.0, cap_mps, i)))
+        .fold(f64::INFINITY, f64::min);
     let least = (0..POWER_GRID)
-        .map(|i| increasing(at(i)) + decreasing(at(i + 1)))
+        .map(|i| {
+            let (a, b) = (at(0.0, cap_mps, i), at(0.0, cap_mps, i + 1));
+            let coarse = lower(a, b);
+            if coarse < sampled {
+                (0..POWER_GRID)
+                    .map(|j| lower(at(a, b, j), at(a, b, j + 1)))
+                    .fold(f64::INFINITY, f64::min)
+            } else {
+                coarse
+            }
+        })
         .fold(f64::INFINITY, f64::min);
     least * (1.0 - 1e-12)
 }
@@ -226,7 +242,7 @@ mod tests {
                 .map(|i| rotor.power_w(cap * i as f64 / 100_000.0))
                 .fold(f64::INFINITY, f64::min);
             assert!(bound <= sampled, "cap {cap}: {bound} > {sampled}");
-            assert!(sampled - bound < 0.05, "cap {cap}: {bound} vs {sampled}");
+            assert!(sampled - bound < 1e-4, "cap {cap}: {bound} vs {sampled}");
         }
     }
 }
