@@ -22,7 +22,8 @@
 //! the line, from the half circle and from the racetrack ([`super::racetrack`], solved
 //! beside the half circle in the first phase); the second thread runs the bound, then
 //! joint from the half circle and from the racetrack. The plan is the best of the three
-//! ([`JobResult::starts`] keeps each). The rotary bound does not depend on the
+//! ([`JobResult::starts`] keeps each); Algorithm 1 then runs on the second thread too,
+//! leaving joint from the line, the longest run, alone on the first. The rotary bound does not depend on the
 //! incumbent, so it is never redone, and Algorithm 1's baselines are capped at
 //! [`ROTARY_ALTERNATING_ITERATIONS`].
 
@@ -313,16 +314,29 @@ pub fn run(
     let joint_run = |run, begun: &Begun| {
         shared.run_from(run, begun, |start, obs| joint_from(s, start, opts, obs))
     };
-    // Phase 2: on a second thread the bound (when a scheme exists to be its incumbent)
-    // and joint from the half circle and the racetrack (multistart); on this one
-    // Algorithm 1 from both starts and the chosen algorithm.
+    // Phase 2: on a second thread the bound (when a scheme exists to be its incumbent);
+    // on this one Algorithm 1 from both starts and the chosen algorithm. Under the
+    // multistart joint from the line is alone on this thread, and the second runs joint
+    // from the half circle and the racetrack, then Algorithm 1.
+    let alt_opts = alternating_options(s, algorithm, opts);
+    let alternate = |run, begun: &Begun| {
+        shared.run_from(run, begun, |start, obs| {
+            alternating_from(s, start, &alt_opts, obs)
+        })
+    };
+    let alternate_both = || {
+        [
+            alternate(RunId::AlternatingStraight, &line),
+            alternate(RunId::AlternatingSemicircle, &semi),
+        ]
+    };
     let (chosen_run, chosen, alternated, certified, side_runs) = std::thread::scope(|scope| {
         let side = scope.spawn(|| {
             let bound = incumbent_j
                 .is_finite()
                 .then(|| shared.certify(s, incumbent_j));
-            let runs = track.as_ref().map(|track| {
-                [
+            let multi = track.as_ref().map(|track| {
+                let runs = [
                     (
                         RunId::JointSemicircle,
                         joint_run(RunId::JointSemicircle, &semi),
@@ -331,32 +345,24 @@ pub fn run(
                         RunId::JointRacetrack,
                         joint_run(RunId::JointRacetrack, track),
                     ),
-                ]
+                ];
+                (runs, alternate_both())
             });
-            (bound, runs)
+            (bound, multi)
         });
-        let alt_opts = alternating_options(s, algorithm, opts);
-        let alternate = |run, begun: &Begun| {
-            shared.run_from(run, begun, |start, obs| {
-                alternating_from(s, start, &alt_opts, obs)
-            })
-        };
-        let alternated = [
-            alternate(RunId::AlternatingStraight, &line),
-            alternate(RunId::AlternatingSemicircle, &semi),
-        ];
+        let here = track.is_none().then(alternate_both);
         // Algorithm 1 from the line or the half circle is one of those runs already. A
         // given start is solved here, declared outside the match so that it outlives it.
         let given;
-        let (chosen_run, chosen) = match (algorithm, &spec.init) {
-            (Algorithm::Alternating, Init::Straight) => {
+        let (chosen_run, chosen) = match (algorithm, &spec.init, &here) {
+            (Algorithm::Alternating, Init::Straight, Some(alternated)) => {
                 (RunId::AlternatingStraight, alternated[0].clone())
             }
-            (Algorithm::Alternating, Init::Semicircle) => {
+            (Algorithm::Alternating, Init::Semicircle, Some(alternated)) => {
                 (RunId::AlternatingSemicircle, alternated[1].clone())
             }
             _ if multistart => (RunId::JointStraight, joint_run(RunId::JointStraight, &line)),
-            (algorithm, init_kind) => {
+            (algorithm, init_kind, _) => {
                 let begun = match init_kind {
                     Init::Straight => &line,
                     Init::Semicircle => &semi,
@@ -372,7 +378,13 @@ pub fn run(
                 (RunId::Chosen, chosen)
             }
         };
-        let (certified, side_runs) = join(side);
+        let (certified, multi) = join(side);
+        let (side_runs, alternated) = match (multi, here) {
+            (Some((runs, alternated)), _) => (Some(runs), alternated),
+            (None, Some(alternated)) => (None, alternated),
+            // `here` is solved exactly when there is no racetrack, `multi` when there is.
+            (None, None) => unreachable!("Algorithm 1 runs on one of the two threads"),
+        };
         (chosen_run, chosen, alternated, certified, side_runs)
     });
     let first = chosen.map_err(JobError::Run)?;
