@@ -1,4 +1,5 @@
-//! `mavplan check PLAN.json`: the independent checker of C1–C8 on any plan file.
+//! `mavplan check PLAN.json`: the independent checker of C1–C8 (and C9, C10 when the
+//! vehicle limits acceleration) on any plan file.
 
 use std::path::PathBuf;
 
