@@ -128,6 +128,16 @@ pub struct Options {
     /// passes q0 at the planned speed instead of starting there from rest.
     pub run_up: bool,
     pub vehicle: Vehicle,
+    /// The plan's C10 bound a_max δ/2 ([`export`](mod@export) takes it from the scenario):
+    /// a first (last) planned speed within it starts (ends) at rest: no run-up, no stop dead.
+    pub rest_mps: Option<f64>,
+}
+
+impl Options {
+    /// Whether an end speed is at rest by the plan's bound (to the checker's 1e-6).
+    fn at_rest(&self, speed_mps: f64) -> bool {
+        self.rest_mps.is_some_and(|b| speed_mps <= b * (1.0 + 1e-6))
+    }
 }
 
 impl Default for Options {
@@ -143,6 +153,7 @@ impl Default for Options {
             max_items: 500,
             run_up: true,
             vehicle: Vehicle::ARDUCOPTER,
+            rest_mps: None,
         }
     }
 }
@@ -254,7 +265,9 @@ pub fn convert(input: &Input<'_>, options: &Options) -> Result<Converted, Conver
     let plan = input.trajectory;
     let vehicle = &options.vehicle;
     let first_speed = plan.speed_mps(0);
-    let run_up_m = if options.run_up && first_speed >= options.tolerances.min_speed_mps {
+    // A plan that leaves q0 from rest (C10) is flown from rest: no run-up.
+    let moving = first_speed >= options.tolerances.min_speed_mps && !options.at_rest(first_speed);
+    let run_up_m = if options.run_up && moving {
         // Reach the planned speed, settle for a second, and complete the run-up's waypoint
         // (a radius before q0) at it.
         vehicle.accelerating_m(first_speed) + first_speed + vehicle.wp_radius_m
@@ -466,7 +479,7 @@ fn warnings(plan: Timed<'_>, report: &Report, options: &Options) -> Vec<String> 
         ));
     }
     let v0 = plan.speed_mps(0);
-    if report.run_up_m == 0.0 && v0 >= options.tolerances.min_speed_mps {
+    if report.run_up_m == 0.0 && v0 >= options.tolerances.min_speed_mps && !options.at_rest(v0) {
         out.push(format!(
             "the plan leaves q0 at {v0:.2} m/s but the vehicle starts from rest there (no run-up): it needs {:.1} s to reach that speed",
             v.ramp_s(v0, v.accel_mps2)
@@ -474,7 +487,7 @@ fn warnings(plan: Timed<'_>, report: &Report, options: &Options) -> Vec<String> 
     }
     let vf = plan.speed_mps(n - 1);
     let stop_s = v.ramp_s(vf, v.brake_mps2);
-    if 0.5 * stop_s > GOAL_ARRIVAL_S {
+    if 0.5 * stop_s > GOAL_ARRIVAL_S && !options.at_rest(vf) {
         out.push(format!(
             "the plan reaches qF at {vf:.2} m/s and stops dead; the vehicle needs {stop_s:.1} s and {:.1} m to stop",
             v.braking_m(vf, 0.0)

@@ -2,12 +2,15 @@
 
 mod random_scenarios;
 
+mod baselines_vehicle;
 mod field_scenario;
 mod job;
 mod paper;
+mod plan_vehicle;
 mod random;
 mod reference;
 mod rotary;
 mod scenario_errors;
 mod scenario_vehicle;
 mod system_vehicle;
+mod vehicle_support;
