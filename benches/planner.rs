@@ -101,25 +101,21 @@ impl<S: Subscriber> Layer<S> for Tally {
     }
 }
 
-/// The whole default job on `missions/field-rotary.toml` (three joint runs, the baselines,
-/// the rotary bound), three runs: wall time and the gap to the certified bound.
-fn rotary_field(tally: &Tally) {
-    let s = Scenario::from_toml(include_str!("../missions/field-rotary.toml"))
-        .expect("field-rotary is valid");
-    let runs = 3;
+/// Times the whole default job on `s` `runs` times and prints the table `title` names.
+fn job_table(title: &str, s: &Scenario, runs: usize, tally: &Tally) {
     let mut walls = Vec::new();
     let mut solver = 0.0;
     for _ in 0..runs {
-        let (w, so) = default_job(&s, tally);
+        let (w, so) = default_job(s, tally);
         walls.push(w);
         solver += so / runs as f64;
     }
     walls.sort_by(f64::total_cmp);
-    println!("Rotary field scenario, whole default job as `mavplan plan` runs it ({runs} runs):");
+    println!("{title}, whole default job as `mavplan plan` runs it ({runs} runs):");
     println!("| wall s, median | wall s, min–max | Clarabel s (both threads) |");
     println!("|---|---|---|");
     println!(
-        "| {:.2} | {:.2}–{:.2} | {solver:.2} |",
+        "| {:.3} | {:.3}–{:.3} | {solver:.3} |",
         walls[runs / 2],
         walls[0],
         walls[runs - 1]
@@ -210,29 +206,14 @@ fn main() {
         .init();
     let s = Scenario::paper();
     let _ = default_job(&s, &tally); // warm-up
-    let runs = 9;
-    let mut walls = Vec::new();
-    let mut solver = 0.0;
-    for _ in 0..runs {
-        let (w, so) = default_job(&s, &tally);
-        walls.push(w);
-        solver += so / runs as f64;
-    }
-    walls.sort_by(f64::total_cmp);
-    println!("Paper scenario, whole default job as `mavplan plan` runs it ({runs} runs):");
-    println!("| wall s, median | wall s, min–max | Clarabel s (both threads) |");
-    println!("|---|---|---|");
-    println!(
-        "| {:.3} | {:.3}–{:.3} | {solver:.3} |",
-        walls[runs / 2],
-        walls[0],
-        walls[runs - 1]
-    );
+    job_table("Paper scenario", &s, 9, &tally);
     if std::env::args().any(|a| a == "--paper-only") {
         return;
     }
     println!();
-    rotary_field(&tally);
+    let rotary = Scenario::from_toml(include_str!("../missions/field-rotary.toml"))
+        .expect("field-rotary is valid");
+    job_table("Rotary field scenario", &rotary, 3, &tally);
     rotary_row(&tally);
     if std::env::args().any(|a| a == "--rotary-only") {
         return;
