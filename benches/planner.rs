@@ -1,12 +1,12 @@
 //! Planner scaling on a release build: `cargo bench --bench planner`.
 //!
-//! Prints two tables: the whole default job on the paper scenario, exactly as `mavplan
-//! plan` runs it (joint, Schemes 1 and 2, Algorithm 1 from the line and from the half
-//! circle, the certified bound, on two threads), and `joint` alone on seeded random
-//! scenarios against N and K (`--k=K`, `--n=N` pick rows; `--paper-only` stops after the
-//! first table; `--rotary-only` after the rotary ones: the default job on
-//! `missions/field-rotary.toml` and joint on a random rotary scenario). Wall time is measured here, at the edge; Clarabel's time is what it
-//! reports for itself (setup + solve). In the second table "wall" is `joint` as
+//! Prints the whole default job on the paper scenario, exactly as `mavplan plan` runs it
+//! (joint, Schemes 1 and 2, Algorithm 1 from the line and from the half circle, the
+//! certified bound, on two threads), the same on `missions/field-rotary.toml`, joint on a
+//! random rotary scenario, and `joint` alone on seeded random scenarios against N and K
+//! (`--k=K`, `--n=N` pick rows; `--paper-only` stops after the first table,
+//! `--rotary-only` after the rotary ones). Wall time is measured here, at the edge;
+//! Clarabel's time is what it reports for itself (setup + solve). In the second table "wall" is `joint` as
 //! `--no-baselines` runs it (the start's P2 beside the first step, on two threads); the
 //! same run is then repeated in its parts on one thread, the start's P2 and the steps,
 //! and "Clarabel" is the share of the steps' wall time spent in Clarabel over every

@@ -143,3 +143,30 @@ fn the_rotary_field_job_keeps_the_best_start_and_certifies_it() {
     let gap = result.gap().expect("a gap");
     assert!(gap > 0.0 && gap < 0.02, "gap {gap}");
 }
+
+/// C9 and C10 under the paper's propulsion model: the default job's plan meets them, at
+/// a cost above the unlimited optimum, and the certified bound stays below it.
+#[test]
+fn the_paper_model_under_acceleration_limits_holds_c9_and_c10() {
+    let mut file = Scenario::paper().file().clone();
+    file.vehicle = Some(mavplan::airframe::VehicleFile {
+        max_acceleration_mps2: Some(15.0),
+        start_at_rest: Some(true),
+        end_at_rest: Some(true),
+        ..Default::default()
+    });
+    let s = Scenario::from_file(file).expect("10 m from rest to rest in 2 s at 15 m/s²");
+    let spec = JobSpec {
+        algorithm: Algorithm::Joint,
+        init: Init::Straight,
+        baselines: true,
+        options: RunOptions::default(),
+    };
+    let result = job::run(&s, &spec, &mut ()).expect("the job runs");
+    assert!(result.starts.is_empty(), "the paper model runs joint once");
+    assert_feasible_and_monotone(&s, &result.chosen, "joint");
+    let unlimited = job::run(&Scenario::paper(), &spec, &mut ()).expect("the paper job");
+    assert!(result.chosen.energies.objective > unlimited.chosen.energies.objective);
+    let bound_j = result.lower_bound_j().expect("a bound");
+    assert!(bound_j <= result.chosen.energies.objective);
+}
