@@ -3,7 +3,7 @@
 //!
 //! Owns: the job's policy (which starts are solved once and shared, which runs go on
 //! which of two threads, which plan is the bound's incumbent and when the bound is
-//! certified again) and the assembly of a [`PlanFile`] from its result.
+//! certified again) and the assembly of a [`PlanFile`](crate::plan::PlanFile) from its result.
 //! Must not: read the clock, print or touch files. Progress, and the points where the
 //! edge takes its timings, leave as [`Event`]s to a [`JobObserver`] that the edge supplies
 //! and timestamps.
@@ -33,9 +33,10 @@ use super::bound::{self, Bound};
 use super::{alternating, alternating_from, joint, joint_from};
 use super::{baselines, propulsion, racetrack};
 use super::{Observer, PlannedRun, PlannerError, RunOptions, Start};
-use crate::plan::{self, BaselineEntry, Baselines, IterationRecord, PlanFile};
 use crate::scenario::Scenario;
-use crate::system::{self, Trajectory};
+use crate::system::Trajectory;
+
+mod plan_file;
 
 /// Which algorithm plans the mission.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -578,120 +579,5 @@ pub fn relative_gap(objective_j: f64, lower_bound_j: f64) -> f64 {
     (objective_j - lower_bound_j) / objective_j
 }
 
-impl JobResult {
-    /// The certified lower bound, if it was computed and succeeded, J.
-    pub fn lower_bound_j(&self) -> Option<f64> {
-        self.bound
-            .as_ref()
-            .and_then(|b| b.as_ref().ok())
-            .map(|b| b.lower_bound_j)
-    }
-
-    /// The chosen plan's relative gap to the certified bound.
-    pub fn gap(&self) -> Option<f64> {
-        self.lower_bound_j()
-            .map(|lb| relative_gap(self.chosen.energies.objective, lb))
-    }
-
-    /// plan.json for the job on `s`. `wall_ms[i]` is the wall time at which the chosen
-    /// run reached iteration i, ms, as the caller measured it (one per entry of its trace).
-    pub fn plan_file(&self, s: &Scenario, wall_ms: &[f64]) -> PlanFile {
-        let run = &self.chosen;
-        // Planner output always has the scenario's shapes (PlannedRun is checked on return).
-        let mut file = PlanFile::new(s, self.algorithm.name(), &run.trajectory, &run.allocation)
-            .expect("planner output has the scenario's shapes");
-        let entry = |b: &Baseline| match &b.result {
-            Ok(r) => BaselineEntry::Planned {
-                trajectory: plan::timed(s, &r.trajectory),
-                energy_j: r.energies,
-                max_violation: max_violation(s, r),
-            },
-            Err(e) => BaselineEntry::Infeasible {
-                infeasible: e.to_string(),
-            },
-        };
-        file.lower_bound_j = self.lower_bound_j();
-        file.gap = self.gap();
-        file.iterations = run
-            .objectives_j
-            .iter()
-            .zip(wall_ms)
-            .map(|(&objective_j, &wall_ms)| IterationRecord {
-                objective_j,
-                wall_ms,
-            })
-            .collect();
-        file.baselines = self
-            .baselines
-            .as_ref()
-            .map(|[straight, semi, alt_line, alt_semi]| {
-                let start = |run| self.starts.iter().find(|b| b.run == run).map(entry);
-                Baselines {
-                    straight: entry(straight),
-                    semicircle: entry(semi),
-                    alternating_straight: entry(alt_line),
-                    alternating_semicircle: entry(alt_semi),
-                    joint_straight: start(RunId::JointStraight),
-                    joint_semicircle: start(RunId::JointSemicircle),
-                    joint_loop: start(RunId::JointRacetrack),
-                }
-            });
-        file
-    }
-}
-
-fn max_violation(s: &Scenario, run: &PlannedRun) -> f64 {
-    // Planner output always has the scenario's shapes.
-    system::check(s, &run.trajectory, &run.allocation)
-        .map(|v| v.max())
-        .unwrap_or(f64::INFINITY)
-}
-
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::planner::SolverFailure;
-
-    fn bound_at(lower_bound_j: f64) -> Result<Bound, PlannerError> {
-        Ok(Bound {
-            lower_bound_j,
-            simple_j: 0.0,
-            rounds: Vec::new(),
-            final_radius_m: 0.0,
-            solver_time_s: 0.0,
-        })
-    }
-
-    fn failed() -> Result<Bound, PlannerError> {
-        Err(PlannerError::Solver {
-            program: "bound (total)",
-            failure: SolverFailure::NumericalError,
-        })
-    }
-
-    #[test]
-    fn a_bound_is_redone_only_for_a_better_plan_it_leaves_loose() {
-        // The incumbent is already the best plan: nothing to gain.
-        assert!(!redo_bound(&bound_at(90.0), 100.0, 100.0));
-        // A better plan, but the certificate is tight on it (gap 1e-7).
-        assert!(!redo_bound(
-            &bound_at(99.99999),
-            100.0,
-            99.99999 / (1.0 - 1e-7)
-        ));
-        // A better plan with a loose certificate, or a failed one.
-        assert!(redo_bound(&bound_at(90.0), 100.0, 95.0));
-        assert!(redo_bound(&failed(), 100.0, 95.0));
-    }
-
-    #[test]
-    fn of_two_bounds_the_higher_or_the_successful_one_is_kept() {
-        let lb = |b: Result<Bound, PlannerError>| b.map(|b| b.lower_bound_j).ok();
-        assert_eq!(lb(higher(bound_at(90.0), Some(bound_at(91.0)))), Some(91.0));
-        assert_eq!(lb(higher(bound_at(92.0), Some(bound_at(91.0)))), Some(92.0));
-        assert_eq!(lb(higher(failed(), Some(bound_at(91.0)))), Some(91.0));
-        assert_eq!(lb(higher(bound_at(92.0), Some(failed()))), Some(92.0));
-        assert_eq!(lb(higher(bound_at(92.0), None)), Some(92.0));
-        assert_eq!(lb(higher(failed(), None)), None);
-    }
-}
+mod tests;
