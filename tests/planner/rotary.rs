@@ -36,6 +36,17 @@ fn assert_feasible_and_monotone(s: &Scenario, run: &PlannedRun, what: &str) {
     );
 }
 
+/// The default job of `mavplan plan` on `s`.
+fn default_job(s: &Scenario) -> job::JobResult {
+    let spec = JobSpec {
+        algorithm: Algorithm::Joint,
+        init: Init::Straight,
+        baselines: true,
+        options: RunOptions::default(),
+    };
+    job::run(s, &spec, &mut ()).expect("the job runs")
+}
+
 #[test]
 fn joint_and_alternating_are_feasible_and_monotone_on_random_rotary_scenarios() {
     let shape = Shape {
@@ -95,13 +106,7 @@ fn the_racetrack_is_flyable_and_near_the_minimum_power_speed() {
 #[test]
 fn the_rotary_field_job_keeps_the_best_start_and_certifies_it() {
     let s = Scenario::from_toml(FIELD_ROTARY).expect("field-rotary");
-    let spec = JobSpec {
-        algorithm: Algorithm::Joint,
-        init: Init::Straight,
-        baselines: true,
-        options: RunOptions::default(),
-    };
-    let result = job::run(&s, &spec, &mut ()).expect("the job runs");
+    let result = default_job(&s);
     let runs: Vec<RunId> = result.starts.iter().map(|b| b.run).collect();
     assert_eq!(runs, RunId::STARTS);
     let objective = |run: RunId| {
@@ -156,16 +161,10 @@ fn the_paper_model_under_acceleration_limits_holds_c9_and_c10() {
         ..Default::default()
     });
     let s = Scenario::from_file(file).expect("10 m from rest to rest in 2 s at 15 m/s²");
-    let spec = JobSpec {
-        algorithm: Algorithm::Joint,
-        init: Init::Straight,
-        baselines: true,
-        options: RunOptions::default(),
-    };
-    let result = job::run(&s, &spec, &mut ()).expect("the job runs");
+    let result = default_job(&s);
     assert!(result.starts.is_empty(), "the paper model runs joint once");
     assert_feasible_and_monotone(&s, &result.chosen, "joint");
-    let unlimited = job::run(&Scenario::paper(), &spec, &mut ()).expect("the paper job");
+    let unlimited = default_job(&Scenario::paper());
     assert!(result.chosen.energies.objective > unlimited.chosen.energies.objective);
     let bound_j = result.lower_bound_j().expect("a bound");
     assert!(bound_j <= result.chosen.energies.objective);
