@@ -1,11 +1,12 @@
 //! Planner scaling on a release build: `cargo bench --bench planner`.
 //!
-//! Prints two tables: the whole default job on the paper scenario, exactly as `mavplan
-//! plan` runs it (joint, Schemes 1 and 2, Algorithm 1 from the line and from the half
-//! circle, the certified bound, on two threads), and `joint` alone on seeded random
-//! scenarios against N and K (`--k=K`, `--n=N` pick rows; `--paper-only` stops after the
-//! first table). Wall time is measured here, at the edge; Clarabel's time is what it
-//! reports for itself (setup + solve). In the second table "wall" is `joint` as
+//! Prints the whole default job on the paper scenario, exactly as `mavplan plan` runs it
+//! (joint, Schemes 1 and 2, Algorithm 1 from the line and from the half circle, the
+//! certified bound, on two threads), the same on `missions/field-rotary.toml`, joint on a
+//! random rotary scenario, and `joint` alone on seeded random scenarios against N and K
+//! (`--k=K`, `--n=N` pick rows; `--paper-only` stops after the first table,
+//! `--rotary-only` after the rotary ones). Wall time is measured here, at the edge;
+//! Clarabel's time is what it reports for itself (setup + solve). In the second table "wall" is `joint` as
 //! `--no-baselines` runs it (the start's P2 beside the first step, on two threads); the
 //! same run is then repeated in its parts on one thread, the start's P2 and the steps,
 //! and "Clarabel" is the share of the steps' wall time spent in Clarabel over every
@@ -38,7 +39,7 @@ fn default_job(s: &Scenario, tally: &Tally) -> (f64, f64) {
     };
     tally.take();
     let t0 = Instant::now();
-    let job = job::run(s, &spec, &mut ()).expect("the paper job runs");
+    let job = job::run(s, &spec, &mut ()).expect("the job runs");
     let wall = t0.elapsed().as_secs_f64();
     assert!(job.lower_bound_j().is_some(), "the bound is certified");
     (wall, tally.take().seconds)
@@ -100,6 +101,56 @@ impl<S: Subscriber> Layer<S> for Tally {
     }
 }
 
+/// Times the whole default job on `s` `runs` times and prints the table `title` names.
+fn job_table(title: &str, s: &Scenario, runs: usize, tally: &Tally) {
+    let mut walls = Vec::new();
+    let mut solver = 0.0;
+    for _ in 0..runs {
+        let (w, so) = default_job(s, tally);
+        walls.push(w);
+        solver += so / runs as f64;
+    }
+    walls.sort_by(f64::total_cmp);
+    println!("{title}, whole default job as `mavplan plan` runs it ({runs} runs):");
+    println!("| wall s, median | wall s, min–max | Clarabel s (both threads) |");
+    println!("|---|---|---|");
+    println!(
+        "| {:.3} | {:.3}–{:.3} | {solver:.3} |",
+        walls[runs / 2],
+        walls[0],
+        walls[runs - 1]
+    );
+}
+
+/// Joint from the line on a seeded random rotary scenario (K = 10, N = 200, C9 only).
+fn rotary_row(tally: &Tally) {
+    let shape = Shape {
+        users: 10,
+        slots: 200,
+        mass_kg: 2.0,
+        duration_s: 20.0,
+        load: 2.0,
+    };
+    let s = random_scenarios::rotary_scenario(&shape, 1);
+    let line = baselines::straight(&s).expect("line");
+    tally.take();
+    let t0 = Instant::now();
+    let run = joint(&s, &line, &RunOptions::default(), &mut ()).expect("joint runs");
+    let wall = t0.elapsed().as_secs_f64();
+    let solves = tally.take();
+    println!();
+    println!("joint --no-baselines, seeded random rotary scenario (K = 10, N = 200, T = 20 s):");
+    println!("| wall s | iterations | programs | Clarabel s | stop |");
+    println!("|---|---|---|---|---|");
+    println!(
+        "| {wall:.2} | {} | {} | {:.2} | {:?} |",
+        run.objectives_j.len() - 1,
+        solves.programs,
+        solves.seconds,
+        run.stop
+    );
+}
+
 fn joint_row(users: usize, slots: usize, tally: &Tally) {
     let s = scenario(
         &Shape {
@@ -155,25 +206,16 @@ fn main() {
         .init();
     let s = Scenario::paper();
     let _ = default_job(&s, &tally); // warm-up
-    let runs = 9;
-    let mut walls = Vec::new();
-    let mut solver = 0.0;
-    for _ in 0..runs {
-        let (w, so) = default_job(&s, &tally);
-        walls.push(w);
-        solver += so / runs as f64;
-    }
-    walls.sort_by(f64::total_cmp);
-    println!("Paper scenario, whole default job as `mavplan plan` runs it ({runs} runs):");
-    println!("| wall s, median | wall s, min–max | Clarabel s (both threads) |");
-    println!("|---|---|---|");
-    println!(
-        "| {:.3} | {:.3}–{:.3} | {solver:.3} |",
-        walls[runs / 2],
-        walls[0],
-        walls[runs - 1]
-    );
+    job_table("Paper scenario", &s, 9, &tally);
     if std::env::args().any(|a| a == "--paper-only") {
+        return;
+    }
+    println!();
+    let rotary = Scenario::from_toml(include_str!("../missions/field-rotary.toml"))
+        .expect("field-rotary is valid");
+    job_table("Rotary field scenario", &rotary, 3, &tally);
+    rotary_row(&tally);
+    if std::env::args().any(|a| a == "--rotary-only") {
         return;
     }
     println!();

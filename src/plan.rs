@@ -89,6 +89,13 @@ pub struct Baselines {
     pub semicircle: BaselineEntry,
     pub alternating_straight: BaselineEntry,
     pub alternating_semicircle: BaselineEntry,
+    /// The rotary model's joint runs from each start (absent otherwise).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub joint_straight: Option<BaselineEntry>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub joint_semicircle: Option<BaselineEntry>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub joint_loop: Option<BaselineEntry>,
 }
 
 /// The vehicle a plan was planned for, resolved: the model, every parameter with the

@@ -3,7 +3,7 @@
 //!
 //! Owns: the job's policy (which starts are solved once and shared, which runs go on
 //! which of two threads, which plan is the bound's incumbent and when the bound is
-//! certified again) and the assembly of a [`PlanFile`] from its result.
+//! certified again) and the assembly of a [`PlanFile`](crate::plan::PlanFile) from its result.
 //! Must not: read the clock, print or touch files. Progress, and the points where the
 //! edge takes its timings, leave as [`Event`]s to a [`JobObserver`] that the edge supplies
 //! and timestamps.
@@ -16,16 +16,27 @@
 //! incumbent (any incumbent is sound; a better one only shrinks the bound's disks). When
 //! a better plan is then known and the certificate's gap on it exceeds [`TIGHT_GAP`], the
 //! bound is certified again from that plan and the higher bound kept.
+//!
+//! # The rotary model's multistart
+//! Under the rotary-wing model, joint from the line (the default) becomes three runs: from
+//! the line, from the half circle and from the racetrack ([`super::racetrack`], solved
+//! beside the half circle in the first phase); the second thread runs the bound, then
+//! joint from the half circle and from the racetrack. The plan is the best of the three
+//! ([`JobResult::starts`] keeps each); Algorithm 1 then runs on the second thread too,
+//! leaving joint from the line, the longest run, alone on the first. The rotary bound does not depend on the
+//! incumbent, so it is never redone, and Algorithm 1's baselines are capped at
+//! [`ROTARY_ALTERNATING_ITERATIONS`].
 
 use std::sync::{Mutex, PoisonError};
 
-use super::baselines;
 use super::bound::{self, Bound};
 use super::{alternating, alternating_from, joint, joint_from};
+use super::{baselines, propulsion, racetrack};
 use super::{Observer, PlannedRun, PlannerError, RunOptions, Start};
-use crate::plan::{self, BaselineEntry, Baselines, IterationRecord, PlanFile};
 use crate::scenario::Scenario;
-use crate::system::{self, Trajectory};
+use crate::system::Trajectory;
+
+mod plan_file;
 
 /// Which algorithm plans the mission.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -79,6 +90,8 @@ pub enum StartId {
     Semicircle,
     /// The given trajectory of [`Init::Given`].
     Given,
+    /// The rotary model's racetrack ([`super::racetrack`]).
+    Racetrack,
 }
 
 /// One run of the job.
@@ -94,6 +107,12 @@ pub enum RunId {
     AlternatingStraight,
     /// Algorithm 1 from the half circle.
     AlternatingSemicircle,
+    /// Joint from the line, one of the rotary model's starts.
+    JointStraight,
+    /// Joint from the half circle, one of the rotary model's starts.
+    JointSemicircle,
+    /// Joint from the racetrack, one of the rotary model's starts.
+    JointRacetrack,
 }
 
 impl RunId {
@@ -113,8 +132,19 @@ impl RunId {
             RunId::Semicircle => "semicircle",
             RunId::AlternatingStraight => "alternating_straight",
             RunId::AlternatingSemicircle => "alternating_semicircle",
+            RunId::JointStraight => "joint_straight",
+            RunId::JointSemicircle => "joint_semicircle",
+            RunId::JointRacetrack => "joint_loop",
         }
     }
+
+    /// The joint runs of the rotary model's default job, in the order of
+    /// [`JobResult::starts`].
+    pub const STARTS: [RunId; 3] = [
+        RunId::JointStraight,
+        RunId::JointSemicircle,
+        RunId::JointRacetrack,
+    ];
 }
 
 /// What the job is working on.
@@ -185,6 +215,10 @@ pub struct JobResult {
     pub chosen: PlannedRun,
     /// The baselines in [`RunId::BASELINES`] order, unless the spec left them out.
     pub baselines: Option<[Baseline; 4]>,
+    /// The joint runs from each start in [`RunId::STARTS`] order, of which the chosen plan
+    /// is the best: the rotary model's default job (joint from the line, with baselines);
+    /// empty otherwise.
+    pub starts: Vec<Baseline>,
     /// The certified lower bound, unless the spec left it out.
     pub bound: Option<Result<Bound, PlannerError>>,
 }
@@ -250,15 +284,27 @@ pub fn run(
             chosen_run: RunId::Chosen,
             chosen,
             baselines: None,
+            starts: Vec::new(),
             bound: None,
         });
     }
     let shared = &shared;
-    // Phase 1: the two shared starts, one per thread.
-    let (line, semi) = std::thread::scope(|scope| {
-        let semi = scope.spawn(|| shared.begin(s, StartId::Semicircle, baselines::semicircle(s)));
+    // The rotary model's default job runs joint from the line, the half circle and the
+    // racetrack, and keeps the best.
+    let multistart = algorithm == Algorithm::Joint
+        && spec.init == Init::Straight
+        && propulsion::rotor(s).is_some();
+    // Phase 1: the shared starts, the line on this thread, the others on the second.
+    let (line, semi, track) = std::thread::scope(|scope| {
+        let side = scope.spawn(|| {
+            let semi = shared.begin(s, StartId::Semicircle, baselines::semicircle(s));
+            let track =
+                multistart.then(|| shared.begin(s, StartId::Racetrack, racetrack::racetrack(s)));
+            (semi, track)
+        });
         let line = shared.begin(s, StartId::Straight, baselines::straight(s));
-        (line, join(semi))
+        let (semi, track) = join(side);
+        (line, semi, track)
     });
     let objective = |b: &Begun| {
         b.start
@@ -266,32 +312,58 @@ pub fn run(
             .map_or(f64::INFINITY, |st| st.allocated.energies.objective)
     };
     let incumbent_j = objective(&line).min(objective(&semi));
-    // Phase 2: the bound on a second thread (when a scheme exists to be its incumbent),
-    // Algorithm 1 from both starts and the chosen algorithm on this one.
-    let (chosen_run, chosen, alternated, certified) = std::thread::scope(|scope| {
-        let side = incumbent_j
-            .is_finite()
-            .then(|| scope.spawn(|| shared.certify(s, incumbent_j)));
-        let alternate = |run, begun: &Begun| {
-            shared.run_from(run, begun, |start, obs| {
-                alternating_from(s, start, opts, obs)
-            })
-        };
-        let alternated = [
+    let joint_run = |run, begun: &Begun| {
+        shared.run_from(run, begun, |start, obs| joint_from(s, start, opts, obs))
+    };
+    // Phase 2: on a second thread the bound (when a scheme exists to be its incumbent);
+    // on this one Algorithm 1 from both starts and the chosen algorithm. Under the
+    // multistart joint from the line is alone on this thread, and the second runs joint
+    // from the half circle and the racetrack, then Algorithm 1.
+    let alt_opts = alternating_options(s, algorithm, opts);
+    let alternate = |run, begun: &Begun| {
+        shared.run_from(run, begun, |start, obs| {
+            alternating_from(s, start, &alt_opts, obs)
+        })
+    };
+    let alternate_both = || {
+        [
             alternate(RunId::AlternatingStraight, &line),
             alternate(RunId::AlternatingSemicircle, &semi),
-        ];
+        ]
+    };
+    let (chosen_run, chosen, alternated, certified, side_runs) = std::thread::scope(|scope| {
+        let side = scope.spawn(|| {
+            let bound = incumbent_j
+                .is_finite()
+                .then(|| shared.certify(s, incumbent_j));
+            let multi = track.as_ref().map(|track| {
+                let runs = [
+                    (
+                        RunId::JointSemicircle,
+                        joint_run(RunId::JointSemicircle, &semi),
+                    ),
+                    (
+                        RunId::JointRacetrack,
+                        joint_run(RunId::JointRacetrack, track),
+                    ),
+                ];
+                (runs, alternate_both())
+            });
+            (bound, multi)
+        });
+        let here = track.is_none().then(alternate_both);
         // Algorithm 1 from the line or the half circle is one of those runs already. A
         // given start is solved here, declared outside the match so that it outlives it.
         let given;
-        let (chosen_run, chosen) = match (algorithm, &spec.init) {
-            (Algorithm::Alternating, Init::Straight) => {
+        let (chosen_run, chosen) = match (algorithm, &spec.init, &here) {
+            (Algorithm::Alternating, Init::Straight, Some(alternated)) => {
                 (RunId::AlternatingStraight, alternated[0].clone())
             }
-            (Algorithm::Alternating, Init::Semicircle) => {
+            (Algorithm::Alternating, Init::Semicircle, Some(alternated)) => {
                 (RunId::AlternatingSemicircle, alternated[1].clone())
             }
-            (algorithm, init_kind) => {
+            _ if multistart => (RunId::JointStraight, joint_run(RunId::JointStraight, &line)),
+            (algorithm, init_kind, _) => {
                 let begun = match init_kind {
                     Init::Straight => &line,
                     Init::Semicircle => &semi,
@@ -307,10 +379,39 @@ pub fn run(
                 (RunId::Chosen, chosen)
             }
         };
-        (chosen_run, chosen, alternated, side.map(join))
+        let (certified, multi) = join(side);
+        let (side_runs, alternated) = match (multi, here) {
+            (Some((runs, alternated)), _) => (Some(runs), alternated),
+            (None, Some(alternated)) => (None, alternated),
+            // `here` is solved exactly when there is no racetrack, `multi` when there is.
+            (None, None) => unreachable!("Algorithm 1 runs on one of the two threads"),
+        };
+        (chosen_run, chosen, alternated, certified, side_runs)
     });
-    let chosen = chosen.map_err(JobError::Run)?;
-    // Schemes 1 and 2 are their starts; then the bound again if a better plan needs it.
+    let first = chosen.map_err(JobError::Run)?;
+    // The multistart's runs (the line's is the first), and the best of them as the plan
+    // (the earlier on a tie).
+    let mut starts = Vec::new();
+    if let Some(runs) = side_runs {
+        starts.push(Baseline {
+            run: RunId::JointStraight,
+            result: Ok(first.clone()),
+        });
+        starts.extend(runs.map(|(run, result)| Baseline { run, result }));
+    }
+    let (chosen_run, chosen) = starts
+        .iter()
+        .filter_map(|b| Some((b.run, b.result.as_ref().ok()?)))
+        .fold((chosen_run, &first), |best, next| {
+            if next.1.energies.objective < best.1.energies.objective {
+                next
+            } else {
+                best
+            }
+        });
+    let chosen = chosen.clone();
+    // Schemes 1 and 2 are their starts; then the bound again if a better plan needs it
+    // (the rotary bound does not depend on the incumbent).
     let fixed = |run, begun: &Begun| shared.run_from(run, begun, PlannedRun::from_start);
     let [alt_line, alt_semi] = alternated;
     let baselines = [
@@ -326,7 +427,11 @@ pub fn run(
         .map(|r| r.energies.objective)
         .fold(chosen.energies.objective, f64::min);
     let bound = match certified {
-        Some(first) if !redo_bound(&first, incumbent_j, best_j) => first,
+        Some(first)
+            if propulsion::rotor(s).is_some() || !redo_bound(&first, incumbent_j, best_j) =>
+        {
+            first
+        }
         first => higher(shared.certify(s, best_j), first),
     };
     Ok(JobResult {
@@ -334,8 +439,25 @@ pub fn run(
         chosen_run,
         chosen,
         baselines: Some(baselines),
+        starts,
         bound: Some(bound),
     })
+}
+/// Outer iterations, and P4 steps in each inner loop, of Algorithm 1's baselines under
+/// the rotary model. Its P4 loop moves a long path a little per step (each step a
+/// restriction of the induced power), so a full run costs several times the joint runs;
+/// the baselines are capped here, and their stop says so.
+pub const ROTARY_ALTERNATING_ITERATIONS: usize = 5;
+
+/// The options of Algorithm 1's baseline runs: the job's, capped under the rotary model
+/// unless Algorithm 1 is the chosen algorithm.
+fn alternating_options(s: &Scenario, algorithm: Algorithm, opts: &RunOptions) -> RunOptions {
+    match (propulsion::rotor(s), algorithm) {
+        (None, _) | (_, Algorithm::Alternating) => *opts,
+        (Some(_), Algorithm::Joint) => RunOptions {
+            max_iterations: opts.max_iterations.min(ROTARY_ALTERNATING_ITERATIONS),
+        },
+    }
 }
 
 /// The trajectory `init` names, checked against the scenario.
@@ -457,114 +579,5 @@ pub fn relative_gap(objective_j: f64, lower_bound_j: f64) -> f64 {
     (objective_j - lower_bound_j) / objective_j
 }
 
-impl JobResult {
-    /// The certified lower bound, if it was computed and succeeded, J.
-    pub fn lower_bound_j(&self) -> Option<f64> {
-        self.bound
-            .as_ref()
-            .and_then(|b| b.as_ref().ok())
-            .map(|b| b.lower_bound_j)
-    }
-
-    /// The chosen plan's relative gap to the certified bound.
-    pub fn gap(&self) -> Option<f64> {
-        self.lower_bound_j()
-            .map(|lb| relative_gap(self.chosen.energies.objective, lb))
-    }
-
-    /// plan.json for the job on `s`. `wall_ms[i]` is the wall time at which the chosen
-    /// run reached iteration i, ms, as the caller measured it (one per entry of its trace).
-    pub fn plan_file(&self, s: &Scenario, wall_ms: &[f64]) -> PlanFile {
-        let run = &self.chosen;
-        // Planner output always has the scenario's shapes (PlannedRun is checked on return).
-        let mut file = PlanFile::new(s, self.algorithm.name(), &run.trajectory, &run.allocation)
-            .expect("planner output has the scenario's shapes");
-        let entry = |b: &Baseline| match &b.result {
-            Ok(r) => BaselineEntry::Planned {
-                trajectory: plan::timed(s, &r.trajectory),
-                energy_j: r.energies,
-                max_violation: max_violation(s, r),
-            },
-            Err(e) => BaselineEntry::Infeasible {
-                infeasible: e.to_string(),
-            },
-        };
-        file.lower_bound_j = self.lower_bound_j();
-        file.gap = self.gap();
-        file.iterations = run
-            .objectives_j
-            .iter()
-            .zip(wall_ms)
-            .map(|(&objective_j, &wall_ms)| IterationRecord {
-                objective_j,
-                wall_ms,
-            })
-            .collect();
-        file.baselines = self
-            .baselines
-            .as_ref()
-            .map(|[straight, semi, alt_line, alt_semi]| Baselines {
-                straight: entry(straight),
-                semicircle: entry(semi),
-                alternating_straight: entry(alt_line),
-                alternating_semicircle: entry(alt_semi),
-            });
-        file
-    }
-}
-
-fn max_violation(s: &Scenario, run: &PlannedRun) -> f64 {
-    // Planner output always has the scenario's shapes.
-    system::check(s, &run.trajectory, &run.allocation)
-        .map(|v| v.max())
-        .unwrap_or(f64::INFINITY)
-}
-
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::planner::SolverFailure;
-
-    fn bound_at(lower_bound_j: f64) -> Result<Bound, PlannerError> {
-        Ok(Bound {
-            lower_bound_j,
-            simple_j: 0.0,
-            rounds: Vec::new(),
-            final_radius_m: 0.0,
-            solver_time_s: 0.0,
-        })
-    }
-
-    fn failed() -> Result<Bound, PlannerError> {
-        Err(PlannerError::Solver {
-            program: "bound (total)",
-            failure: SolverFailure::NumericalError,
-        })
-    }
-
-    #[test]
-    fn a_bound_is_redone_only_for_a_better_plan_it_leaves_loose() {
-        // The incumbent is already the best plan: nothing to gain.
-        assert!(!redo_bound(&bound_at(90.0), 100.0, 100.0));
-        // A better plan, but the certificate is tight on it (gap 1e-7).
-        assert!(!redo_bound(
-            &bound_at(99.99999),
-            100.0,
-            99.99999 / (1.0 - 1e-7)
-        ));
-        // A better plan with a loose certificate, or a failed one.
-        assert!(redo_bound(&bound_at(90.0), 100.0, 95.0));
-        assert!(redo_bound(&failed(), 100.0, 95.0));
-    }
-
-    #[test]
-    fn of_two_bounds_the_higher_or_the_successful_one_is_kept() {
-        let lb = |b: Result<Bound, PlannerError>| b.map(|b| b.lower_bound_j).ok();
-        assert_eq!(lb(higher(bound_at(90.0), Some(bound_at(91.0)))), Some(91.0));
-        assert_eq!(lb(higher(bound_at(92.0), Some(bound_at(91.0)))), Some(92.0));
-        assert_eq!(lb(higher(failed(), Some(bound_at(91.0)))), Some(91.0));
-        assert_eq!(lb(higher(bound_at(92.0), Some(failed()))), Some(92.0));
-        assert_eq!(lb(higher(bound_at(92.0), None)), Some(92.0));
-        assert_eq!(lb(higher(failed(), None)), None);
-    }
-}
+mod tests;

@@ -1,4 +1,4 @@
-//! The planner and the model: the paper scenario against independent reference plans, seeded random scenarios, the default job, bad scenarios and the field scenario.
+//! The planner and the model: the paper scenario against independent reference plans, seeded random scenarios, the default job, bad scenarios, the field scenario and the rotary-wing model.
 
 mod random_scenarios;
 
@@ -9,6 +9,7 @@ mod paper;
 mod plan_vehicle;
 mod random;
 mod reference;
+mod rotary;
 mod scenario_errors;
 mod scenario_vehicle;
 mod system_vehicle;
