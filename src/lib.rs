@@ -22,6 +22,7 @@
 //! The command line (`src/main.rs` and `src/cli/`) is the binary's, not the library's: it
 //! is the only code that touches files and the terminal.
 pub mod convert;
+pub mod fly;
 pub mod formats;
 pub mod geo;
 pub mod link;

@@ -5,7 +5,8 @@
 //! - 1: the work failed (solver, converter, link, vehicle) or mavplan itself is at fault.
 //! - 2: bad input: a scenario, plan.json or mission file that cannot be used, a start
 //!   trajectory the scenario cannot fly, a file that cannot be read, a mission that does
-//!   not fit the link, a signing key that cannot be used, an argument (clap's own code).
+//!   not fit the link, a signing key that cannot be used, a mission that does not fly the
+//!   plan (`fly`), an argument (clap's own code).
 //! - 130: Ctrl-C. During a link operation it cancels the operation (the vehicle is told)
 //!   and the command ends with 130 and what the operation reached; elsewhere the default
 //!   signal action ends the process, which the shell reports as 130 too.
@@ -14,6 +15,7 @@ use std::error::Error;
 use std::process::ExitCode;
 
 use mavplan::convert::ConvertError;
+use mavplan::fly::mission::MissionPlanError;
 use mavplan::formats::FormatError;
 use mavplan::link::proto::ProtoError;
 use mavplan::mission::MissionError;
@@ -85,6 +87,7 @@ fn classify(e: &(dyn Error + 'static)) -> Option<u8> {
         || e.is::<PlanError>()
         || e.is::<FormatError>()
         || e.is::<MissionError>()
+        || e.is::<MissionPlanError>()
         || e.is::<StartError>()
         || e.is::<SigningArgError>();
     if input {

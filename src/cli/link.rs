@@ -310,7 +310,7 @@ pub(super) async fn connect(
 }
 
 /// Opens the link with the key the arguments give (checked before anything is sent).
-async fn connect_signed(args: &LinkArgs, cancel: &Cancel) -> anyhow::Result<Session> {
+pub(super) async fn connect_signed(args: &LinkArgs, cancel: &Cancel) -> anyhow::Result<Session> {
     let signing = args.signing.link_signing()?;
     connect(args, signing, cancel).await
 }

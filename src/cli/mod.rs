@@ -18,6 +18,7 @@ macro_rules! outln {
 
 pub mod check;
 pub mod exit;
+pub mod fly;
 pub mod io;
 pub mod keys;
 pub mod link;
@@ -58,6 +59,9 @@ pub enum Command {
     Clear(link::ClearArgs),
     /// Make a mission item the vehicle's current one.
     SetCurrent(link::SetCurrentArgs),
+    /// Fly a plan on time: the mission paced by speed commands (or open loop, or the plan
+    /// streamed as setpoints with --follow), recorded in --out.
+    Fly(fly::FlyArgs),
     /// Run a mock autopilot on UDP (ArduCopter behaviour; --px4 for PX4's).
     Mock(link::MockArgs),
     /// MAVLink 2 message signing: give a vehicle our key.
@@ -79,6 +83,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Download(args) => link::download(args),
         Command::Clear(args) => link::clear(args),
         Command::SetCurrent(args) => link::set_current(args),
+        Command::Fly(args) => fly::run(args),
         Command::Mock(args) => link::mock(args),
         Command::Signing(command) => signing::run(command),
     }

@@ -2,15 +2,20 @@
 //! machines ([`proto`]), MAVLink framing ([`frame`]), the connections that carry it
 //! ([`transport`]), link faults as data ([`faults`]), a mock autopilot ([`mock`]),
 //! connection strings ([`address`]), what autopilots do to a mission's spelling
-//! ([`autopilot`]) and whole operations with one vehicle ([`session`]).
+//! ([`autopilot`]), whole operations with one vehicle ([`session`]), and flying a plan:
+//! the flight's commands and telemetry as MAVLink ([`command`]) and the loop that drives
+//! [`crate::fly`] over a session ([`flying`]).
 //!
 //! Dependencies point one way: `proto`, `frame`, `faults` and `autopilot` use the mission
-//! vocabulary only; `transport`, `mock` and `session` add tokio and sockets. Nothing here
+//! vocabulary only (`command` the flight's too); `transport`, `mock`, `session` and
+//! `flying` add tokio and sockets. Nothing here
 //! touches files or the terminal.
 
 pub mod address;
 pub mod autopilot;
+pub mod command;
 pub mod faults;
+pub mod flying;
 pub mod frame;
 pub mod mock;
 pub mod proto;

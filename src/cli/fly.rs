@@ -1,0 +1,430 @@
+//! `mavplan fly PLAN.json --url URL --out DIR`: flies a plan on time and records it.
+//!
+//! Owns the command's arguments, the files it reads (the plan, the mission) and writes
+//! (flight.csv appended and flushed every second; flight.json and flight.svg at the end,
+//! atomically), the live progress line and Ctrl-C. The flight itself is
+//! [`mavplan::fly::flight`], driven over the link by [`mavplan::link::flying`].
+
+use std::fs::File;
+use std::io::{BufWriter, IsTerminal, Write};
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use anyhow::Context;
+use clap::Args;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use serde::Serialize;
+
+use super::exit::Interrupted;
+use super::io::{read_text, write_atomic};
+use super::link::{connect_signed, ctrl_c_cancels, runtime, LinkArgs};
+use super::parse_number;
+use super::plots::{self, Chart, Series};
+use mavplan::convert::{self, ConvertError, Options};
+use mavplan::fly::figures::{flight_figures, FlightFigures};
+use mavplan::fly::flight::{Config, Event, Flight, FlyError, How, Sample};
+use mavplan::fly::mission::agree;
+use mavplan::fly::pace::Gains;
+use mavplan::fly::path::PlannedPath;
+use mavplan::fly::zero::passes_moving;
+use mavplan::formats::{self, Document, Format};
+use mavplan::geo::LocalFrame;
+use mavplan::link::flying::{self, Held};
+use mavplan::plan::{parse_plan_json, LoadedPlan};
+use mavplan::system::Timed;
+
+/// The header of flight.csv.
+pub const CSV_HEADER: &str = "t_s,lat_deg,lon_deg,alt_rel_m,east_m,north_m,plan_east_m,plan_north_m,along_error_m,cross_error_m,commanded_speed_mps";
+
+/// `mavplan fly PLAN.json`.
+///
+/// Paced (the default) and `--no-pace` fly the mission in AUTO: if the link drops, the
+/// vehicle flies the mission on, open loop. `--follow` streams setpoints and needs the
+/// link for the whole flight: if it drops, the vehicle's own failsafe applies (it holds
+/// the last position target; PX4 leaves OFFBOARD by its COM_OF_LOSS_T/COM_OBL_RC_ACT).
+#[derive(Debug, Args)]
+pub struct FlyArgs {
+    /// A plan.json written by `mavplan plan`.
+    pub plan: PathBuf,
+    /// The mission to fly (.json, .waypoints or .plan); by default the converter's, with
+    /// its default settings, from the plan.
+    #[arg(long)]
+    pub mission_file: Option<PathBuf>,
+    /// Arm and start the vehicle (ArduPilot: GUIDED, arm, take off, AUTO; PX4: arm,
+    /// MISSION_START); without it, wait for the pilot to.
+    #[arg(long)]
+    pub arm: bool,
+    /// Fly the mission open loop: record only, no speed commands.
+    #[arg(long, conflicts_with = "follow")]
+    pub no_pace: bool,
+    /// Stream the plan as position+velocity setpoints (ArduPilot GUIDED, PX4 OFFBOARD)
+    /// instead of flying the mission. Needs the link throughout: on link loss the
+    /// vehicle's failsafe applies; Ctrl-C switches it to LOITER/HOLD.
+    #[arg(long)]
+    pub follow: bool,
+    /// How long to wait for the pilot to start (or for arming to be allowed), seconds.
+    #[arg(long, default_value_t = 600.0, value_parser = parse_wait)]
+    pub wait_s: f64,
+    /// The fastest ground speed the pacing loop commands (default: the scenario's
+    /// max_speed_mps).
+    #[arg(long, value_parser = parse_speed)]
+    pub max_speed_mps: Option<f64>,
+    /// Folder for flight.csv, flight.json and flight.svg.
+    #[arg(long)]
+    pub out: PathBuf,
+    #[command(flatten)]
+    pub link: LinkArgs,
+}
+
+fn parse_wait(text: &str) -> Result<f64, String> {
+    parse_number(
+        text,
+        |v| (0.0..=86_400.0).contains(&v),
+        "a wait of 0 to 86400 s",
+    )
+}
+
+fn parse_speed(text: &str) -> Result<f64, String> {
+    parse_number(text, |v| v > 0.0, "a speed > 0 m/s")
+}
+
+/// flight.json.
+#[derive(Debug, Serialize)]
+struct FlightRecord {
+    kind: &'static str,
+    time_zero_s: Option<f64>,
+    max_deviation_m: Option<f64>,
+    rms_deviation_m: Option<f64>,
+    path_deviation_m: Option<f64>,
+    arrival_error_s: Option<f64>,
+    samples: usize,
+    speed_commands: u32,
+    rejected_commands: u32,
+}
+
+/// The mission to fly and the conventions it is written in.
+fn mission_for(loaded: &LoadedPlan, file: Option<&Path>) -> anyhow::Result<Document> {
+    let Some(path) = file else {
+        let exported = convert::export(loaded, None, &Options::default())
+            .context("cannot convert the plan into a mission")?;
+        let c = exported.converted;
+        return Ok(Document {
+            mission: c.mission,
+            autopilot: c.autopilot,
+            home: Some(c.home),
+        });
+    };
+    let format =
+        Format::of_path(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let text = read_text(path)?;
+    formats::import_document(format, &text, None)
+        .with_context(|| format!("cannot read {}", path.display()))
+}
+
+/// The CSV row of `s`: empty fields for what is not known yet.
+fn csv_row(s: &Sample) -> String {
+    let opt =
+        |v: Option<f64>, digits: usize| v.map_or_else(String::new, |v| format!("{v:.digits$}"));
+    let plan = s.plan_m;
+    format!(
+        "{:.3},{:.7},{:.7},{:.2},{:.3},{:.3},{},{},{},{},{}",
+        s.fix.time_s,
+        s.fix.lat_deg,
+        s.fix.lon_deg,
+        s.fix.alt_rel_m,
+        s.position_m[0],
+        s.position_m[1],
+        opt(plan.map(|p| p[0]), 3),
+        opt(plan.map(|p| p[1]), 3),
+        opt(s.along_error_m, 3),
+        opt(s.cross_error_m, 3),
+        opt(s.commanded_mps, 2),
+    )
+}
+
+/// flight.csv, flushed at most a second after each row.
+struct Csv {
+    file: BufWriter<File>,
+    path: PathBuf,
+    flushed: Instant,
+}
+
+impl Csv {
+    fn create(path: PathBuf) -> anyhow::Result<Self> {
+        let file =
+            File::create(&path).with_context(|| format!("cannot write {}", path.display()))?;
+        let mut csv = Self {
+            file: BufWriter::new(file),
+            path,
+            flushed: Instant::now(),
+        };
+        csv.write(CSV_HEADER)?;
+        csv.flush()?;
+        Ok(csv)
+    }
+
+    fn write(&mut self, row: &str) -> anyhow::Result<()> {
+        writeln!(self.file, "{row}")
+            .with_context(|| format!("cannot write {}", self.path.display()))?;
+        if self.flushed.elapsed() >= Duration::from_secs(1) {
+            self.flush()?;
+        }
+        Ok(())
+    }
+
+    fn flush(&mut self) -> anyhow::Result<()> {
+        self.flushed = Instant::now();
+        self.file
+            .flush()
+            .with_context(|| format!("cannot write {}", self.path.display()))
+    }
+}
+
+/// A live line on a terminal, hidden otherwise.
+fn progress_line() -> ProgressBar {
+    let bar = ProgressBar::new_spinner();
+    if !std::io::stderr().is_terminal() {
+        bar.set_draw_target(ProgressDrawTarget::hidden());
+    }
+    bar.set_style(
+        ProgressStyle::with_template("fly {spinner} {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_spinner()),
+    );
+    bar.enable_steady_tick(Duration::from_millis(200));
+    bar
+}
+
+fn progress_text(s: &Sample, duration_s: f64) -> String {
+    match (s.plan_t_s, s.along_error_m, s.cross_error_m) {
+        (Some(t), Some(along), Some(cross)) => format!(
+            "t {t:.1}/{duration_s:.0} s, behind {along:+.2} m, off path {cross:+.2} m{}",
+            s.commanded_mps
+                .map_or_else(String::new, |v| format!(", {v:.2} m/s"))
+        ),
+        _ => format!("before q0, {:.1} m up", s.fix.alt_rel_m),
+    }
+}
+
+/// flight.svg: the planned and flown paths, and the distance from the plan against time.
+fn flight_svg(plan: Timed<'_>, samples: &[Sample]) -> anyhow::Result<String> {
+    let planned: Vec<(f64, f64)> = plan.points_m.iter().map(|p| (p[0], p[1])).collect();
+    let flown: Vec<(f64, f64)> = samples
+        .iter()
+        .map(|s| (s.position_m[0], s.position_m[1]))
+        .collect();
+    let deviation: Vec<(f64, f64)> = samples
+        .iter()
+        .filter_map(|s| {
+            let (t, p) = (s.plan_t_s?, s.plan_m?);
+            let d = (s.position_m[0] - p[0]).hypot(s.position_m[1] - p[1]);
+            (t >= 0.0 && t <= plan.end_s()).then_some((t, d))
+        })
+        .collect();
+    let map = plots::render(&Chart {
+        title: "Planned and flown path",
+        x_label: "east (m)",
+        y_label: "north (m)",
+        series: vec![
+            Series {
+                name: "flown",
+                points: flown,
+            },
+            Series {
+                name: "planned",
+                points: planned,
+            },
+        ],
+        markers: Vec::new(),
+        equal_axes: true,
+    })?;
+    let against_time = plots::render(&Chart {
+        title: "Distance from the plan at the same plan time",
+        x_label: "plan time (s)",
+        y_label: "deviation (m)",
+        series: vec![Series {
+            name: "deviation",
+            points: deviation,
+        }],
+        markers: Vec::new(),
+        equal_axes: false,
+    })?;
+    // Two charts stacked in one document.
+    Ok(format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"900\" height=\"1280\">\n<g>{map}</g>\n<g transform=\"translate(0,640)\">{against_time}</g>\n</svg>\n"
+    ))
+}
+
+/// `mavplan fly`.
+///
+/// Fails with bad input when the plan or mission cannot be read or disagree; with a
+/// vehicle or link failure when the vehicle cannot be found, will not start, is far from
+/// the take-off point, stops reporting, or does not reach qF; interrupted on Ctrl-C. What
+/// was recorded stays in `--out`.
+pub fn run(args: FlyArgs) -> anyhow::Result<()> {
+    let text = read_text(&args.plan)?;
+    let loaded = parse_plan_json(&text)
+        .with_context(|| format!("{} is not a usable plan.json", args.plan.display()))?;
+    let origin = loaded.scenario.origin.ok_or(ConvertError::NoOrigin)?;
+    let frame = LocalFrame::new(origin);
+    let doc = mission_for(&loaded, args.mission_file.as_deref())?;
+    let points = loaded.trajectory();
+    let plan = Timed {
+        points_m: &points,
+        slot_s: loaded.scenario.slot_s(),
+    };
+    let (q0, qf) = (points[0], points[points.len() - 1]);
+    let agreed =
+        agree(&doc.mission, &frame, q0, qf).context("the mission does not fly the plan")?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("cannot create {}", args.out.display()))?;
+    let how = if args.follow {
+        How::Follow
+    } else if args.no_pace {
+        How::Record
+    } else {
+        How::Pace
+    };
+    runtime()?.block_on(async {
+        let cancel = ctrl_c_cancels();
+        let mut vehicle = connect_signed(&args.link, &cancel).await?;
+        let status = flying::status(&mut vehicle, Duration::from_secs(3)).await?;
+        if how != How::Follow {
+            let held = flying::hold(
+                &mut vehicle,
+                &doc.mission,
+                doc.autopilot,
+                doc.home,
+                status,
+                &mut |_| {},
+                &cancel,
+            )
+            .await;
+            let held = match held {
+                Err(err) if *cancel.borrow() => {
+                    return Err(anyhow::Error::new(err).context(Interrupted))
+                }
+                other => other?,
+            };
+            match held {
+                Held::Already => outln!("the vehicle already holds the mission")?,
+                Held::Uploaded(r) => outln!("uploaded and verified {} items", r.items)?,
+            }
+        }
+        let config = Config {
+            autopilot: vehicle.found.autopilot,
+            how,
+            arm: args.arm,
+            wait: Duration::from_secs_f64(args.wait_s),
+            max_speed_mps: args.max_speed_mps.unwrap_or(loaded.scenario.max_speed_mps),
+            gains: Gains::default(),
+            frame: frame.clone(),
+            path: PlannedPath::new(plan),
+            mission: agreed,
+        };
+        let mut flight = Flight::new(config, Instant::now());
+        let mut csv = Csv::create(args.out.join("flight.csv"))?;
+        let bar = progress_line();
+        let mut samples: Vec<Sample> = Vec::new();
+        let mut written: anyhow::Result<()> = Ok(());
+        let mut shown = Instant::now();
+        let driven = flying::fly(
+            &mut vehicle,
+            &mut flight,
+            &mut |event| match event {
+                Event::Sample(s) => {
+                    if written.is_ok() {
+                        written = csv.write(&csv_row(s));
+                    }
+                    if shown.elapsed() >= Duration::from_millis(200) {
+                        shown = Instant::now();
+                        bar.set_message(progress_text(s, plan.end_s()));
+                    }
+                    samples.push(*s);
+                }
+                Event::Said(text) => bar.println(text),
+                Event::TimeZero(t) => bar.println(format!("passed q0 at vehicle time {t:.2} s")),
+                Event::VehicleText(text) => bar.println(format!("vehicle: {text}")),
+            },
+            &cancel,
+        )
+        .await;
+        bar.finish_and_clear();
+        let flushed = csv.flush();
+        let record = finish(&args.out, plan, &samples, &flight, q0, agreed.takeoff_m);
+        driven?;
+        written?;
+        flushed?;
+        let figures = record?;
+        let report = figures.map_or_else(
+            || "no figures (the flight did not pass q0 and reach qF)".to_string(),
+            |f| {
+                format!(
+                    "max {:.2} m, rms {:.2} m, path {:.2} m, arrival {:+.2} s",
+                    f.max_deviation_m, f.rms_deviation_m, f.path_deviation_m, f.arrival_error_s
+                )
+            },
+        );
+        let counts = flight.counts();
+        match flight.outcome().cloned() {
+            Some(Ok(())) => outln!(
+                "flown to qF: {report}; {} speed commands; recorded in {}",
+                counts.speed_commands,
+                args.out.display()
+            ),
+            Some(Err(FlyError::Interrupted)) => {
+                Err(anyhow::Error::new(Interrupted).context(format!(
+                    "flight stopped: {report}; recorded in {}",
+                    args.out.display()
+                )))
+            }
+            Some(Err(err)) => Err(anyhow::Error::new(err).context(format!(
+                "flight failed ({report}; recorded in {})",
+                args.out.display()
+            ))),
+            None => Err(anyhow::anyhow!("the flight loop ended without an outcome")),
+        }
+    })
+}
+
+/// Writes flight.json and flight.svg for what was recorded; the figures, when the record
+/// has them.
+fn finish(
+    out: &Path,
+    plan: Timed<'_>,
+    samples: &[Sample],
+    flight: &Flight,
+    q0: [f64; 2],
+    takeoff_m: [f64; 2],
+) -> anyhow::Result<Option<FlightFigures>> {
+    let track: Vec<[f64; 3]> = samples
+        .iter()
+        .map(|s| [s.fix.time_s, s.position_m[0], s.position_m[1]])
+        .collect();
+    let moving = passes_moving(q0, takeoff_m, PlannedPath::new(plan).speed_at(0.0));
+    let figures = if track.is_empty() {
+        None
+    } else {
+        flight_figures(&track, plan, moving)
+    };
+    let counts = flight.counts();
+    let record = FlightRecord {
+        kind: "flight",
+        time_zero_s: figures.map(|f| f.time_zero_s),
+        max_deviation_m: figures.map(|f| f.max_deviation_m),
+        rms_deviation_m: figures.map(|f| f.rms_deviation_m),
+        path_deviation_m: figures.map(|f| f.path_deviation_m),
+        arrival_error_s: figures.map(|f| f.arrival_error_s),
+        samples: samples.len(),
+        speed_commands: counts.speed_commands,
+        rejected_commands: counts.rejected_commands,
+    };
+    write_atomic(
+        &out.join("flight.json"),
+        formats::to_pretty_json(&record).as_bytes(),
+    )?;
+    write_atomic(
+        &out.join("flight.svg"),
+        flight_svg(plan, samples)?.as_bytes(),
+    )?;
+    Ok(figures)
+}

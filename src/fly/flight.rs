@@ -1,0 +1,592 @@
+//! The flight from the ground to qF as a sans-IO state machine: telemetry and `now` in;
+//! commands, records and a typed outcome out.
+//!
+//! Owns the sequence (telemetry set-up; the take-off point check; with `arm`, ArduPilot's
+//! GUIDED → arm, retried while refused → NAV_TAKEOFF → climb → AUTO or PX4's arm →
+//! MISSION_START, else waiting for the pilot; then pacing, recording or following to qF),
+//! every retry and timeout as state, what happens on Ctrl-C and when telemetry stops, and
+//! the record of every position report. Must not: open sockets, read the clock or print;
+//! wall time comes in as `now`, the plan's clock is the vehicle's own (time_boot_ms).
+
+mod error;
+mod start;
+
+use std::collections::VecDeque;
+use std::time::{Duration, Instant};
+
+use super::follow::Follow;
+use super::mission::Agreed;
+use super::pace::{Gains, Pacer};
+use super::path::PlannedPath;
+use super::zero::{passes_moving, TimeZero};
+use super::{AckResult, Command, CommandKind, Fix, Mode, Setpoint, Telemetry};
+use crate::geo::LocalFrame;
+use crate::mission::Autopilot;
+use crate::plane::{dist, sub, unit};
+pub use error::FlyError;
+use start::{start_steps, Attempt, Step};
+
+/// Before arming, the vehicle must be this close to the mission's take-off point.
+pub const TAKEOFF_RADIUS_M: f64 = 5.0;
+/// Arrived: within this of qF, after half the plan.
+pub const ARRIVED_M: f64 = 2.0;
+/// Telemetry silent this long (wall time) has stopped.
+pub const SILENT: Duration = Duration::from_secs(3);
+/// Position reports are asked for at this rate, and setpoints go out at it.
+pub const TELEMETRY_HZ: f64 = 10.0;
+/// A command without its effect is sent again after this.
+const RESEND: Duration = Duration::from_millis(1500);
+/// … this many times in all.
+const TRIES: u32 = 5;
+/// Arming refused is asked again this often (until the wait is over).
+const ARM_RETRY: Duration = Duration::from_secs(2);
+/// The climb to the take-off altitude may take this long.
+const CLIMB: Duration = Duration::from_secs(90);
+/// Within this of the take-off altitude the climb is done.
+const CLIMBED_M: f64 = 1.0;
+/// After the switch to AUTO the vehicle must pass q0 within this much of its own time.
+const PASS_Q0_S: f64 = 120.0;
+/// Recording goes on this long after both the plan and the vehicle reached qF.
+const SETTLE_S: f64 = 1.0;
+/// The mode a followed flight is left in: holding a point (PX4's AUTO.LOITER, "Hold").
+const HOLD: Mode = Mode::Loiter;
+/// How often the machine wants its timers looked at.
+const TICK: Duration = Duration::from_millis(250);
+
+/// How the plan is flown.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum How {
+    /// The mission in AUTO, its speed commanded to keep time.
+    Pace,
+    /// The mission in AUTO, open loop: record only.
+    Record,
+    /// Setpoints streamed from the plan (ArduPilot GUIDED, PX4 OFFBOARD).
+    Follow,
+}
+
+/// What the flight is given.
+#[derive(Debug, Clone)]
+pub struct Config {
+    /// The vehicle's family (`None`: flown the ArduPilot way).
+    pub autopilot: Option<Autopilot>,
+    pub how: How,
+    /// Arm and start the vehicle ourselves; else wait for the pilot.
+    pub arm: bool,
+    /// The longest wait for the pilot, or for arming to be allowed.
+    pub wait: Duration,
+    /// The fastest speed the pacing loop commands.
+    pub max_speed_mps: f64,
+    pub gains: Gains,
+    /// The plan's local frame on the Earth.
+    pub frame: LocalFrame,
+    pub path: PlannedPath,
+    /// The mission's take-off point and altitude.
+    pub mission: Agreed,
+}
+
+/// One position report with what the flight made of it: a row of flight.csv.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample {
+    pub fix: Fix,
+    /// The vehicle in the plan's frame (east, north).
+    pub position_m: [f64; 2],
+    /// Plan time (vehicle time − time zero), once time zero is known.
+    pub plan_t_s: Option<f64>,
+    /// Where the plan is then.
+    pub plan_m: Option<[f64; 2]>,
+    /// How far the vehicle is behind the plan along the path (negative: ahead).
+    pub along_error_m: Option<f64>,
+    /// Signed distance from the planned path (positive: left).
+    pub cross_error_m: Option<f64>,
+    /// The speed (pacing) or setpoint speed (following) in force.
+    pub commanded_mps: Option<f64>,
+}
+
+/// What the flight did, for the observer.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Event {
+    /// A step of the sequence, or what it waits for, in words.
+    Said(String),
+    /// A position report, recorded.
+    Sample(Sample),
+    /// The loop's time zero was found (vehicle time).
+    TimeZero(f64),
+    /// The vehicle said something (STATUSTEXT).
+    VehicleText(String),
+}
+
+/// Counts for the record.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Counts {
+    /// DO_CHANGE_SPEED commands sent.
+    pub speed_commands: u32,
+    /// … of which the vehicle rejected.
+    pub rejected_commands: u32,
+}
+
+#[derive(Debug, Clone)]
+enum Phase {
+    /// Waiting for the first heartbeat and position report.
+    Setup {
+        since: Instant,
+        asked_at: Instant,
+    },
+    /// Working through the start sequence.
+    Starting(Attempt),
+    /// Waiting for the pilot.
+    AwaitPilot {
+        since: Instant,
+    },
+    /// In AUTO, from the switch (vehicle time).
+    Flying {
+        since_s: Option<f64>,
+    },
+    /// Streaming setpoints from `start_s` (vehicle time).
+    Following {
+        start_s: Option<f64>,
+    },
+    /// Switching to LOITER/HOLD before ending with `then`.
+    Leaving {
+        sent_at: Instant,
+        tries: u32,
+        then: Result<(), FlyError>,
+    },
+    Done,
+}
+
+/// The flight.
+pub struct Flight {
+    config: Config,
+    phase: Phase,
+    steps: VecDeque<Step>,
+    outbox: VecDeque<Command>,
+    events: VecDeque<Event>,
+    outcome: Option<Result<(), FlyError>>,
+    status: Option<(bool, Mode)>,
+    last_fix: Option<(Fix, [f64; 2])>,
+    last_fix_at: Option<Instant>,
+    zero: TimeZero,
+    time_zero_s: Option<f64>,
+    pacer: Pacer,
+    follow: Follow,
+    commanded_mps: Option<f64>,
+    arrived_s: Option<f64>,
+    counts: Counts,
+    last_rejection: u8,
+    last_text: Option<String>,
+    tick_at: Instant,
+}
+
+impl Flight {
+    /// A flight of `config` starting at `now`: it asks for position reports at once.
+    pub fn new(config: Config, now: Instant) -> Self {
+        let q0 = config.path.start_m();
+        let takeoff = config.mission.takeoff_m;
+        let moving = passes_moving(q0, takeoff, config.path.speed_at(0.0));
+        let direction = first_direction(&config.path, takeoff);
+        let steps = if config.arm {
+            start_steps(family(&config), config.how)
+        } else {
+            VecDeque::new()
+        };
+        let mut flight = Self {
+            zero: TimeZero::new(q0, direction, moving),
+            pacer: Pacer::new(config.gains, config.max_speed_mps),
+            follow: Follow::new(config.path.clone(), takeoff),
+            config,
+            phase: Phase::Setup {
+                since: now,
+                asked_at: now,
+            },
+            steps,
+            outbox: VecDeque::new(),
+            events: VecDeque::new(),
+            outcome: None,
+            status: None,
+            last_fix: None,
+            last_fix_at: None,
+            time_zero_s: None,
+            commanded_mps: None,
+            arrived_s: None,
+            counts: Counts::default(),
+            last_rejection: 0,
+            last_text: None,
+            tick_at: now + TICK,
+        };
+        flight
+            .outbox
+            .push_back(Command::StreamPositions { hz: TELEMETRY_HZ });
+        flight
+    }
+
+    /// The next command to send.
+    pub fn poll_transmit(&mut self) -> Option<Command> {
+        self.outbox.pop_front()
+    }
+
+    /// The next event for the observer.
+    pub fn poll_event(&mut self) -> Option<Event> {
+        self.events.pop_front()
+    }
+
+    /// When [`Flight::handle_timeout`] wants to be called.
+    pub fn deadline(&self) -> Option<Instant> {
+        self.outcome.is_none().then_some(self.tick_at)
+    }
+
+    /// The end: `Ok` when flown to qF.
+    pub fn outcome(&self) -> Option<&Result<(), FlyError>> {
+        self.outcome.as_ref()
+    }
+
+    /// Speed commands sent and rejected so far.
+    pub fn counts(&self) -> Counts {
+        self.counts
+    }
+
+    /// The loop's time zero (vehicle time), once found.
+    pub fn time_zero_s(&self) -> Option<f64> {
+        self.time_zero_s
+    }
+
+    fn say(&mut self, text: String) {
+        self.events.push_back(Event::Said(text));
+    }
+
+    fn finish(&mut self, result: Result<(), FlyError>) {
+        self.phase = Phase::Done;
+        self.outcome = Some(result);
+    }
+
+    /// Ends with `result`, leaving setpoint control for LOITER/HOLD first when following.
+    fn end(&mut self, result: Result<(), FlyError>, now: Instant) {
+        let streaming = matches!(self.phase, Phase::Following { .. })
+            || (self.config.how == How::Follow
+                && self.status.is_some_and(|(_, m)| m == Mode::Offboard));
+        if streaming {
+            let mode = HOLD;
+            self.say(format!("switching to {mode}"));
+            self.outbox.push_back(Command::SetMode(mode));
+            self.phase = Phase::Leaving {
+                sent_at: now,
+                tries: 1,
+                then: result,
+            };
+        } else {
+            self.finish(result);
+        }
+    }
+
+    /// Ctrl-C: stop commanding (a paced or recorded flight leaves the vehicle in its
+    /// mode; a followed one is switched to LOITER/HOLD first).
+    pub fn cancel(&mut self, now: Instant) {
+        if self.outcome.is_none() && !matches!(self.phase, Phase::Leaving { .. }) {
+            self.end(Err(FlyError::Interrupted), now);
+        }
+    }
+
+    /// Feeds what the vehicle sent.
+    pub fn handle(&mut self, telemetry: &Telemetry, now: Instant) {
+        if self.outcome.is_some() {
+            return;
+        }
+        match telemetry {
+            Telemetry::Heartbeat { armed, mode } => {
+                let before = self.status;
+                self.status = Some((*armed, *mode));
+                if let (Some(b), Phase::AwaitPilot { .. }) = (before, &self.phase) {
+                    if b != (*armed, *mode) {
+                        let state = self.state_text();
+                        self.say(format!("the vehicle is now {state}"));
+                    }
+                }
+            }
+            Telemetry::Position(fix) => self.on_fix(*fix, now),
+            Telemetry::MissionCurrent(_) => {}
+            Telemetry::Ack { command, result } => self.on_ack(*command, *result, now),
+            Telemetry::Text(text) => {
+                self.last_text = Some(text.clone());
+                self.events.push_back(Event::VehicleText(text.clone()));
+            }
+        }
+        self.advance(now);
+    }
+
+    fn on_fix(&mut self, fix: Fix, now: Instant) {
+        let frame = &self.config.frame;
+        let enu = frame.to_enu(&crate::geo::Geodetic {
+            lat_deg: fix.lat_deg,
+            lon_deg: fix.lon_deg,
+            alt_m: frame.origin().alt_m + fix.alt_rel_m,
+        });
+        let p = [enu[0], enu[1]];
+        self.last_fix = Some((fix, p));
+        self.last_fix_at = Some(now);
+        let mut sample = Sample {
+            fix,
+            position_m: p,
+            plan_t_s: None,
+            plan_m: None,
+            along_error_m: None,
+            cross_error_m: None,
+            commanded_mps: None,
+        };
+        match self.phase {
+            Phase::Flying { since_s } => {
+                if since_s.is_none() {
+                    self.phase = Phase::Flying {
+                        since_s: Some(fix.time_s),
+                    };
+                }
+                if let Some(t0) = self.zero.observe(fix.time_s, p) {
+                    self.time_zero_s = Some(t0);
+                    self.events.push_back(Event::TimeZero(t0));
+                }
+                self.measure(&mut sample);
+                self.pace(&sample);
+                sample.commanded_mps = self.commanded_mps;
+            }
+            Phase::Following { start_s } => {
+                let start = start_s.unwrap_or(fix.time_s);
+                if start_s.is_none() {
+                    self.phase = Phase::Following {
+                        start_s: Some(start),
+                    };
+                    let t0 = start + self.follow.run_up_s();
+                    self.time_zero_s = Some(t0);
+                    self.events.push_back(Event::TimeZero(t0));
+                }
+                self.measure(&mut sample);
+                let lead_s = 1.0 / TELEMETRY_HZ;
+                let t = fix.time_s + lead_s;
+                let target = self.follow.at(t - start - self.follow.run_up_s());
+                self.stream(t, target.position_m, target.velocity_mps);
+                sample.commanded_mps = Some(crate::plane::norm(target.velocity_mps));
+            }
+            Phase::Done | Phase::Leaving { .. } => {}
+            _ if self.config.how == How::Follow && family(&self.config) == Autopilot::Px4 => {
+                // PX4 leaves for OFFBOARD only while setpoints flow: hold the take-off
+                // point at altitude until the stream begins.
+                let at = self.config.mission.takeoff_m;
+                self.stream(fix.time_s + 1.0 / TELEMETRY_HZ, at, [0.0, 0.0]);
+            }
+            _ => {}
+        }
+        self.events.push_back(Event::Sample(sample));
+    }
+
+    /// Queues a setpoint at local `p` with velocity `v` (east, north) for vehicle time `t`.
+    fn stream(&mut self, t_s: f64, p: [f64; 2], v: [f64; 2]) {
+        let alt = self.config.mission.takeoff_alt_m;
+        let g = self.config.frame.to_geodetic([p[0], p[1], alt]);
+        self.outbox.push_back(Command::Setpoint(Setpoint {
+            time_s: t_s,
+            lat_deg: g.lat_deg,
+            lon_deg: g.lon_deg,
+            alt_rel_m: alt,
+            velocity_ne_mps: [v[1], v[0]],
+        }));
+    }
+
+    /// Fills the plan-relative fields of `sample` and notes the arrival at qF.
+    fn measure(&mut self, sample: &mut Sample) {
+        let Some(t0) = self.time_zero_s else { return };
+        let t = sample.fix.time_s - t0;
+        let path = &mut self.config.path;
+        let projection = path.project(sample.position_m);
+        sample.plan_t_s = Some(t);
+        sample.plan_m = Some(path.position_at(t));
+        sample.along_error_m = Some(path.along_at(t) - projection.along_m);
+        sample.cross_error_m = Some(projection.cross_m);
+        let (duration, end) = (path.duration_s(), path.end_m());
+        if self.arrived_s.is_none()
+            && t >= 0.5 * duration
+            && dist(sample.position_m, end) <= ARRIVED_M
+        {
+            self.arrived_s = Some(t);
+            self.say(format!(
+                "within {ARRIVED_M} m of qF at plan time {t:.2} s ({:+.2} s against the plan's T)",
+                t - duration
+            ));
+        }
+    }
+
+    /// Commands the pacing loop's speed when it is due.
+    fn pace(&mut self, sample: &Sample) {
+        if self.config.how != How::Pace {
+            return;
+        }
+        let (Some(t), Some(error)) = (sample.plan_t_s, sample.along_error_m) else {
+            return;
+        };
+        if t >= self.config.path.duration_s() {
+            return;
+        }
+        let planned = self.config.path.speed_at(t);
+        if let Some(mps) = self.pacer.update(t, error, planned) {
+            self.commanded_mps = Some(mps);
+            self.counts.speed_commands += 1;
+            self.outbox.push_back(Command::ChangeSpeed { mps });
+        }
+    }
+
+    /// Looks at the timers.
+    pub fn handle_timeout(&mut self, now: Instant) {
+        if self.outcome.is_some() {
+            return;
+        }
+        self.tick_at = now + TICK;
+        if let Some(at) = self.last_fix_at {
+            let silent = now.saturating_duration_since(at);
+            if silent >= SILENT && !matches!(self.phase, Phase::Leaving { .. }) {
+                let following = self.config.how == How::Follow;
+                self.end(
+                    Err(FlyError::TelemetryStopped {
+                        silent_s: silent.as_secs_f64(),
+                        following,
+                    }),
+                    now,
+                );
+                return;
+            }
+        }
+        self.advance(now);
+    }
+
+    /// Moves the sequence on as far as the vehicle's state allows.
+    fn advance(&mut self, now: Instant) {
+        match self.phase.clone() {
+            Phase::Setup { since, asked_at } => self.setup(since, asked_at, now),
+            Phase::Starting(attempt) => self.starting(attempt, now),
+            Phase::AwaitPilot { since } => self.await_pilot(since, now),
+            Phase::Flying { since_s } => self.flying(since_s),
+            Phase::Following { .. } => self.following(now),
+            Phase::Leaving {
+                sent_at,
+                tries,
+                then,
+            } => {
+                let left = self.status.is_some_and(|(_, m)| m == HOLD);
+                if left || (tries >= TRIES && now >= sent_at + RESEND) {
+                    self.finish(then);
+                } else if now >= sent_at + RESEND {
+                    let mode = HOLD;
+                    self.outbox.push_back(Command::SetMode(mode));
+                    self.phase = Phase::Leaving {
+                        sent_at: now,
+                        tries: tries + 1,
+                        then,
+                    };
+                }
+            }
+            Phase::Done => {}
+        }
+    }
+
+    fn plan_time(&self) -> f64 {
+        match (self.time_zero_s, self.last_fix) {
+            (Some(t0), Some((f, _))) => f.time_s - t0,
+            _ => f64::NAN,
+        }
+    }
+
+    fn flying(&mut self, since_s: Option<f64>) {
+        let Some((armed, mode)) = self.status else {
+            return;
+        };
+        let Some((fix, p)) = self.last_fix else {
+            return;
+        };
+        if !armed || mode != Mode::Auto {
+            let at_s = self.plan_time();
+            self.finish(Err(FlyError::LeftMode {
+                wanted: Mode::Auto,
+                now: mode,
+                at_s,
+            }));
+            return;
+        }
+        if self.time_zero_s.is_none() {
+            if since_s.is_some_and(|s| fix.time_s - s > PASS_Q0_S) {
+                let distance_m = dist(p, self.config.path.start_m());
+                self.finish(Err(FlyError::NeverPassedQ0 { distance_m }));
+            }
+            return;
+        }
+        if let Some(result) = self.arrival() {
+            self.finish(result);
+        }
+    }
+
+    fn following(&mut self, now: Instant) {
+        if let Some((armed, mode)) = self.status {
+            let wanted = follow_mode(family(&self.config));
+            if !armed || mode != wanted {
+                let at_s = self.plan_time();
+                self.finish(Err(FlyError::LeftMode {
+                    wanted,
+                    now: mode,
+                    at_s,
+                }));
+                return;
+            }
+        }
+        if let Some(result) = self.arrival() {
+            self.end(result, now);
+        }
+    }
+
+    /// The end of the flight once both the plan and the vehicle are at qF (or the plan is
+    /// long over without the vehicle).
+    fn arrival(&mut self) -> Option<Result<(), FlyError>> {
+        let t = self.plan_time();
+        let duration = self.config.path.duration_s();
+        match self.arrived_s {
+            Some(arrived) if t >= duration.max(arrived) + SETTLE_S => {
+                let c = self.counts;
+                Some(if c.rejected_commands > 0 {
+                    Err(FlyError::SpeedRejected {
+                        rejected: c.rejected_commands,
+                        sent: c.speed_commands,
+                        result: self.last_rejection,
+                    })
+                } else {
+                    Ok(())
+                })
+            }
+            None if t > duration + (0.25 * duration).max(30.0) => {
+                let distance_m = self
+                    .last_fix
+                    .map_or(f64::NAN, |(_, p)| dist(p, self.config.path.end_m()));
+                Some(Err(FlyError::NotArrived {
+                    at_s: t,
+                    distance_m,
+                }))
+            }
+            _ => None,
+        }
+    }
+}
+
+/// The autopilot family flown (ArduPilot's way for any other).
+fn family(config: &Config) -> Autopilot {
+    config.autopilot.unwrap_or(Autopilot::ArduPilot)
+}
+
+/// The mode setpoints are followed in.
+fn follow_mode(family: Autopilot) -> Mode {
+    match family {
+        Autopilot::Px4 => Mode::Offboard,
+        Autopilot::ArduPilot => Mode::Guided,
+    }
+}
+
+/// The path's direction at q0 (from the take-off point when the plan starts still).
+fn first_direction(path: &PlannedPath, takeoff_m: [f64; 2]) -> [f64; 2] {
+    let v = path.velocity_at(0.0);
+    if crate::plane::norm(v) > 1e-9 {
+        unit(v)
+    } else {
+        unit(sub(path.start_m(), takeoff_m))
+    }
+}

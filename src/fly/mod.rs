@@ -1,0 +1,160 @@
+//! Flying a plan on time: the flight sequence, time zero, pacing a mission's speed and
+//! following the plan as setpoints, as a sans-IO core like the mission protocol.
+//!
+//! Owns the vocabulary between the flight and the link ([`Telemetry`] in, [`Command`] out,
+//! both free of MAVLink's spelling), the planned path ([`path`]), the mission's agreement
+//! with the plan ([`mission`]), the causal time zero ([`zero`]), the speed controller
+//! ([`pace`]), the setpoint stream ([`follow`]) and the sequence from take-off to qF
+//! ([`flight`]). Must not: open sockets, read the clock or print; the link's
+//! [`crate::link::flying`] drives it, tests drive it on simulated time.
+
+pub mod figures;
+pub mod flight;
+pub mod follow;
+pub mod mission;
+pub mod pace;
+pub mod path;
+pub mod zero;
+
+#[cfg(test)]
+mod sim;
+#[cfg(test)]
+mod tests;
+
+use std::fmt;
+
+/// A flight mode, as far as flying a plan cares (the link maps the autopilot's numbers).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mode {
+    /// Flying the stored mission (ArduPilot AUTO, PX4 AUTO.MISSION).
+    Auto,
+    /// Taking position targets from the link (ArduPilot GUIDED).
+    Guided,
+    /// Taking setpoints from the link (PX4 OFFBOARD).
+    Offboard,
+    /// Holding a point (ArduPilot LOITER, PX4 AUTO.LOITER "Hold").
+    Loiter,
+    /// Any other mode, by the autopilot's own number.
+    Other(u32),
+}
+
+impl fmt::Display for Mode {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Mode::Auto => f.write_str("AUTO"),
+            Mode::Guided => f.write_str("GUIDED"),
+            Mode::Offboard => f.write_str("OFFBOARD"),
+            Mode::Loiter => f.write_str("LOITER"),
+            Mode::Other(n) => write!(f, "custom mode {n}"),
+        }
+    }
+}
+
+/// One position report (GLOBAL_POSITION_INT) at the vehicle's own time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Fix {
+    /// The vehicle's time since boot, seconds (time_boot_ms).
+    pub time_s: f64,
+    /// Latitude, degrees.
+    pub lat_deg: f64,
+    /// Longitude, degrees.
+    pub lon_deg: f64,
+    /// Altitude above home, metres.
+    pub alt_rel_m: f64,
+}
+
+/// How the vehicle answered a command (COMMAND_ACK's MAV_RESULT, as far as we act on it).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AckResult {
+    /// Accepted (or in progress).
+    Accepted,
+    /// Refused for now (e.g. arming before the EKF uses GPS): worth asking again.
+    Refused,
+    /// Refused for good: denied, unsupported or failed, by MAV_RESULT number.
+    Failed(u8),
+}
+
+/// What the flight reads from the vehicle.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Telemetry {
+    /// HEARTBEAT: armed or not, and the flight mode.
+    Heartbeat { armed: bool, mode: Mode },
+    /// GLOBAL_POSITION_INT.
+    Position(Fix),
+    /// MISSION_CURRENT: the item being flown.
+    MissionCurrent(u16),
+    /// COMMAND_ACK for one of our commands.
+    Ack {
+        command: CommandKind,
+        result: AckResult,
+    },
+    /// STATUSTEXT.
+    Text(String),
+}
+
+/// The commands the flight sends, by kind (what a COMMAND_ACK answers).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CommandKind {
+    /// MAV_CMD_SET_MESSAGE_INTERVAL.
+    MessageInterval,
+    /// MAV_CMD_DO_SET_MODE.
+    SetMode,
+    /// MAV_CMD_COMPONENT_ARM_DISARM.
+    Arm,
+    /// MAV_CMD_NAV_TAKEOFF.
+    Takeoff,
+    /// MAV_CMD_MISSION_START.
+    MissionStart,
+    /// MAV_CMD_DO_CHANGE_SPEED.
+    ChangeSpeed,
+}
+
+/// A position target with velocity feed-forward (SET_POSITION_TARGET_GLOBAL_INT, frame
+/// GLOBAL_RELATIVE_ALT_INT, position and velocity used, acceleration and yaw ignored).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Setpoint {
+    /// The vehicle time the target is for, seconds (time_boot_ms of the message).
+    pub time_s: f64,
+    /// Latitude, degrees.
+    pub lat_deg: f64,
+    /// Longitude, degrees.
+    pub lon_deg: f64,
+    /// Altitude above home, metres.
+    pub alt_rel_m: f64,
+    /// Velocity north and east, m/s.
+    pub velocity_ne_mps: [f64; 2],
+}
+
+/// What the flight sends.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Command {
+    /// Stream GLOBAL_POSITION_INT at `hz`.
+    StreamPositions { hz: f64 },
+    /// Switch to `mode`.
+    SetMode(Mode),
+    /// Arm the motors.
+    Arm,
+    /// Take off to `alt_m` above home (ArduPilot, in GUIDED).
+    Takeoff { alt_m: f64 },
+    /// Start the stored mission from its first item (PX4).
+    MissionStart,
+    /// Fly at `mps` ground speed until the next waypoint's own speed item applies.
+    ChangeSpeed { mps: f64 },
+    /// A position target.
+    Setpoint(Setpoint),
+}
+
+impl Command {
+    /// The kind a COMMAND_ACK names; `None` for setpoints, which are not acknowledged.
+    pub fn kind(&self) -> Option<CommandKind> {
+        Some(match self {
+            Command::StreamPositions { .. } => CommandKind::MessageInterval,
+            Command::SetMode(_) => CommandKind::SetMode,
+            Command::Arm => CommandKind::Arm,
+            Command::Takeoff { .. } => CommandKind::Takeoff,
+            Command::MissionStart => CommandKind::MissionStart,
+            Command::ChangeSpeed { .. } => CommandKind::ChangeSpeed,
+            Command::Setpoint(_) => return None,
+        })
+    }
+}

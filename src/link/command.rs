@@ -1,0 +1,264 @@
+//! The flight's commands and telemetry in MAVLink's spelling: [`crate::fly::Command`] as
+//! COMMAND_LONG or SET_POSITION_TARGET_GLOBAL_INT, and the messages the flight reads as
+//! [`crate::fly::Telemetry`], with each autopilot's mode numbers.
+//!
+//! Owns the mode tables (ArduCopter's custom modes; PX4's main and sub modes packed into
+//! HEARTBEAT's custom_mode) and every field of the messages the flight sends. Must not:
+//! decide when anything is sent (that is [`crate::fly::flight`]) or touch sockets.
+
+use mavlink::dialects::common::{
+    MavCmd, MavMessage, MavModeFlag, MavResult, PositionTargetTypemask, COMMAND_LONG_DATA,
+    SET_POSITION_TARGET_GLOBAL_INT_DATA,
+};
+
+use super::proto::Peer;
+use crate::fly::{AckResult, Command, CommandKind, Fix, Mode, Telemetry};
+use crate::geo::{deg_to_e7, e7_to_deg};
+use crate::mission::{Autopilot, FRAME_RELATIVE_ALT_INT};
+
+/// GLOBAL_POSITION_INT's message id (what SET_MESSAGE_INTERVAL names).
+const GLOBAL_POSITION_INT_ID: f32 = 33.0;
+
+/// ArduCopter's custom modes (ArduCopter/mode.h).
+mod copter {
+    pub const AUTO: u32 = 3;
+    pub const GUIDED: u32 = 4;
+    pub const LOITER: u32 = 5;
+}
+
+/// PX4's main and sub modes (px4_custom_mode.h): custom_mode = main << 16 | sub << 24.
+mod px4 {
+    pub const MAIN_AUTO: u32 = 4;
+    pub const MAIN_OFFBOARD: u32 = 6;
+    pub const SUB_LOITER: u32 = 3;
+    pub const SUB_MISSION: u32 = 4;
+}
+
+/// (main, sub) of a PX4 mode we command; `None` for one PX4 lacks (GUIDED).
+fn px4_mode(mode: Mode) -> Option<(u32, u32)> {
+    match mode {
+        Mode::Auto => Some((px4::MAIN_AUTO, px4::SUB_MISSION)),
+        Mode::Loiter => Some((px4::MAIN_AUTO, px4::SUB_LOITER)),
+        Mode::Offboard => Some((px4::MAIN_OFFBOARD, 0)),
+        Mode::Guided | Mode::Other(_) => None,
+    }
+}
+
+/// HEARTBEAT's custom_mode for `mode` on `autopilot` (ArduCopter's numbers for any
+/// autopilot but PX4); `None` for a mode the autopilot lacks.
+pub fn custom_mode(autopilot: Option<Autopilot>, mode: Mode) -> Option<u32> {
+    match autopilot {
+        Some(Autopilot::Px4) => px4_mode(mode).map(|(main, sub)| main << 16 | sub << 24),
+        _ => match mode {
+            Mode::Auto => Some(copter::AUTO),
+            Mode::Guided => Some(copter::GUIDED),
+            Mode::Loiter => Some(copter::LOITER),
+            Mode::Offboard => None,
+            Mode::Other(n) => Some(n),
+        },
+    }
+}
+
+/// The mode HEARTBEAT's `custom_mode` names on `autopilot`.
+pub fn mode_of(autopilot: Option<Autopilot>, custom_mode: u32) -> Mode {
+    [Mode::Auto, Mode::Guided, Mode::Loiter, Mode::Offboard]
+        .into_iter()
+        .find(|m| custom_mode_matches(autopilot, *m, custom_mode))
+        .unwrap_or(Mode::Other(custom_mode))
+}
+
+fn custom_mode_matches(autopilot: Option<Autopilot>, mode: Mode, custom: u32) -> bool {
+    match (autopilot, mode) {
+        // OFFBOARD has no sub mode: compare the main mode alone.
+        (Some(Autopilot::Px4), Mode::Offboard) => (custom >> 16) & 0xff == px4::MAIN_OFFBOARD,
+        _ => custom_mode(autopilot, mode) == Some(custom),
+    }
+}
+
+fn command_long(target: Peer, command: MavCmd, params: [f32; 7]) -> MavMessage {
+    let [param1, param2, param3, param4, param5, param6, param7] = params;
+    MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
+        param1,
+        param2,
+        param3,
+        param4,
+        param5,
+        param6,
+        param7,
+        command,
+        target_system: target.system,
+        target_component: target.component,
+        confirmation: 0,
+    })
+}
+
+/// `command` as the message that carries it to `target`; `None` for a mode `autopilot`
+/// lacks.
+pub fn message(
+    command: &Command,
+    autopilot: Option<Autopilot>,
+    target: Peer,
+) -> Option<MavMessage> {
+    let custom = MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED.bits() as f32;
+    Some(match *command {
+        Command::StreamPositions { hz } => command_long(
+            target,
+            MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL,
+            [
+                GLOBAL_POSITION_INT_ID,
+                (1e6 / hz) as f32,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+            ],
+        ),
+        Command::SetMode(mode) => {
+            let (main, sub) = match autopilot {
+                Some(Autopilot::Px4) => px4_mode(mode)?,
+                _ => (custom_mode(autopilot, mode)?, 0),
+            };
+            command_long(
+                target,
+                MavCmd::MAV_CMD_DO_SET_MODE,
+                [custom, main as f32, sub as f32, 0.0, 0.0, 0.0, 0.0],
+            )
+        }
+        Command::Arm => command_long(
+            target,
+            MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
+            [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        ),
+        Command::Takeoff { alt_m } => command_long(
+            target,
+            MavCmd::MAV_CMD_NAV_TAKEOFF,
+            [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, alt_m as f32],
+        ),
+        Command::MissionStart => command_long(target, MavCmd::MAV_CMD_MISSION_START, [0.0; 7]),
+        // Ground speed (1), throttle unchanged (−1), absolute (0).
+        Command::ChangeSpeed { mps } => command_long(
+            target,
+            MavCmd::MAV_CMD_DO_CHANGE_SPEED,
+            [1.0, mps as f32, -1.0, 0.0, 0.0, 0.0, 0.0],
+        ),
+        Command::Setpoint(s) => {
+            // Position and velocity; acceleration, yaw and yaw rate ignored (0x1C0 | 0xC00).
+            let type_mask = PositionTargetTypemask::POSITION_TARGET_TYPEMASK_AX_IGNORE
+                | PositionTargetTypemask::POSITION_TARGET_TYPEMASK_AY_IGNORE
+                | PositionTargetTypemask::POSITION_TARGET_TYPEMASK_AZ_IGNORE
+                | PositionTargetTypemask::POSITION_TARGET_TYPEMASK_YAW_IGNORE
+                | PositionTargetTypemask::POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE;
+            MavMessage::SET_POSITION_TARGET_GLOBAL_INT(SET_POSITION_TARGET_GLOBAL_INT_DATA {
+                time_boot_ms: (s.time_s * 1000.0).round().max(0.0) as u32,
+                lat_int: deg_to_e7(s.lat_deg),
+                lon_int: deg_to_e7(s.lon_deg),
+                alt: s.alt_rel_m as f32,
+                vx: s.velocity_ne_mps[0] as f32,
+                vy: s.velocity_ne_mps[1] as f32,
+                vz: 0.0,
+                afx: 0.0,
+                afy: 0.0,
+                afz: 0.0,
+                yaw: 0.0,
+                yaw_rate: 0.0,
+                type_mask,
+                target_system: target.system,
+                target_component: target.component,
+                coordinate_frame: FRAME_RELATIVE_ALT_INT,
+            })
+        }
+    })
+}
+
+/// The kind of our command a COMMAND_ACK answers.
+fn kind_of(command: MavCmd) -> Option<CommandKind> {
+    Some(match command {
+        MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL => CommandKind::MessageInterval,
+        MavCmd::MAV_CMD_DO_SET_MODE => CommandKind::SetMode,
+        MavCmd::MAV_CMD_COMPONENT_ARM_DISARM => CommandKind::Arm,
+        MavCmd::MAV_CMD_NAV_TAKEOFF => CommandKind::Takeoff,
+        MavCmd::MAV_CMD_MISSION_START => CommandKind::MissionStart,
+        MavCmd::MAV_CMD_DO_CHANGE_SPEED => CommandKind::ChangeSpeed,
+        _ => return None,
+    })
+}
+
+/// What `msg` (from the vehicle) tells the flight, if anything.
+pub fn telemetry(msg: &MavMessage, autopilot: Option<Autopilot>) -> Option<Telemetry> {
+    Some(match msg {
+        MavMessage::HEARTBEAT(hb) => Telemetry::Heartbeat {
+            armed: hb
+                .base_mode
+                .contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED),
+            mode: mode_of(autopilot, hb.custom_mode),
+        },
+        MavMessage::GLOBAL_POSITION_INT(p) => Telemetry::Position(Fix {
+            time_s: f64::from(p.time_boot_ms) / 1000.0,
+            lat_deg: e7_to_deg(p.lat),
+            lon_deg: e7_to_deg(p.lon),
+            alt_rel_m: f64::from(p.relative_alt) / 1000.0,
+        }),
+        MavMessage::MISSION_CURRENT(c) => Telemetry::MissionCurrent(c.seq),
+        MavMessage::COMMAND_ACK(ack) => Telemetry::Ack {
+            command: kind_of(ack.command)?,
+            result: match ack.result {
+                MavResult::MAV_RESULT_ACCEPTED | MavResult::MAV_RESULT_IN_PROGRESS => {
+                    AckResult::Accepted
+                }
+                MavResult::MAV_RESULT_TEMPORARILY_REJECTED => AckResult::Refused,
+                other => AckResult::Failed(other as u8),
+            },
+        },
+        MavMessage::STATUSTEXT(t) => {
+            Telemetry::Text(t.text.to_str().unwrap_or("<not UTF-8>").to_string())
+        }
+        _ => return None,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn modes_round_trip_through_each_autopilots_numbers() {
+        for autopilot in [Some(Autopilot::ArduPilot), Some(Autopilot::Px4), None] {
+            for mode in [Mode::Auto, Mode::Guided, Mode::Loiter, Mode::Offboard] {
+                if let Some(n) = custom_mode(autopilot, mode) {
+                    assert_eq!(mode_of(autopilot, n), mode, "{autopilot:?} {mode}");
+                }
+            }
+        }
+        assert_eq!(
+            custom_mode(Some(Autopilot::Px4), Mode::Auto),
+            Some(0x0404_0000)
+        );
+        assert_eq!(mode_of(Some(Autopilot::ArduPilot), 0), Mode::Other(0));
+        let target = Peer {
+            system: 1,
+            component: 1,
+        };
+        let Some(MavMessage::SET_POSITION_TARGET_GLOBAL_INT(s)) = message(
+            &Command::Setpoint(crate::fly::Setpoint {
+                time_s: 12.3456,
+                lat_deg: 51.8,
+                lon_deg: -0.37,
+                alt_rel_m: 20.0,
+                velocity_ne_mps: [1.0, 2.0],
+            }),
+            Some(Autopilot::ArduPilot),
+            target,
+        ) else {
+            panic!("a setpoint is SET_POSITION_TARGET_GLOBAL_INT");
+        };
+        assert_eq!(s.type_mask.bits(), 0x1C0 | 0xC00);
+        assert_eq!((s.time_boot_ms, s.vx, s.vy), (12_346, 1.0, 2.0));
+        assert!(message(
+            &Command::SetMode(Mode::Guided),
+            Some(Autopilot::Px4),
+            target
+        )
+        .is_none());
+    }
+}
