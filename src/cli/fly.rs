@@ -20,8 +20,8 @@ use super::io::{read_text, write_atomic};
 use super::link::{connect_signed, ctrl_c_cancels, runtime, LinkArgs};
 use super::parse_number;
 use super::plots::{self, Chart, Series};
+use mavplan::convert::figures::{figures, Departure, Figures};
 use mavplan::convert::{self, ConvertError, Options};
-use mavplan::fly::figures::{flight_figures, FlightFigures};
 use mavplan::fly::flight::{Config, Event, Flight, FlyError, How, Sample};
 use mavplan::fly::mission::agree;
 use mavplan::fly::pace::Gains;
@@ -359,8 +359,12 @@ pub fn run(args: FlyArgs) -> anyhow::Result<()> {
             || "no figures (the flight did not pass q0 and reach qF)".to_string(),
             |f| {
                 format!(
-                    "max {:.2} m, rms {:.2} m, path {:.2} m, arrival {:+.2} s",
-                    f.max_deviation_m, f.rms_deviation_m, f.path_deviation_m, f.arrival_error_s
+                    "max {:.2} m, rms {:.2} m, path {:.2} m, arrival {}",
+                    f.max_deviation_m,
+                    f.rms_deviation_m,
+                    f.path_deviation_m,
+                    f.arrival_error_s
+                        .map_or_else(|| "never within 2 m of qF".into(), |a| format!("{a:+.2} s"))
                 )
             },
         );
@@ -395,17 +399,17 @@ fn finish(
     flight: &Flight,
     q0: [f64; 2],
     takeoff_m: [f64; 2],
-) -> anyhow::Result<Option<FlightFigures>> {
+) -> anyhow::Result<Option<Figures>> {
     let track: Vec<[f64; 3]> = samples
         .iter()
         .map(|s| [s.fix.time_s, s.position_m[0], s.position_m[1]])
         .collect();
-    let moving = passes_moving(q0, takeoff_m, PlannedPath::new(plan).speed_at(0.0));
-    let figures = if track.is_empty() {
-        None
+    let departure = if passes_moving(q0, takeoff_m, PlannedPath::new(plan).speed_at(0.0)) {
+        Departure::Moving
     } else {
-        flight_figures(&track, plan, moving)
+        Departure::FromRest
     };
+    let figures = figures(&track, plan, departure).ok();
     let counts = flight.counts();
     let record = FlightRecord {
         kind: "flight",
@@ -413,7 +417,7 @@ fn finish(
         max_deviation_m: figures.map(|f| f.max_deviation_m),
         rms_deviation_m: figures.map(|f| f.rms_deviation_m),
         path_deviation_m: figures.map(|f| f.path_deviation_m),
-        arrival_error_s: figures.map(|f| f.arrival_error_s),
+        arrival_error_s: figures.and_then(|f| f.arrival_error_s),
         samples: samples.len(),
         speed_commands: counts.speed_commands,
         rejected_commands: counts.rejected_commands,

@@ -61,7 +61,8 @@ pub fn agree(
     let route =
         route_from_mission(mission, frame, false, &Vehicle::ARDUCOPTER).map_err(|e| match e {
             RouteError::NoTakeoff => MissionPlanError::NoTakeoff,
-            RouteError::NoWaypoint => MissionPlanError::NoWaypoint,
+            // Reading the items never replays, so it never finds no arrival.
+            RouteError::NoWaypoint | RouteError::NeverArrives => MissionPlanError::NoWaypoint,
         })?;
     let (Some(first), Some(last)) = (route.legs.first(), route.legs.last()) else {
         return Err(MissionPlanError::NoWaypoint);

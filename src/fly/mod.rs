@@ -8,7 +8,6 @@
 //! ([`flight`]). Must not: open sockets, read the clock or print; the link's
 //! [`crate::link::flying`] drives it, tests drive it on simulated time.
 
-pub mod figures;
 pub mod flight;
 pub mod follow;
 pub mod mission;

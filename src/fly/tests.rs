@@ -3,13 +3,13 @@
 
 use std::time::{Duration, Instant};
 
-use super::figures::{flight_figures, FlightFigures};
 use super::flight::{Config, Counts, Event, Flight, FlyError, How};
 use super::mission::{agree, MissionPlanError};
 use super::pace::Gains;
 use super::path::PlannedPath;
 use super::sim::{Faults, SimVehicle};
 use super::Mode;
+use crate::convert::figures::{figures, Departure, Figures};
 use crate::convert::{self, route_from_mission, vehicle::Vehicle, Options};
 use crate::geo::LocalFrame;
 use crate::mission::Autopilot;
@@ -24,9 +24,9 @@ struct Flown {
     said: Vec<String>,
     counts: Counts,
     /// The figures of the record (what the vehicle reported, GPS noise and all).
-    figures: Option<FlightFigures>,
+    figures: Option<Figures>,
     /// The figures of where the vehicle truly was at the same reports.
-    truth: Option<FlightFigures>,
+    truth: Option<Figures>,
     /// The vehicle's mode at the end.
     final_mode: Mode,
 }
@@ -148,8 +148,8 @@ fn fly(run: Run) -> Flown {
         outcome,
         said,
         counts: flight.counts(),
-        figures: flight_figures(&track, plan, true),
-        truth: flight_figures(&truth, plan, true),
+        figures: figures(&track, plan, Departure::Moving).ok(),
+        truth: figures(&truth, plan, Departure::Moving).ok(),
         final_mode: sim.mode,
     }
 }
@@ -177,7 +177,7 @@ fn paced_flights_keep_time_whatever_the_vehicle_makes_of_the_speed() {
             "×{scale}, {noise} m: {truth:?}"
         );
         assert!(
-            truth.arrival_error_s.abs() <= 0.3,
+            truth.arrival_error_s.unwrap().abs() <= 0.3,
             "×{scale}, {noise} m: {truth:?}"
         );
         if noise == 0.0 {
@@ -196,7 +196,7 @@ fn open_loop_at_nine_tenths_arrives_late() {
     let flown = fly(Run::new(How::Record, faults(0.9, 0.0)));
     assert_eq!(flown.outcome, Ok(()), "{:?}", flown.said);
     let f = flown.figures.unwrap();
-    assert!(f.arrival_error_s > 5.0, "{f:?}");
+    assert!(f.arrival_error_s.unwrap() > 5.0, "{f:?}");
     assert_eq!(flown.counts.speed_commands, 0);
 }
 
@@ -210,7 +210,10 @@ fn following_keeps_within_a_few_decimetres() {
         assert_eq!(flown.outcome, Ok(()), "{:?}", flown.said);
         let f = flown.figures.unwrap();
         assert!(f.max_deviation_m <= 0.3, "{autopilot:?}: {f:?}");
-        assert!(f.arrival_error_s.abs() <= 0.2, "{autopilot:?}: {f:?}");
+        assert!(
+            f.arrival_error_s.unwrap().abs() <= 0.2,
+            "{autopilot:?}: {f:?}"
+        );
     }
 }
 
@@ -337,7 +340,7 @@ fn rejected_speed_commands_are_counted_and_the_mission_flies_on() {
         flown.outcome
     );
     // Flown open loop, so late.
-    assert!(flown.figures.unwrap().arrival_error_s > 5.0);
+    assert!(flown.figures.unwrap().arrival_error_s.unwrap() > 5.0);
 }
 
 #[test]

@@ -2,13 +2,15 @@
 //! machines ([`proto`]), MAVLink framing ([`frame`]), the connections that carry it
 //! ([`transport`]), link faults as data ([`faults`]), a mock autopilot ([`mock`]),
 //! connection strings ([`address`]), what autopilots do to a mission's spelling
-//! ([`autopilot`]), whole operations with one vehicle ([`session`]), and flying a plan:
-//! the flight's commands and telemetry as MAVLink ([`command`]) and the loop that drives
-//! [`crate::fly`] over a session ([`flying`]).
+//! ([`autopilot`]), whole operations with one vehicle ([`session`]), the flying mock's
+//! simulated vehicle ([`sim_vehicle`]), and flying a plan: the flight's commands and
+//! telemetry as MAVLink ([`command`]) and the loop that drives [`crate::fly`] over a
+//! session ([`flying`]).
 //!
 //! Dependencies point one way: `proto`, `frame`, `faults` and `autopilot` use the mission
-//! vocabulary only (`command` the flight's too); `transport`, `mock`, `session` and
-//! `flying` add tokio and sockets. Nothing here
+//! vocabulary only (`sim_vehicle` adds the converter's vehicle model, `command` the
+//! flight's vocabulary); `transport`, `mock`, `session` and `flying` add tokio and
+//! sockets. Nothing here
 //! touches files or the terminal.
 
 pub mod address;
@@ -21,4 +23,5 @@ pub mod mock;
 pub mod proto;
 pub mod session;
 pub mod signing;
+pub mod sim_vehicle;
 pub mod transport;
