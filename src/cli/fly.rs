@@ -194,6 +194,15 @@ fn progress_line() -> ProgressBar {
     bar
 }
 
+/// A line on stderr, above the progress line when there is one.
+fn say(bar: &ProgressBar, text: &str) {
+    if bar.is_hidden() {
+        eprintln!("{text}");
+    } else {
+        bar.println(text);
+    }
+}
+
 fn progress_text(s: &Sample, duration_s: f64) -> String {
     match (s.plan_t_s, s.along_error_m, s.cross_error_m) {
         (Some(t), Some(along), Some(cross)) => format!(
@@ -341,9 +350,12 @@ pub fn run(args: FlyArgs) -> anyhow::Result<()> {
                     }
                     samples.push(*s);
                 }
-                Event::Said(text) => bar.println(text),
-                Event::TimeZero(t) => bar.println(format!("passed q0 at vehicle time {t:.2} s")),
-                Event::VehicleText(text) => bar.println(format!("vehicle: {text}")),
+                Event::Said(text) => say(&bar, text),
+                Event::TimeZero(t) => say(&bar, &format!("passed q0 at vehicle time {t:.2} s")),
+                Event::VehicleText(text) => {
+                    tracing::info!("vehicle: {text}");
+                    say(&bar, &format!("vehicle: {text}"));
+                }
             },
             &cancel,
         )

@@ -282,7 +282,7 @@ fn arming_is_retried_while_refused_and_given_up_after_the_wait() {
         flown
             .said
             .iter()
-            .any(|s| s.contains("arming refused (PreArm: Need 3D Fix)")),
+            .any(|s| s.contains("arming: refused (PreArm: Need 3D Fix)")),
         "{:?}",
         flown.said
     );

@@ -7,11 +7,12 @@
 //! decide when anything is sent (that is [`crate::fly::flight`]) or touch sockets.
 
 use mavlink::dialects::common::{
-    MavCmd, MavMessage, MavModeFlag, MavResult, PositionTargetTypemask, COMMAND_LONG_DATA,
+    MavCmd, MavMessage, MavModeFlag, MavResult, PositionTargetTypemask,
     SET_POSITION_TARGET_GLOBAL_INT_DATA,
 };
 
 use super::proto::Peer;
+use super::sim_vehicle::command_long;
 use crate::fly::{AckResult, Command, CommandKind, Fix, Mode, Telemetry};
 use crate::geo::{deg_to_e7, e7_to_deg};
 use crate::mission::{Autopilot, FRAME_RELATIVE_ALT_INT};
@@ -73,23 +74,6 @@ fn custom_mode_matches(autopilot: Option<Autopilot>, mode: Mode, custom: u32) ->
         (Some(Autopilot::Px4), Mode::Offboard) => (custom >> 16) & 0xff == px4::MAIN_OFFBOARD,
         _ => custom_mode(autopilot, mode) == Some(custom),
     }
-}
-
-fn command_long(target: Peer, command: MavCmd, params: [f32; 7]) -> MavMessage {
-    let [param1, param2, param3, param4, param5, param6, param7] = params;
-    MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
-        param1,
-        param2,
-        param3,
-        param4,
-        param5,
-        param6,
-        param7,
-        command,
-        target_system: target.system,
-        target_component: target.component,
-        confirmation: 0,
-    })
 }
 
 /// `command` as the message that carries it to `target`; `None` for a mode `autopilot`

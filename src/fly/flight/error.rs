@@ -24,7 +24,7 @@ pub enum FlyError {
         takeoff_north_m: f64,
     },
     /// The pilot never started it.
-    #[error("the vehicle never {wanted} within {waited_s:.0} s (it is {state})")]
+    #[error("the pilot did not {wanted} within {waited_s:.0} s (the vehicle is {state})")]
     NeverStarted {
         wanted: String,
         waited_s: f64,

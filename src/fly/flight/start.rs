@@ -7,6 +7,9 @@ use std::time::Instant;
 
 use super::*;
 
+/// MAV_RESULT_FAILED: what ArduPilot answers a command its pre-arm checks refuse.
+const FAILED: u8 = 4;
+
 /// A step of the start sequence.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) enum Step {
@@ -56,12 +59,15 @@ impl Flight {
                     self.next_step(now);
                 }
             }
-            (Step::Arm, _) => {
+            // Refused for now (ArduPilot: FAILED with "PreArm: …" before the EKF uses GPS,
+            // for arming and for GUIDED alike): asked again until the wait is over.
+            (Step::Arm, _) | (Step::Mode(_), AckResult::Refused | AckResult::Failed(FAILED)) => {
                 if !attempt.refused {
                     attempt.refused = true;
                     let wait = self.config.wait.as_secs_f64();
+                    let what = step_text(attempt.step, &self.config);
                     self.say(format!(
-                        "arming refused{}; asking again every {} s for up to {wait:.0} s",
+                        "{what}: refused{}; asking again every {} s for up to {wait:.0} s",
                         self.last_text
                             .as_ref()
                             .map_or_else(String::new, |t| format!(" ({t})")),
@@ -228,8 +234,18 @@ impl Flight {
                 }
                 return;
             }
-            Step::Arm => {
-                if waited >= self.config.wait {
+            Step::Arm | Step::Mode(_) if attempt.step == Step::Arm || attempt.refused => {
+                if waited >= self.config.wait && attempt.step != Step::Arm {
+                    let what = step_text(attempt.step, &self.config);
+                    let why = format!(
+                        "refused for {:.0} s{}",
+                        waited.as_secs_f64(),
+                        self.last_text
+                            .as_ref()
+                            .map_or_else(String::new, |t| format!(" (the vehicle said: {t})"))
+                    );
+                    self.end(Err(FlyError::Command { what, why }), now);
+                } else if waited >= self.config.wait {
                     self.end(
                         Err(FlyError::ArmingRefused {
                             waited_s: waited.as_secs_f64(),
