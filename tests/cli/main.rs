@@ -1,9 +1,11 @@
-//! The binary end to end: `plan`, `sweep`, `check`, `mission`, `convert`, and its exit codes.
+//! The binary end to end: `plan`, `sweep`, `check`, `mission`, `convert`, `fly`, and its
+//! exit codes.
 
 #[path = "../common/mod.rs"]
 mod common;
 
 mod check;
 mod exit;
+mod fly;
 mod mission;
 mod plan;

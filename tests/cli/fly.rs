@@ -1,0 +1,216 @@
+//! `mavplan fly` end to end against the flying mock over loopback UDP: the field mission
+//! flown paced to qF and recorded, and bad input and vehicle failures with their exit
+//! codes and messages. Every wait is bounded; the figures themselves are the simulated-time
+//! tests' (`mavplan::fly`), not these.
+
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+const BIN: &str = env!("CARGO_BIN_EXE_mavplan");
+
+/// The committed field plan.
+fn field_plan() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/field/plan.json")
+}
+
+/// A flying mock on a free loopback port, killed when dropped.
+struct Mock {
+    child: Child,
+    address: String,
+}
+
+impl Mock {
+    fn start(extra: &[&str]) -> Self {
+        let mut child = Command::new(BIN)
+            .args([
+                "mock",
+                "--fly",
+                "--listen",
+                "udpin:127.0.0.1:0",
+                "--heartbeat-ms",
+                "100",
+            ])
+            .args(extra)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("mavplan mock starts");
+        let mut line = String::new();
+        BufReader::new(child.stdout.take().unwrap())
+            .read_line(&mut line)
+            .unwrap();
+        let address = line
+            .trim()
+            .rsplit_once("udpin:")
+            .map(|(_, a)| format!("udpout:{a}"))
+            .unwrap_or_else(|| panic!("the mock prints its address: {line}"));
+        Self { child, address }
+    }
+}
+
+impl Drop for Mock {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// Runs `mavplan fly PLAN` with `args`, at most 120 s: exit code and stdout + stderr.
+fn fly(plan: &Path, args: &[&str]) -> (i32, String) {
+    let mut child = Command::new(BIN)
+        .arg("fly")
+        .arg(plan)
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("mavplan fly starts");
+    let start = Instant::now();
+    let code = loop {
+        if let Some(status) = child.try_wait().expect("wait") {
+            break status.code().unwrap_or(-1);
+        }
+        if start.elapsed() > Duration::from_secs(120) {
+            let _ = child.kill();
+            panic!("mavplan fly did not end within 120 s");
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    let mut text = String::new();
+    for pipe in [
+        child
+            .stdout
+            .take()
+            .map(|p| Box::new(p) as Box<dyn std::io::Read>),
+        child
+            .stderr
+            .take()
+            .map(|p| Box::new(p) as Box<dyn std::io::Read>),
+    ]
+    .into_iter()
+    .flatten()
+    {
+        let mut pipe = pipe;
+        pipe.read_to_string(&mut text).unwrap();
+    }
+    (code, text)
+}
+
+use std::io::Read;
+
+#[test]
+fn a_paced_flight_over_udp_reaches_qf_and_is_recorded() {
+    let mock = Mock::start(&["--time-scale", "25", "--speed-scale", "0.9"]);
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().to_str().unwrap();
+    let (code, text) = fly(
+        &field_plan(),
+        &["--url", &mock.address, "--arm", "--out", out],
+    );
+    assert_eq!(code, 0, "{text}");
+    assert!(text.contains("uploaded and verified 25 items"), "{text}");
+    assert!(text.contains("flown to qF: max "), "{text}");
+    let record: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("flight.json")).unwrap())
+            .unwrap();
+    assert_eq!(record["kind"], "flight");
+    let samples = record["samples"].as_u64().unwrap();
+    // 10 Hz of vehicle time over 200 s of plan, with the take-off before.
+    assert!(samples > 2000, "{record}");
+    assert!(record["speed_commands"].as_u64().unwrap() > 300, "{record}");
+    assert_eq!(record["rejected_commands"], 0);
+    for key in [
+        "time_zero_s",
+        "max_deviation_m",
+        "rms_deviation_m",
+        "path_deviation_m",
+        "arrival_error_s",
+    ] {
+        assert!(record[key].is_f64(), "{key}: {record}");
+    }
+    let csv = std::fs::read_to_string(dir.path().join("flight.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(
+        lines.next(),
+        Some("t_s,lat_deg,lon_deg,alt_rel_m,east_m,north_m,plan_east_m,plan_north_m,along_error_m,cross_error_m,commanded_speed_mps")
+    );
+    assert_eq!(lines.clone().count() as u64, samples);
+    let last: Vec<&str> = lines.last().unwrap().split(',').collect();
+    assert_eq!(last.len(), 11);
+    let (east, north): (f64, f64) = (last[4].parse().unwrap(), last[5].parse().unwrap());
+    assert!(
+        (east - 200.0).hypot(north) < 2.0,
+        "ends at qF: {east}, {north}"
+    );
+    let svg = std::fs::read_to_string(dir.path().join("flight.svg")).unwrap();
+    assert!(
+        svg.starts_with("<svg") && svg.contains("deviation"),
+        "{}",
+        &svg[..100]
+    );
+}
+
+#[test]
+fn bad_input_exits_2_and_vehicle_failures_exit_1() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let out = out.to_str().unwrap();
+    // A mission somewhere else entirely: checked before any vehicle is asked.
+    let elsewhere =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/mission_planner.waypoints");
+    let (code, text) = fly(
+        &field_plan(),
+        &[
+            "--mission-file",
+            elsewhere.to_str().unwrap(),
+            "--url",
+            "udpout:127.0.0.1:9",
+            "--out",
+            out,
+        ],
+    );
+    assert_eq!(code, 2, "{text}");
+    assert!(
+        text.contains("the mission does not fly the plan") && text.contains("q0"),
+        "{text}"
+    );
+    let (code, text) = fly(Path::new("no-such-plan.json"), &["--out", out]);
+    assert_eq!(code, 2, "{text}");
+    assert!(text.contains("no-such-plan.json"), "{text}");
+
+    // The vehicle stands 50 m north of the take-off point: not armed, and told where.
+    let far = Mock::start(&["--time-scale", "10", "--home", "51.8097696,-0.3726755,128"]);
+    let (code, text) = fly(
+        &field_plan(),
+        &["--url", &far.address, "--arm", "--out", out],
+    );
+    assert_eq!(code, 1, "{text}");
+    assert!(
+        text.contains("m from the mission's take-off point") && text.contains("51.8097"),
+        "{text}"
+    );
+    assert!(!text.contains("arming"), "{text}");
+    drop(far);
+
+    // Nobody starts the mission: it says what it waits for, then gives up.
+    let idle = Mock::start(&["--time-scale", "10"]);
+    let (code, text) = fly(
+        &field_plan(),
+        &["--url", &idle.address, "--wait-s", "1", "--out", out],
+    );
+    assert_eq!(code, 1, "{text}");
+    assert!(
+        text.contains("waiting up to 1 s for the pilot to arm and switch to AUTO"),
+        "{text}"
+    );
+    assert!(
+        text.contains("the pilot did not arm and switch to AUTO"),
+        "{text}"
+    );
+    // The record so far stays.
+    let csv = std::fs::read_to_string(dir.path().join("out/flight.csv")).unwrap();
+    assert!(csv.lines().count() > 1, "{csv}");
+    assert!(dir.path().join("out/flight.json").exists());
+}
