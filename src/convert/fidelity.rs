@@ -264,7 +264,7 @@ impl Flyer {
             (v, a) = (0.0, 0.0);
         } else if mark.stop
             && (self.crawling || v == 0.0)
-            && (gap_m < 0.1 || self.braking.contains(&leg))
+            && (gap_m < 0.1 || self.braking[self.next_pass])
         {
             // Braking ended short (by a few centimetres, or more after braking from a
             // corner at speed): the position controller nudges the vehicle onto the point
