@@ -214,3 +214,65 @@ fn bad_input_exits_2_and_vehicle_failures_exit_1() {
     assert!(csv.lines().count() > 1, "{csv}");
     assert!(dir.path().join("out/flight.json").exists());
 }
+
+#[test]
+fn ctrl_c_mid_flight_exits_130_and_keeps_the_record() {
+    let mock = Mock::start(&["--time-scale", "5"]);
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().to_str().unwrap();
+    let mut child = Command::new(BIN)
+        .arg("fly")
+        .arg(field_plan())
+        .args(["--url", &mock.address, "--arm", "--out", out])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("mavplan fly starts");
+    let (tx, rx) = std::sync::mpsc::channel();
+    let stderr = child.stderr.take().unwrap();
+    std::thread::spawn(move || {
+        for line in BufReader::new(stderr).lines().map_while(Result::ok) {
+            if tx.send(line).is_err() {
+                break;
+            }
+        }
+    });
+    // Interrupt once the loop keeps time.
+    let deadline = Instant::now() + Duration::from_secs(60);
+    loop {
+        let left = deadline.saturating_duration_since(Instant::now());
+        match rx.recv_timeout(left) {
+            Ok(line) if line.starts_with("passed q0") => break,
+            Ok(_) => {}
+            Err(_) => {
+                let _ = child.kill();
+                panic!("mavplan fly never passed q0 within 60 s");
+            }
+        }
+    }
+    let status = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let start = Instant::now();
+    let code = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break status.code();
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(10),
+            "did not end on Ctrl-C"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    assert_eq!(code, Some(130));
+    let said: Vec<String> = rx.try_iter().collect();
+    assert!(
+        said.iter().any(|l| l.contains("interrupted (Ctrl-C)")),
+        "{said:?}"
+    );
+    let record = std::fs::read_to_string(dir.path().join("flight.json")).unwrap();
+    assert!(record.contains("\"kind\": \"flight\""), "{record}");
+    assert!(dir.path().join("flight.csv").exists() && dir.path().join("flight.svg").exists());
+}
