@@ -25,6 +25,7 @@
 //! is the only code that touches files and the terminal.
 pub mod airframe;
 pub mod convert;
+pub mod fly;
 pub mod formats;
 pub mod geo;
 pub mod link;
