@@ -123,7 +123,8 @@ fn point(sample: [f64; 3]) -> [f64; 2] {
 }
 
 /// When the vehicle passed `q0` (on the track's clock): the closest approach before it
-/// first gets more than [`NEAR_Q0_M`] away after coming within it; leaving from rest,
+/// first gets more than [`NEAR_Q0_M`] away after coming within half of it (so that noise
+/// at the circle's edge on the way in does not close the search); leaving from rest,
 /// the last moment within [`LEAVING_M`] of that closest distance. Fails when the track
 /// never comes within [`NEAR_Q0_M`] of q0.
 pub fn time_zero_s(
@@ -136,9 +137,15 @@ pub fn time_zero_s(
         let closest_m = (0..track.len()).map(d).fold(f64::INFINITY, f64::min);
         return Err(FiguresError::NeverNearQ0 { closest_m });
     };
-    let far = (near..track.len())
-        .find(|&k| d(k) > NEAR_Q0_M)
-        .unwrap_or(track.len());
+    // The window closes when the vehicle gets more than NEAR_Q0_M away, counting only
+    // exits after it came within half of that: a noisy track entering the circle crosses
+    // its edge back and forth, and those crossings are not the vehicle leaving q0.
+    let first_exit = |from: usize| (from..track.len()).find(|&k| d(k) > NEAR_Q0_M);
+    let far = match (near..track.len()).find(|&k| d(k) <= 0.5 * NEAR_Q0_M) {
+        Some(inner) => first_exit(inner),
+        None => first_exit(near),
+    }
+    .unwrap_or(track.len());
     // Closest approach over the segments inside the window (and the one entering it).
     let (mut closest_m, mut at_s) = (d(near), track[near][0]);
     let mut closest_segment = near;
@@ -348,6 +355,27 @@ mod tests {
         // Within 2 m of qF (80, 0) at x = 78: the plan at 39 s, the vehicle at 78/2.2 s.
         let early = 78.0 / 2.2 - 39.0;
         assert!((f.arrival_error_s.unwrap() - early).abs() < 1e-9, "{f:?}");
+    }
+
+    #[test]
+    fn noise_at_the_circle_edge_on_the_way_in_does_not_close_the_search() {
+        // Passes q0 at t = 100 s at 2 m/s; on the way in, around 5 m out, the samples
+        // jitter ±0.2 m across the track so the distance crosses 5 m back and forth.
+        let track: Vec<[f64; 3]> = pass(2.0, 100.0, 0.1, 95.0, 120.0)
+            .into_iter()
+            .enumerate()
+            .map(|(k, s)| {
+                let jitter = if (-5.5..-4.0).contains(&s[1]) && k % 2 == 1 {
+                    [0.4, 0.0]
+                } else {
+                    [0.0, 0.0]
+                };
+                [s[0], s[1] + jitter[0], s[2] + jitter[1]]
+            })
+            .collect();
+        assert!(track.iter().any(|s| s[1] > -5.0 && s[1] < -4.5));
+        let t0 = time_zero_s(&track, [0.0, 0.0], Departure::Moving).unwrap();
+        assert!((t0 - 100.0).abs() < 1e-9, "{t0}");
     }
 
     #[test]
