@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 
-use super::{io, parse_geodetic, parse_number};
+use super::{io, parse_geodetic, parse_non_negative, parse_positive};
 use mavplan::convert::{self, resample::Tolerances, ConvertError, EndAction, Options};
 use mavplan::formats::{self, Format};
 use mavplan::geo::Geodetic;
@@ -43,14 +43,6 @@ pub struct ConvertFlags {
     /// Start at q0 from rest instead of adding a run-up that passes q0 at speed.
     #[arg(long)]
     pub no_run_up: bool,
-}
-
-fn parse_positive(text: &str) -> Result<f64, String> {
-    parse_number(text, |v| v > 0.0, "a number > 0")
-}
-
-fn parse_non_negative(text: &str) -> Result<f64, String> {
-    parse_number(text, |v| v >= 0.0, "a number ≥ 0")
 }
 
 impl ConvertFlags {

@@ -23,6 +23,7 @@ pub mod io;
 pub mod keys;
 pub mod link;
 pub mod mission;
+pub mod mock;
 pub mod plan;
 pub mod plots;
 pub mod signing;
@@ -63,7 +64,7 @@ pub enum Command {
     /// streamed as setpoints with --follow), recorded in --out.
     Fly(fly::FlyArgs),
     /// Run a mock autopilot on UDP (ArduCopter behaviour; --px4 for PX4's).
-    Mock(link::MockArgs),
+    Mock(mock::MockArgs),
     /// MAVLink 2 message signing: give a vehicle our key.
     #[command(subcommand)]
     Signing(signing::SigningCommand),
@@ -84,7 +85,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Clear(args) => link::clear(args),
         Command::SetCurrent(args) => link::set_current(args),
         Command::Fly(args) => fly::run(args),
-        Command::Mock(args) => link::mock(args),
+        Command::Mock(args) => mock::mock(args),
         Command::Signing(command) => signing::run(command),
     }
 }
@@ -118,6 +119,16 @@ fn parse_number(text: &str, ok: impl Fn(f64) -> bool, expected: &str) -> Result<
         Ok(v) if v.is_finite() && ok(v) => Ok(v),
         _ => Err(format!("{text:?} is not {expected}")),
     }
+}
+
+/// Parses a finite number > 0 (an argument's value parser).
+fn parse_positive(text: &str) -> Result<f64, String> {
+    parse_number(text, |v| v > 0.0, "a number > 0")
+}
+
+/// Parses a finite number ≥ 0 (an argument's value parser).
+fn parse_non_negative(text: &str) -> Result<f64, String> {
+    parse_number(text, |v| v >= 0.0, "a number ≥ 0")
 }
 
 /// Writes `args` to stdout and flushes it. A closed stdout (`mavplan … | head -1`) is

@@ -322,7 +322,7 @@ async fn the_mock_binary_flies_with_its_fault_flags() {
 fn the_fault_flags_need_fly_and_name_bad_values() {
     for (args, expected) in [
         (vec!["mock", "--speed-scale", "0.9"], "--fly"),
-        (vec!["mock", "--fly", "--time-scale", "0"], "positive"),
+        (vec!["mock", "--fly", "--time-scale", "0"], "a number > 0"),
         (vec!["mock", "--fly", "--gps-noise-m", "-1"], "-1"),
     ] {
         let (code, _, err) = mavplan(&args);
