@@ -1,4 +1,5 @@
-//! Does a mission fly this plan? Its first and last waypoints must be q0 and qF, and its
+//! Does a mission fly this plan? It must start at q0 (its first waypoint after a run-up, or
+//! its take-off point when it takes off over q0) and end at qF (its last waypoint), and its
 //! take-off point and altitude are what the flight sequence needs.
 //!
 //! Owns the agreement check between a mission and the plan it is flown against, in the
@@ -47,8 +48,9 @@ pub struct Agreed {
     pub takeoff_alt_m: f64,
 }
 
-/// Checks that `mission` flies from `q0_m` to `qf_m` (its first and last NAV_WAYPOINT
-/// after the NAV_TAKEOFF within [`AGREE_M`]) in `frame`.
+/// Checks that `mission` flies from `q0_m` to `qf_m` in `frame`: its take-off point or else
+/// its first NAV_WAYPOINT after the NAV_TAKEOFF within [`AGREE_M`] of q0, its last one
+/// within it of qF.
 ///
 /// Fails when it has no take-off or no waypoint, or either end is elsewhere.
 pub fn agree(
@@ -67,8 +69,15 @@ pub fn agree(
     let (Some(first), Some(last)) = (route.legs.first(), route.legs.last()) else {
         return Err(MissionPlanError::NoWaypoint);
     };
+    // A mission without a run-up takes off over q0 and leaves it from rest: its path
+    // starts at the take-off point, and its first waypoint is already along the plan.
+    let start_m = if dist(route.start_m, q0_m) <= AGREE_M {
+        route.start_m
+    } else {
+        first.to_m
+    };
     for (which, point, p, q) in [
-        ("first", "q0", first.to_m, q0_m),
+        ("first", "q0", start_m, q0_m),
         ("last", "qF", last.to_m, qf_m),
     ] {
         let distance_m = dist(p, q);
