@@ -3,16 +3,16 @@
 //! [`crate::fly::Telemetry`], with each autopilot's mode numbers.
 //!
 //! Owns the mode tables (ArduCopter's custom modes; PX4's main and sub modes packed into
-//! HEARTBEAT's custom_mode) and every field of the messages the flight sends. Must not:
-//! decide when anything is sent (that is [`crate::fly::flight`]) or touch sockets.
+//! HEARTBEAT's custom_mode), every field of the messages the flight sends, and
+//! [`command_long`], the COMMAND_LONG any ground station here sends. Must not: decide when
+//! anything is sent (that is [`crate::fly::flight`]) or touch sockets.
 
 use mavlink::dialects::common::{
-    MavCmd, MavMessage, MavModeFlag, MavResult, PositionTargetTypemask,
+    MavCmd, MavMessage, MavModeFlag, MavResult, PositionTargetTypemask, COMMAND_LONG_DATA,
     SET_POSITION_TARGET_GLOBAL_INT_DATA,
 };
 
 use super::proto::Peer;
-use super::sim_vehicle::command_long;
 use crate::fly::{AckResult, Command, CommandKind, Fix, Mode, Telemetry};
 use crate::geo::{deg_to_e7, e7_to_deg};
 use crate::mission::{Autopilot, FRAME_RELATIVE_ALT_INT};
@@ -74,6 +74,24 @@ fn custom_mode_matches(autopilot: Option<Autopilot>, mode: Mode, custom: u32) ->
         (Some(Autopilot::Px4), Mode::Offboard) => (custom >> 16) & 0xff == px4::MAIN_OFFBOARD,
         _ => custom_mode(autopilot, mode) == Some(custom),
     }
+}
+
+/// A COMMAND_LONG of `command` with params 1–7 for `to`, as a ground station sends it.
+pub fn command_long(to: Peer, command: MavCmd, params: [f32; 7]) -> MavMessage {
+    let [param1, param2, param3, param4, param5, param6, param7] = params;
+    MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
+        param1,
+        param2,
+        param3,
+        param4,
+        param5,
+        param6,
+        param7,
+        command,
+        target_system: to.system,
+        target_component: to.component,
+        confirmation: 0,
+    })
 }
 
 /// `command` as the message that carries it to `target`; `None` for a mode `autopilot`

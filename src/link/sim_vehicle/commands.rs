@@ -9,7 +9,7 @@
 //! mission). Must not: move the vehicle itself (the tasks it sets do).
 
 use mavlink::dialects::common::{
-    MavCmd, MavFrame, MavMessage, MavResult, MavSeverity, MissionState, PositionTargetTypemask,
+    MavCmd, MavFrame, MavResult, MavSeverity, MissionState, PositionTargetTypemask,
     COMMAND_INT_DATA, COMMAND_LONG_DATA, SET_POSITION_TARGET_GLOBAL_INT_DATA,
     SET_POSITION_TARGET_LOCAL_NED_DATA,
 };
@@ -33,24 +33,6 @@ pub(super) struct Command {
     x: f64,
     y: f64,
     z: f32,
-}
-
-/// A COMMAND_LONG of `command` with params 1–7 for `to`, as a ground station sends it.
-pub fn command_long(to: Peer, command: MavCmd, params: [f32; 7]) -> MavMessage {
-    let [param1, param2, param3, param4, param5, param6, param7] = params;
-    MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
-        param1,
-        param2,
-        param3,
-        param4,
-        param5,
-        param6,
-        param7,
-        command,
-        target_system: to.system,
-        target_component: to.component,
-        confirmation: 0,
-    })
 }
 
 impl Command {

@@ -34,7 +34,6 @@ use crate::convert::vehicle::Vehicle;
 use crate::geo::{deg_to_e7, e7_to_deg, Geodetic, LocalFrame};
 use crate::mission::{is_global_frame, Autopilot, Home, MissionItem};
 use auto::{Auto, Context, Event};
-pub use commands::command_long;
 pub use mode::Mode;
 use motion::{Kinematics, Vertical};
 

@@ -12,6 +12,7 @@ use mavlink::dialects::common::{
 
 use super::*;
 use crate::convert::fidelity::{replay, Leg, Route};
+use crate::link::command::command_long;
 use crate::link::proto::server::SITL_HOME;
 use crate::mission::FRAME_RELATIVE_ALT_INT;
 
