@@ -142,7 +142,7 @@ impl SimVehicle {
     /// Switches to `mode` if the autopilot allows it now, and starts what the mode does.
     pub(super) fn set_mode(&mut self, mode: Mode) -> MavResult {
         let autopilot = self.config.autopilot;
-        if mode.custom_mode(autopilot).is_none() {
+        if mode.custom_mode(autopilot).is_none() || self.config.denied_modes.contains(&mode) {
             return MavResult::MAV_RESULT_DENIED;
         }
         let refused = match autopilot {

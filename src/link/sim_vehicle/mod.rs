@@ -80,6 +80,9 @@ pub struct SimConfig {
     /// Commands answered MAV_RESULT_DENIED whatever the state (a fault: a vehicle that
     /// rejects speed commands, say).
     pub denied: Vec<MavCmd>,
+    /// Modes a change to is answered MAV_RESULT_DENIED whatever the state (a fault: a
+    /// vehicle whose AUTO is disabled, say).
+    pub denied_modes: Vec<Mode>,
 }
 
 impl SimConfig {
@@ -100,6 +103,7 @@ impl SimConfig {
             gps_fix_after: DEFAULT_GPS_FIX,
             position_interval: Some(DEFAULT_POSITION_INTERVAL),
             denied: Vec::new(),
+            denied_modes: Vec::new(),
         }
     }
 }

@@ -590,14 +590,17 @@ fn reported_positions_carry_the_seeded_gps_noise_once_there_is_a_fix() {
 }
 
 #[test]
-fn a_denied_command_is_denied_whatever_the_state() {
+fn a_denied_command_or_mode_is_denied_whatever_the_state() {
     let mut sim = Sim::new(SimConfig {
         denied: vec![MavCmd::MAV_CMD_DO_CHANGE_SPEED],
+        denied_modes: vec![Mode::Loiter],
         ..SimConfig::new(Autopilot::ArduPilot, SITL_HOME)
     });
     sim.v
         .set_mission(&mission(Autopilot::ArduPilot, 4.0, &[[400.0, 0.0]]));
     sim.guided_takeoff(10.0);
+    assert_eq!(sim.set_mode(5.0, 0.0), MavResult::MAV_RESULT_DENIED);
+    assert_eq!(sim.v.mode(), Mode::Guided);
     assert_eq!(sim.set_mode(3.0, 0.0), MavResult::MAV_RESULT_ACCEPTED);
     sim.run(15.0);
     let speed = [1.0, 8.0, -1.0, 0.0, 0.0, 0.0, 0.0];
