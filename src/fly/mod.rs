@@ -6,7 +6,8 @@
 //! with the plan ([`mission`]), the causal time zero ([`zero`]), the speed controller
 //! ([`pace`]), the setpoint stream ([`follow`]) and the sequence from take-off to qF
 //! ([`flight`]). Must not: open sockets, read the clock or print; the link's
-//! [`crate::link::flying`] drives it, tests drive it on simulated time.
+//! [`crate::link::flying`] drives it (and its tests fly it against the flying mock's
+//! vehicle on simulated time).
 
 pub mod flight;
 pub mod follow;
@@ -15,8 +16,6 @@ pub mod pace;
 pub mod path;
 pub mod zero;
 
-#[cfg(test)]
-mod sim;
 #[cfg(test)]
 mod tests;
 

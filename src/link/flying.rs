@@ -5,6 +5,9 @@
 //! a mission transfer. Must not: decide anything about the flight (that is
 //! [`crate::fly::flight`]) or touch files and the terminal (events go to the observer).
 
+#[cfg(test)]
+mod tests;
+
 use std::time::{Duration, Instant};
 
 use super::autopilot;

@@ -160,7 +160,8 @@ pub struct SimVehicle {
     outbox: VecDeque<Out>,
 }
 
-fn frame_at(home: Home) -> LocalFrame {
+/// The home frame of a vehicle at `home`: east, north, up metres, origin on the ground.
+pub(crate) fn frame_at(home: Home) -> LocalFrame {
     LocalFrame::new(Geodetic {
         lat_deg: e7_to_deg(home.lat_e7),
         lon_deg: e7_to_deg(home.lon_e7),

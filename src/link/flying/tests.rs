@@ -1,0 +1,510 @@
+//! The flight ([`crate::fly`]) against the flying mock's vehicle
+//! ([`crate::link::sim_vehicle`]) on simulated time, every command and report through its
+//! MAVLink spelling ([`crate::link::command`]) and the HEARTBEAT the mock's server streams:
+//! the field mission flown paced, open loop and followed, and the sequence's failures.
+
+use std::time::{Duration, Instant};
+
+use mavlink::dialects::common::MavCmd;
+
+use crate::convert::figures::{figures, Departure, Figures};
+use crate::convert::{self, Options};
+use crate::fly::flight::{Config, Counts, Event, Flight, FlyError, How};
+use crate::fly::mission::agree;
+use crate::fly::pace::Gains;
+use crate::fly::path::PlannedPath;
+use crate::fly::{Command, Mode, Telemetry};
+use crate::geo::{deg_to_e7, LocalFrame};
+use crate::link::command;
+use crate::link::proto::server::{self, Server};
+use crate::link::proto::Peer;
+use crate::link::sim_vehicle::{self, frame_at, SimConfig, SimVehicle, DEFAULT_GPS_FIX, STEP};
+use crate::mission::{Autopilot, Home, MissionItem};
+use crate::plan::parse_plan_json;
+use crate::system::Timed;
+
+const FIELD_PLAN: &str = include_str!("../../../missions/field/plan.json");
+
+/// The flying mock without its socket: the vehicle, and the server's HEARTBEAT and
+/// MISSION_CURRENT saying its state once a simulated second, as the mock's loop runs them.
+struct Mock {
+    autopilot: Autopilot,
+    me: Peer,
+    vehicle: SimVehicle,
+    server: Server,
+    /// The instant of simulated time zero (the server's clock).
+    boot: Instant,
+}
+
+impl Mock {
+    /// A vehicle of `config` booting at `boot` and holding `items`.
+    fn new(config: SimConfig, items: &[MissionItem], boot: Instant) -> Self {
+        let server = Server::new(
+            server::Config {
+                autopilot: config.autopilot,
+                me: config.me,
+                home: config.home,
+                ..server::Config::default()
+            },
+            boot,
+        );
+        let (autopilot, me) = (config.autopilot, config.me);
+        let mut vehicle = SimVehicle::new(config);
+        vehicle.set_mission(items);
+        Self {
+            autopilot,
+            me,
+            vehicle,
+            server,
+            boot,
+        }
+    }
+
+    /// Sends the flight's `command` at simulated time `now`, as MAVLink.
+    fn send(&mut self, c: &Command, now: Duration) {
+        let msg = command::message(c, Some(self.autopilot), self.me)
+            .unwrap_or_else(|| panic!("{:?} has no way to say {c:?}", self.autopilot));
+        self.vehicle.handle_message(Peer::GROUND_STATION, &msg, now);
+    }
+
+    /// Flies on to simulated time `now`; what the vehicle and the server sent meanwhile,
+    /// as the flight reads it.
+    fn run_to(&mut self, now: Duration) -> Vec<Telemetry> {
+        self.vehicle.advance_to(now);
+        self.server.set_current_seq(self.vehicle.current_seq());
+        self.server.set_status(self.vehicle.status());
+        self.server.handle_timeout(self.boot + now);
+        let mut heard = Vec::new();
+        while let Some(out) = self
+            .vehicle
+            .poll_transmit()
+            .or_else(|| self.server.poll_transmit())
+        {
+            heard.extend(command::telemetry(&out.msg, Some(self.autopilot)));
+        }
+        heard
+    }
+
+    /// The vehicle's mode as the flight names it.
+    fn mode(&self) -> Mode {
+        command::mode_of(Some(self.autopilot), self.vehicle.status().custom_mode)
+    }
+}
+
+struct Flown {
+    outcome: Result<(), FlyError>,
+    said: Vec<String>,
+    counts: Counts,
+    /// The figures of the record (what the vehicle reported, GPS noise and all).
+    figures: Option<Figures>,
+    /// The figures of where the vehicle truly was at the same reports.
+    truth: Option<Figures>,
+    /// The vehicle's mode at the end.
+    final_mode: Mode,
+}
+
+/// How the simulated vehicle misbehaves: the flying mock's faults.
+#[derive(Debug, Clone)]
+struct Faults {
+    /// It flies this factor × the commanded speed.
+    speed_scale: f64,
+    /// Standard deviation of the noise on reported positions, each axis, metres.
+    gps_noise_m: f64,
+    /// The GPS fix comes this long after boot.
+    gps_fix_after: Duration,
+    /// Commands answered MAV_RESULT_DENIED.
+    denied: Vec<MavCmd>,
+    /// Modes answered MAV_RESULT_DENIED.
+    denied_modes: Vec<sim_vehicle::Mode>,
+}
+
+impl Default for Faults {
+    fn default() -> Self {
+        Self {
+            speed_scale: 1.0,
+            gps_noise_m: 0.0,
+            gps_fix_after: DEFAULT_GPS_FIX,
+            denied: Vec::new(),
+            denied_modes: Vec::new(),
+        }
+    }
+}
+
+/// One simulated flight's set-up.
+#[derive(Clone)]
+struct Run {
+    how: How,
+    arm: bool,
+    faults: Faults,
+    /// Where the vehicle stands, off the take-off point.
+    offset_m: [f64; 2],
+    autopilot: Autopilot,
+    wait_s: u64,
+    /// Ctrl-C at this simulated time from the start.
+    cancel_at_s: Option<f64>,
+    /// The vehicle falls silent at this simulated time from the start.
+    silent_at_s: Option<f64>,
+}
+
+impl Run {
+    fn new(how: How, faults: Faults) -> Self {
+        Self {
+            how,
+            arm: true,
+            faults,
+            offset_m: [0.0, 0.0],
+            autopilot: Autopilot::ArduPilot,
+            wait_s: 60,
+            cancel_at_s: None,
+            silent_at_s: None,
+        }
+    }
+}
+
+/// Flies the field mission against the flying mock's vehicle until the flight ends.
+fn fly(run: Run) -> Flown {
+    let Run {
+        how,
+        arm,
+        faults,
+        offset_m,
+        autopilot,
+        ..
+    } = run.clone();
+    let loaded = parse_plan_json(FIELD_PLAN).unwrap();
+    let options = Options {
+        autopilot,
+        ..Options::default()
+    };
+    let exported = convert::export(&loaded, None, &options).unwrap();
+    let mission = exported.converted.mission;
+    let frame = LocalFrame::new(loaded.scenario.origin.unwrap());
+    let points = loaded.trajectory();
+    let plan = Timed {
+        points_m: &points,
+        slot_s: loaded.scenario.slot_s(),
+    };
+    let agreed = agree(&mission, &frame, points[0], points[points.len() - 1]).unwrap();
+    // The vehicle boots where it stands, on the ground, and stays there.
+    let start = frame.to_geodetic([
+        agreed.takeoff_m[0] + offset_m[0],
+        agreed.takeoff_m[1] + offset_m[1],
+        0.0,
+    ]);
+    let home = Home {
+        lat_e7: deg_to_e7(start.lat_deg),
+        lon_e7: deg_to_e7(start.lon_deg),
+        alt_amsl_m: start.alt_m as f32,
+    };
+    let vehicle = SimConfig {
+        stay_at_home: true,
+        speed_scale: faults.speed_scale,
+        gps_noise_m: faults.gps_noise_m,
+        seed: 7,
+        gps_fix_after: faults.gps_fix_after,
+        denied: faults.denied.clone(),
+        denied_modes: faults.denied_modes.clone(),
+        ..SimConfig::new(autopilot, home)
+    };
+    let vehicle_frame = frame_at(home);
+    let config = Config {
+        autopilot: Some(autopilot),
+        how,
+        arm,
+        wait: Duration::from_secs(run.wait_s),
+        max_speed_mps: loaded.scenario.max_speed_mps,
+        gains: Gains::default(),
+        frame: frame.clone(),
+        path: PlannedPath::new(plan),
+        mission: agreed,
+    };
+    let t0 = Instant::now();
+    let mut mock = Mock::new(vehicle, mission.items(), t0);
+    let mut flight = Flight::new(config, t0);
+    let (mut track, mut truth, mut said) = (Vec::new(), Vec::new(), Vec::new());
+    let mut elapsed = Duration::ZERO;
+    let outcome = loop {
+        while let Some(c) = flight.poll_transmit() {
+            mock.send(&c, elapsed);
+        }
+        while let Some(event) = flight.poll_event() {
+            match event {
+                Event::Sample(s) => track.push([s.fix.time_s, s.position_m[0], s.position_m[1]]),
+                Event::Said(text) => said.push(text),
+                Event::TimeZero(_) | Event::VehicleText(_) => {}
+            }
+        }
+        if let Some(outcome) = flight.outcome() {
+            break outcome.clone();
+        }
+        assert!(elapsed.as_secs() < 600, "the flight never ended: {said:?}");
+        elapsed += STEP;
+        let now = t0 + elapsed;
+        let secs = elapsed.as_secs_f64();
+        if run
+            .cancel_at_s
+            .is_some_and(|t| secs >= t && secs < t + STEP.as_secs_f64())
+        {
+            flight.cancel(now);
+        }
+        let mut heard = mock.run_to(elapsed);
+        if run.silent_at_s.is_some_and(|t| secs >= t) {
+            heard.clear();
+        }
+        for telemetry in heard {
+            if let Telemetry::Position(fix) = &telemetry {
+                let g = vehicle_frame.to_geodetic(mock.vehicle.position_m());
+                let p = frame.to_enu(&g);
+                truth.push([fix.time_s, p[0], p[1]]);
+            }
+            flight.handle(&telemetry, now);
+        }
+        if flight.deadline().is_some_and(|d| d <= now) {
+            flight.handle_timeout(now);
+        }
+    };
+    Flown {
+        outcome,
+        said,
+        counts: flight.counts(),
+        figures: figures(&track, plan, Departure::Moving).ok(),
+        truth: figures(&truth, plan, Departure::Moving).ok(),
+        final_mode: mock.mode(),
+    }
+}
+
+fn faults(speed_scale: f64, gps_noise_m: f64) -> Faults {
+    Faults {
+        speed_scale,
+        gps_noise_m,
+        ..Faults::default()
+    }
+}
+
+/// The loop keeps time on a vehicle that flies 0.9× or 1.1× what it is told, and on
+/// noisy positions: where the vehicle truly was stays within 1 m of the plan and arrives
+/// within 0.3 s. (The record itself carries the noise on top, which no loop can take
+/// out.)
+#[test]
+fn paced_flights_keep_time_whatever_the_vehicle_makes_of_the_speed() {
+    for (scale, noise) in [(0.9, 0.0), (1.1, 0.0), (1.0, 0.3), (0.9, 0.3)] {
+        let flown = fly(Run::new(How::Pace, faults(scale, noise)));
+        assert_eq!(flown.outcome, Ok(()), "{:?}", flown.said);
+        let (f, truth) = (flown.figures.unwrap(), flown.truth.unwrap());
+        assert!(
+            truth.max_deviation_m <= 1.0,
+            "×{scale}, {noise} m: {truth:?}"
+        );
+        assert!(
+            truth.arrival_error_s.unwrap().abs() <= 0.3,
+            "×{scale}, {noise} m: {truth:?}"
+        );
+        if noise == 0.0 {
+            // The record is the truth to GLOBAL_POSITION_INT's resolution: 1e-7° rounds
+            // to within 0.6 cm.
+            assert!(
+                (f.max_deviation_m - truth.max_deviation_m).abs() < 0.01,
+                "{f:?}"
+            );
+        }
+        assert!(flown.counts.speed_commands > 300, "{:?}", flown.counts);
+    }
+}
+
+#[test]
+fn open_loop_at_nine_tenths_arrives_late() {
+    let flown = fly(Run::new(How::Record, faults(0.9, 0.0)));
+    assert_eq!(flown.outcome, Ok(()), "{:?}", flown.said);
+    let f = flown.figures.unwrap();
+    assert!(f.arrival_error_s.unwrap() > 5.0, "{f:?}");
+    assert_eq!(flown.counts.speed_commands, 0);
+}
+
+#[test]
+fn following_keeps_within_a_few_decimetres() {
+    for autopilot in [Autopilot::ArduPilot, Autopilot::Px4] {
+        let flown = fly(Run {
+            autopilot,
+            ..Run::new(How::Follow, Faults::default())
+        });
+        assert_eq!(flown.outcome, Ok(()), "{:?}", flown.said);
+        let f = flown.figures.unwrap();
+        assert!(f.max_deviation_m <= 0.3, "{autopilot:?}: {f:?}");
+        assert!(
+            f.arrival_error_s.unwrap().abs() <= 0.2,
+            "{autopilot:?}: {f:?}"
+        );
+    }
+}
+
+#[test]
+fn a_vehicle_away_from_the_takeoff_point_is_not_armed() {
+    let flown = fly(Run {
+        offset_m: [30.0, -40.0],
+        ..Run::new(How::Pace, Faults::default())
+    });
+    let Err(FlyError::FarFromTakeoff { distance_m, .. }) = flown.outcome else {
+        panic!("{:?}", flown.outcome);
+    };
+    assert!((distance_m - 50.0).abs() < 0.1, "{distance_m}");
+    assert!(
+        !flown.said.iter().any(|s| s.contains("arming")),
+        "{:?}",
+        flown.said
+    );
+}
+
+#[test]
+fn without_arm_it_waits_for_the_pilot_and_says_for_what() {
+    let flown = fly(Run {
+        arm: false,
+        wait_s: 5,
+        ..Run::new(How::Pace, Faults::default())
+    });
+    assert!(
+        matches!(flown.outcome, Err(FlyError::NeverStarted { .. })),
+        "{:?}",
+        flown.outcome
+    );
+    assert!(flown.said[0].contains("switch to AUTO"), "{:?}", flown.said);
+}
+
+/// Before its GPS fix the mock refuses what the autopilot refuses: ArduCopter GUIDED
+/// (FAILED, "PreArm: …"), PX4 arming (TEMPORARILY_REJECTED). The flight asks again.
+#[test]
+fn arming_is_retried_while_refused_and_given_up_after_the_wait() {
+    // The fix comes at 8 s: the step succeeds after being refused.
+    let late_fix = Faults {
+        gps_fix_after: Duration::from_secs(8),
+        ..Faults::default()
+    };
+    for (autopilot, refused) in [
+        (
+            Autopilot::ArduPilot,
+            "switching to GUIDED: refused (PreArm: Mode change: waiting for GPS 3D fix)",
+        ),
+        (
+            Autopilot::Px4,
+            "arming: refused (Arming denied: no valid position estimate)",
+        ),
+    ] {
+        let flown = fly(Run {
+            autopilot,
+            ..Run::new(How::Record, late_fix.clone())
+        });
+        assert_eq!(flown.outcome, Ok(()), "{autopilot:?}: {:?}", flown.said);
+        assert!(
+            flown.said.iter().any(|s| s.contains(refused)),
+            "{autopilot:?}: {:?}",
+            flown.said
+        );
+    }
+    // … but not within a 4 s wait.
+    let guided = fly(Run {
+        wait_s: 4,
+        ..Run::new(How::Record, late_fix.clone())
+    });
+    assert!(
+        matches!(&guided.outcome, Err(FlyError::Command { what, why })
+            if what == "switching to GUIDED" && why.starts_with("refused for 4 s")),
+        "{:?}",
+        guided.outcome
+    );
+    let arming = fly(Run {
+        wait_s: 4,
+        autopilot: Autopilot::Px4,
+        ..Run::new(How::Record, late_fix)
+    });
+    assert!(
+        matches!(arming.outcome, Err(FlyError::ArmingRefused { .. })),
+        "{:?}",
+        arming.outcome
+    );
+}
+
+#[test]
+fn auto_refused_is_a_vehicle_failure() {
+    let flown = fly(Run::new(
+        How::Pace,
+        Faults {
+            denied_modes: vec![sim_vehicle::Mode::Auto],
+            ..Faults::default()
+        },
+    ));
+    let Err(FlyError::Command { what, why }) = &flown.outcome else {
+        panic!("{:?}", flown.outcome);
+    };
+    assert!(
+        what.contains("AUTO") && why.contains("MAV_RESULT 2"),
+        "{what}: {why}"
+    );
+}
+
+#[test]
+fn rejected_speed_commands_are_counted_and_the_mission_flies_on() {
+    let flown = fly(Run::new(
+        How::Pace,
+        Faults {
+            denied: vec![MavCmd::MAV_CMD_DO_CHANGE_SPEED],
+            ..faults(0.9, 0.0)
+        },
+    ));
+    let c = flown.counts;
+    assert!(
+        c.speed_commands > 300 && c.rejected_commands == c.speed_commands,
+        "{c:?}"
+    );
+    assert!(
+        matches!(
+            flown.outcome,
+            Err(FlyError::SpeedRejected { result: 2, .. })
+        ),
+        "{:?}",
+        flown.outcome
+    );
+    // Flown open loop, so late.
+    assert!(flown.figures.unwrap().arrival_error_s.unwrap() > 5.0);
+}
+
+#[test]
+fn telemetry_that_stops_ends_the_flight() {
+    let flown = fly(Run {
+        silent_at_s: Some(60.0),
+        ..Run::new(How::Pace, Faults::default())
+    });
+    assert!(
+        matches!(
+            flown.outcome,
+            Err(FlyError::TelemetryStopped {
+                following: false,
+                ..
+            })
+        ),
+        "{:?}",
+        flown.outcome
+    );
+}
+
+#[test]
+fn ctrl_c_stops_pacing_as_it_is_and_leaves_following_for_loiter() {
+    let paced = fly(Run {
+        cancel_at_s: Some(60.0),
+        ..Run::new(How::Pace, Faults::default())
+    });
+    assert_eq!(paced.outcome, Err(FlyError::Interrupted));
+    assert!(
+        !paced.said.iter().any(|s| s.contains("LOITER")),
+        "{:?}",
+        paced.said
+    );
+    let followed = fly(Run {
+        cancel_at_s: Some(60.0),
+        ..Run::new(How::Follow, Faults::default())
+    });
+    assert_eq!(followed.outcome, Err(FlyError::Interrupted));
+    assert_eq!(
+        followed.said.last().map(String::as_str),
+        Some("switching to LOITER")
+    );
+    assert_eq!(followed.final_mode, Mode::Loiter);
+}
