@@ -34,7 +34,6 @@ use crate::convert::vehicle::Vehicle;
 use crate::geo::{deg_to_e7, e7_to_deg, Geodetic, LocalFrame};
 use crate::mission::{is_global_frame, Autopilot, Home, MissionItem};
 use auto::{Auto, Context, Event};
-pub use commands::command_long;
 pub use mode::Mode;
 use motion::{Kinematics, Vertical};
 
@@ -81,6 +80,9 @@ pub struct SimConfig {
     /// Commands answered MAV_RESULT_DENIED whatever the state (a fault: a vehicle that
     /// rejects speed commands, say).
     pub denied: Vec<MavCmd>,
+    /// Modes a change to is answered MAV_RESULT_DENIED whatever the state (a fault: a
+    /// vehicle whose AUTO is disabled, say).
+    pub denied_modes: Vec<Mode>,
 }
 
 impl SimConfig {
@@ -101,6 +103,7 @@ impl SimConfig {
             gps_fix_after: DEFAULT_GPS_FIX,
             position_interval: Some(DEFAULT_POSITION_INTERVAL),
             denied: Vec::new(),
+            denied_modes: Vec::new(),
         }
     }
 }
@@ -157,7 +160,8 @@ pub struct SimVehicle {
     outbox: VecDeque<Out>,
 }
 
-fn frame_at(home: Home) -> LocalFrame {
+/// The home frame of a vehicle at `home`: east, north, up metres, origin on the ground.
+pub(crate) fn frame_at(home: Home) -> LocalFrame {
     LocalFrame::new(Geodetic {
         lat_deg: e7_to_deg(home.lat_e7),
         lon_deg: e7_to_deg(home.lon_e7),
