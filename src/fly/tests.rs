@@ -27,3 +27,33 @@ fn a_mission_that_does_not_end_at_qf_is_refused() {
     );
     assert!(err.to_string().contains("qF"), "{err}");
 }
+
+#[test]
+fn a_mission_taking_off_over_q0_starts_there() {
+    // Without a run-up the converter takes off over q0, and the first waypoint is already
+    // along the plan; the mission still starts at q0 (as a rest-to-rest plan's does).
+    let loaded = parse_plan_json(FIELD_PLAN).unwrap();
+    let options = Options {
+        run_up: false,
+        ..Options::default()
+    };
+    let mission = convert::export(&loaded, None, &options)
+        .unwrap()
+        .converted
+        .mission;
+    let frame = LocalFrame::new(loaded.scenario.origin.unwrap());
+    let points = loaded.trajectory();
+    let (q0, qf) = (points[0], points[points.len() - 1]);
+    let agreed = agree(&mission, &frame, q0, qf).unwrap();
+    assert!(
+        crate::plane::dist(agreed.takeoff_m, q0) < 0.01,
+        "{agreed:?}"
+    );
+    // A q0 that is neither the take-off point nor the first waypoint is refused.
+    let elsewhere = [q0[0] - 3.0, q0[1]];
+    let err = agree(&mission, &frame, elsewhere, qf).unwrap_err();
+    assert!(
+        matches!(err, MissionPlanError::Disagree { which: "first", .. }),
+        "{err}"
+    );
+}
