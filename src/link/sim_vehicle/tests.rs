@@ -1,6 +1,7 @@
 //! The simulated vehicle on simulated time: arming against the GPS fix, take-off, AUTO
 //! against the converter's replay, speed commands and the speed fault, position targets,
-//! OFFBOARD's rules, and the telemetry's rate.
+//! OFFBOARD's rules, and the telemetry's rate. Over 600 lines: one test per behaviour, all
+//! on the one harness at the top.
 
 use std::time::Duration;
 
