@@ -7,8 +7,7 @@ use std::time::Duration;
 
 use mavlink::dialects::common::{
     MavCmd, MavFrame, MavMessage, MavMissionType, MavModeFlag, MavResult, MissionState,
-    PositionTargetTypemask, SET_POSITION_TARGET_GLOBAL_INT_DATA,
-    SET_POSITION_TARGET_LOCAL_NED_DATA,
+    PositionTargetTypemask, SET_POSITION_TARGET_LOCAL_NED_DATA,
 };
 
 use super::*;
@@ -336,30 +335,28 @@ fn a_speed_command_is_acked_and_flown_and_refused_where_arducopter_refuses_it() 
     assert_eq!(state, Some(MissionState::MISSION_STATE_PAUSED));
 }
 
-/// A position target in frame 6 at `p` (east, north) and 10 m, moving at `v` east/north.
-#[allow(deprecated)] // frame 6 is what autopilots take
+/// A position target in frame 6 at `p` (east, north) and 10 m, moving at `v` east/north,
+/// as the flight's follow mode sends it.
 fn target(p: [f64; 2], v: [f64; 2]) -> MavMessage {
     let frame = frame_at(SITL_HOME);
     let g = frame.to_geodetic([p[0], p[1], 0.0]);
-    MavMessage::SET_POSITION_TARGET_GLOBAL_INT(SET_POSITION_TARGET_GLOBAL_INT_DATA {
-        time_boot_ms: 0,
-        lat_int: deg_to_e7(g.lat_deg),
-        lon_int: deg_to_e7(g.lon_deg),
-        alt: 10.0,
-        vx: v[1] as f32,
-        vy: v[0] as f32,
-        vz: 0.0,
-        afx: 0.0,
-        afy: 0.0,
-        afz: 0.0,
-        yaw: 0.0,
-        yaw_rate: 0.0,
-        // Position and velocity: accelerations, yaw and yaw rate ignored.
-        type_mask: PositionTargetTypemask::from_bits_truncate(0x1C0 | 0xC00),
-        target_system: 1,
-        target_component: 1,
-        coordinate_frame: MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
-    })
+    let setpoint = crate::fly::Setpoint {
+        time_s: 0.0,
+        lat_deg: g.lat_deg,
+        lon_deg: g.lon_deg,
+        alt_rel_m: 10.0,
+        velocity_ne_mps: [v[1], v[0]],
+    };
+    let to = Peer {
+        system: 1,
+        component: 1,
+    };
+    crate::link::command::message(
+        &crate::fly::Command::Setpoint(setpoint),
+        Some(Autopilot::ArduPilot),
+        to,
+    )
+    .expect("a setpoint is always spelled")
 }
 
 /// Streams a target moving east at 4 m/s from (0, 20) at 10 Hz for `secs`, from `t0`;
