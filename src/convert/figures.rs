@@ -261,14 +261,7 @@ pub fn figures(
                 .map(|s| point(*s)),
         )
         .chain(arrival.map(|t| position_at(track, t, &mut 0)));
-    let path_deviation_m = flown
-        .map(|p| {
-            points
-                .windows(2)
-                .map(|w| segment_distance(p, w[0], w[1]))
-                .fold(f64::INFINITY, f64::min)
-        })
-        .fold(0.0, f64::max);
+    let path_deviation_m = farthest_from_polyline(flown, points);
     Ok(Figures {
         time_zero_s: t0,
         max_deviation_m: worst,
@@ -279,6 +272,62 @@ pub fn figures(
         samples: track.len(),
     })
 }
+
+/// The largest distance from any of `flown` to the polyline `points` (at least two): the
+/// max over the flown points of the min over the segments, exactly.
+///
+/// Each point is first measured against the segment nearest the previous point (the track
+/// moves along the polyline), and is done if that is within the largest distance found so
+/// far, since it cannot raise the maximum. Otherwise the segments are searched in blocks of
+/// [`BLOCK`], skipping a block whose bounding box is no nearer than the closest segment yet,
+/// and stopping once one is within the maximum. A long track against a long plan then costs
+/// about one segment per point instead of all of them.
+fn farthest_from_polyline(flown: impl Iterator<Item = [f64; 2]>, points: &[[f64; 2]]) -> f64 {
+    let segments = points.len() - 1;
+    let distance = |p: [f64; 2], k: usize| segment_distance(p, points[k], points[k + 1]);
+    let boxes: Vec<([f64; 2], [f64; 2])> = (0..segments)
+        .step_by(BLOCK)
+        .map(|first| {
+            points[first..=(first + BLOCK).min(segments)].iter().fold(
+                ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]),
+                |(lo, hi), q| {
+                    (
+                        [lo[0].min(q[0]), lo[1].min(q[1])],
+                        [hi[0].max(q[0]), hi[1].max(q[1])],
+                    )
+                },
+            )
+        })
+        .collect();
+    let (mut worst, mut near) = (0.0_f64, 0);
+    for p in flown {
+        let (mut closest, mut closest_at) = (distance(p, near), near);
+        for (block, (lo, hi)) in boxes.iter().enumerate() {
+            if closest <= worst {
+                break;
+            }
+            let outside = [
+                (lo[0] - p[0]).max(p[0] - hi[0]).max(0.0),
+                (lo[1] - p[1]).max(p[1] - hi[1]).max(0.0),
+            ];
+            if outside[0].hypot(outside[1]) >= closest {
+                continue;
+            }
+            for k in block * BLOCK..((block + 1) * BLOCK).min(segments) {
+                let d = distance(p, k);
+                if d < closest {
+                    (closest, closest_at) = (d, k);
+                }
+            }
+        }
+        worst = worst.max(closest);
+        near = closest_at;
+    }
+    worst
+}
+
+/// Segments per bounding box in [`farthest_from_polyline`].
+const BLOCK: usize = 32;
 
 /// How closely two tracks of the same mission agree: the RMS and the largest distance
 /// between them at the same time from their own time zeros (`a_zero_s`, `b_zero_s`), over
@@ -355,6 +404,46 @@ mod tests {
         // Within 2 m of qF (80, 0) at x = 78: the plan at 39 s, the vehicle at 78/2.2 s.
         let early = 78.0 / 2.2 - 39.0;
         assert!((f.arrival_error_s.unwrap() - early).abs() < 1e-9, "{f:?}");
+    }
+
+    #[test]
+    fn the_farthest_point_search_equals_the_brute_force_one() {
+        // Random walks against random polylines (an LCG, so the cases are fixed): the
+        // widening search must give exactly the max-min over every segment.
+        let mut state = 0x2545_f491_4f6c_dd1d_u64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for case in 0..200 {
+            let n = 2 + (case * 7) % 150;
+            let mut at = [0.0, 0.0];
+            let points: Vec<[f64; 2]> = (0..n)
+                .map(|_| {
+                    at = [at[0] + 10.0 * next(), at[1] + 10.0 * next()];
+                    at
+                })
+                .collect();
+            let flown: Vec<[f64; 2]> = (0..3 * n)
+                .map(|k| {
+                    let q = points[k * (n - 1) / (3 * n)];
+                    [q[0] + 8.0 * next(), q[1] + 8.0 * next()]
+                })
+                .collect();
+            let brute = flown
+                .iter()
+                .map(|&p| {
+                    points
+                        .windows(2)
+                        .map(|w| segment_distance(p, w[0], w[1]))
+                        .fold(f64::INFINITY, f64::min)
+                })
+                .fold(0.0, f64::max);
+            let fast = farthest_from_polyline(flown.iter().copied(), &points);
+            assert_eq!(fast, brute, "case {case}");
+        }
     }
 
     #[test]
