@@ -2,8 +2,8 @@
 //! COMMAND_LONG or SET_POSITION_TARGET_GLOBAL_INT, and the messages the flight reads as
 //! [`crate::fly::Telemetry`], with each autopilot's mode numbers.
 //!
-//! Owns the mode tables (ArduCopter's custom modes; PX4's main and sub modes packed into
-//! HEARTBEAT's custom_mode), every field of the messages the flight sends, and
+//! Owns the flight's modes on the wire (through the one table of [`super::mode`]), every
+//! field of the messages the flight sends, and
 //! [`command_long`], the COMMAND_LONG any ground station here sends. Must not: decide when
 //! anything is sent (that is [`crate::fly::flight`]) or touch sockets.
 
@@ -12,6 +12,7 @@ use mavlink::dialects::common::{
     SET_POSITION_TARGET_GLOBAL_INT_DATA,
 };
 
+use super::mode::Mode as WireMode;
 use super::proto::Peer;
 use crate::fly::{AckResult, Command, CommandKind, Fix, Mode, Telemetry};
 use crate::geo::{deg_to_e7, e7_to_deg};
@@ -20,59 +21,38 @@ use crate::mission::{Autopilot, FRAME_RELATIVE_ALT_INT};
 /// GLOBAL_POSITION_INT's message id (what SET_MESSAGE_INTERVAL names).
 const GLOBAL_POSITION_INT_ID: f32 = 33.0;
 
-/// ArduCopter's custom modes (ArduCopter/mode.h).
-mod copter {
-    pub const AUTO: u32 = 3;
-    pub const GUIDED: u32 = 4;
-    pub const LOITER: u32 = 5;
-}
-
-/// PX4's main and sub modes (px4_custom_mode.h): custom_mode = main << 16 | sub << 24.
-mod px4 {
-    pub const MAIN_AUTO: u32 = 4;
-    pub const MAIN_OFFBOARD: u32 = 6;
-    pub const SUB_LOITER: u32 = 3;
-    pub const SUB_MISSION: u32 = 4;
-}
-
-/// (main, sub) of a PX4 mode we command; `None` for one PX4 lacks (GUIDED).
-fn px4_mode(mode: Mode) -> Option<(u32, u32)> {
+/// The autopilot's own mode for a mode the flight asks for or reads; `None` for a number
+/// the flight passes through as it is.
+fn wire_mode(mode: Mode) -> Option<WireMode> {
     match mode {
-        Mode::Auto => Some((px4::MAIN_AUTO, px4::SUB_MISSION)),
-        Mode::Loiter => Some((px4::MAIN_AUTO, px4::SUB_LOITER)),
-        Mode::Offboard => Some((px4::MAIN_OFFBOARD, 0)),
-        Mode::Guided | Mode::Other(_) => None,
+        Mode::Auto => Some(WireMode::Auto),
+        Mode::Guided => Some(WireMode::Guided),
+        Mode::Loiter => Some(WireMode::Loiter),
+        Mode::Offboard => Some(WireMode::Offboard),
+        Mode::Other(_) => None,
     }
 }
 
 /// HEARTBEAT's custom_mode for `mode` on `autopilot` (ArduCopter's numbers for any
 /// autopilot but PX4); `None` for a mode the autopilot lacks.
 pub fn custom_mode(autopilot: Option<Autopilot>, mode: Mode) -> Option<u32> {
-    match autopilot {
-        Some(Autopilot::Px4) => px4_mode(mode).map(|(main, sub)| main << 16 | sub << 24),
-        _ => match mode {
-            Mode::Auto => Some(copter::AUTO),
-            Mode::Guided => Some(copter::GUIDED),
-            Mode::Loiter => Some(copter::LOITER),
-            Mode::Offboard => None,
-            Mode::Other(n) => Some(n),
-        },
+    let autopilot = autopilot.unwrap_or(Autopilot::ArduPilot);
+    match (wire_mode(mode), mode) {
+        (Some(wire), _) => wire.custom_mode(autopilot),
+        (None, Mode::Other(n)) if autopilot != Autopilot::Px4 => Some(n),
+        (None, _) => None,
     }
 }
 
 /// The mode HEARTBEAT's `custom_mode` names on `autopilot`.
 pub fn mode_of(autopilot: Option<Autopilot>, custom_mode: u32) -> Mode {
-    [Mode::Auto, Mode::Guided, Mode::Loiter, Mode::Offboard]
-        .into_iter()
-        .find(|m| custom_mode_matches(autopilot, *m, custom_mode))
-        .unwrap_or(Mode::Other(custom_mode))
-}
-
-fn custom_mode_matches(autopilot: Option<Autopilot>, mode: Mode, custom: u32) -> bool {
-    match (autopilot, mode) {
-        // OFFBOARD has no sub mode: compare the main mode alone.
-        (Some(Autopilot::Px4), Mode::Offboard) => (custom >> 16) & 0xff == px4::MAIN_OFFBOARD,
-        _ => custom_mode(autopilot, mode) == Some(custom),
+    let autopilot = autopilot.unwrap_or(Autopilot::ArduPilot);
+    match WireMode::from_custom_mode(autopilot, custom_mode) {
+        Some(WireMode::Auto) => Mode::Auto,
+        Some(WireMode::Guided) => Mode::Guided,
+        Some(WireMode::Loiter) => Mode::Loiter,
+        Some(WireMode::Offboard) => Mode::Offboard,
+        _ => Mode::Other(custom_mode),
     }
 }
 
@@ -118,7 +98,10 @@ pub fn message(
         ),
         Command::SetMode(mode) => {
             let (main, sub) = match autopilot {
-                Some(Autopilot::Px4) => px4_mode(mode)?,
+                Some(Autopilot::Px4) => {
+                    let (main, sub) = wire_mode(mode)?.px4_main_sub()?;
+                    (u32::from(main), u32::from(sub))
+                }
                 _ => (custom_mode(autopilot, mode)?, 0),
             };
             command_long(

@@ -2,13 +2,13 @@
 //! machines ([`proto`]), MAVLink framing ([`frame`]), the connections that carry it
 //! ([`transport`]), link faults as data ([`faults`]), a mock autopilot ([`mock`]),
 //! connection strings ([`address`]), what autopilots do to a mission's spelling
-//! ([`autopilot`]), whole operations with one vehicle ([`session`]), the flying mock's
+//! ([`autopilot`]), flight modes as autopilots number them ([`mode`]), whole operations with one vehicle ([`session`]), the flying mock's
 //! simulated vehicle ([`sim_vehicle`]), and flying a plan: the flight's commands and
 //! telemetry as MAVLink ([`command`]) and the loop that drives [`crate::fly`] over a
 //! session ([`flying`]).
 //!
-//! Dependencies point one way: `proto`, `frame`, `faults` and `autopilot` use the mission
-//! vocabulary only (`sim_vehicle` adds the converter's vehicle model, `command` the
+//! Dependencies point one way: `proto`, `frame`, `faults`, `autopilot` and `mode` use the
+//! mission vocabulary only (`sim_vehicle` adds the converter's vehicle model, `command` the
 //! flight's vocabulary); `transport`, `mock`, `session` and `flying` add tokio and
 //! sockets. Nothing here
 //! touches files or the terminal.
@@ -20,6 +20,7 @@ pub mod faults;
 pub mod flying;
 pub mod frame;
 pub mod mock;
+pub mod mode;
 pub mod proto;
 pub mod session;
 pub mod signing;

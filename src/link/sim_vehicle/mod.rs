@@ -6,7 +6,7 @@
 //! messages out ([`SimVehicle::poll_transmit`]), and the vehicle's state for the server's
 //! HEARTBEAT and MISSION_CURRENT ([`SimVehicle::status`], [`SimVehicle::current_seq`]).
 //! Time moves in steps of [`STEP`]; `time_boot_ms` is simulated time, so a mock running
-//! faster than the wall clock measures the same. Owns the flight: modes ([`mode`]),
+//! faster than the wall clock measures the same. Owns the flight: modes ([`super::mode`]),
 //! arming, the commands and their COMMAND_ACKs (`commands.rs`), the motion
 //! (`motion.rs`), the mission's progress (`auto.rs`) and the telemetry, with GPS noise
 //! drawn from a seeded RNG. Must not: touch sockets, read the clock, or handle the
@@ -14,7 +14,6 @@
 
 mod auto;
 mod commands;
-pub mod mode;
 mod motion;
 #[cfg(test)]
 mod tests;
@@ -28,13 +27,13 @@ use mavlink::dialects::common::{
 };
 
 use super::faults::GpsNoise;
+pub use super::mode::Mode;
 use super::proto::server::{Out, Status};
 use super::proto::Peer;
 use crate::convert::vehicle::Vehicle;
 use crate::geo::{deg_to_e7, e7_to_deg, Geodetic, LocalFrame};
 use crate::mission::{is_global_frame, Autopilot, Home, MissionItem};
 use auto::{Auto, Context, Event};
-pub use mode::Mode;
 use motion::{Kinematics, Vertical};
 
 /// The simulation step.

@@ -1,12 +1,14 @@
-//! Flight modes as the flying mock knows them, and their numbers on the wire: ArduCopter's
-//! custom mode numbers, and PX4's main/sub mode packed into the custom mode.
+//! Flight modes and their numbers on the wire: ArduCopter's custom mode numbers, and PX4's
+//! main/sub mode packed into the custom mode. One table for both sides: the flying mock
+//! reports and takes modes with it, and the flight's commands ([`super::command`]) ask
+//! for them and read them back through it.
 //!
 //! Owns the encoding both ways (HEARTBEAT's custom_mode, SET_MODE, MAV_CMD_DO_SET_MODE's
 //! params). Must not: decide which mode changes are allowed (the vehicle does).
 
 use crate::mission::Autopilot;
 
-/// A flight mode of the simulated vehicle.
+/// A flight mode, as ArduCopter and PX4 number them.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Mode {
     /// ArduCopter STABILIZE (0) / PX4 STABILIZED: manual; with no pilot it holds still.
@@ -80,11 +82,18 @@ impl Mode {
     pub fn custom_mode(self, autopilot: Autopilot) -> Option<u32> {
         match autopilot {
             Autopilot::ArduPilot => ARDUCOPTER.iter().find(|(m, _)| *m == self).map(|(_, n)| *n),
-            Autopilot::Px4 => PX4
-                .iter()
-                .find(|(m, _, _)| *m == self)
-                .map(|(_, main, sub)| px4_custom_mode(*main, *sub)),
+            Autopilot::Px4 => self
+                .px4_main_sub()
+                .map(|(main, sub)| px4_custom_mode(main, sub)),
         }
+    }
+
+    /// PX4's (main, sub) mode for this mode, as MAV_CMD_DO_SET_MODE's param2 and param3
+    /// carry it; `None` for a mode PX4 lacks (GUIDED).
+    pub fn px4_main_sub(self) -> Option<(u8, u8)> {
+        PX4.iter()
+            .find(|(m, _, _)| *m == self)
+            .map(|(_, main, sub)| (*main, *sub))
     }
 
     /// The mode `custom_mode` names on `autopilot`, if it names one the mock flies (a PX4
