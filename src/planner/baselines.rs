@@ -223,22 +223,27 @@ fn trapezoid_fractions(s: &Scenario, d: &Dynamics, length_m: f64) -> Vec<f64> {
     flown.iter().map(|x| x / total).collect()
 }
 
-/// `None` when `path` meets C6, C9 and C10 of the scenario (to [`RETIME_TOL`]), else its
+/// `None` when `path` meets C6, C9 and C10 of the scenario to [`RETIME_TOL`], else its
 /// largest acceleration ‖v[n+1] − v[n]‖/δ, m/s² (for the message).
 fn excess(s: &Scenario, path: &[[f64; 2]]) -> Option<f64> {
-    let d = s.airframe.dynamics;
-    let a_max = d.max_acceleration_mps2.unwrap_or(f64::INFINITY);
+    (!within_limits(s, path, 1.0 + RETIME_TOL)).then(|| system::max_acceleration_mps2(s, path))
+}
+
+/// Whether `path` meets C6, C9 and C10 of the scenario with each limit (Vmax, a_max δ,
+/// a_max δ/2) scaled by `share`: above 1 a tolerance, below it a margin kept free.
+pub(super) fn within_limits(s: &Scenario, path: &[[f64; 2]], share: f64) -> bool {
     let v = system::velocities_mps(s, path);
-    let speed_ok = v
-        .iter()
-        .all(|&x| norm(x) <= s.max_speed_mps * (1.0 + RETIME_TOL));
-    let half = a_max * s.slot_s() / 2.0 * (1.0 + RETIME_TOL);
-    let rest_ok = (!d.start_at_rest || norm(v[0]) <= half)
-        && (!d.end_at_rest || norm(v[s.slots - 1]) <= half);
-    let a = system::max_acceleration_mps2(s, path);
-    if speed_ok && rest_ok && a <= a_max * (1.0 + RETIME_TOL) {
-        None
-    } else {
-        Some(a)
+    if v.iter().any(|&x| norm(x) > share * s.max_speed_mps) {
+        return false;
     }
+    let dynamics = &s.airframe.dynamics;
+    let Some(a_max) = dynamics.max_acceleration_mps2 else {
+        return true;
+    };
+    let step = share * a_max * s.slot_s();
+    let rest_ok =
+        |at_rest: bool, v: Option<&[f64; 2]>| !at_rest || v.is_none_or(|&v| norm(v) <= step / 2.0);
+    v.windows(2).all(|w| dist(w[1], w[0]) <= step)
+        && rest_ok(dynamics.start_at_rest, v.first())
+        && rest_ok(dynamics.end_at_rest, v.last())
 }

@@ -13,6 +13,7 @@
 //! length (from and to rest when C10 asks for it) at tangential acceleration `a/2`; the
 //! turn's centripetal `V²/r` is kept below `0.8 a`. Among the laps and radii for which the
 //! discrete plan meets C6, C9 and C10 with margin, the one of least propulsion is chosen.
+use super::baselines::within_limits;
 use super::PlannerError;
 use crate::plane::{dist, sub};
 use crate::scenario::Scenario;
@@ -135,25 +136,6 @@ impl Profile {
     }
 }
 
-/// Whether the discrete plan meets C6, C9 and C10 within [`MARGIN`] of each limit.
-fn flyable(s: &Scenario, q: &Trajectory) -> bool {
-    let v = system::velocities_mps(s, q);
-    let speed = |v: &[f64; 2]| v[0].hypot(v[1]);
-    if v.iter().any(|v| speed(v) > MARGIN * s.max_speed_mps) {
-        return false;
-    }
-    let dynamics = &s.airframe.dynamics;
-    let Some(a) = dynamics.max_acceleration_mps2 else {
-        return true;
-    };
-    let step = MARGIN * a * s.slot_s();
-    let rest_ok =
-        |at_rest: bool, v: Option<&[f64; 2]>| !at_rest || v.is_none_or(|v| speed(v) <= step / 2.0);
-    v.windows(2).all(|w| dist(w[1], w[0]) <= step)
-        && rest_ok(dynamics.start_at_rest, v.first())
-        && rest_ok(dynamics.end_at_rest, v.last())
-}
-
 /// The racetrack start of least propulsion (see the module's notes).
 ///
 /// Errors: infeasible when q0 = qF, or when no racetrack can be flown in T within the
@@ -219,7 +201,7 @@ pub fn racetrack(s: &Scenario) -> Result<Trajectory, PlannerError> {
                 .collect();
             q[0] = s.start_m;
             q[s.slots] = s.end_m;
-            if !flyable(s, &q) {
+            if !within_limits(s, &q, MARGIN) {
                 continue;
             }
             let propulsion_j = system::propulsion_j(s, &q);
