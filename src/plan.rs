@@ -5,17 +5,18 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::airframe::{Propulsion, RotaryWing};
+use crate::airframe::{Battery, Propulsion, RotaryWing};
 use crate::plane::norm;
 use crate::scenario::{Scenario, ScenarioError, ScenarioFile};
 use crate::system::{self, Allocation, Energies, ShapeError, Trajectory, Violations};
 
 /// The plan.json schema version this build writes.
-pub const SCHEMA_VERSION: u64 = 2;
+pub const SCHEMA_VERSION: u64 = 3;
 
 /// The versions this build reads: 1 is 2 without `vehicle` and `dynamics` (and without
-/// `[vehicle]` in the echoed scenario), so it reads as a plan for the paper's vehicle.
-pub const READABLE_VERSIONS: [u64; 2] = [1, 2];
+/// `[vehicle]` in the echoed scenario), so it reads as a plan for the paper's vehicle; 3 is
+/// 2 with optional keys added (`battery`), so 2 reads as 3 without them.
+pub const READABLE_VERSIONS: [u64; 3] = [1, 2, 3];
 
 /// A plan.json that cannot be used.
 #[derive(Debug, thiserror::Error)]
@@ -27,7 +28,7 @@ pub enum PlanError {
     #[error("key `kind`: found {0:?}, expected \"plan\"")]
     Kind(String),
     /// A schema version this build cannot read.
-    #[error("key `schema_version`: found {found}, this mavplan reads 1 and 2")]
+    #[error("key `schema_version`: found {found}, this mavplan reads 1, 2 and 3")]
     Version { found: u64 },
     /// The echoed scenario is invalid.
     #[error("key `scenario`")]
@@ -198,6 +199,33 @@ impl DynamicsRecord {
     }
 }
 
+/// The plan's energy against its battery (plan.json `battery`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BatteryRecord {
+    /// `vehicle.battery_wh`.
+    pub capacity_wh: f64,
+    /// `vehicle.reserve_fraction` (default filled).
+    pub reserve_fraction: f64,
+    /// Propulsion + UAV computing, Wh (the radiated T·Pu is not in it).
+    pub plan_wh: f64,
+    /// `plan_wh / capacity_wh`; the plan fits while it is at most `1 − reserve_fraction`.
+    pub share: f64,
+}
+
+impl BatteryRecord {
+    /// The record of a plan of `plan_j` joules (propulsion + UAV computing) in `battery`.
+    pub fn new(battery: Battery, plan_j: f64) -> Self {
+        let plan_wh = plan_j / 3600.0;
+        BatteryRecord {
+            capacity_wh: battery.capacity_wh,
+            reserve_fraction: battery.reserve_fraction,
+            plan_wh,
+            share: plan_wh / battery.capacity_wh,
+        }
+    }
+}
+
 /// plan.json. Arrays are 0-based (MODEL.md): `offload_bits[k][N-1] = 0`, `uav_cpu_hz[0] = 0`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -217,6 +245,9 @@ pub struct PlanFile {
     /// The plan's speeds, accelerations and power; present with `vehicle`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub dynamics: Option<DynamicsRecord>,
+    /// The plan's share of the battery; present with `vehicle.battery_wh`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub battery: Option<BatteryRecord>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub lower_bound_j: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -243,6 +274,7 @@ impl PlanFile {
     ) -> Result<Self, ShapeError> {
         let violations = system::check(s, trajectory, allocation)?;
         let has_vehicle = s.file().vehicle.is_some();
+        let energy_j = system::energies(s, trajectory, allocation);
         Ok(Self {
             kind: "plan".into(),
             schema_version: SCHEMA_VERSION,
@@ -253,8 +285,12 @@ impl PlanFile {
             offload_bits: allocation.offload_bits.clone(),
             user_cpu_hz: allocation.user_cpu_hz.clone(),
             uav_cpu_hz: allocation.uav_cpu_hz.clone(),
-            energy_j: system::energies(s, trajectory, allocation),
             dynamics: has_vehicle.then(|| DynamicsRecord::new(s, trajectory)),
+            battery: s
+                .airframe
+                .battery
+                .map(|b| BatteryRecord::new(b, energy_j.objective)),
+            energy_j,
             lower_bound_j: None,
             gap: None,
             iterations: Vec::new(),

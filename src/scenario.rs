@@ -5,7 +5,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::airframe::{Airframe, VehicleError, VehicleFile};
+use crate::airframe::{Airframe, BatteryError, VehicleError, VehicleFile};
 use crate::geo::Geodetic;
 use crate::plane::dist;
 
@@ -49,6 +49,9 @@ pub enum ScenarioError {
     /// The `[vehicle]` table is invalid (the error names the key).
     #[error(transparent)]
     Vehicle(#[from] VehicleError),
+    /// No plan of this horizon can fit `vehicle.battery_wh`.
+    #[error(transparent)]
+    Battery(#[from] BatteryError),
     /// The end cannot be reached in the horizon under the acceleration limit and rest at
     /// the ends (C9, C10 with C6), counted on the slot clock as the checker does.
     #[error(
@@ -276,6 +279,7 @@ impl Scenario {
             Some(v) => v.resolve(f.mass_kg)?,
             None => Airframe::default(),
         };
+        airframe.check_battery_horizon(f.duration_s, f.max_speed_mps)?;
         let dynamics = airframe.dynamics;
         if let Some(a) = dynamics.max_acceleration_mps2 {
             if !dynamics.reaches(distance_m, f.duration_s, f.slots, f.max_speed_mps) {

@@ -1,5 +1,5 @@
 //! `mavplan check PLAN.json`: the independent checker of C1–C8 (and C9, C10 when the
-//! vehicle limits acceleration) on any plan file.
+//! vehicle limits acceleration) on any plan file, and its energy against the battery.
 
 use std::path::PathBuf;
 
@@ -18,7 +18,8 @@ pub struct CheckArgs {
     pub tolerance: f64,
 }
 
-/// Checks every constraint and prints each violation and the energies; fails above tolerance.
+/// Checks every constraint and prints each violation and the energies; fails above
+/// tolerance, or when the plan's energy exceeds its battery less the reserve.
 pub fn run(args: CheckArgs) -> anyhow::Result<()> {
     let text = io::read_text(&args.plan)?;
     let loaded = plan::parse_plan_json(&text)
@@ -38,6 +39,18 @@ pub fn run(args: CheckArgs) -> anyhow::Result<()> {
         e.objective,
         e.radiated
     )?;
+    if let Some(b) = s.airframe.battery {
+        outln!(
+            "battery: the plan uses {:.3} Wh of {} Wh ({:.1}%; {:.0}% held in reserve)",
+            e.objective / 3600.0,
+            b.capacity_wh,
+            100.0 * e.objective / 3600.0 / b.capacity_wh,
+            100.0 * b.reserve_fraction
+        )?;
+        s.airframe
+            .check_battery_plan(e.objective, s.max_speed_mps)
+            .with_context(|| format!("{} does not fit its battery", args.plan.display()))?;
+    }
     if v.max() > args.tolerance {
         anyhow::bail!(
             "max violation {:.3e} exceeds tolerance {:.1e}",

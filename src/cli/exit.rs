@@ -14,6 +14,7 @@
 use std::error::Error;
 use std::process::ExitCode;
 
+use mavplan::airframe::BatteryError;
 use mavplan::convert::ConvertError;
 use mavplan::fly::mission::MissionPlanError;
 use mavplan::formats::FormatError;
@@ -89,7 +90,8 @@ fn classify(e: &(dyn Error + 'static)) -> Option<u8> {
         || e.is::<MissionError>()
         || e.is::<MissionPlanError>()
         || e.is::<StartError>()
-        || e.is::<SigningArgError>();
+        || e.is::<SigningArgError>()
+        || e.is::<BatteryError>();
     if input {
         return Some(EXIT_INPUT);
     }

@@ -430,6 +430,9 @@ pub fn run_plan(args: PlanArgs) -> anyhow::Result<()> {
     let mut watch = Stopwatch::new(&bar, spec.algorithm);
     let job = job::run(&s, &spec, &mut watch).with_context(|| args.algorithm.what())?;
     bar.finish_and_clear();
+    s.airframe
+        .check_battery_plan(job.chosen.energies.objective, s.max_speed_mps)
+        .context("the plan does not fit the battery: nothing written")?;
     let file = job.plan_file(&s, &watch.run(job.chosen_run).iteration_ms);
     let plan_path = args.out.join("plan.json");
     io::write_atomic(&plan_path, plan::write_plan_json(&file).as_bytes())?;

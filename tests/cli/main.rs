@@ -4,6 +4,7 @@
 #[path = "../common/mod.rs"]
 mod common;
 
+mod battery;
 mod check;
 mod exit;
 mod fly;

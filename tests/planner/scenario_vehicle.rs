@@ -161,7 +161,7 @@ fn a_non_positive_value_is_named() {
     let keys = ROTARY_KEYS
         .iter()
         .map(|(k, _)| *k)
-        .chain(["max_acceleration_mps2"]);
+        .chain(["max_acceleration_mps2", "battery_wh"]);
     for key in keys {
         for bad in ["0.0", "-1.0", "nan", "inf"] {
             let line = format!("{key} = {bad}");
@@ -274,4 +274,87 @@ fn the_shortest_duration_accounts_for_the_speed_limit() {
     let s = load(&text.replacen("duration_s = 1.0", "duration_s = 2.0", 1));
     assert!(s.with_duration(shortest_s).is_ok(), "{m}");
     assert!(s.with_duration(shortest_s * (1.0 - 1e-9)).is_err(), "{m}");
+}
+
+#[test]
+fn a_battery_resolves_with_the_default_reserve_and_the_reserve_given() {
+    let s = load(&with_vehicle(&["model = \"rotary\"", "battery_wh = 1e4"]));
+    let b = s.airframe.battery.expect("a battery");
+    assert_eq!((b.capacity_wh, b.reserve_fraction), (1e4, 0.2));
+    assert!((b.usable_wh() - 8e3).abs() < 1e-9);
+    for reserve in [0.0, 0.5, 0.999] {
+        let line = format!("reserve_fraction = {reserve}");
+        let s = load(&with_vehicle(&[
+            "model = \"rotary\"",
+            "battery_wh = 1e4",
+            &line,
+        ]));
+        assert_eq!(s.airframe.battery.unwrap().reserve_fraction, reserve);
+    }
+    // Without the keys there is no battery, and the echo has no battery key.
+    let s = load(&with_vehicle(&["model = \"rotary\""]));
+    assert_eq!(s.airframe.battery, None);
+    let json = serde_json::to_value(s.file()).unwrap();
+    assert!(json["vehicle"].get("battery_wh").is_none());
+}
+
+#[test]
+fn a_battery_with_the_paper_model_is_refused_saying_why() {
+    for model in [Some("model = \"paper\""), None] {
+        let lines: Vec<&str> = model.into_iter().chain(["battery_wh = 100.0"]).collect();
+        let (e, m) = err(&with_vehicle(&lines));
+        assert!(matches!(e, ScenarioError::Vehicle(_)), "{e:?}");
+        assert!(
+            m.contains("`vehicle.battery_wh`") && m.contains("J·s") && m.contains("rotary"),
+            "{m}"
+        );
+    }
+}
+
+#[test]
+fn a_reserve_outside_zero_to_one_or_without_a_battery_is_named() {
+    for bad in ["1.0", "1.5", "-0.1", "nan"] {
+        let line = format!("reserve_fraction = {bad}");
+        let (e, m) = err(&with_vehicle(&[
+            "model = \"rotary\"",
+            "battery_wh = 100.0",
+            &line,
+        ]));
+        assert!(matches!(e, ScenarioError::Vehicle(_)), "{bad}: {e:?}");
+        assert!(
+            m.contains("`vehicle.reserve_fraction`") && m.contains("[0, 1)"),
+            "{bad}: {m}"
+        );
+    }
+    let (e, m) = err(&with_vehicle(&[
+        "model = \"rotary\"",
+        "reserve_fraction = 0.2",
+    ]));
+    assert!(matches!(e, ScenarioError::Vehicle(_)), "{e:?}");
+    assert!(m.contains("needs `vehicle.battery_wh`"), "{m}");
+}
+
+#[test]
+fn a_horizon_longer_than_the_battery_can_hover_is_refused_at_load() {
+    // Table I's 20 N quadrotor: least power P(10) = 126.02 W within Vmax = 10 m/s; 2 s of
+    // it is 0.07001 Wh. A 0.087 Wh battery at 20% reserve holds 0.0696 Wh: refused; 0.088
+    // holds 0.0704 Wh: loads.
+    let lines = |wh: &'static str| ["model = \"rotary\"", wh];
+    let text = vehicle_support::with_vehicle(
+        "2.0",
+        Some(vehicle_support::TABLE_I_MASS_KG),
+        &lines("battery_wh = 0.087"),
+    );
+    let (e, m) = err(&text);
+    assert!(matches!(e, ScenarioError::Battery(_)), "{e:?}");
+    assert!(
+        m.contains("`duration_s` = 2") && m.contains("no plan longer than 1.98"),
+        "{m}"
+    );
+    let text = vehicle_support::with_vehicle(
+        "2.0",
+        Some(vehicle_support::TABLE_I_MASS_KG),
+        &lines("battery_wh = 0.088"),
+    );
+    load(&text);
 }
