@@ -140,12 +140,39 @@ impl Violations {
 /// Propulsion energy by the scenario's model, joules, with `V[n] = ‖q[n+1] − q[n]‖/δ`:
 /// the paper's `Σ κ V[n]²`, or the rotary wing's exact `Σ δ P(V[n])`.
 pub fn propulsion_j(s: &Scenario, trajectory: &[[f64; 2]]) -> f64 {
+    slot_propulsion_j(s, trajectory).sum()
+}
+
+/// Each slot's propulsion energy, joules: `κ V[n]²` or `δ P(V[n])` ([`propulsion_j`]).
+fn slot_propulsion_j<'a>(
+    s: &'a Scenario,
+    trajectory: &'a [[f64; 2]],
+) -> impl Iterator<Item = f64> + 'a {
     let delta = s.slot_s();
-    let speeds = trajectory.windows(2).map(|w| dist(w[0], w[1]) / delta);
-    match &s.airframe.propulsion {
-        Propulsion::Paper => speeds.map(|v| s.kappa() * v * v).sum(),
-        Propulsion::Rotary(r) => speeds.map(|v| delta * r.power_w(v)).sum(),
-    }
+    trajectory.windows(2).map(move |w| {
+        let v = dist(w[0], w[1]) / delta;
+        match &s.airframe.propulsion {
+            Propulsion::Paper => s.kappa() * v * v,
+            Propulsion::Rotary(r) => delta * r.power_w(v),
+        }
+    })
+}
+
+/// Each slot's share of the objective, joules: its propulsion plus the UAV's computing in
+/// it (none in slot 0). The sum is [`Energies::objective`]; the flight compares the
+/// vehicle's consumption with its running total. The caller must have checked shapes.
+pub fn slot_objective_j(s: &Scenario, trajectory: &[[f64; 2]], alloc: &Allocation) -> Vec<f64> {
+    slot_propulsion_j(s, trajectory)
+        .enumerate()
+        .map(|(n, e)| {
+            let computing = if n == 0 {
+                0.0
+            } else {
+                s.computing_j(alloc.uav_cpu_hz[n])
+            };
+            e + computing
+        })
+        .collect()
 }
 
 /// `v[n] = (q[n+1] − q[n]) / δ` for n = 0..N−1, m/s (east, north).

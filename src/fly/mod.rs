@@ -9,6 +9,7 @@
 //! [`crate::link::flying`] drives it (and its tests fly it against the flying mock's
 //! vehicle on simulated time).
 
+pub mod energy;
 pub mod flight;
 pub mod follow;
 pub mod mission;
