@@ -16,12 +16,12 @@ use std::time::{Duration, Instant};
 
 use link_common::{connect_to, mission, start_mock, MISSION};
 use mavlink::MavlinkVersion;
-use mavplan::link::autopilot::compare;
-use mavplan::link::faults::Faults;
-use mavplan::link::proto::server::Config;
-use mavplan::link::proto::Settings;
 use mavplan::link::session::{never_cancel, SessionError};
 use mavplan::mission::Autopilot;
+use mavplan::mock::faults::Faults;
+use mavplan::mock::server::Config;
+use mavplan::wire::protocol::Settings;
+use mavplan::wire::spelling::compare;
 
 /// One upload (with the verifying download if `verify`); `None` when it failed or the mock
 /// does not hold the mission.

@@ -30,8 +30,12 @@ pub mod formats;
 pub mod geo;
 pub mod link;
 pub mod mission;
+pub mod mock;
+#[cfg(test)]
+mod pairs;
 pub mod plan;
 pub mod plane;
 pub mod planner;
 pub mod scenario;
 pub mod system;
+pub mod wire;

@@ -17,11 +17,11 @@ use std::process::ExitCode;
 use mavplan::convert::ConvertError;
 use mavplan::fly::mission::MissionPlanError;
 use mavplan::formats::FormatError;
-use mavplan::link::proto::ProtoError;
 use mavplan::mission::MissionError;
 use mavplan::plan::PlanError;
 use mavplan::planner::job::StartError;
 use mavplan::scenario::ScenarioError;
+use mavplan::wire::protocol::ProtoError;
 
 use super::io::ReadError;
 use super::keys::SigningArgError;

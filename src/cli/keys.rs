@@ -7,7 +7,7 @@
 //! the highest timestamp a run on this host may have used. A run reserves a span of
 //! timestamps under an exclusive lock on `signing.lock` (and gives back what it did not
 //! use when it ends), and the file is replaced atomically, so two runs never sign with the
-//! same timestamp. Must not: sign or verify frames (that is [`mavplan::link::signing`]),
+//! same timestamp. Must not: sign or verify frames (that is [`mavplan::wire::signing`]),
 //! or talk to a vehicle.
 
 use std::collections::BTreeMap;
@@ -17,8 +17,8 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use clap::Args;
-use mavplan::link::signing::{KeyError, SecretKey, UNITS_PER_S};
-use mavplan::link::transport::{LeaseError, Leases, Signing};
+use mavplan::wire::connection::{LeaseError, Leases, Signing};
+use mavplan::wire::signing::{KeyError, SecretKey, UNITS_PER_S};
 
 use super::io::write_atomic;
 

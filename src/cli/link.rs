@@ -17,13 +17,13 @@ use super::exit::{Interrupted, VehicleMission};
 use super::io::{read_text, write_atomic};
 use super::keys::SigningArgs;
 use mavplan::formats::{self, Format};
-use mavplan::link::address::Address;
-use mavplan::link::proto::client::Downloaded;
-use mavplan::link::proto::{Event, Peer, Settings};
+use mavplan::link::client::Downloaded;
 use mavplan::link::session::{Cancel, Session, SessionError, Verified};
-use mavplan::link::signing::Drops;
-use mavplan::link::transport::Signing;
 use mavplan::mission::Mission;
+use mavplan::wire::address::Address;
+use mavplan::wire::connection::Signing;
+use mavplan::wire::protocol::{Event, Peer, Settings};
+use mavplan::wire::signing::Drops;
 
 /// How to reach the vehicle and pace the protocol (shared by the vehicle commands).
 #[derive(Debug, Clone, Args)]

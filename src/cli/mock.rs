@@ -16,13 +16,13 @@ use super::link::{dropped, parse_address, runtime};
 use super::{parse_geodetic, parse_non_negative, parse_number, parse_positive};
 use mavplan::formats::{self, Format};
 use mavplan::geo::{deg_to_e7, Geodetic};
-use mavplan::link::address::Address;
-use mavplan::link::faults::Faults;
-use mavplan::link::mock::{self, Flying, MockConfig};
-use mavplan::link::proto::server::{Config, SITL_HOME};
-use mavplan::link::proto::{parse_mission_result, Peer};
-use mavplan::link::sim_vehicle::SimConfig;
 use mavplan::mission::{command_from_id, Autopilot, Home, Mission, MissionItem};
+use mavplan::mock::faults::Faults;
+use mavplan::mock::server::{Config, SITL_HOME};
+use mavplan::mock::sim_vehicle::SimConfig;
+use mavplan::mock::{self, Flying, MockConfig};
+use mavplan::wire::address::Address;
+use mavplan::wire::protocol::{parse_mission_result, Peer};
 
 /// `mavplan mock`: a mock autopilot (ArduCopter behaviour by default).
 #[derive(Debug, Args)]

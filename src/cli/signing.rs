@@ -5,8 +5,9 @@ use std::time::Duration;
 
 use anyhow::Context;
 use clap::{Args, Subcommand};
-use mavplan::link::signing::SecretKey;
 use mavplan::link::transport;
+use mavplan::wire::connection;
+use mavplan::wire::signing::SecretKey;
 
 use super::keys::SigningArgError;
 use super::link::{after_ctrl_c, connect, ctrl_c_cancels, drops_text, runtime, LinkArgs};
@@ -67,7 +68,7 @@ fn setup(args: SetupArgs) -> anyhow::Result<()> {
         let target = vehicle.found.target;
         let key = signing.key().clone();
         vehicle
-            .send_setup_signing(&key, transport::clock_timestamp())
+            .send_setup_signing(&key, connection::clock_timestamp())
             .await?;
         vehicle.connection.set_signing(Some(signing));
         let not_taken = "the vehicle did not take the key (if it has another, turn that off first with --disable and that key)";

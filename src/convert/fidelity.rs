@@ -2,8 +2,8 @@
 //!
 //! Owns [`Flyer`], a steppable multirotor flying a [`Route`] in AUTO (the replay's vehicle,
 //! also flown by simulated autopilots), and [`replay`], which flies a route with it and
-//! records the flight from time zero; [`super::deviation`] judges the record against the
-//! timed plan. The model's constants are [`Vehicle::ARDUCOPTER`] in [`super::vehicle`]; the
+//! records the flight from time zero; [`crate::convert::deviation`] judges the record against the
+//! timed plan. The model's constants are [`Vehicle::ARDUCOPTER`] in [`crate::convert::vehicle`]; the
 //! converter shapes the mission against the replay. Must not: read files, know about
 //! formats, or print.
 //!
@@ -14,29 +14,10 @@
 
 use std::collections::VecDeque;
 
-use super::path::Path;
-use super::vehicle::Vehicle;
+use crate::convert::path::Path;
+use crate::convert::route::{Leg, Route};
+use crate::convert::vehicle::Vehicle;
 use crate::plane::{norm, sub};
-
-/// One leg of a route: fly to `to_m` at `speed_mps` (the speed command in force for this
-/// leg, applied when the previous waypoint completes), then hold `hold_s` there.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Leg {
-    pub to_m: [f64; 2],
-    pub speed_mps: f64,
-    pub hold_s: f64,
-}
-
-/// A mission in the plan's local frame, as the replay flies it.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Route {
-    /// Where the vehicle is after the takeoff, at rest at altitude H.
-    pub start_m: [f64; 2],
-    pub legs: Vec<Leg>,
-    /// True when the first leg is a run-up: time zero is passing its end (q0) instead of
-    /// leaving the start.
-    pub run_up: bool,
-}
 
 /// When the replayed vehicle was at each waypoint (times from time zero: passing q0 after a run-up, else leaving the start).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -516,7 +497,7 @@ mod tests {
             points_m: &points,
             slot_s: 1.0,
         };
-        let e = super::super::deviation::compare(&flight, plan);
+        let e = crate::convert::deviation::compare(&flight, plan);
         // Cruising matches; braking to a stop at qF costs about half the braking time.
         assert!(e.max_position_m < 3.0 && e.arrival_s > 0.5, "{e:?}");
     }

@@ -4,7 +4,7 @@
 //! (hold times where the plan dwells) in MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, ground-speed
 //! DO_CHANGE_SPEED items in MAV_FRAME_MISSION with no NaN, and the end action; the item
 //! limit; and the fidelity report of the finished mission's replay. [`resample`] picks the
-//! waypoints and shapes the speeds, [`fidelity`] replays with the [`vehicle`] model,
+//! waypoints and shapes the speeds, [`fidelity`] replays a [`route`] with the [`vehicle`] model,
 //! [`deviation`] compares the replay with the plan while shaping, [`figures`] gives the
 //! reported flight figures (for a replay or a real flight), `warnings` says what the plan
 //! asks beyond the vehicle, and [`export`](mod@export) spells the result as every mission
@@ -16,6 +16,7 @@ pub mod fidelity;
 pub mod figures;
 mod path;
 pub mod resample;
+pub mod route;
 pub mod vehicle;
 mod warnings;
 
@@ -28,9 +29,9 @@ use crate::mission::{
     is_global_frame, Autopilot, Home, Mission, MissionError, MissionItem, FRAME_RELATIVE_ALT_INT,
 };
 use crate::system::Timed;
-use fidelity::Route;
 use figures::{Departure, Figures, FiguresError};
 use resample::Tolerances;
+use route::Route;
 use vehicle::Vehicle;
 
 /// The replay must stay within this distance of the plan at every instant.
@@ -456,7 +457,7 @@ pub fn route_from_mission(
         match i.command {
             MavCmd::MAV_CMD_DO_CHANGE_SPEED => speed = f64::from(i.param2),
             MavCmd::MAV_CMD_NAV_WAYPOINT if is_global_frame(i.frame) => {
-                route.legs.push(fidelity::Leg {
+                route.legs.push(route::Leg {
                     to_m: local(i),
                     speed_mps: speed,
                     hold_s: if i.param1.is_finite() {

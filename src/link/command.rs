@@ -2,7 +2,7 @@
 //! COMMAND_LONG or SET_POSITION_TARGET_GLOBAL_INT, and the messages the flight reads as
 //! [`crate::fly::Telemetry`], with each autopilot's mode numbers.
 //!
-//! Owns the flight's modes on the wire (through the one table of [`super::mode`]), every
+//! Owns the flight's modes on the wire (through the one table of [`crate::wire::mode`]), every
 //! field of the messages the flight sends, and
 //! [`command_long`], the COMMAND_LONG any ground station here sends. Must not: decide when
 //! anything is sent (that is [`crate::fly::flight`]) or touch sockets.
@@ -12,11 +12,11 @@ use mavlink::dialects::common::{
     SET_POSITION_TARGET_GLOBAL_INT_DATA,
 };
 
-use super::mode::Mode as WireMode;
-use super::proto::Peer;
 use crate::fly::{AckResult, Command, CommandKind, Fix, Mode, Telemetry};
 use crate::geo::{deg_to_e7, e7_to_deg};
 use crate::mission::{Autopilot, FRAME_RELATIVE_ALT_INT};
+use crate::wire::mode::Mode as WireMode;
+use crate::wire::protocol::Peer;
 
 /// GLOBAL_POSITION_INT's message id (what SET_MESSAGE_INTERVAL names).
 const GLOBAL_POSITION_INT_ID: f32 = 33.0;

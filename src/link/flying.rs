@@ -1,23 +1,21 @@
 //! Drives a [`Flight`] over a vehicle's session: its commands out, the vehicle's telemetry
 //! in, its timers, our HEARTBEAT once a second, and Ctrl-C.
 //!
-//! Owns the short `select!` loop of a flight, as [`super::transport::drive`] is the one of
+//! Owns the short `select!` loop of a flight, as [`crate::link::transport::drive`] is the one of
 //! a mission transfer. Must not: decide anything about the flight (that is
 //! [`crate::fly::flight`]) or touch files and the terminal (events go to the observer).
 
-#[cfg(test)]
-mod tests;
-
 use std::time::{Duration, Instant};
 
-use super::autopilot;
-use super::command;
-use super::proto::Event as TransferEvent;
-use super::session::{Cancel, Session, SessionError, UploadReport};
-use super::transport::{gcs_heartbeat, TransportError};
 use crate::fly::flight::{Event, Flight};
 use crate::fly::{Mode, Telemetry};
+use crate::link::command;
+use crate::link::session::{Cancel, Session, SessionError, UploadReport};
+use crate::link::transport::gcs_heartbeat;
 use crate::mission::{Autopilot, Home, Mission};
+use crate::wire::connection::TransportError;
+use crate::wire::protocol::Event as TransferEvent;
+use crate::wire::spelling;
 
 /// Why the mission could not be made the vehicle's.
 #[derive(Debug, thiserror::Error)]
@@ -83,14 +81,14 @@ pub async fn hold(
     cancel: &Cancel,
 ) -> Result<Held, HoldError> {
     let vehicle = session.found.autopilot;
-    let prepared = autopilot::prepare(mission, convention, home, vehicle).map_err(|source| {
+    let prepared = spelling::prepare(mission, convention, home, vehicle).map_err(|source| {
         SessionError::Prepare {
             autopilot: vehicle,
             source,
         }
     })?;
     let held = session.download(observer, cancel).await?;
-    if autopilot::compare(&prepared, &held.items, vehicle).is_ok() {
+    if spelling::compare(&prepared, &held.items, vehicle).is_ok() {
         return Ok(Held::Already);
     }
     if status == Some((true, Mode::Auto)) {

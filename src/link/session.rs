@@ -5,20 +5,21 @@
 //! mean together (an unknown upload outcome settled by a download; a failed ArduPilot
 //! upload that may have left a mix). Must not: touch files or the terminal (progress
 //! leaves as events to the caller's observer) or decide protocol steps (that is
-//! [`crate::link::proto`]).
+//! [`crate::wire::protocol`]).
 
 use std::time::{Duration, Instant};
 
 use mavlink::dialects::common::{MavMessage, MavMissionType, SETUP_SIGNING_DATA};
 use tokio::sync::watch;
 
-use super::address::Address;
-use super::autopilot::{self, Mismatch};
-use super::proto::client::{Client, Downloaded, Operation, Unconfirmed, Uploaded};
-use super::proto::{Event, Peer, ProtoError, Settings};
-use super::signing::SecretKey;
-use super::transport::{self, Connection, Found, Signing, TransportError};
+use crate::link::client::{Client, Downloaded, Operation, Unconfirmed, Uploaded};
+use crate::link::transport::{self, Found};
 use crate::mission::{Autopilot, Home, Mission, MissionError};
+use crate::wire::address::Address;
+use crate::wire::connection::{Connection, Signing, TransportError};
+use crate::wire::protocol::{Event, Peer, ProtoError, Settings};
+use crate::wire::signing::SecretKey;
+use crate::wire::spelling::{self, Mismatch};
 
 const MISSION: MavMissionType = MavMissionType::MAV_MISSION_TYPE_MISSION;
 
@@ -199,7 +200,7 @@ impl Session {
         cancel: &Cancel,
     ) -> Result<UploadReport, SessionError> {
         let autopilot = self.found.autopilot;
-        let sent = autopilot::prepare(mission, convention, home, autopilot)
+        let sent = spelling::prepare(mission, convention, home, autopilot)
             .map_err(|source| SessionError::Prepare { autopilot, source })?;
         let start = Instant::now();
         let mut client = Client::upload(
@@ -252,7 +253,7 @@ impl Session {
             items,
             opaque_id: download_id,
         } = self.download(observer, cancel).await?;
-        autopilot::compare(&report.sent, &items, autopilot)
+        spelling::compare(&report.sent, &items, autopilot)
             .map_err(|source| SessionError::Mismatch { ack_lost, source })?;
         report.opaque_id = report.opaque_id.or(download_id);
         report.verified = if ack_lost {

@@ -8,8 +8,9 @@ use std::time::{Duration, Instant};
 
 use crate::common::{mavplan, paper_optimum, plan_json, read_data};
 use mavlink::{MavHeader, MavlinkVersion};
-use mavplan::link::{frame, transport};
+use mavplan::link::transport;
 use mavplan::scenario::PAPER_TOML;
+use mavplan::wire::frame;
 
 const BIN: &str = env!("CARGO_BIN_EXE_mavplan");
 

@@ -3,7 +3,9 @@
 //! further than the shaped one on the same waypoints.
 
 use mavlink::dialects::common::{MavCmd, MavFrame};
-use mavplan::convert::{self, deviation, fidelity, figures, resample, EndAction, Input, Options};
+use mavplan::convert::{
+    self, deviation, fidelity, figures, resample, route, EndAction, Input, Options,
+};
 use mavplan::geo::{e7_to_deg, Geodetic, LocalFrame};
 use mavplan::mission::{Autopilot, FRAME_RELATIVE_ALT_INT};
 use mavplan::system::Timed;
@@ -211,11 +213,11 @@ fn three_leg_plan_naive_versus_converted() {
         })
         .collect();
     let vehicle = Options::default().vehicle;
-    let naive_route = fidelity::Route {
+    let naive_route = route::Route {
         start_m: [0.0, 0.0],
         legs: [(1, 2.0), (2, 5.0), (3, 3.0)]
             .iter()
-            .map(|&(k, speed_mps)| fidelity::Leg {
+            .map(|&(k, speed_mps)| route::Leg {
                 to_m: corners[k],
                 speed_mps,
                 hold_s: 0.0,

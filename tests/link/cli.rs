@@ -5,8 +5,8 @@ use std::io::{BufRead, BufReader};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-use mavplan::link::signing::SecretKey;
-use mavplan::link::transport;
+use mavplan::wire::connection;
+use mavplan::wire::signing::SecretKey;
 
 const BIN: &str = env!("CARGO_BIN_EXE_mavplan");
 
@@ -263,7 +263,7 @@ fn signing_setup_then_only_the_key_is_answered_until_disabled() {
         serde_json::from_str(&std::fs::read_to_string(store).unwrap()).unwrap();
     let fingerprint = SecretKey::from_passphrase("cli secret").fingerprint();
     let last = stored["keys"][&fingerprint].as_u64().unwrap();
-    assert!(last <= transport::clock_timestamp(), "{stored}");
+    assert!(last <= connection::clock_timestamp(), "{stored}");
     assert!(!stored.to_string().contains(
         &SecretKey::from_passphrase("cli secret")
             .bytes()

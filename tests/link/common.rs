@@ -7,15 +7,16 @@ use std::time::Duration;
 
 use mavlink::dialects::common::{MavCmd, MavMissionType};
 use mavlink::MavlinkVersion;
-use mavplan::link::address::Address;
-use mavplan::link::faults::Faults;
-use mavplan::link::mock::{self, MockConfig, MockHandle};
-use mavplan::link::proto::server::Config;
-use mavplan::link::proto::{Peer, Settings};
 use mavplan::link::session::{Session, SessionError};
-use mavplan::link::signing::SecretKey;
-use mavplan::link::transport::{ClockLeases, Connection, Found, Signing};
+use mavplan::link::transport::Found;
 use mavplan::mission::{Autopilot, Mission, MissionItem, FRAME_RELATIVE_ALT_INT};
+use mavplan::mock::faults::Faults;
+use mavplan::mock::server::Config;
+use mavplan::mock::{self, MockConfig, MockHandle};
+use mavplan::wire::address::Address;
+use mavplan::wire::connection::{ClockLeases, Connection, Signing};
+use mavplan::wire::protocol::{Peer, Settings};
+use mavplan::wire::signing::SecretKey;
 
 pub const MISSION: MavMissionType = MavMissionType::MAV_MISSION_TYPE_MISSION;
 

@@ -12,16 +12,16 @@ use mavlink::dialects::common::{
 };
 use mavlink::MavlinkVersion;
 use mavplan::geo::{deg_to_e7, e7_to_deg, Geodetic, LocalFrame};
-use mavplan::link::address::Address;
 use mavplan::link::command::command_long;
-use mavplan::link::faults::Faults;
-use mavplan::link::mock::{self, Flying, MockConfig};
-use mavplan::link::proto::server::Config;
-use mavplan::link::proto::{Peer, Settings};
 use mavplan::link::session::never_cancel;
-use mavplan::link::sim_vehicle::SimConfig;
-use mavplan::link::transport::Connection;
 use mavplan::mission::{Autopilot, Home, Mission, MissionItem, FRAME_RELATIVE_ALT_INT};
+use mavplan::mock::faults::Faults;
+use mavplan::mock::server::Config;
+use mavplan::mock::sim_vehicle::SimConfig;
+use mavplan::mock::{self, Flying, MockConfig};
+use mavplan::wire::address::Address;
+use mavplan::wire::connection::Connection;
+use mavplan::wire::protocol::{Peer, Settings};
 
 const VEHICLE: Peer = Peer {
     system: 1,

@@ -16,10 +16,10 @@ use mavlink::dialects::common::{
     MISSION_REQUEST_LIST_DATA, MISSION_SET_CURRENT_DATA, STATUSTEXT_DATA,
 };
 use mavlink::{MavHeader, MavlinkVersion};
-use mavplan::link::frame::{self, Decoded};
-use mavplan::link::proto::Peer;
-use mavplan::link::signing::{SecretKey, Signer, Verifier};
 use mavplan::link::transport;
+use mavplan::wire::frame::{self, Decoded};
+use mavplan::wire::protocol::Peer;
+use mavplan::wire::signing::{SecretKey, Signer, Verifier};
 
 const MISSION: MavMissionType = MavMissionType::MAV_MISSION_TYPE_MISSION;
 const GCS: Peer = Peer::GROUND_STATION;

@@ -7,13 +7,14 @@ use std::time::Duration;
 
 use mavlink::dialects::common::{MavMessage, MISSION_REQUEST_LIST_DATA};
 use mavlink::{MavHeader, MavlinkVersion};
-use mavplan::link::faults::Faults;
-use mavplan::link::mock::MockHandle;
-use mavplan::link::proto::server::Config;
-use mavplan::link::proto::Settings;
 use mavplan::link::session::{never_cancel, SessionError};
-use mavplan::link::signing::{Drops, SecretKey, Signer};
-use mavplan::link::transport::{self, ClockLeases, Signing, TransportError};
+use mavplan::link::transport;
+use mavplan::mock::faults::Faults;
+use mavplan::mock::server::Config;
+use mavplan::mock::MockHandle;
+use mavplan::wire::connection::{self, ClockLeases, Signing, TransportError};
+use mavplan::wire::protocol::Settings;
+use mavplan::wire::signing::{Drops, SecretKey, Signer};
 
 use crate::common::{bounded, connect_signed, mission, start_signed_mock, MISSION};
 
@@ -154,7 +155,7 @@ async fn a_replayed_frame_is_dropped_as_replayed() {
             mission_type: MISSION,
         });
         let frame = signer
-            .sign(header, &request, transport::clock_timestamp())
+            .sign(header, &request, connection::clock_timestamp())
             .unwrap();
         // The same bytes twice, as a recording would replay them.
         for _ in 0..2 {
@@ -182,7 +183,7 @@ async fn setup_signing_makes_an_unsigned_mock_require_the_key() {
         .await
         .expect("the unsigned mock heartbeats");
         let set = key("set up");
-        gcs.send_setup_signing(&set, transport::clock_timestamp())
+        gcs.send_setup_signing(&set, connection::clock_timestamp())
             .await
             .unwrap();
         gcs.connection

@@ -6,15 +6,15 @@ use std::time::{Duration, Instant};
 
 use crate::common::{bounded, mission, MISSION};
 use mavlink::{MavHeader, MavlinkVersion};
-use mavplan::link::address::Address;
-use mavplan::link::autopilot::compare;
-use mavplan::link::frame::{self, Decoded};
-use mavplan::link::proto::server::{Config, Server};
-use mavplan::link::proto::{Peer, Settings};
 use mavplan::link::session::{never_cancel, Session};
-use mavplan::link::signing::{Drops, SecretKey, Signer, Verifier};
-use mavplan::link::transport::{self, ClockLeases, Signing};
 use mavplan::mission::Autopilot;
+use mavplan::mock::server::{Config, Server};
+use mavplan::wire::address::Address;
+use mavplan::wire::connection::{self, ClockLeases, Signing};
+use mavplan::wire::frame::{self, Decoded};
+use mavplan::wire::protocol::{Peer, Settings};
+use mavplan::wire::signing::{Drops, SecretKey, Signer, Verifier};
+use mavplan::wire::spelling::compare;
 use tokio::io::{AsyncReadExt, AsyncWriteExt};
 
 #[tokio::test]
@@ -56,7 +56,7 @@ async fn upload_over_tcpout(key: Option<SecretKey>) {
                     match &mut signing {
                         Some((signer, _)) => {
                             let raw = signer
-                                .sign(header, &out.msg, transport::clock_timestamp())
+                                .sign(header, &out.msg, connection::clock_timestamp())
                                 .unwrap();
                             bytes.extend_from_slice(raw.raw_bytes());
                         }

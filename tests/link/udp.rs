@@ -13,14 +13,14 @@ use mavlink::dialects::common::{
     MISSION_REQUEST_INT_DATA, MISSION_REQUEST_LIST_DATA,
 };
 use mavlink::{MavHeader, MavlinkVersion};
-use mavplan::link::autopilot::compare;
-use mavplan::link::faults::Faults;
-use mavplan::link::frame;
-use mavplan::link::proto::client::Downloaded;
-use mavplan::link::proto::server::Config;
-use mavplan::link::proto::{Peer, ProtoError, Settings};
+use mavplan::link::client::Downloaded;
 use mavplan::link::session::{never_cancel, SessionError, Verified};
 use mavplan::mission::Autopilot;
+use mavplan::mock::faults::Faults;
+use mavplan::mock::server::Config;
+use mavplan::wire::frame;
+use mavplan::wire::protocol::{Peer, ProtoError, Settings};
+use mavplan::wire::spelling::compare;
 
 fn px4() -> Config {
     Config {
@@ -94,7 +94,7 @@ async fn lossy_upload(seed: u64, config: Config) {
         other => panic!("seed {seed} {autopilot:?}: {other:?}"),
     }
     let sent =
-        mavplan::link::autopilot::prepare(&mission(100), Autopilot::ArduPilot, None, autopilot)
+        mavplan::wire::spelling::prepare(&mission(100), Autopilot::ArduPilot, None, autopilot)
             .unwrap();
     compare(&sent, &mock.mission(MISSION), autopilot).unwrap();
     mock.stop().await.unwrap();
@@ -365,8 +365,8 @@ async fn cancel_stops_the_upload_and_tells_the_vehicle() {
         let mut gcs = attach(mock.local_addr(), Settings::default(), Autopilot::ArduPilot).await;
         let (tx, cancel) = tokio::sync::watch::channel(false);
         let mut seen = 0;
-        let mut observer = |event: &mavplan::link::proto::Event| {
-            if let mavplan::link::proto::Event::Progress { done, .. } = event {
+        let mut observer = |event: &mavplan::wire::protocol::Event| {
+            if let mavplan::wire::protocol::Event::Progress { done, .. } = event {
                 seen = *done;
                 if *done >= 5 {
                     let _ = tx.send(true);

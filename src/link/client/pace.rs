@@ -5,7 +5,7 @@
 use std::collections::VecDeque;
 use std::time::{Duration, Instant};
 
-use super::super::Settings;
+use crate::wire::protocol::Settings;
 
 /// The resend interval before any round trip has been measured.
 const INITIAL_RESEND: Duration = Duration::from_millis(250);

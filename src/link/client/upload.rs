@@ -34,8 +34,8 @@ use mavlink::dialects::common::{
 use mavlink::MavlinkVersion;
 
 use super::{failed, Client, Core, Operation};
-use crate::link::proto::{Peer, ProtoError, Settings};
 use crate::mission::{is_do_command, is_global_frame, Mission, MissionItem};
+use crate::wire::protocol::{Peer, ProtoError, Settings};
 
 /// What an upload achieved once every item went out.
 #[derive(Debug, Clone, PartialEq)]

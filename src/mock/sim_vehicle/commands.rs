@@ -17,9 +17,9 @@ use mavlink::MessageData;
 
 use super::{Mode, SimVehicle, Target, Task, OFFBOARD_LOSS_S, PX4_TAKEOFF_ALT_M};
 use crate::geo::{e7_to_deg, Geodetic};
-use crate::link::proto::server::command_ack;
-use crate::link::proto::Peer;
 use crate::mission::Autopilot;
+use crate::mock::server::command_ack;
+use crate::wire::protocol::Peer;
 
 /// ARM_DISARM's param2 that forces disarming in flight.
 const FORCE_DISARM: f32 = 21196.0;
@@ -297,9 +297,12 @@ impl SimVehicle {
             0.0 => self
                 .config
                 .position_interval
-                .map(|d| super::ticks_of(d).max(1)),
+                .map(|d| crate::mock::sim_vehicle::ticks_of(d).max(1)),
             us if us.is_finite() && us > 0.0 => Some(
-                super::ticks_of(std::time::Duration::from_secs_f64(f64::from(us) / 1e6)).max(1),
+                crate::mock::sim_vehicle::ticks_of(std::time::Duration::from_secs_f64(
+                    f64::from(us) / 1e6,
+                ))
+                .max(1),
             ),
             _ => return MavResult::MAV_RESULT_DENIED,
         };

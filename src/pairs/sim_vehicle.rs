@@ -6,15 +6,19 @@
 use std::time::Duration;
 
 use mavlink::dialects::common::{
-    MavCmd, MavFrame, MavMessage, MavMissionType, MavModeFlag, MavResult, MissionState,
+    MavCmd, MavFrame, MavMessage, MavMissionType, MavModeFlag, MavResult, MavState, MissionState,
     PositionTargetTypemask, SET_POSITION_TARGET_LOCAL_NED_DATA,
 };
 
-use super::*;
-use crate::convert::fidelity::{replay, Leg, Route};
+use crate::convert::fidelity::replay;
+use crate::convert::route::{Leg, Route};
+use crate::convert::vehicle::Vehicle;
+use crate::geo::{deg_to_e7, e7_to_deg, Geodetic};
 use crate::link::command::command_long;
-use crate::link::proto::server::SITL_HOME;
-use crate::mission::FRAME_RELATIVE_ALT_INT;
+use crate::mission::{Autopilot, Home, MissionItem, FRAME_RELATIVE_ALT_INT};
+use crate::mock::server::SITL_HOME;
+use crate::mock::sim_vehicle::*;
+use crate::wire::protocol::Peer;
 
 const GCS: Peer = Peer::GROUND_STATION;
 

@@ -12,7 +12,7 @@ use mavlink::dialects::common::{
 };
 
 use super::{Client, Core, Operation};
-use crate::link::proto::{Peer, ProtoError, Settings};
+use crate::wire::protocol::{Peer, ProtoError, Settings};
 
 /// The set-current states.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -3,16 +3,77 @@
 //! autopilots' timers (re-request, give-up) are checked to the millisecond.
 #![allow(deprecated)] // MISSION_REQUEST is what ArduPilot and MAVLink 1 autopilots send
 
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use mavlink::dialects::common::{
     MavAutopilot, MavCmd, MavFrame, MavMessage, MavMissionResult, MavMissionType, MavType,
     MISSION_ACK_DATA, MISSION_COUNT_DATA, MISSION_REQUEST_INT_DATA, MISSION_REQUEST_LIST_DATA,
 };
 
-use super::server::{plan_id, Config};
-use super::sim::Probe;
 use crate::mission::{Autopilot, Home, MissionItem, FRAME_RELATIVE_ALT_INT};
+use crate::mock::server::{plan_id, Config, Server};
+use crate::wire::protocol::Peer;
+
+/// A raw ground station against a [`Server`] on a fake clock: what it sends arrives at
+/// once, and waiting runs the server's timers at exactly their deadlines.
+pub struct Probe {
+    pub server: Server,
+    /// Fake time: starts at the server's creation, moves only by waiting.
+    pub now: Instant,
+    start: Instant,
+}
+
+impl Probe {
+    /// A fresh server of `config`, with its first HEARTBEAT and MISSION_CURRENT due now.
+    pub fn new(config: Config) -> Self {
+        let start = Instant::now();
+        Self {
+            server: Server::new(config, start),
+            now: start,
+            start,
+        }
+    }
+
+    /// Fake time since the start.
+    pub fn elapsed(&self) -> Duration {
+        self.now - self.start
+    }
+
+    /// Sends `msg` from the ground station.
+    pub fn send(&mut self, msg: MavMessage) {
+        self.server
+            .handle_message(Peer::GROUND_STATION, &msg, self.now);
+    }
+
+    /// The next message for us that `pred` accepts, waiting at most `within` of fake
+    /// time; others are dropped. `None` when none comes in time.
+    pub fn expect(
+        &mut self,
+        within: Duration,
+        pred: impl Fn(&MavMessage) -> bool,
+    ) -> Option<MavMessage> {
+        let until = self.now + within;
+        // Bounded: each step runs a server deadline, and each deadline moves on.
+        for _ in 0..1_000_000 {
+            while let Some(out) = self.server.poll_transmit() {
+                if out.to.is_none_or(|p| p == Peer::GROUND_STATION) && pred(&out.msg) {
+                    return Some(out.msg);
+                }
+            }
+            let next = self.server.deadline().max(self.now);
+            if next > until {
+                self.now = until;
+                return None;
+            }
+            self.now = next;
+            self.server.handle_timeout(self.now);
+        }
+        panic!(
+            "the server's deadline stopped moving at {:?}",
+            self.elapsed()
+        );
+    }
+}
 
 const MISSION: MavMissionType = MavMissionType::MAV_MISSION_TYPE_MISSION;
 

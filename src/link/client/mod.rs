@@ -26,7 +26,7 @@ pub use download::{download_window, Download, Downloaded};
 pub use set_current::SetCurrent;
 pub use upload::{check_fits, Unconfirmed, Upload, Uploaded};
 
-use super::{Event, Peer, ProtoError, Settings};
+use crate::wire::protocol::{Event, Peer, ProtoError, Settings};
 use pace::Pace;
 
 /// What every operation shares: the two ends, the pacing, and what goes out.

@@ -10,7 +10,7 @@ use mavlink::{
     consts, MAVLinkV1MessageRaw, MAVLinkV2MessageRaw, MavHeader, MavlinkVersion, Message,
 };
 
-use super::proto::Peer;
+use crate::wire::protocol::Peer;
 
 /// One decoded frame: who sent it, in which MAVLink version, and the message.
 #[derive(Debug, Clone, PartialEq)]

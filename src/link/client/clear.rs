@@ -5,7 +5,7 @@ use std::time::Instant;
 use mavlink::dialects::common::{MavMessage, MavMissionType, MISSION_CLEAR_ALL_DATA};
 
 use super::{failed, Client, Core, Operation};
-use crate::link::proto::{Peer, ProtoError, Settings};
+use crate::wire::protocol::{Peer, ProtoError, Settings};
 
 /// Clearing the vehicle's mission of one type. Its one state is waiting for the ACK.
 #[derive(Debug, Clone)]

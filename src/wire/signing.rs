@@ -334,7 +334,7 @@ impl Verifier {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::link::frame;
+    use crate::wire::frame;
     use mavlink::dialects::common::{MavMissionType, MISSION_REQUEST_LIST_DATA};
     use mavlink::MavlinkVersion;
 

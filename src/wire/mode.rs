@@ -1,6 +1,6 @@
 //! Flight modes and their numbers on the wire: ArduCopter's custom mode numbers, and PX4's
 //! main/sub mode packed into the custom mode. One table for both sides: the flying mock
-//! reports and takes modes with it, and the flight's commands ([`super::command`]) ask
+//! reports and takes modes with it, and the flight's commands ([`crate::link::command`]) ask
 //! for them and read them back through it.
 //!
 //! Owns the encoding both ways (HEARTBEAT's custom_mode, SET_MODE, MAV_CMD_DO_SET_MODE's

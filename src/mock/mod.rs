@@ -1,5 +1,8 @@
-//! The mock autopilot: [`proto::server::Server`](super::proto::server::Server) on a
-//! real UDP socket, with seeded fault injection, startable in-process on port 0.
+//! The mock autopilot, the vehicle side of the wire: the mission protocol's server
+//! ([`server`], sans-IO), the flying mock's simulated vehicle ([`sim_vehicle`], sans-IO),
+//! link faults as data ([`faults`]), and here the loop that runs them on a real UDP
+//! socket, with seeded fault injection, startable in-process on port 0. Uses the shared
+//! vocabulary of [`crate::wire`] and never the ground station ([`crate::link`]).
 //!
 //! Behaves like ArduCopter 4.7 by default: seq 0 is home (returned in frame 0, AMSL),
 //! frames rewritten on download (6→3, DO_* and RTL → 0), requests with MISSION_REQUEST
@@ -24,6 +27,12 @@
 //! missions). Must not: decide protocol answers or how the vehicle flies (the server and
 //! the vehicle do), touch files or print.
 
+#[cfg(test)]
+mod conformance;
+pub mod faults;
+pub mod server;
+pub mod sim_vehicle;
+
 use std::net::SocketAddr;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -33,14 +42,14 @@ use mavlink::MavlinkVersion;
 use tokio::sync::{oneshot, watch};
 use tokio::task::JoinHandle;
 
-use super::address::Address;
-use super::faults::{DelayLine, FaultError, Faults, Injector};
-use super::frame::Frame;
-use super::proto::server::{Config, Out, Server};
-use super::signing::{Drops, SecretKey};
-use super::sim_vehicle::{SimConfig, SimVehicle};
-use super::transport::{ClockLeases, Connection, Signing, TransportError};
 use crate::mission::MissionItem;
+use crate::mock::faults::{DelayLine, FaultError, Faults, Injector};
+use crate::mock::server::{Config, Out, Server};
+use crate::mock::sim_vehicle::{SimConfig, SimVehicle};
+use crate::wire::address::Address;
+use crate::wire::connection::{ClockLeases, Connection, Signing, TransportError};
+use crate::wire::frame::Frame;
+use crate::wire::signing::{Drops, SecretKey};
 
 /// Everything the mock needs.
 #[derive(Debug, Clone)]

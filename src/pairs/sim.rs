@@ -1,17 +1,16 @@
-//! Test-only: the protocol on a fake clock. [`Sim`] joins a [`Client`] and a [`Server`]
-//! by an in-memory link with [`Faults`] in each direction; [`Probe`] is a raw ground
-//! station that sends what a test says to a [`Server`] and lets fake time run to its
-//! answers and timers.
+//! Test-only: the protocol on a fake clock. [`Sim`] joins a ground station's [`Client`]
+//! and the mock autopilot's [`Server`] by an in-memory link with [`Faults`] in each
+//! direction.
 
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 use mavlink::dialects::common::{MavCmd, MavMessage, MavMissionType};
 
-use super::client::{Client, Operation};
-use super::server::{Config, Server};
-use super::{Peer, ProtoError};
-use crate::link::faults::{DelayLine, Faults, Injector};
+use crate::link::client::{Client, Operation};
 use crate::mission::{Mission, MissionItem, FRAME_RELATIVE_ALT_INT};
+use crate::mock::faults::{DelayLine, Faults, Injector};
+use crate::mock::server::{Config, Server};
+use crate::wire::protocol::{Peer, ProtoError};
 
 #[derive(Debug, Clone)]
 enum Packet {
@@ -146,65 +145,5 @@ impl<Op: Operation> Sim<Op> {
                 self.server.handle_timeout(self.now);
             }
         }
-    }
-}
-
-/// A raw ground station against a [`Server`] on a fake clock: what it sends arrives at
-/// once, and waiting runs the server's timers at exactly their deadlines.
-pub struct Probe {
-    pub server: Server,
-    /// Fake time: starts at the server's creation, moves only by waiting.
-    pub now: Instant,
-    start: Instant,
-}
-
-impl Probe {
-    /// A fresh server of `config`, with its first HEARTBEAT and MISSION_CURRENT due now.
-    pub fn new(config: Config) -> Self {
-        let start = Instant::now();
-        Self {
-            server: Server::new(config, start),
-            now: start,
-            start,
-        }
-    }
-
-    /// Fake time since the start.
-    pub fn elapsed(&self) -> Duration {
-        self.now - self.start
-    }
-
-    /// Sends `msg` from the ground station.
-    pub fn send(&mut self, msg: MavMessage) {
-        self.server.handle_message(GCS, &msg, self.now);
-    }
-
-    /// The next message for us that `pred` accepts, waiting at most `within` of fake
-    /// time; others are dropped. `None` when none comes in time.
-    pub fn expect(
-        &mut self,
-        within: Duration,
-        pred: impl Fn(&MavMessage) -> bool,
-    ) -> Option<MavMessage> {
-        let until = self.now + within;
-        // Bounded: each step runs a server deadline, and each deadline moves on.
-        for _ in 0..1_000_000 {
-            while let Some(out) = self.server.poll_transmit() {
-                if out.to.is_none_or(|p| p == GCS) && pred(&out.msg) {
-                    return Some(out.msg);
-                }
-            }
-            let next = self.server.deadline().max(self.now);
-            if next > until {
-                self.now = until;
-                return None;
-            }
-            self.now = next;
-            self.server.handle_timeout(self.now);
-        }
-        panic!(
-            "the server's deadline stopped moving at {:?}",
-            self.elapsed()
-        );
     }
 }

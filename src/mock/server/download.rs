@@ -18,8 +18,9 @@ use mavlink::dialects::common::{
     MavMessage, MavMissionResult, MavMissionType, MavSeverity, MISSION_COUNT_DATA, STATUSTEXT_DATA,
 };
 
-use super::{Peer, Server};
+use super::Server;
 use crate::mission::Autopilot;
+use crate::wire::protocol::Peer;
 
 /// A PX4 download in progress: its partner, type and the next seq it accepts.
 #[derive(Debug, Clone, Copy, PartialEq)]

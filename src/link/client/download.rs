@@ -20,8 +20,8 @@ use mavlink::dialects::common::{
 };
 
 use super::{failed, Client, Core, Operation};
-use crate::link::proto::{Peer, ProtoError, Settings};
 use crate::mission::{Autopilot, MissionItem};
+use crate::wire::protocol::{Peer, ProtoError, Settings};
 
 /// What a download brought back.
 #[derive(Debug, Clone, PartialEq)]

@@ -10,13 +10,13 @@ use mavlink::dialects::common::{
 use mavlink::MavlinkVersion;
 use proptest::prelude::*;
 
-use super::client::{Client, Downloaded, Operation, Upload, Uploaded};
-use super::server::Config;
-use super::sim::{mission, Sim, GCS, VEHICLE};
-use super::{ProtoError, Settings};
-use crate::link::autopilot::{compare, prepare};
-use crate::link::faults::Faults;
+use crate::link::client::{Client, Downloaded, Operation, Upload, Uploaded};
 use crate::mission::Autopilot;
+use crate::mock::faults::Faults;
+use crate::mock::server::Config;
+use crate::pairs::sim::{mission, Sim, GCS, VEHICLE};
+use crate::wire::protocol::{ProtoError, Settings};
+use crate::wire::spelling::{compare, prepare};
 
 const MISSION: MavMissionType = MavMissionType::MAV_MISSION_TYPE_MISSION;
 
@@ -92,7 +92,10 @@ fn uploads_verify_against_both_autopilots_without_loss() {
     else {
         panic!("PX4 upload must succeed with a plan id");
     };
-    assert_eq!(id, super::server::plan_id(&sim.server.mission(MISSION)));
+    assert_eq!(
+        id,
+        crate::mock::server::plan_id(&sim.server.mission(MISSION))
+    );
     compare(
         &px4_sent,
         &sim.server.mission(MISSION),
@@ -345,7 +348,7 @@ fn started_upload(n: u16) -> (Client<Upload>, Instant) {
 #[test]
 fn traffic_from_other_systems_changes_nothing() {
     let (mut client, now) = started_upload(5);
-    let rogue = super::Peer {
+    let rogue = crate::wire::protocol::Peer {
         system: 42,
         component: 1,
     };

@@ -10,8 +10,8 @@ use mavlink::dialects::common::{
     HEARTBEAT_DATA, MISSION_CURRENT_DATA,
 };
 
-use super::Server;
 use crate::mission::Autopilot;
+use crate::mock::server::Server;
 
 /// What HEARTBEAT and MISSION_CURRENT say about the vehicle: a parked one by default,
 /// the simulated vehicle's state when the mock flies.

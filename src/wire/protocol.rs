@@ -1,21 +1,10 @@
-//! The MAVLink mission protocol as sans-IO state machines: messages and `now` in; messages
-//! to send, the next deadline and a typed result out.
+//! The MAVLink mission protocol's core, shared by both ends: peers, settings, events and
+//! the mapping of every MAV_MISSION_RESULT to its own error.
 //!
-//! Owns the protocol vocabulary shared by both ends: peers, settings, events and the
-//! mapping of every MAV_MISSION_RESULT to its own error. Must not: open sockets, read
-//! the clock, spawn tasks or print; [`client`] and [`server`] are driven by the transport
-//! and the mock, and by tests on a fake clock.
-
-pub mod client;
-#[cfg(test)]
-mod conformance;
-#[cfg(test)]
-mod download_tests;
-pub mod server;
-#[cfg(test)]
-mod sim;
-#[cfg(test)]
-mod tests;
+//! The protocol itself is a family of sans-IO state machines (messages and `now` in;
+//! messages to send, the next deadline and a typed result out): the ground station's
+//! clients in [`crate::link::client`], the autopilot's server in [`crate::mock::server`].
+//! Must not: open sockets, read the clock, spawn tasks or print, or know either side.
 
 use std::fmt;
 use std::time::Duration;

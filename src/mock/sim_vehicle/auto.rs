@@ -9,11 +9,12 @@
 
 use mavlink::dialects::common::{MavCmd, MavFrame};
 
-use super::motion::{Kinematics, Vertical};
-use crate::convert::fidelity::{Flyer, Leg, Route};
+use crate::convert::fidelity::Flyer;
+use crate::convert::route::{Leg, Route};
 use crate::convert::vehicle::Vehicle;
 use crate::geo::{e7_to_deg, Geodetic, LocalFrame};
 use crate::mission::{is_do_command, is_global_frame, MissionItem};
+use crate::mock::sim_vehicle::motion::{Kinematics, Vertical};
 use crate::plane::dist;
 
 /// A take-off item is complete this close below its altitude.

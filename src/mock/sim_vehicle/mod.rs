@@ -6,7 +6,7 @@
 //! messages out ([`SimVehicle::poll_transmit`]), and the vehicle's state for the server's
 //! HEARTBEAT and MISSION_CURRENT ([`SimVehicle::status`], [`SimVehicle::current_seq`]).
 //! Time moves in steps of [`STEP`]; `time_boot_ms` is simulated time, so a mock running
-//! faster than the wall clock measures the same. Owns the flight: modes ([`super::mode`]),
+//! faster than the wall clock measures the same. Owns the flight: modes ([`crate::wire::mode`]),
 //! arming, the commands and their COMMAND_ACKs (`commands.rs`), the motion
 //! (`motion.rs`), the mission's progress (`auto.rs`) and the telemetry, with GPS noise
 //! drawn from a seeded RNG. Must not: touch sockets, read the clock, or handle the
@@ -15,8 +15,6 @@
 mod auto;
 mod commands;
 mod motion;
-#[cfg(test)]
-mod tests;
 
 use std::collections::VecDeque;
 use std::time::Duration;
@@ -26,13 +24,13 @@ use mavlink::dialects::common::{
     MISSION_ITEM_REACHED_DATA, STATUSTEXT_DATA,
 };
 
-use super::faults::GpsNoise;
-pub use super::mode::Mode;
-use super::proto::server::{Out, Status};
-use super::proto::Peer;
 use crate::convert::vehicle::Vehicle;
 use crate::geo::{deg_to_e7, e7_to_deg, Geodetic, LocalFrame};
 use crate::mission::{is_global_frame, Autopilot, Home, MissionItem};
+use crate::mock::faults::GpsNoise;
+use crate::mock::server::{Out, Status};
+pub use crate::wire::mode::Mode;
+use crate::wire::protocol::Peer;
 use auto::{Auto, Context, Event};
 use motion::{Kinematics, Vertical};
 
@@ -138,7 +136,7 @@ struct Target {
 /// The simulated vehicle.
 #[derive(Debug, Clone)]
 pub struct SimVehicle {
-    config: SimConfig,
+    pub(crate) config: SimConfig,
     vertical: Vertical,
     frame: LocalFrame,
     home: Home,

@@ -1,5 +1,5 @@
 //! The flight ([`crate::fly`]) against the flying mock's vehicle
-//! ([`crate::link::sim_vehicle`]) on simulated time, every command and report through its
+//! ([`crate::mock::sim_vehicle`]) on simulated time, every command and report through its
 //! MAVLink spelling ([`crate::link::command`]) and the HEARTBEAT the mock's server streams:
 //! the field mission flown paced, open loop and followed, and the sequence's failures.
 
@@ -16,14 +16,14 @@ use crate::fly::path::PlannedPath;
 use crate::fly::{Command, Mode, Telemetry};
 use crate::geo::{deg_to_e7, LocalFrame};
 use crate::link::command;
-use crate::link::proto::server::{self, Server};
-use crate::link::proto::Peer;
-use crate::link::sim_vehicle::{self, frame_at, SimConfig, SimVehicle, DEFAULT_GPS_FIX, STEP};
 use crate::mission::{Autopilot, Home, MissionItem};
+use crate::mock::server::{self, Server};
+use crate::mock::sim_vehicle::{self, frame_at, SimConfig, SimVehicle, DEFAULT_GPS_FIX, STEP};
 use crate::plan::parse_plan_json;
 use crate::system::Timed;
+use crate::wire::protocol::Peer;
 
-const FIELD_PLAN: &str = include_str!("../../../missions/field/plan.json");
+const FIELD_PLAN: &str = include_str!("../../missions/field/plan.json");
 
 /// The flying mock without its socket: the vehicle, and the server's HEARTBEAT and
 /// MISSION_CURRENT saying its state once a simulated second, as the mock's loop runs them.

@@ -24,11 +24,11 @@ use mavlink::dialects::common::{
     STATUSTEXT_DATA,
 };
 
-use super::Peer;
-use crate::link::autopilot::ardupilot_view;
 use crate::mission::{
     is_do_command, is_global_frame, mission_type_id, Autopilot, Home, MissionItem,
 };
+use crate::wire::protocol::Peer;
+use crate::wire::spelling::ardupilot_view;
 pub use stream::Status;
 
 /// ArduPilot SITL's default home (CMAC, Canberra), the mock's unless told otherwise.
@@ -42,7 +42,7 @@ pub const SITL_HOME: Home = Home {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Config {
     /// Which autopilot to behave like: ArduCopter 4.7 (see the module docs of
-    /// [`crate::link::mock`]) or PX4 main, early 2026.
+    /// [`crate::mock`]) or PX4 main, early 2026.
     pub autopilot: Autopilot,
     /// Our system and component (1:1 for an autopilot).
     pub me: Peer,

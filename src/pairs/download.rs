@@ -9,13 +9,13 @@ use mavlink::dialects::common::{MavMessage, MavMissionResult, MavMissionType};
 use mavlink::MavlinkVersion;
 use proptest::prelude::*;
 
-use super::client::{Client, Download, Downloaded, Upload};
-use super::server::{Config, Server};
-use super::sim::{mission, Sim, GCS, VEHICLE};
-use super::tests::{faults, feed, input, lossy_settings, Input};
-use super::{ProtoError, Settings};
-use crate::link::faults::Faults;
+use crate::link::client::{Client, Download, Downloaded, Upload};
 use crate::mission::{Autopilot, MissionItem};
+use crate::mock::faults::Faults;
+use crate::mock::server::{Config, Server};
+use crate::pairs::protocol::{faults, feed, input, lossy_settings, Input};
+use crate::pairs::sim::{mission, Sim, GCS, VEHICLE};
+use crate::wire::protocol::{ProtoError, Settings};
 
 const MISSION: MavMissionType = MavMissionType::MAV_MISSION_TYPE_MISSION;
 
@@ -27,7 +27,7 @@ fn holding(n: u16, autopilot: Autopilot) -> (Server, Instant) {
     };
     let now = Instant::now();
     let prepared =
-        crate::link::autopilot::prepare(&mission(n), Autopilot::ArduPilot, None, Some(autopilot))
+        crate::wire::spelling::prepare(&mission(n), Autopilot::ArduPilot, None, Some(autopilot))
             .expect("valid");
     let client = Client::upload(
         GCS,
@@ -62,7 +62,7 @@ fn same(a: &[MissionItem], b: &[MissionItem]) -> bool {
 }
 
 fn autopilot_window(autopilot: Autopilot) -> u16 {
-    super::client::download_window(Some(autopilot), &Settings::default())
+    crate::link::client::download_window(Some(autopilot), &Settings::default())
 }
 
 #[test]
@@ -73,13 +73,13 @@ fn the_window_is_the_uploads_for_ardupilot_and_one_for_px4_and_unknown_autopilot
         settings.window_items
     );
     assert_eq!(autopilot_window(Autopilot::Px4), 1);
-    assert_eq!(super::client::download_window(None, &settings), 1);
+    assert_eq!(crate::link::client::download_window(None, &settings), 1);
     let answer_only = Settings {
         window_items: 0,
         ..settings
     };
     assert_eq!(
-        super::client::download_window(Some(Autopilot::ArduPilot), &answer_only),
+        crate::link::client::download_window(Some(Autopilot::ArduPilot), &answer_only),
         1
     );
 }
@@ -118,7 +118,7 @@ fn an_error_one_request_at_a_time_starts_the_download_over_from_the_list() {
         std::iter::from_fn(|| client.poll_transmit()).collect()
     };
     let feed = |client: &mut Client<Download>, input: Input| {
-        let msg = super::tests::message(&input).expect("a message");
+        let msg = crate::pairs::protocol::message(&input).expect("a message");
         client.handle_message(VEHICLE, &msg, now);
     };
     sent(&mut client);

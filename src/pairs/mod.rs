@@ -1,0 +1,14 @@
+//! Test-only: the ground station ([`crate::link`]) paired with the mock autopilot
+//! ([`crate::mock`]) on simulated time, in memory. Neither side imports the other; only
+//! these tests (and the real-socket ones in `tests/link/`) put them together.
+//!
+//! [`sim`] joins a protocol client and the server by a faulty in-memory link;
+//! `protocol` and `download` are the property tests of the mission transfer over it;
+//! `flying` flies plans against the simulated vehicle; `sim_vehicle` drives the simulated
+//! vehicle with the flight's commands.
+
+mod download;
+mod flying;
+mod protocol;
+pub mod sim;
+mod sim_vehicle;
