@@ -22,7 +22,8 @@ use super::parse_number;
 use super::plots::{self, Chart, Series};
 use mavplan::convert::figures::{figures, Departure, Figures};
 use mavplan::convert::{self, ConvertError, Options};
-use mavplan::fly::flight::{Config, Event, Flight, FlyError, How, Sample};
+use mavplan::fly::energy::PlanEnergy;
+use mavplan::fly::flight::{Config, EnergyRecord, Event, Flight, FlyError, How, Sample};
 use mavplan::fly::mission::agree;
 use mavplan::fly::pace::Gains;
 use mavplan::fly::path::PlannedPath;
@@ -34,7 +35,7 @@ use mavplan::plan::{parse_plan_json, LoadedPlan};
 use mavplan::system::Timed;
 
 /// The header of flight.csv.
-pub const CSV_HEADER: &str = "t_s,lat_deg,lon_deg,alt_rel_m,east_m,north_m,plan_east_m,plan_north_m,along_error_m,cross_error_m,commanded_speed_mps";
+pub const CSV_HEADER: &str = "t_s,lat_deg,lon_deg,alt_rel_m,east_m,north_m,plan_east_m,plan_north_m,along_error_m,cross_error_m,commanded_speed_mps,battery_v,battery_a,consumed_wh";
 
 /// `mavplan fly PLAN.json`.
 ///
@@ -100,6 +101,12 @@ struct FlightRecord {
     samples: usize,
     speed_commands: u32,
     rejected_commands: u32,
+    /// The vehicle's consumption from time zero to T, Wh.
+    consumed_wh: Option<f64>,
+    /// The plan's propulsion + UAV computing, Wh (rotary model only).
+    plan_wh: Option<f64>,
+    /// The report the consumption came from.
+    source: Option<&'static str>,
 }
 
 /// The mission to fly and the conventions it is written in.
@@ -127,7 +134,7 @@ fn csv_row(s: &Sample) -> String {
         |v: Option<f64>, digits: usize| v.map_or_else(String::new, |v| format!("{v:.digits$}"));
     let plan = s.plan_m;
     format!(
-        "{:.3},{:.7},{:.7},{:.2},{:.3},{:.3},{},{},{},{},{}",
+        "{:.3},{:.7},{:.7},{:.2},{:.3},{:.3},{},{},{},{},{},{},{},{}",
         s.fix.time_s,
         s.fix.lat_deg,
         s.fix.lon_deg,
@@ -139,6 +146,9 @@ fn csv_row(s: &Sample) -> String {
         opt(s.along_error_m, 3),
         opt(s.cross_error_m, 3),
         opt(s.commanded_mps, 2),
+        opt(s.battery_v, 3),
+        opt(s.battery_a, 3),
+        opt(s.consumed_wh, 4),
     )
 }
 
@@ -329,6 +339,7 @@ pub fn run(args: FlyArgs) -> anyhow::Result<()> {
             frame: frame.clone(),
             path: PlannedPath::new(plan),
             mission: agreed,
+            plan_energy: PlanEnergy::of(&loaded),
         };
         let mut flight = Flight::new(config, Instant::now());
         let mut csv = Csv::create(args.out.join("flight.csv"))?;
@@ -366,7 +377,10 @@ pub fn run(args: FlyArgs) -> anyhow::Result<()> {
         driven?;
         written?;
         flushed?;
-        let figures = record?;
+        let (figures, energy) = record?;
+        if let Some(line) = energy_line(&energy) {
+            say(&bar, &line);
+        }
         let report = figures.map_or_else(
             || "no figures (the flight did not pass q0 and reach qF)".to_string(),
             |f| {
@@ -402,8 +416,22 @@ pub fn run(args: FlyArgs) -> anyhow::Result<()> {
     })
 }
 
+/// How the vehicle's consumption compares with the plan's, in a line.
+fn energy_line(e: &EnergyRecord) -> Option<String> {
+    let consumed = e.consumed_wh?;
+    let source = e.source.map_or("", |s| s.name());
+    Some(match e.plan_wh {
+        Some(plan) => format!(
+            "energy from q0 to T: the vehicle drew {consumed:.3} Wh ({source}), the plan \
+             predicts {plan:.3} Wh ({:+.1}%)",
+            100.0 * (consumed / plan - 1.0)
+        ),
+        None => format!("energy from q0 to T: the vehicle drew {consumed:.3} Wh ({source})"),
+    })
+}
+
 /// Writes flight.json and flight.svg for what was recorded; the figures, when the record
-/// has them.
+/// has them, and the energy.
 fn finish(
     out: &Path,
     plan: Timed<'_>,
@@ -411,7 +439,7 @@ fn finish(
     flight: &Flight,
     q0: [f64; 2],
     takeoff_m: [f64; 2],
-) -> anyhow::Result<Option<Figures>> {
+) -> anyhow::Result<(Option<Figures>, EnergyRecord)> {
     let track: Vec<[f64; 3]> = samples
         .iter()
         .map(|s| [s.fix.time_s, s.position_m[0], s.position_m[1]])
@@ -423,6 +451,7 @@ fn finish(
     };
     let figures = figures(&track, plan, departure).ok();
     let counts = flight.counts();
+    let energy = flight.energy(figures.map(|f| f.time_zero_s).or(flight.time_zero_s()));
     let record = FlightRecord {
         kind: "flight",
         time_zero_s: figures.map(|f| f.time_zero_s),
@@ -433,6 +462,9 @@ fn finish(
         samples: samples.len(),
         speed_commands: counts.speed_commands,
         rejected_commands: counts.rejected_commands,
+        consumed_wh: energy.consumed_wh,
+        plan_wh: energy.plan_wh,
+        source: energy.source.map(|s| s.name()),
     };
     write_atomic(
         &out.join("flight.json"),
@@ -442,5 +474,5 @@ fn finish(
         &out.join("flight.svg"),
         flight_svg(plan, samples)?.as_bytes(),
     )?;
-    Ok(figures)
+    Ok((figures, energy))
 }

@@ -19,7 +19,7 @@ use mavplan::geo::{deg_to_e7, Geodetic};
 use mavplan::mission::{command_from_id, Autopilot, Home, Mission, MissionItem};
 use mavplan::mock::faults::Faults;
 use mavplan::mock::server::{Config, SITL_HOME};
-use mavplan::mock::sim_vehicle::SimConfig;
+use mavplan::mock::sim_vehicle::{BatteryConfig, Reported, SimConfig};
 use mavplan::mock::{self, Flying, MockConfig};
 use mavplan::wire::address::Address;
 use mavplan::wire::protocol::{parse_mission_result, Peer};
@@ -89,6 +89,11 @@ pub struct MockArgs {
     /// MAV_RESULT_DENIED whatever the state; repeatable.
     #[arg(long, value_name = "ID", value_parser = parse_command, requires = "fly")]
     pub deny_command: Vec<MavCmd>,
+    /// Flying: which battery consumption fields the vehicle reports: `autopilot` (as the
+    /// persona does: ArduPilot's energy_consumed, PX4's mAh), `no-energy` (BATTERY_STATUS
+    /// without energy_consumed) or `sys-status` (no BATTERY_STATUS, SYS_STATUS alone).
+    #[arg(long, value_enum, default_value_t = BatteryReport::Autopilot, requires = "fly")]
+    pub battery_report: BatteryReport,
     /// Write the stored mission as mission.json here after every change.
     #[arg(long)]
     pub dump: Option<PathBuf>,
@@ -101,6 +106,14 @@ pub struct MockArgs {
     /// takes it on a port without a key).
     #[arg(long)]
     pub no_setup_signing: bool,
+}
+
+/// `--battery-report`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum BatteryReport {
+    Autopilot,
+    NoEnergy,
+    SysStatus,
 }
 
 fn parse_fraction(text: &str) -> Result<f64, String> {
@@ -171,6 +184,14 @@ pub fn mock(args: MockArgs) -> anyhow::Result<()> {
             seed: args.seed,
             gps_fix_after: Duration::from_secs_f64(args.gps_fix_s),
             denied: args.deny_command.clone(),
+            battery: BatteryConfig {
+                reported: match args.battery_report {
+                    BatteryReport::Autopilot => Reported::AsAutopilot,
+                    BatteryReport::NoEnergy => Reported::NoEnergy,
+                    BatteryReport::SysStatus => Reported::SysStatusOnly,
+                },
+                ..BatteryConfig::default()
+            },
             ..SimConfig::new(autopilot, home)
         },
         time_scale: args.time_scale,

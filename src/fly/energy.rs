@@ -8,6 +8,10 @@
 //! for consumption running ahead of it. Must not: know MAVLink's units or spelling (the
 //! link decodes hJ, mAh, cA and mV into [`Report`]'s SI), read the clock, or print.
 
+use crate::airframe::Propulsion;
+use crate::plan::LoadedPlan;
+use crate::system;
+
 /// One battery report, in SI units; a field the vehicle marks unknown is `None`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Report {
@@ -179,6 +183,16 @@ impl Meter {
         })
     }
 
+    /// The energy drawn from `from_s` to its latest report, by the best source that
+    /// covers `from_s`, J.
+    pub fn consumed_since_j(&self, from_s: f64) -> Option<(f64, Source)> {
+        Source::ALL.into_iter().find_map(|source| {
+            let series = self.series(source);
+            let (_, latest_j) = series.last()?;
+            Some((latest_j - series.at(from_s)?, source))
+        })
+    }
+
     /// The energy drawn between two vehicle times by the best source covering both, J.
     pub fn consumed_j(&self, from_s: f64, to_s: f64) -> Option<(f64, Source)> {
         let source = self.source(from_s, to_s)?;
@@ -195,6 +209,16 @@ pub struct PlanEnergy {
 }
 
 impl PlanEnergy {
+    /// The profile of a plan whose propulsion is in joules (the rotary model); `None` for
+    /// the paper model's κV², which is not an energy.
+    pub fn of(plan: &LoadedPlan) -> Option<Self> {
+        let s = &plan.scenario;
+        matches!(s.airframe.propulsion, Propulsion::Rotary(_)).then(|| {
+            let slots = system::slot_objective_j(s, &plan.trajectory(), &plan.allocation());
+            Self::new(s.slot_s(), &slots)
+        })
+    }
+
     /// From the energy of each slot (`slot_j[n]` for slot n of length `slot_s`).
     pub fn new(slot_s: f64, slot_j: &[f64]) -> Self {
         let mut cumulative_j = Vec::with_capacity(slot_j.len() + 1);

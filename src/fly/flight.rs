@@ -9,12 +9,15 @@
 //! wall time comes in as `now`, the plan's clock is the vehicle's own (time_boot_ms).
 
 mod error;
+mod power;
+mod record;
 mod start;
 
 use std::collections::VecDeque;
 use std::time::{Duration, Instant};
 
 use super::{AckResult, Command, CommandKind, Fix, Mode, Setpoint, Telemetry};
+use crate::fly::energy::PlanEnergy;
 use crate::fly::follow::Follow;
 use crate::fly::mission::Agreed;
 use crate::fly::pace::{Gains, Pacer};
@@ -24,6 +27,8 @@ use crate::geo::LocalFrame;
 use crate::mission::Autopilot;
 use crate::plane::{dist, sub, unit};
 pub use error::FlyError;
+pub use power::EnergyRecord;
+pub use record::{Counts, Event, Sample};
 use start::{start_steps, Attempt, Step};
 
 /// Before arming, the vehicle must be this close to the mission's take-off point.
@@ -82,46 +87,9 @@ pub struct Config {
     pub path: PlannedPath,
     /// The mission's take-off point and altitude.
     pub mission: Agreed,
-}
-
-/// One position report with what the flight made of it: a row of flight.csv.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Sample {
-    pub fix: Fix,
-    /// The vehicle in the plan's frame (east, north).
-    pub position_m: [f64; 2],
-    /// Plan time (vehicle time − time zero), once time zero is known.
-    pub plan_t_s: Option<f64>,
-    /// Where the plan is then.
-    pub plan_m: Option<[f64; 2]>,
-    /// How far the vehicle is behind the plan along the path (negative: ahead).
-    pub along_error_m: Option<f64>,
-    /// Signed distance from the planned path (positive: left).
-    pub cross_error_m: Option<f64>,
-    /// The speed (pacing) or setpoint speed (following) in force.
-    pub commanded_mps: Option<f64>,
-}
-
-/// What the flight did, for the observer.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Event {
-    /// A step of the sequence, or what it waits for, in words.
-    Said(String),
-    /// A position report, recorded.
-    Sample(Sample),
-    /// The loop's time zero was found (vehicle time).
-    TimeZero(f64),
-    /// The vehicle said something (STATUSTEXT).
-    VehicleText(String),
-}
-
-/// Counts for the record.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct Counts {
-    /// DO_CHANGE_SPEED commands sent.
-    pub speed_commands: u32,
-    /// … of which the vehicle rejected.
-    pub rejected_commands: u32,
+    /// The plan's cumulative energy, to judge consumption by (`None`: the paper model,
+    /// whose propulsion term is not an energy).
+    pub plan_energy: Option<PlanEnergy>,
 }
 
 #[derive(Debug, Clone)]
@@ -175,6 +143,7 @@ pub struct Flight {
     last_rejection: u8,
     last_text: Option<String>,
     tick_at: Instant,
+    power: power::Power,
 }
 
 impl Flight {
@@ -212,10 +181,9 @@ impl Flight {
             last_rejection: 0,
             last_text: None,
             tick_at: now + TICK,
+            power: power::Power::default(),
         };
-        flight
-            .outbox
-            .push_back(Command::StreamPositions { hz: TELEMETRY_HZ });
+        flight.ask_streams();
         flight
     }
 
@@ -308,6 +276,7 @@ impl Flight {
                 self.last_text = Some(text.clone());
                 self.events.push_back(Event::VehicleText(text.clone()));
             }
+            Telemetry::Power(report) => self.on_power(report),
         }
         self.advance(now);
     }
@@ -330,6 +299,9 @@ impl Flight {
             along_error_m: None,
             cross_error_m: None,
             commanded_mps: None,
+            battery_v: None,
+            battery_a: None,
+            consumed_wh: None,
         };
         match self.phase {
             Phase::Flying { since_s } => {
@@ -372,6 +344,7 @@ impl Flight {
             }
             _ => {}
         }
+        self.power_fields(&mut sample);
         self.events.push_back(Event::Sample(sample));
     }
 

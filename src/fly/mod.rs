@@ -89,6 +89,8 @@ pub enum Telemetry {
     },
     /// STATUSTEXT.
     Text(String),
+    /// BATTERY_STATUS or SYS_STATUS, in SI units.
+    Power(energy::Report),
 }
 
 /// The commands the flight sends, by kind (what a COMMAND_ACK answers).
@@ -124,11 +126,22 @@ pub struct Setpoint {
     pub velocity_ne_mps: [f64; 2],
 }
 
+/// A message the flight asks the vehicle to stream (SET_MESSAGE_INTERVAL).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stream {
+    /// GLOBAL_POSITION_INT: where the vehicle is.
+    Positions,
+    /// BATTERY_STATUS: the battery's voltage, current and consumption.
+    Battery,
+    /// SYS_STATUS: the battery's voltage and current, where BATTERY_STATUS is not sent.
+    System,
+}
+
 /// What the flight sends.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Command {
-    /// Stream GLOBAL_POSITION_INT at `hz`.
-    StreamPositions { hz: f64 },
+    /// Stream `message` at `hz`.
+    Stream { message: Stream, hz: f64 },
     /// Switch to `mode`.
     SetMode(Mode),
     /// Arm the motors.
@@ -147,7 +160,7 @@ impl Command {
     /// The kind a COMMAND_ACK names; `None` for setpoints, which are not acknowledged.
     pub fn kind(&self) -> Option<CommandKind> {
         Some(match self {
-            Command::StreamPositions { .. } => CommandKind::MessageInterval,
+            Command::Stream { .. } => CommandKind::MessageInterval,
             Command::SetMode(_) => CommandKind::SetMode,
             Command::Arm => CommandKind::Arm,
             Command::Takeoff { .. } => CommandKind::Takeoff,

@@ -1,6 +1,7 @@
 //! The flight's commands and telemetry in MAVLink's spelling: [`crate::fly::Command`] as
 //! COMMAND_LONG or SET_POSITION_TARGET_GLOBAL_INT, and the messages the flight reads as
-//! [`crate::fly::Telemetry`], with each autopilot's mode numbers.
+//! [`crate::fly::Telemetry`], with each autopilot's mode numbers and the battery's units
+//! (mV, cA, mAh, hJ) turned into SI.
 //!
 //! Owns the flight's modes on the wire (through the one table of [`crate::wire::mode`]), every
 //! field of the messages the flight sends, and
@@ -8,18 +9,30 @@
 //! anything is sent (that is [`crate::fly::flight`]) or touch sockets.
 
 use mavlink::dialects::common::{
-    MavCmd, MavMessage, MavModeFlag, MavResult, PositionTargetTypemask, COMMAND_LONG_DATA,
-    SET_POSITION_TARGET_GLOBAL_INT_DATA,
+    MavCmd, MavMessage, MavModeFlag, MavResult, PositionTargetTypemask, BATTERY_STATUS_DATA,
+    COMMAND_LONG_DATA, SET_POSITION_TARGET_GLOBAL_INT_DATA,
 };
 
-use crate::fly::{AckResult, Command, CommandKind, Fix, Mode, Telemetry};
+use crate::fly::energy::Report;
+use crate::fly::{AckResult, Command, CommandKind, Fix, Mode, Stream, Telemetry};
 use crate::geo::{deg_to_e7, e7_to_deg};
 use crate::mission::{Autopilot, FRAME_RELATIVE_ALT_INT};
 use crate::wire::mode::Mode as WireMode;
 use crate::wire::protocol::Peer;
 
-/// GLOBAL_POSITION_INT's message id (what SET_MESSAGE_INTERVAL names).
-const GLOBAL_POSITION_INT_ID: f32 = 33.0;
+/// The message id SET_MESSAGE_INTERVAL names for a stream.
+fn message_id(stream: Stream) -> f32 {
+    match stream {
+        Stream::Positions => 33.0,
+        Stream::Battery => 147.0,
+        Stream::System => 1.0,
+    }
+}
+
+/// A BATTERY_STATUS or SYS_STATUS voltage or current field's "unknown".
+const UNKNOWN_MV: u16 = u16::MAX;
+const UNKNOWN_CA: i16 = -1;
+const UNKNOWN_COUNT: i32 = -1;
 
 /// The autopilot's own mode for a mode the flight asks for or reads; `None` for a number
 /// the flight passes through as it is.
@@ -83,11 +96,11 @@ pub fn message(
 ) -> Option<MavMessage> {
     let custom = MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED.bits() as f32;
     Some(match *command {
-        Command::StreamPositions { hz } => command_long(
+        Command::Stream { message, hz } => command_long(
             target,
             MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL,
             [
-                GLOBAL_POSITION_INT_ID,
+                message_id(message),
                 (1e6 / hz) as f32,
                 0.0,
                 0.0,
@@ -198,8 +211,39 @@ pub fn telemetry(msg: &MavMessage, autopilot: Option<Autopilot>) -> Option<Telem
         MavMessage::STATUSTEXT(t) => {
             Telemetry::Text(t.text.to_str().unwrap_or("<not UTF-8>").to_string())
         }
+        MavMessage::BATTERY_STATUS(b) => Telemetry::Power(battery_report(b)),
+        MavMessage::SYS_STATUS(s) => Telemetry::Power(Report::System {
+            voltage_v: (s.voltage_battery != UNKNOWN_MV)
+                .then(|| f64::from(s.voltage_battery) / 1e3),
+            current_a: current_a(s.current_battery),
+        }),
         _ => return None,
     })
+}
+
+/// A current in cA (−1: unknown), as amperes.
+fn current_a(ca: i16) -> Option<f64> {
+    (ca != UNKNOWN_CA).then(|| f64::from(ca) / 100.0)
+}
+
+/// BATTERY_STATUS in SI units: the pack voltage is the sum of the cells given (MAVLink puts
+/// the whole pack in cell 0 when cells are not measured, and splits a pack above 65.534 V
+/// over cells 0 and 1; `voltages_ext` holds cells 11–14); hJ, mAh and cA scaled.
+fn battery_report(b: &BATTERY_STATUS_DATA) -> Report {
+    let cells = b.voltages.iter().chain(&b.voltages_ext);
+    let known: Vec<u16> = cells
+        .copied()
+        .filter(|&mv| mv != UNKNOWN_MV && mv != 0)
+        .collect();
+    let voltage_v =
+        (!known.is_empty()).then(|| known.iter().map(|&mv| f64::from(mv)).sum::<f64>() / 1e3);
+    let count = |n: i32| (n != UNKNOWN_COUNT).then_some(f64::from(n));
+    Report::Battery {
+        voltage_v,
+        current_a: current_a(b.current_battery),
+        consumed_mah: count(b.current_consumed),
+        consumed_j: count(b.energy_consumed).map(|hj| hj * 100.0),
+    }
 }
 
 #[cfg(test)]
@@ -245,5 +289,87 @@ mod tests {
             target
         )
         .is_none());
+    }
+
+    #[test]
+    fn battery_units_are_read_as_si() {
+        let mut b = BATTERY_STATUS_DATA {
+            current_consumed: 567,
+            energy_consumed: 890,
+            current_battery: 1234,
+            ..BATTERY_STATUS_DATA::default()
+        };
+        b.voltages = [u16::MAX; 10];
+        b.voltages[0] = 16_800;
+        let whole = MavMessage::BATTERY_STATUS(b.clone());
+        assert_eq!(
+            telemetry(&whole, None),
+            Some(Telemetry::Power(Report::Battery {
+                voltage_v: Some(16.8),
+                current_a: Some(12.34),
+                consumed_mah: Some(567.0),
+                consumed_j: Some(89_000.0),
+            }))
+        );
+        // PX4: four cells, no energy, the current unknown.
+        b.voltages[..4].fill(4_150);
+        b.energy_consumed = -1;
+        b.current_battery = -1;
+        let Some(Telemetry::Power(Report::Battery {
+            voltage_v,
+            current_a,
+            consumed_j,
+            ..
+        })) = telemetry(&MavMessage::BATTERY_STATUS(b), None)
+        else {
+            panic!("BATTERY_STATUS is a power report");
+        };
+        assert!((voltage_v.unwrap() - 16.6).abs() < 1e-9, "{voltage_v:?}");
+        assert_eq!((current_a, consumed_j), (None, None));
+        let sys = |mv: u16, ca: i16| {
+            telemetry(
+                &MavMessage::SYS_STATUS(mavlink::dialects::common::SYS_STATUS_DATA {
+                    voltage_battery: mv,
+                    current_battery: ca,
+                    ..Default::default()
+                }),
+                None,
+            )
+        };
+        assert_eq!(
+            sys(15_000, 1_000),
+            Some(Telemetry::Power(Report::System {
+                voltage_v: Some(15.0),
+                current_a: Some(10.0),
+            }))
+        );
+        assert_eq!(
+            sys(u16::MAX, -1),
+            Some(Telemetry::Power(Report::System {
+                voltage_v: None,
+                current_a: None,
+            }))
+        );
+    }
+
+    #[test]
+    fn the_battery_streams_name_their_messages() {
+        let target = Peer {
+            system: 1,
+            component: 1,
+        };
+        for (message, id) in [
+            (Stream::Positions, 33.0),
+            (Stream::Battery, 147.0),
+            (Stream::System, 1.0),
+        ] {
+            let Some(MavMessage::COMMAND_LONG(c)) =
+                super::message(&Command::Stream { message, hz: 2.0 }, None, target)
+            else {
+                panic!("a stream request is a COMMAND_LONG");
+            };
+            assert_eq!(c.command, MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL);
+            assert_eq!((c.param1, c.param2), (id, 500_000.0));
+        }
     }
 }

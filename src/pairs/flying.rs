@@ -9,16 +9,20 @@ use mavlink::dialects::common::MavCmd;
 
 use crate::convert::figures::{figures, Departure, Figures};
 use crate::convert::{self, Options};
-use crate::fly::flight::{Config, Counts, Event, Flight, FlyError, How};
+use crate::fly::energy::PlanEnergy;
+use crate::fly::flight::{Config, Counts, EnergyRecord, Event, Flight, FlyError, How};
 use crate::fly::mission::agree;
 use crate::fly::pace::Gains;
 use crate::fly::path::PlannedPath;
+use crate::fly::zero::passes_moving;
 use crate::fly::{Command, Mode, Telemetry};
 use crate::geo::{deg_to_e7, LocalFrame};
 use crate::link::command;
 use crate::mission::{Autopilot, Home, MissionItem};
 use crate::mock::server::{self, Server};
-use crate::mock::sim_vehicle::{self, frame_at, SimConfig, SimVehicle, DEFAULT_GPS_FIX, STEP};
+use crate::mock::sim_vehicle::{
+    self, frame_at, BatteryConfig, SimConfig, SimVehicle, DEFAULT_GPS_FIX, STEP,
+};
 use crate::plan::parse_plan_json;
 use crate::system::Timed;
 use crate::wire::protocol::Peer;
@@ -91,9 +95,9 @@ impl Mock {
     }
 }
 
-struct Flown {
-    outcome: Result<(), FlyError>,
-    said: Vec<String>,
+pub(super) struct Flown {
+    pub(super) outcome: Result<(), FlyError>,
+    pub(super) said: Vec<String>,
     counts: Counts,
     /// The figures of the record (what the vehicle reported, GPS noise and all).
     figures: Option<Figures>,
@@ -101,21 +105,27 @@ struct Flown {
     truth: Option<Figures>,
     /// The vehicle's mode at the end.
     final_mode: Mode,
+    /// The flight's energy record from the record's time zero.
+    pub(super) energy: EnergyRecord,
+    /// What the mock's battery truly gave over the same span, Wh.
+    pub(super) truth_wh: Option<f64>,
 }
 
 /// How the simulated vehicle misbehaves: the flying mock's faults.
 #[derive(Debug, Clone)]
-struct Faults {
+pub(super) struct Faults {
     /// It flies this factor × the commanded speed.
-    speed_scale: f64,
+    pub(super) speed_scale: f64,
     /// Standard deviation of the noise on reported positions, each axis, metres.
-    gps_noise_m: f64,
+    pub(super) gps_noise_m: f64,
     /// The GPS fix comes this long after boot.
-    gps_fix_after: Duration,
+    pub(super) gps_fix_after: Duration,
     /// Commands answered MAV_RESULT_DENIED.
-    denied: Vec<MavCmd>,
+    pub(super) denied: Vec<MavCmd>,
     /// Modes answered MAV_RESULT_DENIED.
-    denied_modes: Vec<sim_vehicle::Mode>,
+    pub(super) denied_modes: Vec<sim_vehicle::Mode>,
+    /// The battery and which of its fields are reported.
+    pub(super) battery: BatteryConfig,
 }
 
 impl Default for Faults {
@@ -126,29 +136,33 @@ impl Default for Faults {
             gps_fix_after: DEFAULT_GPS_FIX,
             denied: Vec::new(),
             denied_modes: Vec::new(),
+            battery: BatteryConfig::default(),
         }
     }
 }
 
 /// One simulated flight's set-up.
 #[derive(Clone)]
-struct Run {
-    how: How,
-    arm: bool,
-    faults: Faults,
+pub(super) struct Run {
+    /// The plan.json flown.
+    pub(super) plan: &'static str,
+    pub(super) how: How,
+    pub(super) arm: bool,
+    pub(super) faults: Faults,
     /// Where the vehicle stands, off the take-off point.
-    offset_m: [f64; 2],
-    autopilot: Autopilot,
-    wait_s: u64,
+    pub(super) offset_m: [f64; 2],
+    pub(super) autopilot: Autopilot,
+    pub(super) wait_s: u64,
     /// Ctrl-C at this simulated time from the start.
-    cancel_at_s: Option<f64>,
+    pub(super) cancel_at_s: Option<f64>,
     /// The vehicle falls silent at this simulated time from the start.
-    silent_at_s: Option<f64>,
+    pub(super) silent_at_s: Option<f64>,
 }
 
 impl Run {
-    fn new(how: How, faults: Faults) -> Self {
+    pub(super) fn new(how: How, faults: Faults) -> Self {
         Self {
+            plan: FIELD_PLAN,
             how,
             arm: true,
             faults,
@@ -161,9 +175,11 @@ impl Run {
     }
 }
 
-/// Flies the field mission against the flying mock's vehicle until the flight ends.
-fn fly(run: Run) -> Flown {
+/// Flies the run's plan (the field's by default) against the flying mock's vehicle until
+/// the flight ends.
+pub(super) fn fly(run: Run) -> Flown {
     let Run {
+        plan,
         how,
         arm,
         faults,
@@ -171,7 +187,7 @@ fn fly(run: Run) -> Flown {
         autopilot,
         ..
     } = run.clone();
-    let loaded = parse_plan_json(FIELD_PLAN).unwrap();
+    let loaded = parse_plan_json(plan).unwrap();
     let options = Options {
         autopilot,
         ..Options::default()
@@ -204,6 +220,7 @@ fn fly(run: Run) -> Flown {
         gps_fix_after: faults.gps_fix_after,
         denied: faults.denied.clone(),
         denied_modes: faults.denied_modes.clone(),
+        battery: faults.battery,
         ..SimConfig::new(autopilot, home)
     };
     let vehicle_frame = frame_at(home);
@@ -217,11 +234,13 @@ fn fly(run: Run) -> Flown {
         frame: frame.clone(),
         path: PlannedPath::new(plan),
         mission: agreed,
+        plan_energy: PlanEnergy::of(&loaded),
     };
     let t0 = Instant::now();
     let mut mock = Mock::new(vehicle, mission.items(), t0);
     let mut flight = Flight::new(config, t0);
     let (mut track, mut truth, mut said) = (Vec::new(), Vec::new(), Vec::new());
+    let mut drawn: Vec<(f64, f64)> = Vec::new();
     let mut elapsed = Duration::ZERO;
     let outcome = loop {
         while let Some(c) = flight.poll_transmit() {
@@ -256,6 +275,7 @@ fn fly(run: Run) -> Flown {
                 let g = vehicle_frame.to_geodetic(mock.vehicle.position_m());
                 let p = frame.to_enu(&g);
                 truth.push([fix.time_s, p[0], p[1]]);
+                drawn.push((fix.time_s, mock.vehicle.battery_drawn_j()));
             }
             flight.handle(&telemetry, now);
         }
@@ -263,13 +283,27 @@ fn fly(run: Run) -> Flown {
             flight.handle_timeout(now);
         }
     };
+    let departure = if passes_moving(points[0], agreed.takeoff_m, plan.speed_mps(0)) {
+        Departure::Moving
+    } else {
+        Departure::FromRest
+    };
+    let recorded = figures(&track, plan, departure).ok();
+    let t0 = recorded.map(|f| f.time_zero_s);
+    let energy = flight.energy(t0);
+    // The mock's own count at the position reports bracketing t0 and t0 + T (the
+    // flight's meter reads its battery reports at those same vehicle times).
+    let drawn_at = |t: f64| drawn.iter().find(|&&(at, _)| at >= t).map(|&(_, j)| j);
+    let truth_wh = t0.and_then(|t0| Some((drawn_at(t0 + plan.end_s())? - drawn_at(t0)?) / 3600.0));
     Flown {
         outcome,
         said,
         counts: flight.counts(),
-        figures: figures(&track, plan, Departure::Moving).ok(),
-        truth: figures(&truth, plan, Departure::Moving).ok(),
+        figures: recorded,
+        truth: figures(&truth, plan, departure).ok(),
         final_mode: mock.mode(),
+        energy,
+        truth_wh,
     }
 }
 

@@ -4,9 +4,11 @@
 //!
 //! [`sim`] joins a protocol client and the server by a faulty in-memory link;
 //! `protocol` and `download` are the property tests of the mission transfer over it;
-//! `flying` flies plans against the simulated vehicle; `sim_vehicle` drives the simulated
+//! `flying` flies plans against the simulated vehicle, and `battery` meters its battery
+//! through each way it can be reported; `sim_vehicle` drives the simulated
 //! vehicle with the flight's commands.
 
+mod battery;
 mod download;
 mod flying;
 mod protocol;

@@ -134,11 +134,33 @@ fn a_paced_flight_over_udp_reaches_qf_and_is_recorded() {
     let mut lines = csv.lines();
     assert_eq!(
         lines.next(),
-        Some("t_s,lat_deg,lon_deg,alt_rel_m,east_m,north_m,plan_east_m,plan_north_m,along_error_m,cross_error_m,commanded_speed_mps")
+        Some("t_s,lat_deg,lon_deg,alt_rel_m,east_m,north_m,plan_east_m,plan_north_m,along_error_m,cross_error_m,commanded_speed_mps,battery_v,battery_a,consumed_wh")
     );
     assert_eq!(lines.clone().count() as u64, samples);
-    let last: Vec<&str> = lines.last().unwrap().split(',').collect();
-    assert_eq!(last.len(), 11);
+    let last: Vec<&str> = lines.clone().last().unwrap().split(',').collect();
+    assert_eq!(last.len(), 14);
+    // The mock's ArduPilot reports energy_consumed: the record has it from q0 to T, and the
+    // last row's count since q0 is at least that (the vehicle flew on to qF and settled).
+    assert_eq!(
+        record["source"], "battery_status.energy_consumed",
+        "{record}"
+    );
+    assert!(
+        record["plan_wh"].is_null(),
+        "the paper model predicts no joules: {record}"
+    );
+    let consumed = record["consumed_wh"].as_f64().unwrap();
+    let last_consumed: f64 = last[13].parse().unwrap();
+    assert!(
+        consumed > 1.0 && last_consumed >= consumed,
+        "{consumed} {last_consumed}"
+    );
+    let battery_v: f64 = last[11].parse().unwrap();
+    assert!(battery_v > 14.0 && battery_v <= 16.8, "{battery_v}");
+    assert!(
+        text.contains("energy from q0 to T: the vehicle drew"),
+        "{text}"
+    );
     let (east, north): (f64, f64) = (last[4].parse().unwrap(), last[5].parse().unwrap());
     assert!(
         (east - 200.0).hypot(north) < 2.0,

@@ -113,8 +113,7 @@ impl Flight {
                     waited_s: waited.as_secs_f64(),
                 }));
             } else if now >= asked_at + RESEND {
-                self.outbox
-                    .push_back(Command::StreamPositions { hz: TELEMETRY_HZ });
+                self.ask_streams();
                 self.phase = Phase::Setup {
                     since,
                     asked_at: now,

@@ -286,13 +286,20 @@ impl SimVehicle {
         MavResult::MAV_RESULT_ACCEPTED
     }
 
-    /// MAV_CMD_SET_MESSAGE_INTERVAL for GLOBAL_POSITION_INT: `interval_us` µs of
-    /// simulated time (0 the default, -1 off). Other messages are not streamed: DENIED.
+    /// MAV_CMD_SET_MESSAGE_INTERVAL for GLOBAL_POSITION_INT, BATTERY_STATUS or SYS_STATUS:
+    /// `interval_us` µs of simulated time (0 the default, -1 off). Other messages are not
+    /// streamed: DENIED.
     fn message_interval(&mut self, id: f32, interval_us: f32) -> MavResult {
-        if !is_position_message(id) {
+        let power = [
+            mavlink::dialects::common::BATTERY_STATUS_DATA::ID,
+            mavlink::dialects::common::SYS_STATUS_DATA::ID,
+        ]
+        .iter()
+        .position(|&m| m as f32 == id);
+        if !is_position_message(id) && power.is_none() {
             return MavResult::MAV_RESULT_DENIED;
         }
-        self.position_interval = match interval_us {
+        let interval = match interval_us {
             -1.0 => None,
             0.0 => self
                 .config
@@ -306,7 +313,13 @@ impl SimVehicle {
             ),
             _ => return MavResult::MAV_RESULT_DENIED,
         };
-        self.next_position = self.ticks;
+        match power {
+            Some(stream) => self.power_streams[stream] = (interval, self.ticks),
+            None => {
+                self.position_interval = interval;
+                self.next_position = self.ticks;
+            }
+        }
         MavResult::MAV_RESULT_ACCEPTED
     }
 

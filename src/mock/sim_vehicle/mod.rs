@@ -13,6 +13,7 @@
 //! mission protocol (the server stores the mission and hands it over).
 
 mod auto;
+mod battery;
 mod commands;
 mod motion;
 
@@ -32,6 +33,8 @@ use crate::mock::server::{Out, Status};
 pub use crate::wire::mode::Mode;
 use crate::wire::protocol::Peer;
 use auto::{Auto, Context, Event};
+use battery::{Battery, Load};
+pub use battery::{BatteryConfig, Reported};
 use motion::{Kinematics, Vertical};
 
 /// The simulation step.
@@ -80,6 +83,9 @@ pub struct SimConfig {
     /// Modes a change to is answered MAV_RESULT_DENIED whatever the state (a fault: a
     /// vehicle whose AUTO is disabled, say).
     pub denied_modes: Vec<Mode>,
+    /// The battery, reported in BATTERY_STATUS and SYS_STATUS at `position_interval`'s
+    /// default until asked otherwise.
+    pub battery: BatteryConfig,
 }
 
 impl SimConfig {
@@ -101,6 +107,7 @@ impl SimConfig {
             position_interval: Some(DEFAULT_POSITION_INTERVAL),
             denied: Vec::new(),
             denied_modes: Vec::new(),
+            battery: BatteryConfig::default(),
         }
     }
 }
@@ -153,6 +160,9 @@ pub struct SimVehicle {
     speed_mps: f64,
     position_interval: Option<u64>,
     next_position: u64,
+    /// BATTERY_STATUS's and SYS_STATUS's intervals and next times, ticks.
+    power_streams: [(Option<u64>, u64); 2],
+    battery: Battery,
     noise: GpsNoise,
     outbox: VecDeque<Out>,
 }
@@ -193,6 +203,8 @@ impl SimVehicle {
             speed_mps: config.vehicle.default_speed_mps,
             position_interval: interval,
             next_position: 0,
+            power_streams: [(interval, 0); 2],
+            battery: Battery::new(config.battery),
             noise: GpsNoise::new(config.gps_noise_m, config.seed),
             outbox: VecDeque::new(),
             config,
@@ -231,6 +243,11 @@ impl SimVehicle {
     /// Its velocity (east, north, up m/s).
     pub fn velocity_mps(&self) -> [f64; 3] {
         self.kin.v
+    }
+
+    /// The energy its battery has given since boot, J.
+    pub fn battery_drawn_j(&self) -> f64 {
+        self.battery.drawn_j()
     }
 
     /// The mission item it is flying to (or would start at).
@@ -285,6 +302,11 @@ impl SimVehicle {
         let next = self
             .position_interval
             .map_or(soon, |_| self.next_position.min(soon));
+        let next = self
+            .power_streams
+            .iter()
+            .filter(|(interval, _)| interval.is_some())
+            .fold(next, |n, &(_, at)| n.min(at));
         STEP * u32::try_from(next).unwrap_or(u32::MAX)
     }
 
@@ -424,6 +446,34 @@ impl SimVehicle {
         }
         if self.position_interval.is_some() && self.ticks >= self.next_position {
             self.send_position();
+        }
+        self.draw_power(dt);
+    }
+
+    /// The battery draws what the flight needs for `dt_s`; its reports go out when due.
+    fn draw_power(&mut self, dt_s: f64) {
+        let load = Load {
+            armed: self.armed,
+            airborne: !self.on_ground(),
+            speed_mps: self.kin.ground_speed(),
+            climb_mps: self.kin.v[2],
+        };
+        self.battery.step(load, dt_s);
+        for stream in 0..2 {
+            let (interval, at) = self.power_streams[stream];
+            let Some(interval) = interval else { continue };
+            if self.ticks < at {
+                continue;
+            }
+            self.power_streams[stream].1 = self.ticks + interval;
+            let msg = match stream {
+                0 if self.battery.sends_battery_status() => {
+                    self.battery.battery_status(self.config.autopilot)
+                }
+                0 => continue,
+                _ => self.battery.sys_status(),
+            };
+            self.send(None, msg);
         }
     }
 
