@@ -4,6 +4,7 @@
 //! field), and SYS_STATUS current (cA) and voltage (mV) alone.
 
 use super::flying::{fly, Faults, Run};
+use crate::airframe::RotaryWing;
 use crate::fly::energy::Source;
 use crate::fly::flight::How;
 use crate::mission::Autopilot;
@@ -92,4 +93,22 @@ fn following_the_rotary_plan_draws_what_the_plan_predicts() {
         "{:?}",
         flown.said
     );
+}
+
+/// A vehicle half again as heavy as the plan's (30 N against 20 N: a third more hover
+/// power) runs ahead of the plan's energy, and the flight says so once.
+#[test]
+fn a_heavier_vehicle_is_warned_of_running_ahead_of_the_plan() {
+    let mut flown_run = run(Autopilot::ArduPilot, Reported::AsAutopilot);
+    flown_run.plan = FIELD_ROTARY_PLAN;
+    flown_run.faults.battery.rotary = RotaryWing::table_i(30.0);
+    let flown = fly(flown_run);
+    let warnings: Vec<&String> = flown
+        .said
+        .iter()
+        .filter(|s| s.contains("more than the plan"))
+        .collect();
+    assert_eq!(warnings.len(), 1, "{:?}", flown.said);
+    let e = flown.energy;
+    assert!(e.consumed_wh.unwrap() > 1.2 * e.plan_wh.unwrap(), "{e:?}");
 }
