@@ -102,7 +102,7 @@ use std::io::Read;
 
 #[test]
 fn a_paced_flight_over_udp_reaches_qf_and_is_recorded() {
-    let mock = Mock::start(&["--time-scale", "50", "--speed-scale", "0.9"]);
+    let mock = Mock::start(&["--time-scale", "100", "--speed-scale", "0.9"]);
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().to_str().unwrap();
     let (code, text) = fly(
@@ -217,7 +217,7 @@ fn bad_input_exits_2_and_vehicle_failures_exit_1() {
 
 #[test]
 fn ctrl_c_mid_flight_exits_130_and_keeps_the_record() {
-    let mock = Mock::start(&["--time-scale", "20"]);
+    let mock = Mock::start(&["--time-scale", "50"]);
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().to_str().unwrap();
     let mut child = Command::new(BIN)

@@ -243,10 +243,10 @@ async fn the_flying_mock_flies_an_uploaded_mission_in_auto_over_udp() {
                 port: 0,
             },
             fly: Some(Flying {
-                // The fix 5 simulated minutes (3 s of wall time) after start: well after
+                // The fix a simulated minute (0.6 s of wall time) after start: well after
                 // the upload, so the first GUIDED is refused.
                 vehicle: SimConfig {
-                    gps_fix_after: Duration::from_secs(300),
+                    gps_fix_after: Duration::from_secs(60),
                     ..SimConfig::new(Autopilot::ArduPilot, autopilot.home)
                 },
                 time_scale: 100.0,

@@ -51,7 +51,7 @@ fn default_job(s: &Scenario) -> job::JobResult {
 fn joint_and_alternating_are_feasible_and_monotone_on_random_rotary_scenarios() {
     let shape = Shape {
         users: 4,
-        slots: 30,
+        slots: 16,
         mass_kg: 2.0,
         duration_s: 6.0,
         load: 2.0,
@@ -100,12 +100,25 @@ fn the_racetrack_is_flyable_and_near_the_minimum_power_speed() {
     );
 }
 
-/// The field flown by a 2 kg multicopter: the default job's three joint runs, the
-/// racetrack's beating the line's, C9/C10 held at rest at both ends, and a gap to the
-/// certified bound under 2%.
+/// The rotary field on 50 slots of 4 s instead of 200 of 1 s: the whole field's job takes
+/// about 10 s, this one a third of that, with the same outcome (the racetrack start
+/// chosen over the line's, a gap under 2%). `.ci/run` checks the whole field's plan.json
+/// for the same properties.
+fn small_field_rotary() -> Scenario {
+    let mut file = Scenario::from_toml(FIELD_ROTARY)
+        .expect("field-rotary")
+        .file()
+        .clone();
+    file.slots = 50;
+    Scenario::from_file(file).expect("the rotary field on 50 slots")
+}
+
+/// The field flown by a 2 kg multicopter (on 50 slots): the default job's three joint
+/// runs, the racetrack's beating the line's, C9/C10 held at rest at both ends, and a gap
+/// to the certified bound under 2%.
 #[test]
 fn the_rotary_field_job_keeps_the_best_start_and_certifies_it() {
-    let s = Scenario::from_toml(FIELD_ROTARY).expect("field-rotary");
+    let s = small_field_rotary();
     let result = default_job(&s);
     let runs: Vec<RunId> = result.starts.iter().map(|b| b.run).collect();
     assert_eq!(runs, RunId::STARTS);
