@@ -18,8 +18,18 @@
 //! - [`convert`]: a timed trajectory → waypoints and speed commands, shaped by a kinematic
 //!   replay, and [`convert::export()`], every mission file for a plan.
 //! - [`formats`]: mission files (mission.json, .waypoints, .plan, GeoJSON) as text.
-//! - [`link`]: the MAVLink mission protocol as sans-IO state machines, and at its edge the
-//!   UDP/TCP/serial transport and a mock autopilot (tokio).
+//! - [`wire`]: the MAVLink vocabulary both sides share: framing, signing, addresses,
+//!   modes, the ArduPilot/PX4 spelling of items, the mission protocol's core, and a
+//!   UDP/TCP/serial connection with no operation of its own (tokio).
+//! - [`link`]: the ground station: the mission protocol's client state machines (sans-IO),
+//!   the loop that drives them over a connection, whole operations, and flying a plan.
+//! - [`mock`]: the mock autopilot: the protocol's server side and the flying mock's
+//!   simulated vehicle (sans-IO), faults, and the loop that runs them on a socket.
+//! - [`fly`]: flying a plan on its clock, sans-IO; [`link::flying`] drives it.
+//!
+//! [`link`] and [`mock`] each use [`wire`] and never each other; tests that pair them
+//! live in `src/pairs/` (test-only) and `tests/link/`. `.ci/imports.py` checks that, and
+//! that the module graph has no cycle.
 //!
 //! The command line (`src/main.rs` and `src/cli/`) is the binary's, not the library's: it
 //! is the only code that touches files and the terminal.

@@ -235,11 +235,11 @@ fn flight_svg(plan: Timed<'_>, samples: &[Sample]) -> anyhow::Result<String> {
         y_label: "north (m)",
         series: vec![
             Series {
-                name: "flown",
+                name: "flown".into(),
                 points: flown,
             },
             Series {
-                name: "planned",
+                name: "planned".into(),
                 points: planned,
             },
         ],
@@ -251,7 +251,7 @@ fn flight_svg(plan: Timed<'_>, samples: &[Sample]) -> anyhow::Result<String> {
         x_label: "plan time (s)",
         y_label: "deviation (m)",
         series: vec![Series {
-            name: "deviation",
+            name: "deviation".into(),
             points: deviation,
         }],
         markers: Vec::new(),

@@ -341,20 +341,34 @@ fn table(s: &Scenario, job: &JobResult, watch: &Stopwatch) -> String {
     out
 }
 
-/// Fig. 2: trajectories with the users and their bits.
+/// Fig. 2: trajectories with the users and their bits. A run that coincides with one
+/// already drawn (the same trajectory and energies, as the chosen plan and the start it
+/// came from) is not drawn again: the first's label names it, "joint (= joint_loop)".
 fn trajectories_svg(s: &Scenario, job: &JobResult) -> anyhow::Result<String> {
-    let mut series = vec![Series {
-        name: job.algorithm.name(),
-        points: points(&job.chosen.trajectory),
-    }];
+    let mut runs: Vec<(String, Vec<&str>, &PlannedRun)> =
+        vec![(job.algorithm.name().to_string(), vec![], &job.chosen)];
     for b in job.baselines.iter().flatten().chain(&job.starts) {
         if let Ok(run) = &b.result {
-            series.push(Series {
-                name: b.run.name(),
-                points: points(&run.trajectory),
-            });
+            let same = runs
+                .iter_mut()
+                .find(|(_, _, r)| r.trajectory == run.trajectory && r.energies == run.energies);
+            match same {
+                Some((_, also, _)) => also.push(b.run.name()),
+                None => runs.push((b.run.name().to_string(), vec![], run)),
+            }
         }
     }
+    let series = runs
+        .into_iter()
+        .map(|(name, also, run)| Series {
+            name: if also.is_empty() {
+                name.into()
+            } else {
+                format!("{name} (= {})", also.join(", ")).into()
+            },
+            points: points(&run.trajectory),
+        })
+        .collect();
     let markers = s
         .users
         .iter()
@@ -383,14 +397,14 @@ fn convergence_svg(s: &Scenario, job: &JobResult) -> anyhow::Result<String> {
             .collect()
     };
     let mut series = vec![Series {
-        name: job.algorithm.name(),
+        name: job.algorithm.name().into(),
         points: trace(&job.chosen),
     }];
     for b in job.baselines.iter().flatten().chain(&job.starts) {
         let iterative = !matches!(b.run, RunId::Straight | RunId::Semicircle);
         if let (true, Ok(run)) = (iterative, &b.result) {
             series.push(Series {
-                name: b.run.name(),
+                name: b.run.name().into(),
                 points: trace(run),
             });
         }
@@ -508,7 +522,10 @@ pub fn run_sweep(args: SweepArgs) -> anyhow::Result<()> {
             .iter()
             .zip(series)
             .filter(|(_, p)| !p.is_empty())
-            .map(|(name, points)| Series { name, points })
+            .map(|(name, points)| Series {
+                name: (*name).into(),
+                points,
+            })
             .collect(),
         markers: Vec::new(),
         equal_axes: false,

@@ -1,12 +1,14 @@
 //! SVG figures (the paper's Figs. 2–4) drawn with plotters and an embedded DejaVu font,
 //! so no system fonts are needed. Pure: data in, SVG text out.
 
+use std::borrow::Cow;
+
 use plotters::prelude::*;
 use plotters::style::{register_font, FontStyle};
 
 /// One named line of a chart.
 pub struct Series<'a> {
-    pub name: &'a str,
+    pub name: Cow<'a, str>,
     pub points: Vec<(f64, f64)>,
 }
 
@@ -27,7 +29,10 @@ pub struct Chart<'a> {
     pub equal_axes: bool,
 }
 
+/// The plot's own size; the legend is a column to its right, outside the plot area, so
+/// it never covers a line.
 const SIZE: (u32, u32) = (900, 640);
+const LEGEND_W: u32 = 240;
 
 /// Distinct, dark enough to read on white: the first series (the chosen plan) in red.
 const COLORS: [RGBColor; 8] = [
@@ -90,9 +95,11 @@ pub fn render(chart: &Chart) -> anyhow::Result<String> {
     }
     let mut svg = String::new();
     {
-        let root = SVGBackend::with_string(&mut svg, SIZE).into_drawing_area();
+        let root =
+            SVGBackend::with_string(&mut svg, (SIZE.0 + LEGEND_W, SIZE.1)).into_drawing_area();
         root.fill(&WHITE)?;
-        let mut c = ChartBuilder::on(&root)
+        let (plot, side) = root.split_horizontally(SIZE.0);
+        let mut c = ChartBuilder::on(&plot)
             .caption(chart.title, ("sans-serif", 22))
             .margin(15)
             .x_label_area_size(45)
@@ -110,9 +117,7 @@ pub fn render(chart: &Chart) -> anyhow::Result<String> {
             c.draw_series(LineSeries::new(
                 s.points.iter().copied(),
                 color.stroke_width(width),
-            ))?
-            .label(s.name)
-            .legend(move |(px, py)| PathElement::new(vec![(px, py), (px + 20, py)], color));
+            ))?;
             if s.points.len() <= 60 {
                 c.draw_series(s.points.iter().map(|&p| Circle::new(p, 2, color.filled())))?;
             }
@@ -127,12 +132,16 @@ pub fn render(chart: &Chart) -> anyhow::Result<String> {
                 EmptyElement::at(m.at) + Text::new(m.label.clone(), (8, -18), ("sans-serif", 14)),
             ))?;
         }
-        if !chart.series.is_empty() {
-            c.configure_series_labels()
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .label_font(("sans-serif", 14))
-                .draw()?;
+        // The legend, in series order, level with the top of the plot area.
+        for (i, s) in chart.series.iter().enumerate() {
+            let color = COLORS[i % COLORS.len()];
+            let width = if i == 0 { 3 } else { 2 };
+            let y = 70 + 24 * i as i32;
+            side.draw(&PathElement::new(
+                vec![(5, y), (30, y)],
+                color.stroke_width(width),
+            ))?;
+            side.draw(&Text::new(s.name.as_ref(), (38, y - 8), ("sans-serif", 14)))?;
         }
         root.present()?;
     }
@@ -150,7 +159,7 @@ mod tests {
             x_label: "east (m)",
             y_label: "north (m)",
             series: vec![Series {
-                name: "joint",
+                name: "joint".into(),
                 points: vec![(0.0, 0.0), (5.0, 0.1), (10.0, 0.0)],
             }],
             markers: vec![Marker {
