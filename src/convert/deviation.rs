@@ -3,10 +3,10 @@
 //!
 //! Owns the dense comparison at the same instants from time zero (every 10 ms step, and
 //! a vehicle waiting at qF while the plan still moves), and the planned position at any
-//! time. The figures a flight is judged and reported by are [`crate::convert::figures`]'s. Must
-//! not: replay (see [`crate::convert::fidelity`]), read files or print.
+//! time. The figures a flight is judged and reported by are [`super::figures`]'s. Must
+//! not: replay (see [`super::fidelity`]), read files or print.
 
-use crate::convert::fidelity::{Flight, DT_S};
+use super::fidelity::{Flight, DT_S};
 use crate::plane::{dist, lerp};
 use crate::system::Timed;
 

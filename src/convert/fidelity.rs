@@ -2,8 +2,8 @@
 //!
 //! Owns [`Flyer`], a steppable multirotor flying a [`Route`] in AUTO (the replay's vehicle,
 //! also flown by simulated autopilots), and [`replay`], which flies a route with it and
-//! records the flight from time zero; [`crate::convert::deviation`] judges the record against the
-//! timed plan. The model's constants are [`Vehicle::ARDUCOPTER`] in [`crate::convert::vehicle`]; the
+//! records the flight from time zero; [`super::deviation`] judges the record against the
+//! timed plan. The model's constants are [`Vehicle::ARDUCOPTER`] in [`super::vehicle`]; the
 //! converter shapes the mission against the replay. Must not: read files, know about
 //! formats, or print.
 //!
@@ -14,9 +14,9 @@
 
 use std::collections::VecDeque;
 
-use crate::convert::path::Path;
-use crate::convert::route::{Leg, Route};
-use crate::convert::vehicle::Vehicle;
+use super::path::Path;
+use super::route::{Leg, Route};
+use super::vehicle::Vehicle;
 use crate::plane::{norm, sub};
 
 /// When the replayed vehicle was at each waypoint (times from time zero: passing q0 after a run-up, else leaving the start).
@@ -497,7 +497,7 @@ mod tests {
             points_m: &points,
             slot_s: 1.0,
         };
-        let e = crate::convert::deviation::compare(&flight, plan);
+        let e = super::super::deviation::compare(&flight, plan);
         // Cruising matches; braking to a stop at qF costs about half the braking time.
         assert!(e.max_position_m < 3.0 && e.arrival_s > 0.5, "{e:?}");
     }

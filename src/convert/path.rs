@@ -2,11 +2,11 @@
 //! rounded at fly-through corners by a circular arc tangent to both legs, with the arc
 //! length at which each waypoint is passed and limits the speed.
 //!
-//! Owns positions and directions by arc length; [`crate::convert::fidelity::Flyer`] moves along it.
+//! Owns positions and directions by arc length; [`super::fidelity::Flyer`] moves along it.
 //! Must not: keep time, read files or print.
 
-use crate::convert::route::Route;
-use crate::convert::vehicle::Vehicle;
+use super::route::Route;
+use super::vehicle::Vehicle;
 use crate::plane::{along, norm, sub, turn, unit};
 
 #[derive(Debug, Clone, Copy)]

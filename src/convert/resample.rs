@@ -7,13 +7,13 @@
 //! that the speed item, which applies only a while after the vehicle passes the waypoint
 //! before it,
 //! starts the vehicle's ramp early enough. [`shape`] then chooses each leg's commanded
-//! speed and each hold's time against the replay of [`crate::convert::fidelity`], so that the
+//! speed and each hold's time against the replay of [`super::fidelity`], so that the
 //! vehicle passes the waypoints when the plan does. Must not: read files, know about formats or geodesy.
 
-use crate::convert::deviation::{self, Deviation};
-use crate::convert::fidelity;
-use crate::convert::route::{Leg, Route};
-use crate::convert::vehicle::Vehicle;
+use super::deviation::{self, Deviation};
+use super::fidelity;
+use super::route::{Leg, Route};
+use super::vehicle::Vehicle;
 use crate::plane::{dist, lerp, segment_distance, sub, turn};
 use crate::system::Timed;
 
@@ -268,8 +268,7 @@ fn targets(route: &Route, marks: &[Mark], vehicle: &Vehicle) -> Vec<(f64, f64)> 
 /// The score shaping minimises: the worse of the two goals, each as a fraction of its
 /// bound (2 m, 1 s).
 pub fn score(e: &Deviation) -> f64 {
-    (e.max_position_m / crate::convert::GOAL_POSITION_M)
-        .max(e.arrival_s.abs() / crate::convert::GOAL_ARRIVAL_S)
+    (e.max_position_m / super::GOAL_POSITION_M).max(e.arrival_s.abs() / super::GOAL_ARRIVAL_S)
 }
 
 /// Rounds to what an f32 DO_CHANGE_SPEED or hold param carries, so the shaped route is

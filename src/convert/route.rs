@@ -1,6 +1,6 @@
 //! A mission in the plan's local frame as the replay flies it: legs to waypoints, each with
-//! its speed command and hold time. Shared by the path geometry ([`crate::convert::path`]), the
-//! replay ([`crate::convert::fidelity`]) and whoever builds routes (the converter, the flying mock);
+//! its speed command and hold time. Shared by the path geometry (`path.rs`), the
+//! replay ([`super::fidelity`]) and whoever builds routes (the converter, the flying mock);
 //! owns no behaviour. Must not: know about formats or the replay.
 
 /// One leg of a route: fly to `to_m` at `speed_mps` (the speed command in force for this

@@ -2,7 +2,7 @@
 //! acceleration, braking and jerk, as an autopilot flies them.
 //!
 //! Owns the vehicle's constants and the closed-form ramps and corner speeds derived from
-//! them; [`crate::convert::fidelity`] flies routes with it. Must not: replay, read files or print.
+//! them; [`super::fidelity`] flies routes with it. Must not: replay, read files or print.
 
 /// The replayed multirotor.
 #[derive(Debug, Clone, Copy, PartialEq)]

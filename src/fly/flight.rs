@@ -14,12 +14,12 @@ mod start;
 use std::collections::VecDeque;
 use std::time::{Duration, Instant};
 
+use super::follow::Follow;
+use super::mission::Agreed;
+use super::pace::{Gains, Pacer};
+use super::path::PlannedPath;
+use super::zero::{passes_moving, TimeZero};
 use super::{AckResult, Command, CommandKind, Fix, Mode, Setpoint, Telemetry};
-use crate::fly::follow::Follow;
-use crate::fly::mission::Agreed;
-use crate::fly::pace::{Gains, Pacer};
-use crate::fly::path::PlannedPath;
-use crate::fly::zero::{passes_moving, TimeZero};
 use crate::geo::LocalFrame;
 use crate::mission::Autopilot;
 use crate::plane::{dist, sub, unit};

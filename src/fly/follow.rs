@@ -6,7 +6,7 @@
 //! a uniform accelerate-brake move) and the plan after it, held at qF once it ends. Must
 //! not: know about the link, the clock or the vehicle's modes.
 
-use crate::fly::path::PlannedPath;
+use super::path::PlannedPath;
 use crate::plane::{dist, sub, unit};
 
 /// A run-up or move to q0 of less than this is no run-up: the stream starts at q0.

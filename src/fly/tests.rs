@@ -1,8 +1,8 @@
 //! The flight's pieces on the field mission. The flight itself is flown against the
 //! flying mock's vehicle in [`crate::link::flying`]'s tests, through MAVLink.
 
+use super::mission::{agree, MissionPlanError};
 use crate::convert::{self, Options};
-use crate::fly::mission::{agree, MissionPlanError};
 use crate::geo::LocalFrame;
 use crate::mission::Mission;
 use crate::plan::parse_plan_json;

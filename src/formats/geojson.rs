@@ -96,5 +96,5 @@ pub fn write(layers: &Layers<'_>) -> String {
         "properties": {"kind": "mission_path"},
     }));
     let collection = json!({"type": "FeatureCollection", "features": features});
-    crate::formats::to_pretty_json(&collection)
+    super::to_pretty_json(&collection)
 }

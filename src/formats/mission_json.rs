@@ -6,7 +6,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::formats::FormatError;
+use super::FormatError;
 use crate::geo::Geodetic;
 use crate::mission::{
     command_from_id, command_id, frame_from_id, frame_id, mission_type_from_id, mission_type_id,
@@ -138,7 +138,7 @@ pub fn write(file: &MissionFile) -> String {
         fidelity: file.fidelity.clone(),
         options: file.options.clone(),
     };
-    crate::formats::to_pretty_json(&raw)
+    super::to_pretty_json(&raw)
 }
 
 /// Reads a mission.json, checking `kind`, `schema_version` and every item.

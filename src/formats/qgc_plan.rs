@@ -113,7 +113,7 @@ pub fn write(doc: &Document, speeds: &Speeds) -> String {
         "rallyPoints": {"points": [], "version": 2},
         "version": 1,
     });
-    crate::formats::to_pretty_json(&plan)
+    super::to_pretty_json(&plan)
 }
 
 #[derive(Deserialize, Serialize)]

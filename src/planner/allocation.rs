@@ -13,9 +13,9 @@
 //! an explicit tie-break term that would worsen the program's conditioning. The harvest
 //! in C2 is tightened by a relative 1e-9 so that solver tolerance never shows as a
 //! violation (`solve::Purpose::Plan`).
+use super::program::{solve_program, Alloc, Linearisation, Path, Spec};
+use super::solve::{self, Purpose};
 use super::{verified, PlannerError};
-use crate::planner::program::{solve_program, Alloc, Linearisation, Path, Spec};
-use crate::planner::solve::{self, Purpose};
 use crate::scenario::Scenario;
 use crate::system::{Allocation, Energies, Trajectory};
 

@@ -18,9 +18,9 @@
 //! iteration, whatever UAV computing could gain from bending. From a half circle it
 //! pulls the path toward the line only as far as the fixed allocation's energy
 //! causality allows, and stalls far from the optimum (see the tests).
+use super::allocation::allocate;
+use super::trajectory::step;
 use super::{movement_m, Observer, PlannedRun, PlannerError, RunOptions, Start, Stop};
-use crate::planner::allocation::allocate;
-use crate::planner::trajectory::step;
 use crate::scenario::Scenario;
 use crate::system::{self, Trajectory};
 
@@ -63,7 +63,7 @@ pub fn alternating_from(
             let check = system::check(s, &next.trajectory, &run.allocation)
                 .map_or(f64::INFINITY, |v| v.max());
             let next_propulsion_j = system::propulsion_j(s, &next.trajectory);
-            if check > crate::planner::FEASIBILITY_TOL
+            if check > super::FEASIBILITY_TOL
                 || next_propulsion_j >= propulsion_j * (1.0 - P4_MIN_GAIN)
             {
                 break;

@@ -5,11 +5,11 @@
 //! limit both are flown at constant speed, as in the paper; with one, each keeps its path
 //! and is re-timed with the fastest trapezoidal speed profile that meets C6, C9 and C10
 //! and ends at T.
-//! Must not: allocate (callers pair them with [`crate::planner::allocate`]).
+//! Must not: allocate (callers pair them with [`super::allocate`]).
+use super::program::straight_line;
+use super::PlannerError;
 use crate::airframe::Dynamics;
 use crate::plane::{dist, dot, lerp, norm, sub};
-use crate::planner::program::straight_line;
-use crate::planner::PlannerError;
 use crate::scenario::Scenario;
 use crate::system::{self, Trajectory};
 
@@ -18,7 +18,7 @@ use crate::system::{self, Trajectory};
 const RAMP_STEPS: usize = 64;
 
 /// Relative slack on C6, C9 and C10 when judging a re-timed path: rounding only, far
-/// inside the checker's [`crate::planner::FEASIBILITY_TOL`].
+/// inside the checker's [`super::FEASIBILITY_TOL`].
 const RETIME_TOL: f64 = 1e-9;
 
 fn span_m(s: &Scenario) -> f64 {

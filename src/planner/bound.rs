@@ -36,13 +36,11 @@
 //! the solve's tolerance, relative, and a reduced-accuracy solve is never used. (B) is
 //! solved to Clarabel's default 1e-8; the simple bound and the rounds of (A) to
 //! [`SIZING_TOL`], because their values only size the disks.
+use super::program::{solve_program, straight_line, Alloc, Disks, Linearisation, Path, Spec};
+use super::propulsion;
+use super::solve::{self, Accuracy, Purpose};
 use super::{Observer, PlannerError};
 use crate::plane::dist;
-use crate::planner::program::{
-    solve_program, straight_line, Alloc, Disks, Linearisation, Path, Spec,
-};
-use crate::planner::propulsion;
-use crate::planner::solve::{self, Accuracy, Purpose};
 use crate::scenario::Scenario;
 use crate::system;
 
@@ -85,7 +83,7 @@ pub struct BoundRound {
 
 /// A dual objective less `tolerance` relative (the solve's own tolerance), or `None` when
 /// the solve was of reduced accuracy.
-fn certified_value(sol: &crate::planner::solve::Solution, tolerance: f64) -> Option<f64> {
+fn certified_value(sol: &super::solve::Solution, tolerance: f64) -> Option<f64> {
     match sol.accuracy {
         Accuracy::Full => Some(sol.dual_objective - tolerance * (1.0 + sol.dual_objective.abs())),
         Accuracy::Reduced => None,

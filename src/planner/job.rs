@@ -19,7 +19,7 @@
 //!
 //! # The rotary model's multistart
 //! Under the rotary-wing model, joint from the line (the default) becomes three runs: from
-//! the line, from the half circle and from the racetrack ([`crate::planner::racetrack`], solved
+//! the line, from the half circle and from the racetrack ([`super::racetrack`], solved
 //! beside the half circle in the first phase); the second thread runs the bound, then
 //! joint from the half circle and from the racetrack. The plan is the best of the three
 //! ([`JobResult::starts`] keeps each); Algorithm 1 then runs on the second thread too,
@@ -29,10 +29,10 @@
 
 use std::sync::{Mutex, PoisonError};
 
+use super::bound::{self, Bound};
 use super::{alternating, alternating_from, joint, joint_from};
 use super::{baselines, propulsion, racetrack};
 use super::{Observer, PlannedRun, PlannerError, RunOptions, Start};
-use crate::planner::bound::{self, Bound};
 use crate::scenario::Scenario;
 use crate::system::Trajectory;
 
@@ -90,7 +90,7 @@ pub enum StartId {
     Semicircle,
     /// The given trajectory of [`Init::Given`].
     Given,
-    /// The rotary model's racetrack ([`crate::planner::racetrack`]).
+    /// The rotary model's racetrack ([`super::racetrack`]).
     Racetrack,
 }
 

@@ -23,9 +23,9 @@
 //! Hence every iterate is feasible for P1, the previous iterate is feasible for the next
 //! step, and the objective (propulsion + UAV computing) cannot rise: the trace is
 //! monotone. The step is one conic program with O(N K) non-zeros.
+use super::program::{solve_program, Alloc, Disks, Linearisation, Path, Spec};
+use super::solve::{self, Purpose};
 use super::{verified, Observer, PlannedRun, PlannerError, RunOptions, Start, Stop};
-use crate::planner::program::{solve_program, Alloc, Disks, Linearisation, Path, Spec};
-use crate::planner::solve::{self, Purpose};
 use crate::scenario::Scenario;
 use crate::system::{Allocation, Energies, Trajectory};
 

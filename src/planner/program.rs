@@ -55,10 +55,10 @@
 //! With the allocation fixed (P4), `E_loc` is a constant and `E_off = C (2^(l/Bλ) − 1)(g + Δζ)`,
 //! linear in `Δζ` (Theorem 2's convex form). Every block has O(1) non-zeros per (k, n), so
 //! the matrix has O(N K) non-zeros.
-use crate::planner::conic::{Builder, Cone, Expr, Var};
-use crate::planner::propulsion;
-use crate::planner::solve::{solve, Purpose, Solution};
-use crate::planner::PlannerError;
+use super::conic::{Builder, Cone, Expr, Var};
+use super::propulsion;
+use super::solve::{solve, Purpose, Solution};
+use super::PlannerError;
 use crate::scenario::Scenario;
 use crate::system::{Allocation, Trajectory};
 
@@ -544,7 +544,7 @@ mod tests {
                 },
                 alloc: Alloc::Free,
                 purpose: Purpose::Plan,
-                tolerance: crate::planner::solve::STANDARD,
+                tolerance: super::super::solve::STANDARD,
                 with_propulsion: true,
             };
             let (b, _, _) = build(&s, &spec);

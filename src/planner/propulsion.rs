@@ -26,8 +26,8 @@
 //! `v[n] = (D/δ) ŝ[n]`, so `(a δ²/D, ŝ[n+1] − ŝ[n]) ∈ SOC₃` and, at rest,
 //! `(a δ²/(2D), ŝ[0]) ∈ SOC₃`, `(a δ²/(2D), ŝ[N−1]) ∈ SOC₃`, each tightened by the plan's
 //! speed margin.
+use super::conic::{Builder, Cone, Expr};
 use crate::airframe::{Dynamics, Propulsion, RotaryWing};
-use crate::planner::conic::{Builder, Cone, Expr};
 use crate::scenario::Scenario;
 
 /// The rotary-wing model of the scenario, if it has one.
@@ -183,9 +183,9 @@ pub(crate) fn min_power_w(rotor: &RotaryWing, cap_mps: f64) -> f64 {
 
 #[cfg(test)]
 mod tests {
+    use super::super::solve::{solve, Purpose, STANDARD};
     use super::*;
     use crate::airframe::VehicleFile;
-    use crate::planner::solve::{solve, Purpose, STANDARD};
     use proptest::prelude::*;
 
     fn rotary_paper() -> Scenario {

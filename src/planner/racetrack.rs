@@ -13,9 +13,9 @@
 //! length (from and to rest when C10 asks for it) at tangential acceleration `a/2`; the
 //! turn's centripetal `V²/r` is kept below `0.8 a`. Among the laps and radii for which the
 //! discrete plan meets C6, C9 and C10 with margin, the one of least propulsion is chosen.
+use super::baselines::within_limits;
+use super::PlannerError;
 use crate::plane::{dist, sub};
-use crate::planner::baselines::within_limits;
-use crate::planner::PlannerError;
 use crate::scenario::Scenario;
 use crate::system::{self, Trajectory};
 

@@ -19,8 +19,8 @@
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 
+use super::conic::{Assembled, Cone, Csc};
 use super::{PlannerError, SolverFailure};
-use crate::planner::conic::{Assembled, Cone, Csc};
 
 /// How accurately Clarabel solved.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -5,9 +5,9 @@
 //! since `1/(H²+ζ)` is convex) and the offloading energy `C(2^(l/Bλ) − 1)(H² + ζ)` kept
 //! exactly (linear in ζ, convex in q); see `program.rs` for the rows.
 //! Must not: decide when to stop or whether to keep the step (that is `alternating.rs`).
-use crate::planner::program::{solve_program, Alloc, Linearisation, Path, Spec};
-use crate::planner::solve::{self, Purpose};
-use crate::planner::PlannerError;
+use super::program::{solve_program, Alloc, Linearisation, Path, Spec};
+use super::solve::{self, Purpose};
+use super::PlannerError;
 use crate::scenario::Scenario;
 use crate::system::{Allocation, Trajectory};
 
