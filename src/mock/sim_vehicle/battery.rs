@@ -14,6 +14,7 @@ use mavlink::dialects::common::{
     SYS_STATUS_DATA,
 };
 
+use super::SimVehicle;
 use crate::airframe::RotaryWing;
 use crate::mission::Autopilot;
 
@@ -193,6 +194,35 @@ impl Battery {
             onboard_control_sensors_enabled_extended: MavSysStatusSensorExtended::empty(),
             onboard_control_sensors_health_extended: MavSysStatusSensorExtended::empty(),
         })
+    }
+}
+
+impl SimVehicle {
+    /// The battery draws what the flight needs for `dt_s`; its reports go out when due.
+    pub(super) fn draw_power(&mut self, dt_s: f64) {
+        let load = Load {
+            armed: self.armed,
+            airborne: !self.on_ground(),
+            speed_mps: self.kin.ground_speed(),
+            climb_mps: self.kin.v[2],
+        };
+        self.battery.step(load, dt_s);
+        for stream in 0..2 {
+            let (interval, at) = self.power_streams[stream];
+            let Some(interval) = interval else { continue };
+            if self.ticks < at {
+                continue;
+            }
+            self.power_streams[stream].1 = self.ticks + interval;
+            let msg = match stream {
+                0 if self.battery.sends_battery_status() => {
+                    self.battery.battery_status(self.config.autopilot)
+                }
+                0 => continue,
+                _ => self.battery.sys_status(),
+            };
+            self.send(None, msg);
+        }
     }
 }
 

@@ -33,7 +33,7 @@ use crate::mock::server::{Out, Status};
 pub use crate::wire::mode::Mode;
 use crate::wire::protocol::Peer;
 use auto::{Auto, Context, Event};
-use battery::{Battery, Load};
+use battery::Battery;
 pub use battery::{BatteryConfig, Reported};
 use motion::{Kinematics, Vertical};
 
@@ -448,33 +448,6 @@ impl SimVehicle {
             self.send_position();
         }
         self.draw_power(dt);
-    }
-
-    /// The battery draws what the flight needs for `dt_s`; its reports go out when due.
-    fn draw_power(&mut self, dt_s: f64) {
-        let load = Load {
-            armed: self.armed,
-            airborne: !self.on_ground(),
-            speed_mps: self.kin.ground_speed(),
-            climb_mps: self.kin.v[2],
-        };
-        self.battery.step(load, dt_s);
-        for stream in 0..2 {
-            let (interval, at) = self.power_streams[stream];
-            let Some(interval) = interval else { continue };
-            if self.ticks < at {
-                continue;
-            }
-            self.power_streams[stream].1 = self.ticks + interval;
-            let msg = match stream {
-                0 if self.battery.sends_battery_status() => {
-                    self.battery.battery_status(self.config.autopilot)
-                }
-                0 => continue,
-                _ => self.battery.sys_status(),
-            };
-            self.send(None, msg);
-        }
     }
 
     fn on_mission_event(&mut self, event: Event) {
