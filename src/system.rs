@@ -195,6 +195,31 @@ pub fn max_acceleration_mps2(s: &Scenario, trajectory: &[[f64; 2]]) -> f64 {
         .fold(0.0, f64::max)
 }
 
+/// The second differences `v[n+1] − 2v[n] + v[n−1]` that C11 bounds, m/s: n = 1..N−2,
+/// and n = 0 with `v[−1] = 0` where the scenario starts at rest, n = N−1 with `v[N] = 0`
+/// where it ends at rest.
+pub fn velocity_second_differences(s: &Scenario, trajectory: &[[f64; 2]]) -> Vec<[f64; 2]> {
+    let d = s.airframe.dynamics;
+    let v = velocities_mps(s, trajectory);
+    let mut padded = Vec::with_capacity(v.len() + 2);
+    padded.extend(d.start_at_rest.then_some([0.0, 0.0]));
+    padded.extend_from_slice(&v);
+    padded.extend(d.end_at_rest.then_some([0.0, 0.0]));
+    padded
+        .windows(3)
+        .map(|w| sub(sub(w[2], w[1]), sub(w[1], w[0])))
+        .collect()
+}
+
+/// The largest C11 second difference over δ², m/s³ (what C11 bounds by j_max).
+pub fn max_jerk_mps3(s: &Scenario, trajectory: &[[f64; 2]]) -> f64 {
+    let delta2 = s.slot_s() * s.slot_s();
+    velocity_second_differences(s, trajectory)
+        .into_iter()
+        .map(|d| norm(d) / delta2)
+        .fold(0.0, f64::max)
+}
+
 /// Every energy of a plan. The caller must have checked shapes (see [`check`]).
 pub fn energies(s: &Scenario, trajectory: &[[f64; 2]], alloc: &Allocation) -> Energies {
     let propulsion = propulsion_j(s, trajectory);

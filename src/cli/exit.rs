@@ -16,9 +16,11 @@ use std::process::ExitCode;
 
 use mavplan::airframe::BatteryError;
 use mavplan::convert::ConvertError;
+use mavplan::fly::flight::FlyError;
 use mavplan::fly::mission::MissionPlanError;
 use mavplan::formats::FormatError;
 use mavplan::mission::MissionError;
+use mavplan::mock::sim_vehicle::UnknownParam;
 use mavplan::plan::PlanError;
 use mavplan::planner::job::StartError;
 use mavplan::scenario::ScenarioError;
@@ -91,8 +93,12 @@ fn classify(e: &(dyn Error + 'static)) -> Option<u8> {
         || e.is::<MissionPlanError>()
         || e.is::<StartError>()
         || e.is::<SigningArgError>()
-        || e.is::<BatteryError>();
+        || e.is::<BatteryError>()
+        || e.is::<UnknownParam>();
     if input {
+        return Some(EXIT_INPUT);
+    }
+    if let Some(FlyError::BeyondLimits { .. }) = e.downcast_ref::<FlyError>() {
         return Some(EXIT_INPUT);
     }
     if e.is::<VehicleMission>() {

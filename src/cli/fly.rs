@@ -23,7 +23,10 @@ use super::plots::{self, Chart, Series};
 use mavplan::convert::figures::{figures, Departure, Figures};
 use mavplan::convert::{self, ConvertError, Options};
 use mavplan::fly::energy::PlanEnergy;
-use mavplan::fly::flight::{Config, EnergyRecord, Event, Flight, FlyError, How, Sample};
+use mavplan::fly::flight::{
+    Config, EnergyRecord, Event, Flight, FlyError, How, LimitCheck, Sample,
+};
+use mavplan::fly::limits::{Peaks, DEFAULT_SHARE};
 use mavplan::fly::mission::agree;
 use mavplan::fly::pace::Gains;
 use mavplan::fly::path::PlannedPath;
@@ -70,6 +73,14 @@ pub struct FlyArgs {
     /// max_speed_mps).
     #[arg(long, value_parser = parse_speed)]
     pub max_speed_mps: Option<f64>,
+    /// Before arming, refuse a plan whose peak speed, acceleration or jerk needs more than
+    /// this share of a bound the vehicle's parameters set for the mode it will fly.
+    #[arg(long, default_value_t = DEFAULT_SHARE, value_parser = parse_share)]
+    pub limit_share: f64,
+    /// Fly a plan beyond the vehicle's limits anyway (they are still read and what is
+    /// exceeded is said).
+    #[arg(long)]
+    pub no_limit_check: bool,
     /// Folder for flight.csv, flight.json and flight.svg.
     #[arg(long)]
     pub out: PathBuf,
@@ -83,6 +94,10 @@ fn parse_wait(text: &str) -> Result<f64, String> {
         |v| (0.0..=86_400.0).contains(&v),
         "a wait of 0 to 86400 s",
     )
+}
+
+fn parse_share(text: &str) -> Result<f64, String> {
+    parse_number(text, |v| v > 0.0 && v <= 1.0, "a share above 0, at most 1")
 }
 
 fn parse_speed(text: &str) -> Result<f64, String> {
@@ -340,6 +355,11 @@ pub fn run(args: FlyArgs) -> anyhow::Result<()> {
             path: PlannedPath::new(plan),
             mission: agreed,
             plan_energy: PlanEnergy::of(&loaded),
+            limits: LimitCheck {
+                peaks: Peaks::of(&loaded.scenario, &points),
+                share: args.limit_share,
+                enforce: !args.no_limit_check,
+            },
         };
         let mut flight = Flight::new(config, Instant::now());
         let mut csv = Csv::create(args.out.join("flight.csv"))?;
@@ -407,6 +427,10 @@ pub fn run(args: FlyArgs) -> anyhow::Result<()> {
                     args.out.display()
                 )))
             }
+            // Refused before arming: nothing was flown.
+            Some(Err(
+                err @ (FlyError::BeyondLimits { .. } | FlyError::ParamsUnanswered { .. }),
+            )) => Err(anyhow::Error::new(err)),
             Some(Err(err)) => Err(anyhow::Error::new(err).context(format!(
                 "flight failed ({report}; recorded in {})",
                 args.out.display()

@@ -19,7 +19,7 @@ use mavplan::geo::{deg_to_e7, Geodetic};
 use mavplan::mission::{command_from_id, Autopilot, Home, Mission, MissionItem};
 use mavplan::mock::faults::Faults;
 use mavplan::mock::server::{Config, SITL_HOME};
-use mavplan::mock::sim_vehicle::{BatteryConfig, Reported, SimConfig};
+use mavplan::mock::sim_vehicle::{default_params, set_param, BatteryConfig, Reported, SimConfig};
 use mavplan::mock::{self, Flying, MockConfig};
 use mavplan::wire::address::Address;
 use mavplan::wire::protocol::{parse_mission_result, Peer};
@@ -94,6 +94,10 @@ pub struct MockArgs {
     /// without energy_consumed) or `sys-status` (no BATTERY_STATUS, SYS_STATUS alone).
     #[arg(long, value_enum, default_value_t = BatteryReport::Autopilot, requires = "fly")]
     pub battery_report: BatteryReport,
+    /// Flying: set a parameter PARAM_REQUEST_READ answers (NAME=VALUE in the vehicle's
+    /// units, e.g. ANGLE_MAX=1000); repeatable. By default each firmware's defaults.
+    #[arg(long, value_name = "NAME=VALUE", value_parser = parse_param, requires = "fly")]
+    pub param: Vec<(String, f64)>,
     /// Write the stored mission as mission.json here after every change.
     #[arg(long)]
     pub dump: Option<PathBuf>,
@@ -130,6 +134,16 @@ fn parse_command(text: &str) -> Result<MavCmd, String> {
         .parse::<u32>()
         .map_err(|_| format!("{text:?} is not a MAV_CMD number (e.g. 178 for DO_CHANGE_SPEED)"))?;
     command_from_id(id).map_err(|e| format!("{text:?}: {e}"))
+}
+
+/// `NAME=VALUE`: a parameter's name and a finite value.
+fn parse_param(text: &str) -> Result<(String, f64), String> {
+    let (name, value) = text
+        .split_once('=')
+        .ok_or_else(|| format!("{text:?} is not NAME=VALUE (e.g. ANGLE_MAX=1000)"))?;
+    let value =
+        parse_number(value, f64::is_finite, "a number").map_err(|e| format!("{text:?}: {e}"))?;
+    Ok((name.to_string(), value))
 }
 
 fn parse_nack(text: &str) -> Result<(u16, MavMissionResult), String> {
@@ -175,6 +189,10 @@ pub fn mock(args: MockArgs) -> anyhow::Result<()> {
         component: 1,
     };
     let home = args.home.map_or(SITL_HOME, home_at);
+    let mut params = default_params(autopilot);
+    for (name, value) in &args.param {
+        set_param(&mut params, autopilot, name, *value).context("mock --param")?;
+    }
     let fly = args.fly.then(|| Flying {
         vehicle: SimConfig {
             me,
@@ -184,6 +202,7 @@ pub fn mock(args: MockArgs) -> anyhow::Result<()> {
             seed: args.seed,
             gps_fix_after: Duration::from_secs_f64(args.gps_fix_s),
             denied: args.deny_command.clone(),
+            params,
             battery: BatteryConfig {
                 reported: match args.battery_report {
                     BatteryReport::Autopilot => Reported::AsAutopilot,
@@ -294,6 +313,13 @@ mod tests {
         assert!(parse_command("BOGUS").unwrap_err().contains("BOGUS"));
         assert!(parse_command("65000").unwrap_err().contains("65000"));
         assert!(parse_non_negative("-1").unwrap_err().contains("-1"));
+        assert_eq!(
+            parse_param("ANGLE_MAX=1000").unwrap(),
+            ("ANGLE_MAX".into(), 1000.0)
+        );
+        for bad in ["ANGLE_MAX", "ANGLE_MAX=x", "ANGLE_MAX=inf"] {
+            assert!(parse_param(bad).unwrap_err().contains(bad), "{bad}");
+        }
         let home = home_at(parse_geodetic("-35.36326104,149.1652300,584").unwrap());
         assert_eq!((home.lat_e7, home.lon_e7), (-353_632_610, 1_491_652_300));
     }

@@ -9,6 +9,7 @@
 //! wall time comes in as `now`, the plan's clock is the vehicle's own (time_boot_ms).
 
 mod error;
+mod limit_check;
 mod power;
 mod record;
 mod start;
@@ -20,6 +21,7 @@ use super::energy::PlanEnergy;
 use super::follow::Follow;
 use super::mission::Agreed;
 use super::pace::{Gains, Pacer};
+use super::params::Reads;
 use super::path::PlannedPath;
 use super::zero::{passes_moving, TimeZero};
 use super::{AckResult, Command, CommandKind, Fix, Mode, Setpoint, Telemetry};
@@ -27,6 +29,7 @@ use crate::geo::LocalFrame;
 use crate::mission::Autopilot;
 use crate::plane::{dist, sub, unit};
 pub use error::FlyError;
+pub use limit_check::LimitCheck;
 pub use power::EnergyRecord;
 pub use record::{Counts, Event, Sample};
 use start::{start_steps, Attempt, Step};
@@ -90,6 +93,8 @@ pub struct Config {
     /// The plan's cumulative energy, to judge consumption by (`None`: the paper model,
     /// whose propulsion term is not an energy).
     pub plan_energy: Option<PlanEnergy>,
+    /// The plan against the vehicle's limits, before arming.
+    pub limits: LimitCheck,
 }
 
 #[derive(Debug, Clone)]
@@ -99,6 +104,8 @@ enum Phase {
         since: Instant,
         asked_at: Instant,
     },
+    /// Reading the vehicle's limits.
+    Limits(Reads),
     /// Working through the start sequence.
     Starting(Attempt),
     /// Waiting for the pilot.
@@ -277,6 +284,7 @@ impl Flight {
                 self.events.push_back(Event::VehicleText(text.clone()));
             }
             Telemetry::Power(report) => self.on_power(report),
+            Telemetry::Param { name, value } => self.on_param(name, *value),
         }
         self.advance(now);
     }
@@ -430,6 +438,7 @@ impl Flight {
     fn advance(&mut self, now: Instant) {
         match self.phase.clone() {
             Phase::Setup { since, asked_at } => self.setup(since, asked_at, now),
+            Phase::Limits(_) => self.limits(now),
             Phase::Starting(attempt) => self.starting(attempt, now),
             Phase::AwaitPilot { since } => self.await_pilot(since, now),
             Phase::Flying { since_s } => self.flying(since_s),

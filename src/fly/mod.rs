@@ -12,8 +12,10 @@
 pub mod energy;
 pub mod flight;
 pub mod follow;
+pub mod limits;
 pub mod mission;
 pub mod pace;
+pub mod params;
 pub mod path;
 pub mod zero;
 
@@ -91,6 +93,9 @@ pub enum Telemetry {
     Text(String),
     /// BATTERY_STATUS or SYS_STATUS, in SI units.
     Power(energy::Report),
+    /// PARAM_VALUE: a parameter by name, in the vehicle's units (integers decoded as the
+    /// autopilot encodes them).
+    Param { name: String, value: f64 },
 }
 
 /// The commands the flight sends, by kind (what a COMMAND_ACK answers).
@@ -154,10 +159,13 @@ pub enum Command {
     ChangeSpeed { mps: f64 },
     /// A position target.
     Setpoint(Setpoint),
+    /// Read a parameter by name (PARAM_REQUEST_READ). There is no command that sets one.
+    ReadParam { name: &'static str },
 }
 
 impl Command {
-    /// The kind a COMMAND_ACK names; `None` for setpoints, which are not acknowledged.
+    /// The kind a COMMAND_ACK names; `None` for setpoints and parameter reads, which are
+    /// not acknowledged.
     pub fn kind(&self) -> Option<CommandKind> {
         Some(match self {
             Command::Stream { .. } => CommandKind::MessageInterval,
@@ -166,7 +174,7 @@ impl Command {
             Command::Takeoff { .. } => CommandKind::Takeoff,
             Command::MissionStart => CommandKind::MissionStart,
             Command::ChangeSpeed { .. } => CommandKind::ChangeSpeed,
-            Command::Setpoint(_) => return None,
+            Command::Setpoint(_) | Command::ReadParam { .. } => return None,
         })
     }
 }

@@ -1,7 +1,8 @@
 //! The flight's commands and telemetry in MAVLink's spelling: [`crate::fly::Command`] as
-//! COMMAND_LONG or SET_POSITION_TARGET_GLOBAL_INT, and the messages the flight reads as
+//! COMMAND_LONG, SET_POSITION_TARGET_GLOBAL_INT or PARAM_REQUEST_READ (never PARAM_SET), and the messages the flight reads as
 //! [`crate::fly::Telemetry`], with each autopilot's mode numbers and the battery's units
-//! (mV, cA, mAh, hJ) turned into SI.
+//! (mV, cA, mAh, hJ) turned into SI, and PARAM_VALUE decoded as each autopilot encodes
+//! integers (PX4 byte-wise).
 //!
 //! Owns the flight's modes on the wire (through the one table of [`crate::wire::mode`]), every
 //! field of the messages the flight sends, and
@@ -9,8 +10,9 @@
 //! anything is sent (that is [`crate::fly::flight`]) or touch sockets.
 
 use mavlink::dialects::common::{
-    MavCmd, MavMessage, MavModeFlag, MavResult, PositionTargetTypemask, BATTERY_STATUS_DATA,
-    COMMAND_LONG_DATA, SET_POSITION_TARGET_GLOBAL_INT_DATA,
+    MavCmd, MavMessage, MavModeFlag, MavParamType, MavResult, PositionTargetTypemask,
+    BATTERY_STATUS_DATA, COMMAND_LONG_DATA, PARAM_REQUEST_READ_DATA, PARAM_VALUE_DATA,
+    SET_POSITION_TARGET_GLOBAL_INT_DATA,
 };
 
 use crate::fly::energy::Report;
@@ -166,7 +168,34 @@ pub fn message(
                 coordinate_frame: FRAME_RELATIVE_ALT_INT,
             })
         }
+        // By name: param_index −1.
+        Command::ReadParam { name } => MavMessage::PARAM_REQUEST_READ(PARAM_REQUEST_READ_DATA {
+            param_index: -1,
+            target_system: target.system,
+            target_component: target.component,
+            param_id: name.into(),
+        }),
     })
+}
+
+/// PARAM_VALUE's value in the vehicle's units. PX4 sends integer parameters byte-wise
+/// (MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE: the integer's bytes in the float's
+/// place); ArduPilot (and any other autopilot here) casts them to float.
+pub fn param_value(p: &PARAM_VALUE_DATA, autopilot: Option<Autopilot>) -> f64 {
+    let bits = p.param_value.to_bits();
+    if autopilot != Some(Autopilot::Px4) {
+        return f64::from(p.param_value);
+    }
+    // The integer's own bytes, low bytes first: truncation is the decoding.
+    match p.param_type {
+        MavParamType::MAV_PARAM_TYPE_INT32 => f64::from(bits as i32),
+        MavParamType::MAV_PARAM_TYPE_UINT32 => f64::from(bits),
+        MavParamType::MAV_PARAM_TYPE_INT16 => f64::from(bits as u16 as i16),
+        MavParamType::MAV_PARAM_TYPE_UINT16 => f64::from(bits as u16),
+        MavParamType::MAV_PARAM_TYPE_INT8 => f64::from(bits as u8 as i8),
+        MavParamType::MAV_PARAM_TYPE_UINT8 => f64::from(bits as u8),
+        _ => f64::from(p.param_value),
+    }
 }
 
 /// The kind of our command a COMMAND_ACK answers.
@@ -212,6 +241,10 @@ pub fn telemetry(msg: &MavMessage, autopilot: Option<Autopilot>) -> Option<Telem
             Telemetry::Text(t.text.to_str().unwrap_or("<not UTF-8>").to_string())
         }
         MavMessage::BATTERY_STATUS(b) => Telemetry::Power(battery_report(b)),
+        MavMessage::PARAM_VALUE(p) => Telemetry::Param {
+            name: p.param_id.to_str().ok()?.to_string(),
+            value: param_value(p, autopilot),
+        },
         MavMessage::SYS_STATUS(s) => Telemetry::Power(Report::System {
             voltage_v: (s.voltage_battery != UNKNOWN_MV)
                 .then(|| f64::from(s.voltage_battery) / 1e3),
@@ -289,6 +322,57 @@ mod tests {
             target
         )
         .is_none());
+    }
+
+    /// PX4's INT32 parameters byte-wise against golden values: GF_ACTION = 1 arrives as
+    /// the float whose bits are 0x00000001 (1.4e-45), −2 as 0xFFFFFFFE (a NaN), 1234567 as
+    /// 0x0012D687; ArduPilot's ANGLE_MAX (INT16) = 3000 arrives as 3000.0.
+    #[test]
+    fn px4_integer_parameters_are_decoded_byte_wise() {
+        let value = |bits: u32, param_type, autopilot| {
+            let msg = MavMessage::PARAM_VALUE(PARAM_VALUE_DATA {
+                param_value: f32::from_bits(bits),
+                param_count: 1,
+                param_index: 0,
+                param_id: "GF_ACTION".into(),
+                param_type,
+            });
+            match telemetry(&msg, autopilot) {
+                Some(Telemetry::Param { name, value }) if name == "GF_ACTION" => value,
+                other => panic!("{other:?}"),
+            }
+        };
+        let int32 = MavParamType::MAV_PARAM_TYPE_INT32;
+        let px4 = Some(Autopilot::Px4);
+        assert_eq!(value(0x0000_0001, int32, px4), 1.0);
+        assert_eq!(value(0xFFFF_FFFE, int32, px4), -2.0);
+        assert_eq!(value(0x0012_D687, int32, px4), 1_234_567.0);
+        // PX4's floats are floats: MPC_ACC_HOR = 3.0.
+        let real = MavParamType::MAV_PARAM_TYPE_REAL32;
+        assert_eq!(value(3.0f32.to_bits(), real, px4), 3.0);
+        let ardupilot = Some(Autopilot::ArduPilot);
+        let int16 = MavParamType::MAV_PARAM_TYPE_INT16;
+        assert_eq!(value(3000.0f32.to_bits(), int16, ardupilot), 3000.0);
+        // Read the ArduPilot way, PX4's 1 would be a vanishing float.
+        assert!(value(0x0000_0001, int32, ardupilot) < 1e-40);
+        // The read asks by name, index −1.
+        let target = Peer {
+            system: 1,
+            component: 1,
+        };
+        let Some(MavMessage::PARAM_REQUEST_READ(r)) = message(
+            &Command::ReadParam {
+                name: "WPNAV_ACCEL",
+            },
+            ardupilot,
+            target,
+        ) else {
+            panic!("a read is PARAM_REQUEST_READ");
+        };
+        assert_eq!(
+            (r.param_index, r.param_id.to_str()),
+            (-1, Ok("WPNAV_ACCEL"))
+        );
     }
 
     #[test]

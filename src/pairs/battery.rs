@@ -22,6 +22,9 @@ fn run(autopilot: Autopilot, reported: Reported) -> Run {
             },
             ..Faults::default()
         },
+        // The rotary plan's 2.5 m/s² is beyond 90% of ArduCopter's WPNAV_ACCEL: the
+        // energy is what these measure.
+        limit_check: false,
         ..Run::new(How::Follow, Faults::default())
     }
 }

@@ -5,12 +5,13 @@
 
 use std::time::{Duration, Instant};
 
-use mavlink::dialects::common::MavCmd;
+use mavlink::dialects::common::{MavCmd, MavMessage};
 
 use crate::convert::figures::{figures, Departure, Figures};
 use crate::convert::{self, Options};
 use crate::fly::energy::PlanEnergy;
-use crate::fly::flight::{Config, Counts, EnergyRecord, Event, Flight, FlyError, How};
+use crate::fly::flight::{Config, Counts, EnergyRecord, Event, Flight, FlyError, How, LimitCheck};
+use crate::fly::limits::{Peaks, DEFAULT_SHARE};
 use crate::fly::mission::agree;
 use crate::fly::pace::Gains;
 use crate::fly::path::PlannedPath;
@@ -21,7 +22,8 @@ use crate::link::command;
 use crate::mission::{Autopilot, Home, MissionItem};
 use crate::mock::server::{self, Server};
 use crate::mock::sim_vehicle::{
-    self, frame_at, BatteryConfig, SimConfig, SimVehicle, DEFAULT_GPS_FIX, STEP,
+    self, default_params, frame_at, set_param, BatteryConfig, SimConfig, SimVehicle,
+    DEFAULT_GPS_FIX, STEP,
 };
 use crate::plan::parse_plan_json;
 use crate::system::Timed;
@@ -64,10 +66,19 @@ impl Mock {
         }
     }
 
-    /// Sends the flight's `command` at simulated time `now`, as MAVLink.
-    fn send(&mut self, c: &Command, now: Duration) {
+    /// Sends the flight's `command` at simulated time `now`, as MAVLink; the names of the
+    /// parameters it reads go to `asked`. Every flight here holds that it never writes one.
+    fn send(&mut self, c: &Command, now: Duration, asked: &mut Vec<String>) {
         let msg = command::message(c, Some(self.autopilot), self.me)
             .unwrap_or_else(|| panic!("{:?} has no way to say {c:?}", self.autopilot));
+        match &msg {
+            MavMessage::PARAM_SET(p) => panic!("the flight wrote a parameter: {p:?}"),
+            MavMessage::PARAM_REQUEST_READ(r) => {
+                assert_eq!(r.param_index, -1, "read by name");
+                asked.push(r.param_id.to_str().unwrap_or("").to_string());
+            }
+            _ => {}
+        }
         self.vehicle.handle_message(Peer::GROUND_STATION, &msg, now);
     }
 
@@ -109,6 +120,10 @@ pub(super) struct Flown {
     pub(super) energy: EnergyRecord,
     /// What the mock's battery truly gave over the same span, Wh.
     pub(super) truth_wh: Option<f64>,
+    /// The parameters read (PARAM_REQUEST_READ by name), each ask.
+    pub(super) asked: Vec<String>,
+    /// The vehicle was armed at some point.
+    pub(super) armed: bool,
 }
 
 /// How the simulated vehicle misbehaves: the flying mock's faults.
@@ -126,6 +141,10 @@ pub(super) struct Faults {
     pub(super) denied_modes: Vec<sim_vehicle::Mode>,
     /// The battery and which of its fields are reported.
     pub(super) battery: BatteryConfig,
+    /// Parameters set away from the firmware's defaults (`mock --param`).
+    pub(super) params: Vec<(&'static str, f64)>,
+    /// Parameters the vehicle does not answer for.
+    pub(super) unanswered: Vec<&'static str>,
 }
 
 impl Default for Faults {
@@ -137,6 +156,8 @@ impl Default for Faults {
             denied: Vec::new(),
             denied_modes: Vec::new(),
             battery: BatteryConfig::default(),
+            params: Vec::new(),
+            unanswered: Vec::new(),
         }
     }
 }
@@ -157,6 +178,9 @@ pub(super) struct Run {
     pub(super) cancel_at_s: Option<f64>,
     /// The vehicle falls silent at this simulated time from the start.
     pub(super) silent_at_s: Option<f64>,
+    /// `--limit-share`, and whether the limits are enforced (`--no-limit-check`: not).
+    pub(super) limit_share: f64,
+    pub(super) limit_check: bool,
 }
 
 impl Run {
@@ -171,6 +195,8 @@ impl Run {
             wait_s: 60,
             cancel_at_s: None,
             silent_at_s: None,
+            limit_share: DEFAULT_SHARE,
+            limit_check: true,
         }
     }
 }
@@ -212,7 +238,13 @@ pub(super) fn fly(run: Run) -> Flown {
         lon_e7: deg_to_e7(start.lon_deg),
         alt_amsl_m: start.alt_m as f32,
     };
+    let mut params = default_params(autopilot);
+    for &(name, value) in &faults.params {
+        set_param(&mut params, autopilot, name, value).unwrap();
+    }
+    params.retain(|p| !faults.unanswered.contains(&p.name.as_str()));
     let vehicle = SimConfig {
+        params,
         stay_at_home: true,
         speed_scale: faults.speed_scale,
         gps_noise_m: faults.gps_noise_m,
@@ -235,6 +267,11 @@ pub(super) fn fly(run: Run) -> Flown {
         path: PlannedPath::new(plan),
         mission: agreed,
         plan_energy: PlanEnergy::of(&loaded),
+        limits: LimitCheck {
+            peaks: Peaks::of(&loaded.scenario, &points),
+            share: run.limit_share,
+            enforce: run.limit_check,
+        },
     };
     let t0 = Instant::now();
     let mut mock = Mock::new(vehicle, mission.items(), t0);
@@ -242,10 +279,12 @@ pub(super) fn fly(run: Run) -> Flown {
     let (mut track, mut truth, mut said) = (Vec::new(), Vec::new(), Vec::new());
     let mut drawn: Vec<(f64, f64)> = Vec::new();
     let mut elapsed = Duration::ZERO;
+    let (mut asked, mut armed) = (Vec::new(), false);
     let outcome = loop {
         while let Some(c) = flight.poll_transmit() {
-            mock.send(&c, elapsed);
+            mock.send(&c, elapsed, &mut asked);
         }
+        armed |= mock.vehicle.is_armed();
         while let Some(event) = flight.poll_event() {
             match event {
                 Event::Sample(s) => track.push([s.fix.time_s, s.position_m[0], s.position_m[1]]),
@@ -304,6 +343,8 @@ pub(super) fn fly(run: Run) -> Flown {
         final_mode: mock.mode(),
         energy,
         truth_wh,
+        asked,
+        armed,
     }
 }
 
@@ -400,7 +441,7 @@ fn without_arm_it_waits_for_the_pilot_and_says_for_what() {
         "{:?}",
         flown.outcome
     );
-    assert!(flown.said[0].contains("switch to AUTO"), "{:?}", flown.said);
+    assert!(flown.said[2].contains("switch to AUTO"), "{:?}", flown.said);
 }
 
 /// Before its GPS fix the mock refuses what the autopilot refuses: ArduCopter GUIDED

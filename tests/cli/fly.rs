@@ -298,3 +298,49 @@ fn ctrl_c_mid_flight_exits_130_and_keeps_the_record() {
     assert!(record.contains("\"kind\": \"flight\""), "{record}");
     assert!(dir.path().join("flight.csv").exists() && dir.path().join("flight.svg").exists());
 }
+
+/// The case end to end: the committed field-rotary plan of ad8b782 is refused
+/// before arming (exit 2), paced against ArduCopter's defaults and followed with the
+/// mock's ANGLE_MAX at 10°; a parameter the mock lacks is bad input.
+#[test]
+fn a_plan_beyond_the_vehicles_limits_exits_2_before_arming() {
+    let plan = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data/flights/field-rotary-arducopter/plan.json");
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().to_str().unwrap();
+    let mock = Mock::start(&["--time-scale", "10"]);
+    let (code, text) = fly(&plan, &["--url", &mock.address, "--arm", "--out", out]);
+    assert_eq!(code, 2, "{text}");
+    for part in [
+        "WPNAV_SPEED = 1000 cm/s (plan 10.0 m/s)",
+        "WPNAV_ACCEL = 250 cm/s² (plan 2.5 m/s²)",
+        "WPNAV_JERK = 1 m/s³ (plan 2.75 m/s³)",
+        "MAVProxy `param set WPNAV_ACCEL 278`",
+    ] {
+        assert!(text.contains(part), "{part:?} in {text}");
+    }
+    assert!(!text.lines().any(|l| l == "arming"), "{text}");
+    drop(mock);
+    let lean = Mock::start(&["--time-scale", "10", "--param", "ANGLE_MAX=1000"]);
+    let (code, text) = fly(
+        &plan,
+        &["--url", &lean.address, "--arm", "--follow", "--out", out],
+    );
+    assert_eq!(code, 2, "{text}");
+    assert!(text.contains("ANGLE_MAX = 1000 cdeg"), "{text}");
+    drop(lean);
+    let bad = Command::new(BIN)
+        .args([
+            "mock",
+            "--fly",
+            "--listen",
+            "udpin:127.0.0.1:0",
+            "--param",
+            "NO_SUCH=1",
+        ])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&bad.stderr);
+    assert_eq!(bad.status.code(), Some(2), "{text}");
+    assert!(text.contains("NO_SUCH is not a parameter"), "{text}");
+}

@@ -1,6 +1,8 @@
 //! Why a flight fails: one variant per way the vehicle, the link or the pilot can end it.
 
 use super::{ARRIVED_M, PASS_Q0_S, TAKEOFF_RADIUS_M};
+use crate::fly::limits::Exceeded;
+use crate::fly::params::{RESEND, TRIES};
 use crate::fly::Mode;
 
 /// Why the flight failed.
@@ -62,6 +64,16 @@ pub enum FlyError {
         sent: u32,
         result: u8,
     },
+    /// The plan needs more than the allowed share of a limit the vehicle's parameters set.
+    #[error("the plan exceeds {:.0}% of the vehicle's limits in {mode}; not arming (--no-limit-check flies it anyway):{}", 100.0 * .share, .exceeded.iter().map(|e| format!("\n  {e}")).collect::<String>())]
+    BeyondLimits {
+        mode: &'static str,
+        share: f64,
+        exceeded: Vec<Exceeded>,
+    },
+    /// The vehicle did not answer for some of the parameters that bound the mode.
+    #[error("the vehicle did not answer PARAM_REQUEST_READ for {} ({TRIES} asks, {} s apart); not arming without its limits (--no-limit-check flies without them)", .missing.join(", "), RESEND.as_secs())]
+    ParamsUnanswered { missing: Vec<&'static str> },
     /// Ctrl-C.
     #[error("interrupted")]
     Interrupted,

@@ -1,4 +1,5 @@
-//! The start sequence: telemetry set-up, the take-off point check, and with `arm` each
+//! The start sequence: telemetry set-up, the vehicle's limits (`limit_check.rs`), the
+//! take-off point check, and with `arm` each
 //! step to the flight (ArduPilot: GUIDED, arm retried while refused, NAV_TAKEOFF, climb,
 //! AUTO; PX4: arm, MISSION_START), or else the wait for the pilot.
 
@@ -105,8 +106,10 @@ impl Flight {
         }
     }
 
+    /// Waits for the first HEARTBEAT and position report (asking again for the streams),
+    /// then reads the vehicle's limits.
     pub(super) fn setup(&mut self, since: Instant, asked_at: Instant, now: Instant) {
-        let (Some((armed, mode)), Some((fix, p))) = (self.status, self.last_fix) else {
+        let (Some(_), Some(_)) = (self.status, self.last_fix) else {
             let waited = now.saturating_duration_since(since);
             if waited >= SILENT * 3 {
                 self.finish(Err(FlyError::NoTelemetry {
@@ -119,6 +122,16 @@ impl Flight {
                     asked_at: now,
                 };
             }
+            return;
+        };
+        self.read_limits(now);
+    }
+
+    /// The limits allow the plan: the vehicle flying its mission already is paced from
+    /// where it is; a disarmed one must be at the take-off point; then the start sequence
+    /// or the wait for the pilot.
+    pub(super) fn ready(&mut self, now: Instant) {
+        let (Some((armed, mode)), Some((fix, p))) = (self.status, self.last_fix) else {
             return;
         };
         let how = self.config.how;

@@ -8,7 +8,8 @@
 //! Time moves in steps of [`STEP`]; `time_boot_ms` is simulated time, so a mock running
 //! faster than the wall clock measures the same. Owns the flight: modes ([`crate::wire::mode`]),
 //! arming, the commands and their COMMAND_ACKs (`commands.rs`), the motion
-//! (`motion.rs`), the mission's progress (`auto.rs`) and the telemetry, with GPS noise
+//! (`motion.rs`), the mission's progress (`auto.rs`), its parameters (`params.rs`) and
+//! the telemetry, with GPS noise
 //! drawn from a seeded RNG. Must not: touch sockets, read the clock, or handle the
 //! mission protocol (the server stores the mission and hands it over).
 
@@ -16,6 +17,7 @@ mod auto;
 mod battery;
 mod commands;
 mod motion;
+mod params;
 
 use std::collections::VecDeque;
 use std::time::Duration;
@@ -36,6 +38,7 @@ use auto::{Auto, Context, Event};
 use battery::Battery;
 pub use battery::{BatteryConfig, Reported};
 use motion::{Kinematics, Vertical};
+pub use params::{defaults as default_params, set as set_param, Param, UnknownParam};
 
 /// The simulation step.
 pub const STEP: Duration = Duration::from_millis(10);
@@ -86,6 +89,8 @@ pub struct SimConfig {
     /// The battery, reported in BATTERY_STATUS and SYS_STATUS at `position_interval`'s
     /// default until asked otherwise.
     pub battery: BatteryConfig,
+    /// The parameters PARAM_REQUEST_READ is answered from (by default the firmware's).
+    pub params: Vec<Param>,
 }
 
 impl SimConfig {
@@ -108,6 +113,7 @@ impl SimConfig {
             denied: Vec::new(),
             denied_modes: Vec::new(),
             battery: BatteryConfig::default(),
+            params: params::defaults(autopilot),
         }
     }
 }
@@ -378,6 +384,7 @@ impl SimVehicle {
             }
             MavMessage::SET_POSITION_TARGET_GLOBAL_INT(t) => self.target_global(t),
             MavMessage::SET_POSITION_TARGET_LOCAL_NED(t) => self.target_local(t),
+            MavMessage::PARAM_REQUEST_READ(r) => self.read_param(from, r),
             _ => {}
         }
     }
