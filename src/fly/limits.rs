@@ -22,8 +22,8 @@ const G_MPS2: f64 = 9.80665;
 /// The share of each bound a plan may use unless told otherwise (`--limit-share`).
 pub const DEFAULT_SHARE: f64 = 0.9;
 
-/// A plan's peaks: speed max ‖v[n]‖, acceleration max ‖v[n+1] − v[n]‖/δ, jerk max
-/// ‖v[n+1] − 2v[n] + v[n−1]‖/δ² (from rest at an end at rest).
+/// A plan's peaks: speed max `‖v[n]‖`, acceleration max `‖v[n+1] − v[n]‖/δ`, jerk max
+/// `‖v[n+1] − 2v[n] + v[n−1]‖/δ²` (from rest at an end at rest).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Peaks {
     pub speed_mps: f64,
