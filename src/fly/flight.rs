@@ -1,7 +1,8 @@
 //! The flight from the ground to qF as a sans-IO state machine: telemetry and `now` in;
 //! commands, records and a typed outcome out.
 //!
-//! Owns the sequence (telemetry set-up; the take-off point check; with `arm`, ArduPilot's
+//! Owns the sequence (telemetry set-up; the vehicle's limits read and the plan judged
+//! against them; the take-off point check; with `arm`, ArduPilot's
 //! GUIDED → arm, retried while refused → NAV_TAKEOFF → climb → AUTO or PX4's arm →
 //! MISSION_START, else waiting for the pilot; then pacing, recording or following to qF),
 //! every retry and timeout as state, what happens on Ctrl-C and when telemetry stops, and
