@@ -451,7 +451,7 @@ fn finish(
     };
     let figures = figures(&track, plan, departure).ok();
     let counts = flight.counts();
-    let energy = flight.energy(figures.map(|f| f.time_zero_s).or(flight.time_zero_s()));
+    let energy = flight.energy();
     let record = FlightRecord {
         kind: "flight",
         time_zero_s: figures.map(|f| f.time_zero_s),

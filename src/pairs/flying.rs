@@ -289,8 +289,8 @@ pub(super) fn fly(run: Run) -> Flown {
         Departure::FromRest
     };
     let recorded = figures(&track, plan, departure).ok();
-    let t0 = recorded.map(|f| f.time_zero_s);
-    let energy = flight.energy(t0);
+    let t0 = flight.time_zero_s();
+    let energy = flight.energy();
     // The mock's own count at the position reports bracketing t0 and t0 + T (the
     // flight's meter reads its battery reports at those same vehicle times).
     let drawn_at = |t: f64| drawn.iter().find(|&&(at, _)| at >= t).map(|&(_, j)| j);

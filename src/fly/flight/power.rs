@@ -17,8 +17,8 @@ pub(super) struct Power {
     warned: bool,
 }
 
-/// What flight.json says of the energy: the vehicle's consumption from time zero to T
-/// beside the plan's prediction.
+/// What flight.json says of the energy: the vehicle's consumption from the flight's time
+/// zero to T beside the plan's prediction.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EnergyRecord {
     /// Drawn from `t0` to `t0 + T` by the vehicle's report, Wh (`None` when its reports do
@@ -83,10 +83,11 @@ impl Flight {
             .map(|(j, _)| j / 3600.0);
     }
 
-    /// The energy from `t0_s` (the record's time zero) to `t0_s + T`.
-    pub fn energy(&self, t0_s: Option<f64>) -> EnergyRecord {
+    /// The energy from the flight's own time zero (the clock it flew on, which its end
+    /// waits T and more past) to T after it.
+    pub fn energy(&self) -> EnergyRecord {
         let plan = self.config.plan_energy.as_ref();
-        let span = t0_s.and_then(|t0| {
+        let span = self.time_zero_s.and_then(|t0| {
             let end = t0 + self.config.path.duration_s();
             self.power.meter.consumed_j(t0, end)
         });
