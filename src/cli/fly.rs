@@ -20,7 +20,7 @@ use super::io::{read_text, write_atomic};
 use super::link::{connect_signed, ctrl_c_cancels, runtime, LinkArgs};
 use super::parse_number;
 use super::plots::{self, Chart, Series};
-use mavplan::convert::figures::{figures, Departure, Figures};
+use mavplan::convert::figures::{figures, fitted_offset_s, Departure, Figures};
 use mavplan::convert::{self, ConvertError, Options};
 use mavplan::fly::energy::PlanEnergy;
 use mavplan::fly::flight::{
@@ -109,6 +109,9 @@ fn parse_speed(text: &str) -> Result<f64, String> {
 struct FlightRecord {
     kind: &'static str,
     time_zero_s: Option<f64>,
+    /// The clock offset that best fits the record, from the loop's own time zero (the
+    /// clock flown).
+    fitted_offset_s: Option<f64>,
     max_deviation_m: Option<f64>,
     rms_deviation_m: Option<f64>,
     path_deviation_m: Option<f64>,
@@ -479,6 +482,7 @@ fn finish(
     let record = FlightRecord {
         kind: "flight",
         time_zero_s: figures.map(|f| f.time_zero_s),
+        fitted_offset_s: fitted_offset_s(&track, plan, flight.time_zero_s()),
         max_deviation_m: figures.map(|f| f.max_deviation_m),
         rms_deviation_m: figures.map(|f| f.rms_deviation_m),
         path_deviation_m: figures.map(|f| f.path_deviation_m),

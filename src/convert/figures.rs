@@ -180,6 +180,35 @@ pub fn time_zero_s(
     Ok(leaving_s.max(at_s))
 }
 
+/// The clock offset that best fits `track` to `plan`, from the clock flown (time zero
+/// `flown_s`): the time zero, from 2 s before `flown_s` to 1 s after it, minimising the sum
+/// of squared distances between the vehicle at t0 + t and the plan at t over the plan's
+/// samples, less `flown_s`; searched every 0.05 s, then every 0.005 s about the best (as
+/// `flightmetrics.py` fits a start from rest). `None` without a clock or two samples.
+pub fn fitted_offset_s(track: &[[f64; 3]], plan: Timed<'_>, flown_s: Option<f64>) -> Option<f64> {
+    let flown = flown_s.filter(|_| track.len() >= 2)?;
+    let squares = |t0: f64| {
+        let mut hint = 0;
+        let sum: f64 = (0..plan.points_m.len())
+            .map(|i| {
+                let d = dist(
+                    position_at(track, t0 + plan.t_s(i), &mut hint),
+                    plan.points_m[i],
+                );
+                d * d
+            })
+            .sum();
+        sum
+    };
+    let best = |centre: f64, step: f64, ks: std::ops::RangeInclusive<i32>| {
+        ks.map(|k| centre + f64::from(k) * step)
+            .map(|t0| (squares(t0), t0))
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .map_or(centre, |(_, t0)| t0)
+    };
+    Some(best(best(flown, 0.05, -40..=20), 0.005, -10..=10) - flown)
+}
+
 /// The first time at or after `after_s` that `track` comes within `r` of `c`.
 fn first_within(track: &[[f64; 3]], c: [f64; 2], r: f64, after_s: f64) -> Option<f64> {
     for k in 0..track.len().saturating_sub(1) {

@@ -7,7 +7,7 @@ use std::time::{Duration, Instant};
 
 use mavlink::dialects::common::{MavCmd, MavMessage};
 
-use crate::convert::figures::{figures, Departure, Figures};
+use crate::convert::figures::{figures, fitted_offset_s, Departure, Figures};
 use crate::convert::{self, Options};
 use crate::fly::energy::PlanEnergy;
 use crate::fly::flight::{Config, Counts, EnergyRecord, Event, Flight, FlyError, How, LimitCheck};
@@ -120,6 +120,9 @@ pub(super) struct Flown {
     pub(super) energy: EnergyRecord,
     /// What the mock's battery truly gave over the same span, Wh.
     pub(super) truth_wh: Option<f64>,
+    /// flight.json's `fitted_offset_s`: the clock that best fits the record, less the
+    /// loop's time zero.
+    fitted_offset_s: Option<f64>,
     /// The parameters read (PARAM_REQUEST_READ by name), each ask.
     pub(super) asked: Vec<String>,
     /// The vehicle was armed at some point.
@@ -345,6 +348,7 @@ pub(super) fn fly(run: Run) -> Flown {
         truth_wh,
         asked,
         armed,
+        fitted_offset_s: fitted_offset_s(&track, plan, flight.time_zero_s()),
     }
 }
 
@@ -383,6 +387,12 @@ fn paced_flights_keep_time_whatever_the_vehicle_makes_of_the_speed() {
             );
         }
         assert!(flown.counts.speed_commands > 300, "{:?}", flown.counts);
+        // The loop's clock is the one that fits the record (noise aside).
+        let offset = flown.fitted_offset_s.unwrap();
+        assert!(
+            offset.abs() <= 0.3,
+            "×{scale}, {noise} m: fitted {offset:+.3} s"
+        );
     }
 }
 
@@ -409,6 +419,11 @@ fn following_keeps_within_a_few_decimetres() {
             f.arrival_error_s.unwrap().abs() <= 0.2,
             "{autopilot:?}: {f:?}"
         );
+        // The record fits a clock 0.11 s ahead of the stream's: the mock, as ArduCopter,
+        // moves each target on by its velocity from when it arrives, a period before its
+        // stamp.
+        let offset = flown.fitted_offset_s.unwrap();
+        assert!(offset.abs() <= 0.3, "{autopilot:?}: fitted {offset:+.3} s");
     }
 }
 

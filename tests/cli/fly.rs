@@ -123,6 +123,7 @@ fn a_paced_flight_over_udp_reaches_qf_and_is_recorded() {
     assert_eq!(record["rejected_commands"], 0);
     for key in [
         "time_zero_s",
+        "fitted_offset_s",
         "max_deviation_m",
         "rms_deviation_m",
         "path_deviation_m",
