@@ -43,6 +43,7 @@ fn main() {
     };
     let options = Options::default();
     let input = Input {
+        fence: None,
         trajectory: plan,
         altitude_m: 30.0,
         origin: Geodetic {

@@ -6,6 +6,8 @@
 //! - [`airframe`]: the vehicle: propulsion models (the paper's, rotary-wing) and the
 //!   acceleration and rest limits, with the scenario's `[vehicle]` table.
 //! - [`geo`]: WGS-84 latitude/longitude ↔ ECEF ↔ the plan's local east/north metres.
+//! - [`fence`]: the operating area and keep-out zones, their convex pieces, clearances
+//!   and the shortest path around them.
 //! - [`scenario`]: scenario TOML files, validated into typed SI values, with the model's
 //!   one-line formulas (slot lengths, gains, harvest, computing and offloading energies).
 //! - [`system`]: a plan's energies and the independent checker of C1–C8 (MODEL.md).
@@ -25,6 +27,7 @@
 //! is the only code that touches files and the terminal.
 pub mod airframe;
 pub mod convert;
+pub mod fence;
 pub mod fly;
 pub mod formats;
 pub mod geo;

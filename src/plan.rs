@@ -11,11 +11,13 @@ use crate::scenario::{Scenario, ScenarioError, ScenarioFile};
 use crate::system::{self, Allocation, Energies, ShapeError, Trajectory, Violations};
 
 /// The plan.json schema version this build writes.
-pub const SCHEMA_VERSION: u64 = 2;
+pub const SCHEMA_VERSION: u64 = 3;
 
 /// The versions this build reads: 1 is 2 without `vehicle` and `dynamics` (and without
-/// `[vehicle]` in the echoed scenario), so it reads as a plan for the paper's vehicle.
-pub const READABLE_VERSIONS: [u64; 2] = [1, 2];
+/// `[vehicle]` in the echoed scenario), so it reads as a plan for the paper's vehicle; 3
+/// adds optional keys only (`fence`, `baselines.joint_detours`, `baselines.zone_free`, and
+/// the zones in the echoed scenario), so 1 and 2 read as plans without zones.
+pub const READABLE_VERSIONS: [u64; 3] = [1, 2, 3];
 
 /// A plan.json that cannot be used.
 #[derive(Debug, thiserror::Error)]
@@ -27,7 +29,7 @@ pub enum PlanError {
     #[error("key `kind`: found {0:?}, expected \"plan\"")]
     Kind(String),
     /// A schema version this build cannot read.
-    #[error("key `schema_version`: found {found}, this mavplan reads 1 and 2")]
+    #[error("key `schema_version`: found {found}, this mavplan reads 1, 2 and 3")]
     Version { found: u64 },
     /// The echoed scenario is invalid.
     #[error("key `scenario`")]
@@ -96,6 +98,68 @@ pub struct Baselines {
     pub joint_semicircle: Option<BaselineEntry>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub joint_loop: Option<BaselineEntry>,
+    /// With zones: joint from each detour start (the plan is the best of them).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub joint_detours: Option<Vec<DetourEntry>>,
+    /// With zones: joint from the line on the zone-free problem (the zones' price).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub zone_free: Option<BaselineEntry>,
+}
+
+/// A joint run from a detour start: which side of which zone, and its result.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DetourEntry {
+    /// "left of keep_out 'NAME'", "right of …".
+    pub start: String,
+    /// The run.
+    pub run: BaselineEntry,
+}
+
+/// The plan against the fence: the margin, its worst clearances (the checker's) and the
+/// zones' price. Present when the scenario has keep-out zones or an area.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FenceRecord {
+    /// d_f, m.
+    pub margin_m: f64,
+    /// The least distance of a planned segment from a keep-out zone, m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub worst_clearance_m: Option<f64>,
+    /// That zone.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub worst_zone: Option<String>,
+    /// That segment's slot.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub worst_slot: Option<usize>,
+    /// The least depth of a planned point inside the area's edges, m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub worst_area_depth_m: Option<f64>,
+    /// The zone-free plan's objective (joint from the line without zones), J.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub zone_free_objective_j: Option<f64>,
+    /// The zones' price: this plan's objective less the zone-free one, J.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub price_j: Option<f64>,
+}
+
+impl FenceRecord {
+    /// The record of `trajectory` on `s`, without the price; `None` without a fence.
+    pub fn new(s: &Scenario, trajectory: &[[f64; 2]]) -> Option<Self> {
+        if s.fence.is_empty() {
+            return None;
+        }
+        let zone = system::zone_clearance(s, trajectory);
+        Some(FenceRecord {
+            margin_m: s.fence.margin_m,
+            worst_clearance_m: zone.as_ref().map(|w| w.clearance_m),
+            worst_zone: zone.as_ref().map(|w| w.of.clone()),
+            worst_slot: zone.as_ref().map(|w| w.at),
+            worst_area_depth_m: system::area_clearance(s, trajectory).map(|w| w.clearance_m),
+            zone_free_objective_j: None,
+            price_j: None,
+        })
+    }
 }
 
 /// The vehicle a plan was planned for, resolved: the model, every parameter with the
@@ -217,6 +281,9 @@ pub struct PlanFile {
     /// The plan's speeds, accelerations and power; present with `vehicle`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub dynamics: Option<DynamicsRecord>,
+    /// Clearances and the zones' price; present when the scenario has zones or an area.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fence: Option<FenceRecord>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub lower_bound_j: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -255,6 +322,7 @@ impl PlanFile {
             uav_cpu_hz: allocation.uav_cpu_hz.clone(),
             energy_j: system::energies(s, trajectory, allocation),
             dynamics: has_vehicle.then(|| DynamicsRecord::new(s, trajectory)),
+            fence: FenceRecord::new(s, trajectory),
             lower_bound_j: None,
             gap: None,
             iterations: Vec::new(),

@@ -6,6 +6,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::airframe::{Airframe, VehicleError, VehicleFile};
+use crate::fence::{self, visibility, AreaFile, Fence, FenceError, KeepOutFile};
 use crate::geo::Geodetic;
 use crate::plane::dist;
 
@@ -68,6 +69,40 @@ pub enum ScenarioError {
         reach_m: f64,
         shortest_s: f64,
     },
+    /// The `[area]` or a `[[keep_out]]` table is invalid, or q0 or qF is inside a zone's
+    /// margin or outside the area less the margin (the error names the zone).
+    #[error(transparent)]
+    Fence(#[from] FenceError),
+    /// The zones inflated by the margin leave no way from q0 to qF inside the area.
+    #[error(
+        "`keep_out`: no path from `start_m` to `end_m` around {zones} inflated by \
+         `fence_margin_m` = {margin_m} m{inside}"
+    )]
+    NoPath {
+        /// The zones the straight line enters, as the message spells them.
+        zones: String,
+        margin_m: f64,
+        /// " inside the area less the margin", or "".
+        inside: &'static str,
+    },
+    /// The shortest path around the inflated zones is beyond the reach in T.
+    #[error(
+        "`duration_s` = {duration_s}: the shortest path from `start_m` to `end_m` around \
+         {zones} inflated by `fence_margin_m` = {margin_m} m is {length_m:.3} m, beyond the \
+         {reach_m:.3} m reachable in T at `max_speed_mps` = {max_speed_mps}{limits}; it \
+         needs at least {shortest_s:.6} s"
+    )]
+    Detour {
+        duration_s: f64,
+        zones: String,
+        margin_m: f64,
+        length_m: f64,
+        reach_m: f64,
+        max_speed_mps: f64,
+        /// " under the acceleration limit" or "".
+        limits: &'static str,
+        shortest_s: f64,
+    },
     /// A user's workload exceeds what it could process even with the UAV above it throughout.
     #[error(
         "`users[{index}].bits` = {bits} ({name:?}): even with the UAV hovering above it for the \
@@ -119,6 +154,15 @@ pub struct ScenarioFile {
     /// The vehicle (propulsion model and dynamic limits); absent = the paper's model.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub vehicle: Option<VehicleFile>,
+    /// d_f, kept from every keep-out zone and inside the area's edges, m (default 5).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fence_margin_m: Option<f64>,
+    /// The operating area: a convex inclusion polygon.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub area: Option<AreaFile>,
+    /// Keep-out zones: circles and simple polygons.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub keep_out: Vec<KeepOutFile>,
     pub users: Vec<UserFile>,
 }
 
@@ -170,6 +214,8 @@ pub struct Scenario {
     pub origin: Option<Geodetic>,
     /// The vehicle: propulsion model and C9/C10 limits (the paper's, unlimited, by default).
     pub airframe: Airframe,
+    /// The operating area and keep-out zones with their margin (C12, C13); empty by default.
+    pub fence: Fence,
     file: ScenarioFile,
 }
 
@@ -297,6 +343,12 @@ impl Scenario {
                 });
             }
         }
+        let fence = Fence::new(
+            f.fence_margin_m.unwrap_or(fence::DEFAULT_MARGIN_M),
+            f.area.as_ref(),
+            &f.keep_out,
+        )?;
+        check_fence(f, &fence, &airframe)?;
         let scenario = Self {
             name: f.name.clone().unwrap_or_else(|| "scenario".into()),
             altitude_m: f.altitude_m,
@@ -326,6 +378,7 @@ impl Scenario {
                 .collect(),
             origin: f.origin,
             airframe,
+            fence,
             file,
         };
         // Hovering straight above gives every user the same best gain β0/H².
@@ -355,6 +408,17 @@ impl Scenario {
         let mut file = self.file.clone();
         file.duration_s = duration_s;
         Self::from_file(file)
+    }
+
+    /// The same scenario without its area and keep-out zones: the zone-free problem whose
+    /// optimum the zones' price is measured against.
+    pub fn without_fence(&self) -> Self {
+        let mut s = self.clone();
+        s.fence.area = None;
+        s.fence.zones.clear();
+        s.file.area = None;
+        s.file.keep_out.clear();
+        s
     }
 
     /// Number of users K.
@@ -446,6 +510,57 @@ impl Scenario {
         }
         total(0.5 * (lo + hi)).max(total(0.0)).max(total(energy_j))
     }
+}
+
+/// q0 and qF outside every zone's margin and inside the area less it, and a path around
+/// the inflated zones that the vehicle can fly in T (checked only when the straight line
+/// enters a zone's margin; the area is convex, so it holds the line when it holds both ends).
+fn check_fence(f: &ScenarioFile, fence: &Fence, airframe: &Airframe) -> Result<(), ScenarioError> {
+    if fence.is_empty() {
+        return Ok(());
+    }
+    fence.check_end("start_m", f.start_m)?;
+    fence.check_end("end_m", f.end_m)?;
+    let blocking = visibility::blocking(fence, f.start_m, f.end_m);
+    if blocking.is_empty() {
+        return Ok(());
+    }
+    let zones = blocking
+        .iter()
+        .map(|&i| fence.zones[i].label.as_str())
+        .collect::<Vec<_>>()
+        .join(", ");
+    let margin_m = fence.margin_m;
+    let Some(path) = visibility::shortest(fence, f.start_m, f.end_m, 0.0, &[]) else {
+        return Err(ScenarioError::NoPath {
+            zones,
+            margin_m,
+            inside: if fence.area.is_some() {
+                " inside the area less the margin"
+            } else {
+                ""
+            },
+        });
+    };
+    let length_m = fence::polyline_m(&path);
+    let d = airframe.dynamics;
+    if d.reaches(length_m, f.duration_s, f.slots, f.max_speed_mps) {
+        return Ok(());
+    }
+    Err(ScenarioError::Detour {
+        duration_s: f.duration_s,
+        zones,
+        margin_m,
+        length_m,
+        reach_m: d.reach_m(f.duration_s, f.slots, f.max_speed_mps),
+        max_speed_mps: f.max_speed_mps,
+        limits: if d.limited() {
+            " under the acceleration limit"
+        } else {
+            ""
+        },
+        shortest_s: d.shortest_duration_s(length_m, f.slots, f.max_speed_mps),
+    })
 }
 
 fn range(key: &str, value: impl std::fmt::Display, expected: &'static str) -> ScenarioError {

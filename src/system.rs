@@ -1,7 +1,8 @@
 //! The paper's system model (MODEL.md, `docs/model.md`): channel gains, harvested energy,
 //! computing and offloading energies, propulsion by the scenario's model (the paper's or
 //! the rotary wing's), and the independent checker of constraints C1–C8 and, where the
-//! vehicle has an acceleration limit, C9 and C10.
+//! vehicle has an acceleration limit, C9 and C10, and where the scenario has them, C12
+//! (keep-out zones) and C13 (the area).
 //!
 //! Pure functions of a [`Scenario`], a trajectory and an allocation. The planner builds its
 //! conic programs from the same formulas but never calls back into this checker's logic to
@@ -117,6 +118,13 @@ pub struct Violations {
     /// the vehicle has a_max, 0 when neither end is at rest.
     #[serde(rename = "C10", default, skip_serializing_if = "Option::is_none")]
     pub c10: Option<f64>,
+    /// Keep-out, `(d_f − clearance)⁺ / d_f` over every segment and zone: present when the
+    /// scenario has keep-out zones.
+    #[serde(rename = "C12", default, skip_serializing_if = "Option::is_none")]
+    pub c12: Option<f64>,
+    /// Area, `(d_f − depth inside the area)⁺ / d_f` over every point: present with an area.
+    #[serde(rename = "C13", default, skip_serializing_if = "Option::is_none")]
+    pub c13: Option<f64>,
 }
 
 impl Violations {
@@ -125,15 +133,21 @@ impl Violations {
         self.as_array().into_iter().fold(0.0, f64::max)
     }
 
-    /// The values present, in order C1..C8, then C9 and C10 (index i is C(i+1)).
+    /// The values present, in order C1..C8, then C9, C10, C12, C13 where present.
     pub fn as_array(&self) -> Vec<f64> {
-        [
+        self.numbered().into_iter().map(|(_, v)| v).collect()
+    }
+
+    /// The values present with their constraint numbers, `(i, C_i)`, in order.
+    pub fn numbered(&self) -> Vec<(usize, f64)> {
+        let fixed = [
             self.c1, self.c2, self.c3, self.c4, self.c5, self.c6, self.c7, self.c8,
-        ]
-        .into_iter()
-        .chain(self.c9)
-        .chain(self.c10)
-        .collect()
+        ];
+        let optional = [(9, self.c9), (10, self.c10), (12, self.c12), (13, self.c13)];
+        (1..)
+            .zip(fixed)
+            .chain(optional.into_iter().filter_map(|(i, v)| Some((i, v?))))
+            .collect()
     }
 }
 
@@ -243,6 +257,8 @@ pub fn check(
         c8: 0.0,
         c9: None,
         c10: None,
+        c12: None,
+        c13: None,
     };
     for (k, user) in s.users.iter().enumerate() {
         let (l, f) = (&alloc.offload_bits[k], &alloc.user_cpu_hz[k]);
@@ -314,7 +330,66 @@ pub fn check(
         v.c9 = Some(c9);
         v.c10 = Some(c10);
     }
+    // C12, C13: every segment against every zone, every point inside the area, with the margin.
+    let margin_m = s.fence.margin_m;
+    let short = |w: Option<Worst>| w.map(|w| (margin_m - w.clearance_m).max(0.0) / margin_m);
+    v.c12 = short(zone_clearance(s, trajectory));
+    v.c13 = short(area_clearance(s, trajectory));
     Ok(v)
+}
+
+/// The least clearance of a trajectory from the fence, and where.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Worst {
+    /// The distance, m (a zone's: 0 where a segment meets it; the area's: depth inside
+    /// its nearest edge, negative outside).
+    pub clearance_m: f64,
+    /// The zone's label (`keep_out 'NAME'`, `keep_out[i]`) or "the area".
+    pub of: String,
+    /// The slot (segment `q[n] → q[n+1]`) or, for the area, the point.
+    pub at: usize,
+}
+
+/// The segment of `trajectory` nearest a keep-out zone: every segment against every
+/// zone, so a segment that cuts a corner between two points outside it is caught. `None`
+/// without zones.
+pub fn zone_clearance(s: &Scenario, trajectory: &[[f64; 2]]) -> Option<Worst> {
+    trajectory
+        .windows(2)
+        .enumerate()
+        .filter_map(|(n, w)| {
+            let (zone, clearance_m) = s.fence.nearest_zone(w[0], w[1])?;
+            Some(Worst {
+                clearance_m: nan_low(clearance_m),
+                of: zone.label.clone(),
+                at: n,
+            })
+        })
+        .min_by(|a, b| a.clearance_m.total_cmp(&b.clearance_m))
+}
+
+/// The point of `trajectory` least deep inside the area (a convex area holds a segment
+/// when it holds its ends). `None` without an area.
+pub fn area_clearance(s: &Scenario, trajectory: &[[f64; 2]]) -> Option<Worst> {
+    s.fence.area.as_ref()?;
+    trajectory
+        .iter()
+        .enumerate()
+        .map(|(i, &p)| Worst {
+            clearance_m: nan_low(s.fence.inside_area_m(p)),
+            of: "the area".into(),
+            at: i,
+        })
+        .min_by(|a, b| a.clearance_m.total_cmp(&b.clearance_m))
+}
+
+/// A NaN distance counts as the worst.
+fn nan_low(x: f64) -> f64 {
+    if x.is_nan() {
+        f64::NEG_INFINITY
+    } else {
+        x
+    }
 }
 
 /// Raises `slot` to `value`, treating NaN as an infinite violation.

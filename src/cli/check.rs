@@ -28,8 +28,25 @@ pub fn run(args: CheckArgs) -> anyhow::Result<()> {
     let v = system::check(s, &q, &a)
         .with_context(|| format!("{} is not a usable plan.json", args.plan.display()))?;
     let e = system::energies(s, &q, &a);
-    for (i, value) in v.as_array().iter().enumerate() {
-        outln!("C{}  {value:.3e}", i + 1)?;
+    for (i, value) in v.numbered() {
+        outln!("C{i}  {value:.3e}")?;
+    }
+    if let Some(w) = system::zone_clearance(s, &q) {
+        outln!(
+            "keep-out: worst clearance {:.3} m from {} (slot {}), margin {} m",
+            w.clearance_m,
+            w.of,
+            w.at,
+            s.fence.margin_m
+        )?;
+    }
+    if let Some(w) = system::area_clearance(s, &q) {
+        outln!(
+            "area: worst depth inside {:.3} m (point {}), margin {} m",
+            w.clearance_m,
+            w.at,
+            s.fence.margin_m
+        )?;
     }
     outln!(
         "propulsion {:.9} J, UAV computing {:.9} J, objective {:.9} J (T·Pu {:.6e} J beside it)",

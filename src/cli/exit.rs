@@ -102,6 +102,8 @@ fn classify(e: &(dyn Error + 'static)) -> Option<u8> {
             | ConvertError::BadPoint { .. }
             | ConvertError::BadOption { .. }
             | ConvertError::MaxItemsTooSmall { .. }
+            | ConvertError::FenceItems { .. }
+            | ConvertError::Fence { .. }
             | ConvertError::NoOrigin => EXIT_INPUT,
             // The converter's own items: a fault of mavplan, not of the plan.
             ConvertError::Mission(_) | ConvertError::Replay(_) | ConvertError::Figures(_) => {

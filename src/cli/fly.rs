@@ -244,6 +244,7 @@ fn flight_svg(plan: Timed<'_>, samples: &[Sample]) -> anyhow::Result<String> {
             },
         ],
         markers: Vec::new(),
+        outlines: Vec::new(),
         equal_axes: true,
     })?;
     let against_time = plots::render(&Chart {
@@ -255,6 +256,7 @@ fn flight_svg(plan: Timed<'_>, samples: &[Sample]) -> anyhow::Result<String> {
             points: deviation,
         }],
         markers: Vec::new(),
+        outlines: Vec::new(),
         equal_axes: false,
     })?;
     // Two charts stacked in one document.

@@ -18,10 +18,11 @@ use anyhow::Context;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use super::io;
-use super::plots::{self, Chart, Marker, Series};
+use super::plots::{self, Chart, Marker, Outline, Series};
+use mavplan::fence::Piece;
 use mavplan::plan;
 use mavplan::planner::job::{
-    self, Algorithm, Event, Init, JobObserver, JobResult, JobSpec, RunId, StartId, Task,
+    self, Algorithm, Baseline, Event, Init, JobObserver, JobResult, JobSpec, RunId, StartId, Task,
 };
 use mavplan::planner::{PlannedRun, RunOptions};
 use mavplan::scenario::Scenario;
@@ -175,6 +176,8 @@ struct Stopwatch<'a> {
     /// P2 time of each shared start.
     starts: HashMap<StartId, Duration>,
     runs: HashMap<RunId, RunTimes>,
+    /// A resumed run's wall time before it resumed.
+    resumed: HashMap<RunId, Duration>,
     /// Time spent certifying the bound, over both certifications when it is redone.
     bound: Duration,
 }
@@ -187,6 +190,7 @@ impl<'a> Stopwatch<'a> {
             began: HashMap::new(),
             starts: HashMap::new(),
             runs: HashMap::new(),
+            resumed: HashMap::new(),
             bound: Duration::ZERO,
         }
     }
@@ -202,6 +206,11 @@ impl<'a> Stopwatch<'a> {
     fn offset(&self, from: Option<StartId>) -> Duration {
         from.and_then(|id| self.starts.get(&id).copied())
             .unwrap_or(Duration::ZERO)
+    }
+
+    /// The wall time a resumed run had before it resumed.
+    fn resumed(&self, run: RunId) -> Duration {
+        self.resumed.get(&run).copied().unwrap_or(Duration::ZERO)
     }
 
     fn run(&self, run: RunId) -> RunTimes {
@@ -220,6 +229,8 @@ impl<'a> Stopwatch<'a> {
                 RunId::JointStraight => "joint (straight)",
                 RunId::JointSemicircle => "joint (semicircle)",
                 RunId::JointRacetrack => "joint (loop)",
+                RunId::JointDetour(_) => "joint (detour)",
+                RunId::ZoneFree => "joint (zone-free)",
             },
             Task::Start(_) => "start",
             Task::Bound => "bound",
@@ -238,6 +249,11 @@ impl Stopwatch<'_> {
     fn record(&mut self, event: Event, now: Instant) {
         match event {
             Event::Began(task) => {
+                // A run resumed (the best detour after its trial) counts on from its wall.
+                if let Task::Run { run, .. } = task {
+                    let so_far = self.runs.get(&run).map_or(Duration::ZERO, |r| r.wall);
+                    self.resumed.insert(run, so_far);
+                }
                 self.began.insert(task, now);
             }
             Event::Iteration {
@@ -246,7 +262,9 @@ impl Stopwatch<'_> {
                 objective_j,
             } => {
                 if let Task::Run { run, from } = task {
-                    let ms = (self.offset(from) + self.since(task, now)).as_secs_f64() * 1e3;
+                    let ms = (self.offset(from) + self.resumed(run) + self.since(task, now))
+                        .as_secs_f64()
+                        * 1e3;
                     self.runs.entry(run).or_default().iteration_ms.push(ms);
                 }
                 self.bar.set_message(format!(
@@ -262,7 +280,8 @@ impl Stopwatch<'_> {
                         self.starts.insert(id, spent);
                     }
                     Task::Run { run, from } => {
-                        self.runs.entry(run).or_default().wall = self.offset(from) + spent;
+                        let wall = self.offset(from) + self.resumed(run) + spent;
+                        self.runs.entry(run).or_default().wall = wall;
                     }
                     Task::Bound => self.bound += spent,
                 }
@@ -310,13 +329,33 @@ fn table(s: &Scenario, job: &JobResult, watch: &Stopwatch) -> String {
         );
     };
     row(&mut out, job.algorithm.name(), &job.chosen, job.chosen_run);
-    for b in job.baselines.iter().flatten().chain(&job.starts) {
+    let zone_free = job.zone_free.iter().map(|r| Baseline {
+        run: RunId::ZoneFree,
+        result: r.clone(),
+    });
+    for b in job
+        .baselines
+        .iter()
+        .flatten()
+        .chain(&job.starts)
+        .cloned()
+        .chain(zone_free)
+    {
+        let name = run_name(job, b.run);
         match &b.result {
-            Ok(run) => row(&mut out, b.run.name(), run, b.run),
+            Ok(run) => row(&mut out, &name, run, b.run),
             Err(e) => {
-                let _ = writeln!(out, "{:<24} {e}", b.run.name());
+                let _ = writeln!(out, "{name:<24} {e}");
             }
         }
+    }
+    if let Some(Ok(free)) = &job.zone_free {
+        let _ = writeln!(
+            out,
+            "zones' price: {:.6} J over the zone-free plan's {:.6} J (the bound is the zone-free problem's)",
+            job.chosen.energies.objective - free.energies.objective,
+            free.energies.objective
+        );
     }
     match &job.bound {
         Some(Ok(b)) => {
@@ -341,16 +380,31 @@ fn table(s: &Scenario, job: &JobResult, watch: &Stopwatch) -> String {
     out
 }
 
+/// A run's name in the table and the figures: a detour's says which side of which zone.
+fn run_name(job: &JobResult, run: RunId) -> String {
+    match run {
+        RunId::JointDetour(i) => format!("joint, {}", job.detour_labels[i]),
+        _ => run.name().to_string(),
+    }
+}
+
 /// Fig. 2: trajectories with the users and their bits.
 fn trajectories_svg(s: &Scenario, job: &JobResult) -> anyhow::Result<String> {
+    let names: Vec<String> = job
+        .baselines
+        .iter()
+        .flatten()
+        .chain(&job.starts)
+        .map(|b| run_name(job, b.run))
+        .collect();
     let mut series = vec![Series {
         name: job.algorithm.name(),
         points: points(&job.chosen.trajectory),
     }];
-    for b in job.baselines.iter().flatten().chain(&job.starts) {
+    for (b, name) in job.baselines.iter().flatten().chain(&job.starts).zip(&names) {
         if let Ok(run) = &b.result {
             series.push(Series {
-                name: b.run.name(),
+                name,
                 points: points(&run.trajectory),
             });
         }
@@ -369,8 +423,35 @@ fn trajectories_svg(s: &Scenario, job: &JobResult) -> anyhow::Result<String> {
         y_label: "north (m)",
         series,
         markers,
+        outlines: fence_outlines(s),
         equal_axes: true,
     })
+}
+
+/// The scenario's keep-out zones (filled) and area (outlined) for Fig. 2.
+fn fence_outlines(s: &Scenario) -> Vec<Outline> {
+    let ring = |piece: &Piece| -> Vec<(f64, f64)> {
+        match piece {
+            Piece::Circle { center_m, radius_m } => (0..96)
+                .map(|i| {
+                    let t = 2.0 * std::f64::consts::PI * f64::from(i) / 96.0;
+                    (center_m[0] + radius_m * t.cos(), center_m[1] + radius_m * t.sin())
+                })
+                .collect(),
+            Piece::Convex(v) => v.iter().map(|p| (p[0], p[1])).collect(),
+        }
+    };
+    let zones = s.fence.zones.iter().map(|z| Outline {
+        label: z.label.trim_start_matches("keep_out ").to_string(),
+        points: ring(&z.outline),
+        filled: true,
+    });
+    let area = s.fence.area.iter().map(|v| Outline {
+        label: "area".into(),
+        points: v.iter().map(|p| (p[0], p[1])).collect(),
+        filled: false,
+    });
+    zones.chain(area).collect()
 }
 
 /// Fig. 4: objective against iteration for the iterative runs.
@@ -404,6 +485,7 @@ fn convergence_svg(s: &Scenario, job: &JobResult) -> anyhow::Result<String> {
         y_label: "propulsion + UAV computing (J)",
         series,
         markers: Vec::new(),
+        outlines: Vec::new(),
         equal_axes: false,
     })
 }
@@ -511,6 +593,7 @@ pub fn run_sweep(args: SweepArgs) -> anyhow::Result<()> {
             .map(|(name, points)| Series { name, points })
             .collect(),
         markers: Vec::new(),
+        outlines: Vec::new(),
         equal_axes: false,
     })?;
     io::write_atomic(&args.out.join("sweep.csv"), csv.as_bytes())?;

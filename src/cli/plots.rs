@@ -16,13 +16,22 @@ pub struct Marker {
     pub at: (f64, f64),
 }
 
-/// What to draw: title, axis labels, lines and markers.
+/// A closed outline (a keep-out zone, filled; the area, not), with its label.
+pub struct Outline {
+    pub label: String,
+    pub points: Vec<(f64, f64)>,
+    pub filled: bool,
+}
+
+/// What to draw: title, axis labels, lines, markers and outlines.
 pub struct Chart<'a> {
     pub title: &'a str,
     pub x_label: &'a str,
     pub y_label: &'a str,
     pub series: Vec<Series<'a>>,
     pub markers: Vec<Marker>,
+    /// Zones and the area, drawn under the lines (maps with a fence only).
+    pub outlines: Vec<Outline>,
     /// Same metres per pixel on both axes (maps).
     pub equal_axes: bool,
 }
@@ -69,12 +78,14 @@ pub fn render(chart: &Chart) -> anyhow::Result<String> {
         .series
         .iter()
         .flat_map(|s| s.points.iter().map(|p| p.0))
-        .chain(chart.markers.iter().map(|m| m.at.0));
+        .chain(chart.markers.iter().map(|m| m.at.0))
+        .chain(chart.outlines.iter().flat_map(|o| o.points.iter().map(|p| p.0)));
     let ys = chart
         .series
         .iter()
         .flat_map(|s| s.points.iter().map(|p| p.1))
-        .chain(chart.markers.iter().map(|m| m.at.1));
+        .chain(chart.markers.iter().map(|m| m.at.1))
+        .chain(chart.outlines.iter().flat_map(|o| o.points.iter().map(|p| p.1)));
     let (mut x, mut y) = (span(xs), span(ys));
     if chart.equal_axes {
         // Widen the narrower range so one metre is the same length on both axes.
@@ -103,6 +114,24 @@ pub fn render(chart: &Chart) -> anyhow::Result<String> {
             .y_desc(chart.y_label)
             .label_style(("sans-serif", 14))
             .draw()?;
+        // Zones (grey, filled) and the area (an outline) under everything else.
+        for o in &chart.outlines {
+            let grey = RGBColor(120, 120, 120);
+            if o.filled {
+                c.draw_series(std::iter::once(Polygon::new(
+                    o.points.clone(),
+                    grey.mix(0.3).filled(),
+                )))?;
+            }
+            let mut ring = o.points.clone();
+            ring.extend(o.points.first().copied());
+            c.draw_series(std::iter::once(PathElement::new(ring, grey.stroke_width(1))))?;
+            if let Some(&top) = o.points.iter().max_by(|a, b| a.1.total_cmp(&b.1)) {
+                c.draw_series(std::iter::once(
+                    EmptyElement::at(top) + Text::new(o.label.clone(), (4, -16), ("sans-serif", 13)),
+                ))?;
+            }
+        }
         // The first series is drawn last, on top, so a plan close to a baseline shows.
         for (i, s) in chart.series.iter().enumerate().rev() {
             let color = COLORS[i % COLORS.len()];
@@ -157,6 +186,7 @@ mod tests {
                 label: "user3 6 Mbit".into(),
                 at: (10.0, 10.0),
             }],
+            outlines: Vec::new(),
             equal_axes: true,
         })
         .unwrap();

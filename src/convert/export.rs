@@ -60,6 +60,7 @@ pub fn export(
             trajectory,
             altitude_m,
             origin,
+            fence: Some(&plan.scenario.fence),
         },
         options,
     )?;

@@ -10,6 +10,7 @@
 //! asks beyond the vehicle, and [`export`](mod@export) spells the result as every mission
 //! file. Must not: read files or print; only `export` knows file formats.
 
+mod clearance;
 pub mod deviation;
 pub mod export;
 pub mod fidelity;
@@ -27,6 +28,7 @@ use crate::geo::{deg_to_e7, e7_to_deg, Geodetic, LocalFrame};
 use crate::mission::{
     is_global_frame, Autopilot, Home, Mission, MissionError, MissionItem, FRAME_RELATIVE_ALT_INT,
 };
+use crate::fence::Fence;
 use crate::system::Timed;
 use fidelity::Route;
 use figures::{Departure, Figures, FiguresError};
@@ -66,6 +68,22 @@ pub enum ConvertError {
     /// The items broke a mission invariant (a bug if it ever happens).
     #[error("mission: {0}")]
     Mission(#[from] MissionError),
+    /// A leg, the run-up or the take-off point would enter a zone's margin or leave the
+    /// area less it: refused rather than loosened into the zone.
+    #[error("{what} comes {clearance_m:.3} m from {zone}, inside `fence_margin_m` = {margin_m} m: refused (the converter never loosens a leg into a zone's margin)")]
+    Fence {
+        /// Which leg.
+        what: String,
+        /// The zone's label, or "the area".
+        zone: String,
+        /// Its clearance (the area: depth inside it), m.
+        clearance_m: f64,
+        /// d_f, m.
+        margin_m: f64,
+    },
+    /// The item limit cannot be met without a leg cutting a zone's margin.
+    #[error("a limit of {max_items} items cannot keep `fence_margin_m` from the zones: the legs that keep it need {needed} items")]
+    FenceItems { max_items: usize, needed: usize },
     /// A mission the replay cannot fly.
     #[error("cannot replay the mission: {0}")]
     Replay(#[from] RouteError),
@@ -176,6 +194,8 @@ pub struct Input<'a> {
     /// The local frame's (0, 0); its altitude (AMSL) is the ground level under the flight
     /// and becomes home's altitude.
     pub origin: Geodetic,
+    /// The keep-out zones and the area that every leg keeps the margin from (none: `None`).
+    pub fence: Option<&'a Fence>,
 }
 
 /// The converter's report on the finished mission.
@@ -292,13 +312,25 @@ pub fn convert(input: &Input<'_>, options: &Options) -> Result<Converted, Conver
             needed: fixed + 2,
         });
     }
-    // The limit wins: loosen the tolerances until every waypoint and its speed command fit.
+    // The limit wins over the tolerances (loosened until every waypoint and its speed
+    // command fit), never over the fence: legs that would cut a zone's margin get the
+    // plan's own points back, whatever the scale.
+    let no_fence = Fence::new(1.0, None, &[]).expect("an empty fence is valid");
+    let fence = input.fence.unwrap_or(&no_fence);
     let mut scale = 1.0;
     let marks = loop {
         let picked = resample::waypoints(plan, &options.tolerances, vehicle, scale);
+        let (picked, added) = clearance::fenced_marks(plan, picked, fence);
         let marks = resample::lead_ins(plan, &picked, vehicle);
-        if fixed + 2 * marks.len() <= options.max_items || marks.len() <= 1 {
+        let needed = fixed + 2 * marks.len();
+        if needed <= options.max_items || marks.len() <= 1 {
             break marks;
+        }
+        if added > 0 && scale > 1e3 {
+            return Err(ConvertError::FenceItems {
+                max_items: options.max_items,
+                needed,
+            });
         }
         scale *= 1.25;
     };
@@ -314,6 +346,7 @@ pub fn convert(input: &Input<'_>, options: &Options) -> Result<Converted, Conver
     let mission = build_mission(&route, &frame, input.altitude_m, home, options)?;
     // The honest figures: replay what the items say, not the route they came from.
     let flown = route_from_mission(&mission, &frame, route.run_up, vehicle)?;
+    clearance::check(&flown, fence)?;
     let departure = if flown.run_up {
         Departure::Moving
     } else {
@@ -490,6 +523,7 @@ mod tests {
     fn run(east_m: &[f64], slot_s: f64, altitude_m: f64) -> Result<Converted, ConvertError> {
         let points: Vec<[f64; 2]> = east_m.iter().map(|&x| [x, 0.0]).collect();
         let input = Input {
+            fence: None,
             trajectory: Timed {
                 points_m: &points,
                 slot_s,

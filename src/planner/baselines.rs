@@ -123,6 +123,46 @@ pub fn semicircle(s: &Scenario) -> Result<Trajectory, PlannerError> {
         .collect())
 }
 
+/// The path `point_at(w)` from q0 to qF (w the fraction of its `length_m` flown), on the
+/// slot clock: at constant speed, or under an acceleration limit as [`retimed`] times it.
+///
+/// Errors: infeasible when the path is longer than Vmax·T, or no ramp flies it in T.
+pub(super) fn timed_path(
+    s: &Scenario,
+    what: &str,
+    length_m: f64,
+    point_at: impl Fn(f64) -> [f64; 2],
+) -> Result<Trajectory, PlannerError> {
+    let reach_m = s.max_speed_mps * s.duration_s;
+    if length_m > reach_m {
+        return Err(PlannerError::Infeasible {
+            reason: format!("{what} is {length_m} m, longer than Vmax·T = {reach_m} m"),
+        });
+    }
+    if s.airframe.dynamics.limited() {
+        return retimed(s, what, length_m, point_at);
+    }
+    let n = s.slots;
+    let mut q: Trajectory = (0..=n).map(|i| point_at(i as f64 / n as f64)).collect();
+    q[0] = s.start_m;
+    q[n] = s.end_m;
+    Ok(q)
+}
+
+/// Why the fixed path `q` of a baseline does not exist with the zones: the first zone
+/// whose margin it enters ("crosses keep_out 'NAME'"), or the area it leaves.
+pub fn crossing(s: &Scenario, q: &[[f64; 2]]) -> Option<PlannerError> {
+    let margin_m = s.fence.margin_m;
+    let reason = if let Some(w) = system::zone_clearance(s, q).filter(|w| w.clearance_m < margin_m) {
+        format!("crosses {}", w.of)
+    } else if system::area_clearance(s, q).is_some_and(|w| w.clearance_m < margin_m) {
+        "leaves the area less `fence_margin_m`".to_string()
+    } else {
+        return None;
+    };
+    Some(PlannerError::Infeasible { reason })
+}
+
 /// The path `point_at(w)` from q0 to qF (w ∈ [0, 1] the fraction of its length `length_m`
 /// flown) sampled
 /// on the slot clock under the fastest trapezoidal speed profile that meets C6, C9, C10.

@@ -27,16 +27,19 @@
 //! incumbent, so it is never redone, and Algorithm 1's baselines are capped at
 //! [`ROTARY_ALTERNATING_ITERATIONS`].
 
-use std::sync::{Mutex, PoisonError};
+use std::sync::Mutex;
 
-use super::bound::{self, Bound};
+use super::bound::Bound;
 use super::{alternating, alternating_from, joint, joint_from};
-use super::{baselines, propulsion, racetrack};
-use super::{Observer, PlannedRun, PlannerError, RunOptions, Start};
+use super::{baselines, fence, propulsion, racetrack};
+use super::{PlannedRun, PlannerError, RunOptions};
 use crate::scenario::Scenario;
 use crate::system::Trajectory;
+use shared::{Begun, Shared};
 
 mod plan_file;
+mod shared;
+mod zoned;
 
 /// Which algorithm plans the mission.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -92,6 +95,10 @@ pub enum StartId {
     Given,
     /// The rotary model's racetrack ([`super::racetrack`]).
     Racetrack,
+    /// A detour around the zones (index into [`JobResult::detour_labels`]).
+    Detour(usize),
+    /// The straight line of the zone-free problem (the zones' price).
+    ZoneFree,
 }
 
 /// One run of the job.
@@ -113,6 +120,10 @@ pub enum RunId {
     JointSemicircle,
     /// Joint from the racetrack, one of the rotary model's starts.
     JointRacetrack,
+    /// Joint from a detour around the zones (index into [`JobResult::detour_labels`]).
+    JointDetour(usize),
+    /// Joint from the line on the zone-free problem, for the zones' price.
+    ZoneFree,
 }
 
 impl RunId {
@@ -135,6 +146,8 @@ impl RunId {
             RunId::JointStraight => "joint_straight",
             RunId::JointSemicircle => "joint_semicircle",
             RunId::JointRacetrack => "joint_loop",
+            RunId::JointDetour(_) => "joint_detour",
+            RunId::ZoneFree => "zone_free",
         }
     }
 
@@ -219,8 +232,13 @@ pub struct JobResult {
     /// is the best: the rotary model's default job (joint from the line, with baselines);
     /// empty otherwise.
     pub starts: Vec<Baseline>,
-    /// The certified lower bound, unless the spec left it out.
+    /// The certified lower bound, unless the spec left it out (with zones, the
+    /// zone-free problem's).
     pub bound: Option<Result<Bound, PlannerError>>,
+    /// With zones: the detour starts' labels, for [`RunId::JointDetour`]'s index.
+    pub detour_labels: Vec<String>,
+    /// With zones and baselines: joint from the line on the zone-free problem.
+    pub zone_free: Option<Result<PlannedRun, PlannerError>>,
 }
 
 /// The initial trajectory asked for does not exist for the scenario.
@@ -286,7 +304,12 @@ pub fn run(
             baselines: None,
             starts: Vec::new(),
             bound: None,
+            detour_labels: Vec::new(),
+            zone_free: None,
         });
+    }
+    if !s.fence.is_empty() {
+        return zoned::run(s, spec, &shared);
     }
     let shared = &shared;
     // The rotary model's default job runs joint from the line, the half circle and the
@@ -441,6 +464,8 @@ pub fn run(
         baselines: Some(baselines),
         starts,
         bound: Some(bound),
+        detour_labels: Vec::new(),
+        zone_free: None,
     })
 }
 /// Outer iterations, and P4 steps in each inner loop, of Algorithm 1's baselines under
@@ -460,8 +485,17 @@ fn alternating_options(s: &Scenario, algorithm: Algorithm, opts: &RunOptions) ->
     }
 }
 
-/// The trajectory `init` names, checked against the scenario.
+/// The trajectory `init` names, checked against the scenario, and repaired when it
+/// crosses a zone ([`fence::repaired`]).
 fn initial(s: &Scenario, init: &Init) -> Result<Trajectory, StartError> {
+    let q = named(s, init)?;
+    if s.fence.is_empty() {
+        return Ok(q);
+    }
+    fence::repaired(s, q, &fence::detour_starts(s)).map_err(StartError::Infeasible)
+}
+
+fn named(s: &Scenario, init: &Init) -> Result<Trajectory, StartError> {
     match init {
         Init::Straight => baselines::straight(s).map_err(StartError::Infeasible),
         Init::Semicircle => baselines::semicircle(s).map_err(StartError::Infeasible),
@@ -478,78 +512,6 @@ fn join<T>(handle: std::thread::ScopedJoinHandle<'_, T>) -> T {
     handle
         .join()
         .unwrap_or_else(|e| std::panic::resume_unwind(e))
-}
-
-/// A start solved once for several runs.
-struct Begun {
-    id: StartId,
-    start: Result<Start, PlannerError>,
-}
-
-/// The caller's observer, shared by the job's two threads.
-struct Shared<'o, O>(Mutex<&'o mut O>);
-
-impl<O: JobObserver> Shared<'_, O> {
-    fn send(&self, event: Event) {
-        // A poisoned lock means the other thread panicked; that panic is resumed when it
-        // is joined, and the observer's state is only progress.
-        self.0
-            .lock()
-            .unwrap_or_else(PoisonError::into_inner)
-            .on_event(event);
-    }
-
-    /// Runs `f` as `task`: between its `Began` and `Ended`, with its iterations reported
-    /// as the task's.
-    fn task<T>(&self, task: Task, f: impl FnOnce(&mut dyn Observer) -> T) -> T {
-        self.send(Event::Began(task));
-        let out = f(&mut Reporter { shared: self, task });
-        self.send(Event::Ended(task));
-        out
-    }
-
-    /// Solves P2 on `path` as the shared start `id`.
-    fn begin(&self, s: &Scenario, id: StartId, path: Result<Trajectory, PlannerError>) -> Begun {
-        let start = self.task(Task::Start(id), |_| path.and_then(|q| Start::new(s, &q)));
-        Begun { id, start }
-    }
-
-    /// The run `run` from a shared start (an error when that start failed).
-    fn run_from(
-        &self,
-        run: RunId,
-        begun: &Begun,
-        f: impl FnOnce(&Start, &mut dyn Observer) -> PlannedRun,
-    ) -> Result<PlannedRun, PlannerError> {
-        let task = Task::Run {
-            run,
-            from: Some(begun.id),
-        };
-        self.task(task, |obs| {
-            Ok(f(begun.start.as_ref().map_err(Clone::clone)?, obs))
-        })
-    }
-
-    /// The certified lower bound for `incumbent_j`.
-    fn certify(&self, s: &Scenario, incumbent_j: f64) -> Result<Bound, PlannerError> {
-        self.task(Task::Bound, |obs| bound::certified(s, incumbent_j, obs))
-    }
-}
-
-/// Passes a run's iterations on as its task's events.
-struct Reporter<'a, 'o, O> {
-    shared: &'a Shared<'o, O>,
-    task: Task,
-}
-
-impl<O: JobObserver> Observer for Reporter<'_, '_, O> {
-    fn on_iteration(&mut self, k: usize, objective_j: f64) {
-        self.shared.send(Event::Iteration {
-            task: self.task,
-            k,
-            objective_j,
-        });
-    }
 }
 
 /// Whether a bound certified from `incumbent_j` is worth certifying again from the best

@@ -70,6 +70,17 @@ pub fn joint_from(
     iterate(s, run, None, opts, obs)
 }
 
+/// Continues a joint run (its last iterate the current one) for up to
+/// `opts.max_iterations` more iterations, numbering them on from its trace.
+pub fn joint_continue(
+    s: &Scenario,
+    run: PlannedRun,
+    opts: &RunOptions,
+    obs: &mut dyn Observer,
+) -> PlannedRun {
+    iterate(s, run, None, opts, obs)
+}
+
 /// The iteration from `run`'s start; `first` is the first step when already solved.
 fn iterate(
     s: &Scenario,

@@ -13,6 +13,8 @@
 //! - `conic`: a small builder over Clarabel's CSC form and cones.
 //! - `solve`: the only file that imports clarabel; status → error.
 //! - `program`: the P1-shaped conic program with per-slot models, shared by every step.
+//! - [`fence`](mod@fence): C12 and C13's rows, the detour starts and the repair of a
+//!   start that crosses a zone.
 //! - `propulsion`: its rows for the rotary-wing model (the induced power's restriction)
 //!   and for C9/C10, and the rotary bound's per-slot minimum power.
 //! - [`allocation`]: P2; [`trajectory`]: P4; [`alternating`](mod@alternating): Algorithm 1;
@@ -25,6 +27,7 @@ pub mod alternating;
 pub mod baselines;
 pub mod bound;
 mod conic;
+pub mod fence;
 pub mod job;
 pub mod joint;
 mod program;
@@ -40,7 +43,7 @@ use crate::system::{self, Allocation, Energies, Trajectory};
 pub use allocation::{allocate, Allocated};
 pub use alternating::{alternating, alternating_from};
 pub use bound::{certified, Bound};
-pub use joint::{joint, joint_from};
+pub use joint::{joint, joint_continue, joint_from};
 
 /// Largest relative violation (MODEL.md's scales) a returned plan may have.
 pub const FEASIBILITY_TOL: f64 = 1e-6;
@@ -70,7 +73,7 @@ pub enum PlannerError {
     Numerical {
         /// Which program.
         program: &'static str,
-        /// The worst constraint, 1..=8 (C1..C8).
+        /// The worst constraint's number (C1..C13).
         constraint: usize,
         /// Largest relative violation found.
         violation: f64,
@@ -241,16 +244,16 @@ pub(crate) fn verified(
     allocation: &Allocation,
     program: &'static str,
 ) -> Result<Energies, PlannerError> {
-    let violations = system::check(s, trajectory, allocation)?.as_array();
-    let (worst, violation) =
-        violations.iter().enumerate().fold(
+    let violations = system::check(s, trajectory, allocation)?.numbered();
+    let (constraint, violation) =
+        violations.iter().fold(
             (0, 0.0),
-            |(i, v), (j, &w)| if w > v { (j, w) } else { (i, v) },
+            |(i, v), &(j, w)| if w > v { (j, w) } else { (i, v) },
         );
     if violation > FEASIBILITY_TOL {
         return Err(PlannerError::Numerical {
             program,
-            constraint: worst + 1,
+            constraint,
             violation,
         });
     }

@@ -56,7 +56,7 @@
 //! linear in `Δζ` (Theorem 2's convex form). Every block has O(1) non-zeros per (k, n), so
 //! the matrix has O(N K) non-zeros.
 use super::conic::{Builder, Cone, Expr, Var};
-use super::propulsion;
+use super::{fence, propulsion};
 use super::solve::{solve, Purpose, Solution};
 use super::PlannerError;
 use crate::scenario::Scenario;
@@ -175,7 +175,7 @@ pub(crate) fn straight_line(s: &Scenario) -> Trajectory {
 }
 
 /// `reference` with its ends replaced by q0 and qF exactly (C7).
-fn pinned(s: &Scenario, reference: &[[f64; 2]]) -> Trajectory {
+pub(super) fn pinned(s: &Scenario, reference: &[[f64; 2]]) -> Trajectory {
     let mut p = reference.to_vec();
     p[0] = s.start_m;
     p[s.slots] = s.end_m;
@@ -299,40 +299,16 @@ fn build(s: &Scenario, spec: &Spec<'_>) -> (Builder, Layout, Units) {
             .filter(|&r| r > 0.0)
             .map_or(s.max_speed_mps * delta, |r| r.min(s.max_speed_mps * delta));
         d = (1..n_slots).map(|_| [b.var(), b.var()]).collect();
-        let dev = |i: usize, c: usize| -> Expr {
-            if i == 0 || i == n_slots {
-                Expr::default()
-            } else {
-                Expr::term(d[i - 1][c], 1.0)
-            }
-        };
         // κ‖Δq‖²/δ² = (κD²/δ²) ‖Δd̂ + Δp/D‖²: its constant (the reference's propulsion)
         // goes to c₀, so the solver sees only the change. The rotary profile term takes
         // its place, with its other terms after the loop (`propulsion.rs`).
         let rotor = propulsion::rotor(s);
         let w_prop = propulsion::quadratic_weight(s, rotor, dev_m);
-        let mut steps = Vec::with_capacity(n_slots);
-        for i in 0..n_slots {
-            let mut step = [Expr::default(), Expr::default()];
-            for (c, st) in step.iter_mut().enumerate() {
-                *st = dev(i + 1, c)
-                    .add_scaled(&dev(i, c), -1.0)
-                    .plus_const((p[i + 1][c] - p[i][c]) / dev_m);
-                if spec.with_propulsion {
-                    b.minimize_square(w_prop, st);
-                }
+        let steps = motion_rows(&mut b, s, &p, &d, dev_m, margin_speed, |b, st| {
+            if spec.with_propulsion {
+                b.minimize_square(w_prop, st);
             }
-            let [sx, sy] = step.clone();
-            b.constrain(
-                Cone::SecondOrder,
-                &[
-                    Expr::constant((1.0 - margin_speed) * s.max_speed_mps * delta / dev_m),
-                    sx,
-                    sy,
-                ],
-            );
-            steps.push(step);
-        }
+        });
         if let (true, Some(rotor)) = (spec.with_propulsion, rotor) {
             let reference_steps: Vec<[f64; 2]> = p
                 .windows(2)
@@ -341,6 +317,10 @@ fn build(s: &Scenario, spec: &Spec<'_>) -> (Builder, Layout, Units) {
             propulsion::rotary_terms(&mut b, s, rotor, &steps, &reference_steps, dev_m);
         }
         propulsion::acceleration_rows(&mut b, s, &s.airframe.dynamics, &steps, dev_m, margin_speed);
+        if matches!(spec.purpose, Purpose::Plan) {
+            // C12, C13 (none without zones; a relaxation for the zone-free bound has none).
+            fence::rows(&mut b, s, &p, &d, dev_m);
+        }
         for i in 1..n_slots {
             let [dx, dy] = d[i - 1];
             if let Some(disks) = disks {
@@ -488,6 +468,49 @@ fn build(s: &Scenario, spec: &Spec<'_>) -> (Builder, Layout, Units) {
         }
     }
     (b, layout, u)
+}
+
+/// The steps `Δq[n]/D` of a free trajectory (deviations `d` of points 1..N−1 from the
+/// pinned reference `p`, unit `dev_m`) with C6 on each, tightened by `margin_speed`;
+/// `per_coordinate` sees each step's coordinates as they are made (the propulsion terms).
+pub(super) fn motion_rows(
+    b: &mut Builder,
+    s: &Scenario,
+    p: &[[f64; 2]],
+    d: &[[Var; 2]],
+    dev_m: f64,
+    margin_speed: f64,
+    mut per_coordinate: impl FnMut(&mut Builder, &Expr),
+) -> Vec<[Expr; 2]> {
+    let n_slots = s.slots;
+    let dev = |i: usize, c: usize| -> Expr {
+        if i == 0 || i == n_slots {
+            Expr::default()
+        } else {
+            Expr::term(d[i - 1][c], 1.0)
+        }
+    };
+    let mut steps = Vec::with_capacity(n_slots);
+    for i in 0..n_slots {
+        let mut step = [Expr::default(), Expr::default()];
+        for (c, st) in step.iter_mut().enumerate() {
+            *st = dev(i + 1, c)
+                .add_scaled(&dev(i, c), -1.0)
+                .plus_const((p[i + 1][c] - p[i][c]) / dev_m);
+            per_coordinate(b, st);
+        }
+        let [sx, sy] = step.clone();
+        b.constrain(
+            Cone::SecondOrder,
+            &[
+                Expr::constant((1.0 - margin_speed) * s.max_speed_mps * s.slot_s() / dev_m),
+                sx,
+                sy,
+            ],
+        );
+        steps.push(step);
+    }
+    steps
 }
 
 impl Linearisation {

@@ -24,6 +24,7 @@ fn a_plan_at_rest_at_both_ends_has_no_run_up_and_does_not_stop_dead() {
         .collect();
     let points: Vec<[f64; 2]> = east.iter().map(|&x| [x, 0.0]).collect();
     let input = Input {
+        fence: None,
         trajectory: Timed {
             points_m: &points,
             slot_s: 1.0,

@@ -52,6 +52,7 @@ fn timed((points_m, slot_s): &(Vec<[f64; 2]>, f64)) -> Timed<'_> {
 
 fn run(plan: &(Vec<[f64; 2]>, f64), altitude_m: f64, options: &Options) -> convert::Converted {
     let input = Input {
+        fence: None,
         trajectory: timed(plan),
         altitude_m,
         origin: FIELD_ORIGIN,
@@ -146,6 +147,7 @@ fn paper_plan_is_reported_as_beyond_the_vehicle() {
 fn an_item_limit_too_small_for_any_mission_is_an_error() {
     let plan = field_like();
     let input = Input {
+        fence: None,
         trajectory: timed(&plan),
         altitude_m: 30.0,
         origin: FIELD_ORIGIN,

@@ -21,6 +21,7 @@ fn field_plan_replays_within_2_m_and_1_s() {
         .expect("field.toml is geo-referenced");
     let points = loaded.trajectory();
     let input = Input {
+        fence: None,
         trajectory: Timed {
             points_m: &points,
             slot_s: loaded.scenario.slot_s(),

@@ -54,6 +54,7 @@ fn one_second(points_m: &[[f64; 2]]) -> Timed<'_> {
 
 fn convert(plan: &[[f64; 2]], options: &Options) -> convert::Converted {
     let input = Input {
+        fence: None,
         trajectory: one_second(plan),
         altitude_m: 25.0,
         origin: ORIGIN,

@@ -14,3 +14,4 @@ mod scenario_errors;
 mod scenario_vehicle;
 mod system_vehicle;
 mod vehicle_support;
+mod zones;

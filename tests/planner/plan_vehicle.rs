@@ -31,9 +31,9 @@ fn schema_errors(plan: &Value) -> Vec<String> {
 fn a_paper_plan_has_only_the_keys_of_version_1() {
     let file = line_plan(&Scenario::paper());
     let v = serde_json::to_value(&file).unwrap();
-    assert_eq!(v["schema_version"], 2);
-    assert_eq!(SCHEMA_VERSION, 2);
-    for key in ["vehicle", "dynamics"] {
+    assert_eq!(v["schema_version"], 3);
+    assert_eq!(SCHEMA_VERSION, 3);
+    for key in ["vehicle", "dynamics", "fence"] {
         assert!(v.get(key).is_none(), "{key} in {v}");
     }
     assert!(v["scenario"].get("vehicle").is_none());
@@ -42,15 +42,21 @@ fn a_paper_plan_has_only_the_keys_of_version_1() {
 }
 
 #[test]
-fn version_1_is_still_read_and_others_are_named() {
+fn versions_1_and_2_are_still_read_and_others_are_named() {
     let text = plan::write_plan_json(&line_plan(&Scenario::paper()));
-    let v1 = text.replacen("\"schema_version\": 2", "\"schema_version\": 1", 1);
-    assert_ne!(v1, text);
-    let loaded = plan::parse_plan_json(&v1).unwrap();
-    assert_eq!(loaded.scenario, Scenario::paper());
-    let v3 = text.replacen("\"schema_version\": 2", "\"schema_version\": 3", 1);
-    let e = plan::parse_plan_json(&v3).unwrap_err().to_string();
-    assert!(e.contains("schema_version") && e.contains("found 3"), "{e}");
+    for old in [1, 2] {
+        let older = text.replacen(
+            "\"schema_version\": 3",
+            &format!("\"schema_version\": {old}"),
+            1,
+        );
+        assert_ne!(older, text);
+        let loaded = plan::parse_plan_json(&older).unwrap();
+        assert_eq!(loaded.scenario, Scenario::paper());
+    }
+    let v4 = text.replacen("\"schema_version\": 3", "\"schema_version\": 4", 1);
+    let e = plan::parse_plan_json(&v4).unwrap_err().to_string();
+    assert!(e.contains("schema_version") && e.contains("found 4"), "{e}");
 }
 
 #[test]

@@ -65,6 +65,9 @@ fn file(shape: &Shape, rng: &mut Rng) -> ScenarioFile {
         tolerance_j: 1e-4,
         origin: None,
         vehicle: None,
+        fence_margin_m: None,
+        area: None,
+        keep_out: Vec::new(),
         users: (0..shape.users)
             .map(|k| UserFile {
                 name: format!("u{k}"),

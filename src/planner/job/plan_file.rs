@@ -65,8 +65,30 @@ impl JobResult {
                     joint_straight: start(RunId::JointStraight),
                     joint_semicircle: start(RunId::JointSemicircle),
                     joint_loop: start(RunId::JointRacetrack),
+                    joint_detours: (!self.detour_labels.is_empty()).then(|| {
+                        self.starts
+                            .iter()
+                            .filter_map(|b| match b.run {
+                                RunId::JointDetour(i) => Some(plan::DetourEntry {
+                                    start: self.detour_labels[i].clone(),
+                                    run: entry(b),
+                                }),
+                                _ => None,
+                            })
+                            .collect()
+                    }),
+                    zone_free: self.zone_free.as_ref().map(|r| {
+                        entry(&Baseline {
+                            run: RunId::ZoneFree,
+                            result: r.clone(),
+                        })
+                    }),
                 }
             });
+        if let (Some(fence), Some(Ok(free))) = (file.fence.as_mut(), &self.zone_free) {
+            fence.zone_free_objective_j = Some(free.energies.objective);
+            fence.price_j = Some(run.energies.objective - free.energies.objective);
+        }
         file
     }
 }

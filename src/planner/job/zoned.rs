@@ -1,0 +1,250 @@
+//! The default job for a scenario with keep-out zones or an area (C12, C13).
+//!
+//! Owns: which starts a fenced job runs and how the zones' price is measured.
+//! Must not: build rows (`planner/fence.rs`) or judge plans (the checker).
+//!
+//! # Starts and runs
+//! Fixed half-planes never switch a zone's side, so joint runs from each detour start
+//! ([`fence::detour_starts`]: the shortest path on either side of every zone the
+//! straight line enters), and the best is the plan (joint from the line itself when the
+//! line enters no zone). The chosen algorithm, when it is not the default joint from the
+//! line, runs from its start repaired ([`fence::repaired`]). Algorithm 1 starts from the
+//! line and the half circle repaired; Schemes 1 and 2 keep their fixed paths and are
+//! reported infeasible when they enter a zone's margin or leave the area
+//! ([`baselines::crossing`]). Under the rotary model joint also runs from the racetrack,
+//! repaired.
+//!
+//! The detours first run [`DETOUR_TRIAL_ITERATIONS`] joint iterations each; only the
+//! best of them then continues to convergence (a worse side rarely overtakes: from the
+//! far side of a zone the SCA creeps, each step's half-plane turning a little, and the
+//! field's far side took 100 iterations to stay 33% worse). Algorithm 1's baselines are
+//! capped as under the rotary model ([`super::ROTARY_ALTERNATING_ITERATIONS`]).
+//!
+//! # The certificate and the price
+//! The bound is the zone-free certificate on the zone-free problem (every zoned plan is
+//! feasible for it, so it is a valid lower bound with zones too, only looser by the
+//! zones' price). The price is measured against joint from the line on the zone-free
+//! problem: `price = zoned objective − zone-free objective`, beside the bound.
+use super::{
+    alternating_options, higher, initial, join, redo_bound, Algorithm, Baseline, Begun, Init,
+    JobError, JobObserver, JobResult, JobSpec, RunId, Shared, StartId,
+};
+use crate::planner::fence;
+use crate::planner::{
+    alternating_from, baselines, joint_continue, joint_from, propulsion, racetrack, PlannedRun,
+    PlannerError, RunOptions, Stop,
+};
+use super::{Task, ROTARY_ALTERNATING_ITERATIONS};
+
+/// Joint iterations each detour start gets before only the best continues.
+pub const DETOUR_TRIAL_ITERATIONS: usize = 6;
+use crate::scenario::Scenario;
+use crate::system::Trajectory;
+
+/// A run's objective (infinite when it failed).
+fn objective_of(b: &Baseline) -> f64 {
+    b.result
+        .as_ref()
+        .map_or(f64::INFINITY, |r| r.energies.objective)
+}
+
+/// Runs the default job's policy on a fenced scenario (see the module's notes).
+pub(super) fn run<O: JobObserver>(
+    s: &Scenario,
+    spec: &JobSpec,
+    shared: &Shared<'_, O>,
+) -> Result<JobResult, JobError> {
+    let free = s.without_fence();
+    let opts = &spec.options;
+    let algorithm = spec.algorithm;
+    let detours = fence::detour_starts(s);
+    let default = algorithm == Algorithm::Joint && spec.init == Init::Straight;
+    let rotary = propulsion::rotor(s).is_some();
+    let raw_line = baselines::straight(s);
+    let raw_semi = baselines::semicircle(s);
+    let repair = |q: &Result<Trajectory, PlannerError>| {
+        q.clone().and_then(|q| fence::repaired(s, q, &detours))
+    };
+    // Phase 1: the starts, the detours and the line on this thread, the rest on the other.
+    let (starts, line, semi, track, free_line) = std::thread::scope(|scope| {
+        let side = scope.spawn(|| {
+            let semi = shared.begin(s, StartId::Semicircle, repair(&raw_semi));
+            let track = rotary.then(|| {
+                shared.begin(s, StartId::Racetrack, repair(&racetrack::racetrack(s)))
+            });
+            let free_line = shared.begin(&free, StartId::ZoneFree, raw_line.clone());
+            (semi, track, free_line)
+        });
+        let starts: Vec<Begun> = detours
+            .iter()
+            .enumerate()
+            .map(|(i, (_, q))| shared.begin(s, StartId::Detour(i), q.clone()))
+            .collect();
+        let line = shared.begin(s, StartId::Straight, repair(&raw_line));
+        let (semi, track, free_line) = join(side);
+        (starts, line, semi, track, free_line)
+    });
+    let objective = |b: &Begun| {
+        b.start
+            .as_ref()
+            .map_or(f64::INFINITY, |st| st.allocated.energies.objective)
+    };
+    let incumbent_j = starts
+        .iter()
+        .chain([&line, &semi])
+        .map(objective)
+        .fold(f64::INFINITY, f64::min);
+    let alt_opts = match algorithm {
+        Algorithm::Alternating => alternating_options(s, algorithm, opts),
+        Algorithm::Joint => RunOptions {
+            max_iterations: opts.max_iterations.min(ROTARY_ALTERNATING_ITERATIONS),
+        },
+    };
+    let trial = RunOptions {
+        max_iterations: opts.max_iterations.min(DETOUR_TRIAL_ITERATIONS),
+    };
+    let joint_run = |run, begun: &Begun| {
+        shared.run_from(run, begun, |start, obs| joint_from(s, start, opts, obs))
+    };
+    // Phase 2: joint from every detour (or the chosen algorithm) here; the zone-free
+    // bound, the zone-free joint, Algorithm 1 and the racetrack on the other thread.
+    let (runs, chosen, bound, zone_free, alternated, looped) = std::thread::scope(|scope| {
+        let side = scope.spawn(|| {
+            let bound = incumbent_j
+                .is_finite()
+                .then(|| shared.certify(&free, incumbent_j));
+            let zone_free = shared.run_from(RunId::ZoneFree, &free_line, |start, obs| {
+                joint_from(&free, start, opts, obs)
+            });
+            let alternate = |run, begun: &Begun| {
+                shared.run_from(run, begun, |start, obs| {
+                    alternating_from(s, start, &alt_opts, obs)
+                })
+            };
+            let alternated = [
+                alternate(RunId::AlternatingStraight, &line),
+                alternate(RunId::AlternatingSemicircle, &semi),
+            ];
+            let looped = track
+                .as_ref()
+                .map(|t| joint_run(RunId::JointRacetrack, t));
+            (bound, zone_free, alternated, looped)
+        });
+        let mut runs: Vec<Baseline> = if default && !starts.is_empty() {
+            starts
+                .iter()
+                .enumerate()
+                .map(|(i, b)| Baseline {
+                    run: RunId::JointDetour(i),
+                    result: shared.run_from(RunId::JointDetour(i), b, |start, obs| {
+                        joint_from(s, start, &trial, obs)
+                    }),
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        // The best detour continues where its trial stopped.
+        let best = runs
+            .iter_mut()
+            .filter(|b| b.result.as_ref().is_ok_and(|r| r.stop == Stop::IterationLimit))
+            .min_by(|a, b| objective_of(a).total_cmp(&objective_of(b)));
+        if let (Some(b), Some(more)) = (best, opts.max_iterations.checked_sub(trial.max_iterations)) {
+            if let Ok(r) = b.result.clone() {
+                let task = Task::Run { run: b.run, from: None };
+                let more = RunOptions { max_iterations: more };
+                b.result = Ok(shared.task(task, |obs| joint_continue(s, r, &more, obs)));
+            }
+        }
+        let chosen = (!default || starts.is_empty()).then(|| {
+            let given;
+            let begun = match &spec.init {
+                Init::Straight => &line,
+                Init::Semicircle => &semi,
+                Init::Given(_) => {
+                    given = shared.begin(s, StartId::Given, initial(s, &spec.init).map_err(|e| {
+                        PlannerError::Infeasible {
+                            reason: e.to_string(),
+                        }
+                    }));
+                    &given
+                }
+            };
+            shared.run_from(RunId::Chosen, begun, |start, obs| match algorithm {
+                Algorithm::Joint => joint_from(s, start, opts, obs),
+                Algorithm::Alternating => alternating_from(s, start, opts, obs),
+            })
+        });
+        let (bound, zone_free, alternated, looped) = join(side);
+        (runs, chosen, bound, zone_free, alternated, looped)
+    });
+    let mut starts_out = runs;
+    if let Some(looped) = looped {
+        starts_out.push(Baseline {
+            run: RunId::JointRacetrack,
+            result: looped,
+        });
+    }
+    // The plan: the chosen run, or the best of the runs from the detours and the loop.
+    let best = |runs: &[Baseline]| {
+        runs.iter()
+            .filter_map(|b| Some((b.run, b.result.as_ref().ok()?)))
+            .min_by(|a, b| a.1.energies.objective.total_cmp(&b.1.energies.objective))
+            .map(|(run, r)| (run, r.clone()))
+    };
+    let (chosen_run, chosen) = match chosen {
+        Some(c) => {
+            let c = c.map_err(JobError::Run)?;
+            match best(&starts_out) {
+                Some((run, r)) if r.energies.objective < c.energies.objective => (run, r),
+                _ => (RunId::Chosen, c),
+            }
+        }
+        None => best(&starts_out).ok_or_else(|| {
+            JobError::Run(
+                starts_out
+                    .iter()
+                    .find_map(|b| b.result.clone().err())
+                    .unwrap_or(PlannerError::Infeasible {
+                        reason: "no start around the zones".into(),
+                    }),
+            )
+        })?,
+    };
+    let fixed = |run, raw: &Result<Trajectory, PlannerError>, begun: &Begun| {
+        match raw.as_ref().ok().and_then(|q| baselines::crossing(s, q)) {
+            Some(e) => Err(e),
+            None => shared.run_from(run, begun, PlannedRun::from_start),
+        }
+    };
+    let [alt_line, alt_semi] = alternated;
+    let baselines = [
+        (RunId::Straight, fixed(RunId::Straight, &raw_line, &line)),
+        (RunId::Semicircle, fixed(RunId::Semicircle, &raw_semi, &semi)),
+        (RunId::AlternatingStraight, alt_line),
+        (RunId::AlternatingSemicircle, alt_semi),
+    ]
+    .map(|(run, result)| Baseline { run, result });
+    // Every plan here is feasible for the zone-free problem; its own plan is the best
+    // incumbent for its certificate.
+    let best_j = baselines
+        .iter()
+        .filter_map(|b| b.result.as_ref().ok())
+        .chain(zone_free.as_ref().ok())
+        .map(|r| r.energies.objective)
+        .fold(chosen.energies.objective, f64::min);
+    let bound = match bound {
+        Some(first) if rotary || !redo_bound(&first, incumbent_j, best_j) => first,
+        first => higher(shared.certify(&free, best_j), first),
+    };
+    Ok(JobResult {
+        algorithm,
+        chosen_run,
+        chosen,
+        baselines: Some(baselines),
+        starts: starts_out,
+        bound: Some(bound),
+        detour_labels: detours.into_iter().map(|(label, _)| label).collect(),
+        zone_free: Some(zone_free),
+    })
+}
