@@ -401,7 +401,13 @@ fn trajectories_svg(s: &Scenario, job: &JobResult) -> anyhow::Result<String> {
         name: job.algorithm.name(),
         points: points(&job.chosen.trajectory),
     }];
-    for (b, name) in job.baselines.iter().flatten().chain(&job.starts).zip(&names) {
+    for (b, name) in job
+        .baselines
+        .iter()
+        .flatten()
+        .chain(&job.starts)
+        .zip(&names)
+    {
         if let Ok(run) = &b.result {
             series.push(Series {
                 name,
@@ -435,7 +441,10 @@ fn fence_outlines(s: &Scenario) -> Vec<Outline> {
             Piece::Circle { center_m, radius_m } => (0..96)
                 .map(|i| {
                     let t = 2.0 * std::f64::consts::PI * f64::from(i) / 96.0;
-                    (center_m[0] + radius_m * t.cos(), center_m[1] + radius_m * t.sin())
+                    (
+                        center_m[0] + radius_m * t.cos(),
+                        center_m[1] + radius_m * t.sin(),
+                    )
                 })
                 .collect(),
             Piece::Convex(v) => v.iter().map(|p| (p[0], p[1])).collect(),

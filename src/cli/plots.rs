@@ -79,13 +79,23 @@ pub fn render(chart: &Chart) -> anyhow::Result<String> {
         .iter()
         .flat_map(|s| s.points.iter().map(|p| p.0))
         .chain(chart.markers.iter().map(|m| m.at.0))
-        .chain(chart.outlines.iter().flat_map(|o| o.points.iter().map(|p| p.0)));
+        .chain(
+            chart
+                .outlines
+                .iter()
+                .flat_map(|o| o.points.iter().map(|p| p.0)),
+        );
     let ys = chart
         .series
         .iter()
         .flat_map(|s| s.points.iter().map(|p| p.1))
         .chain(chart.markers.iter().map(|m| m.at.1))
-        .chain(chart.outlines.iter().flat_map(|o| o.points.iter().map(|p| p.1)));
+        .chain(
+            chart
+                .outlines
+                .iter()
+                .flat_map(|o| o.points.iter().map(|p| p.1)),
+        );
     let (mut x, mut y) = (span(xs), span(ys));
     if chart.equal_axes {
         // Widen the narrower range so one metre is the same length on both axes.
@@ -125,10 +135,14 @@ pub fn render(chart: &Chart) -> anyhow::Result<String> {
             }
             let mut ring = o.points.clone();
             ring.extend(o.points.first().copied());
-            c.draw_series(std::iter::once(PathElement::new(ring, grey.stroke_width(1))))?;
+            c.draw_series(std::iter::once(PathElement::new(
+                ring,
+                grey.stroke_width(1),
+            )))?;
             if let Some(&top) = o.points.iter().max_by(|a, b| a.1.total_cmp(&b.1)) {
                 c.draw_series(std::iter::once(
-                    EmptyElement::at(top) + Text::new(o.label.clone(), (4, -16), ("sans-serif", 13)),
+                    EmptyElement::at(top)
+                        + Text::new(o.label.clone(), (4, -16), ("sans-serif", 13)),
                 ))?;
             }
         }

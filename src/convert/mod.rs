@@ -24,11 +24,11 @@ pub use export::{export, Exported};
 
 use mavlink::dialects::common::{MavCmd, MavFrame};
 
+use crate::fence::Fence;
 use crate::geo::{deg_to_e7, e7_to_deg, Geodetic, LocalFrame};
 use crate::mission::{
     is_global_frame, Autopilot, Home, Mission, MissionError, MissionItem, FRAME_RELATIVE_ALT_INT,
 };
-use crate::fence::Fence;
 use crate::system::Timed;
 use fidelity::Route;
 use figures::{Departure, Figures, FiguresError};

@@ -67,7 +67,10 @@ pub fn simple(vertices: &[Point]) -> Result<Vec<Point>, PolygonError> {
     if n < 3 {
         return Err(PolygonError::TooFew(n));
     }
-    if let Some(i) = vertices.iter().position(|p| !p.iter().all(|c| c.is_finite())) {
+    if let Some(i) = vertices
+        .iter()
+        .position(|p| !p.iter().all(|c| c.is_finite()))
+    {
         return Err(PolygonError::NotFinite(i));
     }
     if let Some(i) = (0..n).find(|&i| vertices[i] == vertices[(i + 1) % n]) {
@@ -134,9 +137,9 @@ pub fn convex_pieces(ccw: &[Point]) -> Vec<Vec<Point>> {
         let ear = (0..n).find(|&i| {
             let (a, b, c) = (rest[(i + n - 1) % n], rest[i], rest[(i + 1) % n]);
             cross(sub(b, a), sub(c, b)) > 0.0
-                && rest.iter().all(|&p| {
-                    p == a || p == b || p == c || !inside_triangle(p, a, b, c)
-                })
+                && rest
+                    .iter()
+                    .all(|&p| p == a || p == b || p == c || !inside_triangle(p, a, b, c))
         });
         // A simple polygon with more than 3 vertices always has an ear (two, in fact);
         // rounding can hide it only for a nearly degenerate one: clip the sharpest turn.
@@ -161,7 +164,10 @@ mod tests {
 
     #[test]
     fn bad_polygons_are_named() {
-        assert_eq!(simple(&[[0.0, 0.0], [1.0, 0.0]]), Err(PolygonError::TooFew(2)));
+        assert_eq!(
+            simple(&[[0.0, 0.0], [1.0, 0.0]]),
+            Err(PolygonError::TooFew(2))
+        );
         let repeated = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 0.0]];
         assert_eq!(simple(&repeated), Err(PolygonError::Repeated(3, 0)));
         let line = [[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]];
@@ -170,7 +176,10 @@ mod tests {
             Err(PolygonError::SelfIntersecting(..))
         ));
         let bowtie = [[0.0, 0.0], [1.0, 1.0], [1.0, 0.0], [0.0, 1.0]];
-        assert_eq!(simple(&bowtie), Err(PolygonError::SelfIntersecting(0, 2, 1)));
+        assert_eq!(
+            simple(&bowtie),
+            Err(PolygonError::SelfIntersecting(0, 2, 1))
+        );
         let nan = [[0.0, 0.0], [f64::NAN, 0.0], [0.0, 1.0]];
         assert_eq!(simple(&nan), Err(PolygonError::NotFinite(1)));
     }
@@ -181,7 +190,14 @@ mod tests {
         let ccw = simple(&cw).expect("a square");
         assert!(doubled_area(&ccw) > 0.0);
         assert!(is_convex(&ccw));
-        let l = [[0.0, 0.0], [2.0, 0.0], [2.0, 1.0], [1.0, 1.0], [1.0, 2.0], [0.0, 2.0]];
+        let l = [
+            [0.0, 0.0],
+            [2.0, 0.0],
+            [2.0, 1.0],
+            [1.0, 1.0],
+            [1.0, 2.0],
+            [0.0, 2.0],
+        ];
         let ccw = simple(&l).expect("an L");
         assert!(!is_convex(&ccw));
         let pieces = convex_pieces(&ccw);

@@ -54,9 +54,10 @@ fn obstacles(fence: &Fence, extra_m: f64) -> Vec<Vec<Point>> {
 /// Whether the segment `a`–`b` is free: through no obstacle's interior, across no wall.
 fn free(obstacles: &[Vec<Point>], walls: &[(Point, Point)], a: Point, b: Point) -> bool {
     let length = dist(a, b);
-    obstacles.iter().all(|o| {
-        clipped(o, a, b, SLACK_M).is_none_or(|(t0, t1)| (t1 - t0) * length <= SLACK_M)
-    }) && walls.iter().all(|&(c, d)| !segments_meet(a, b, c, d))
+    obstacles
+        .iter()
+        .all(|o| clipped(o, a, b, SLACK_M).is_none_or(|(t0, t1)| (t1 - t0) * length <= SLACK_M))
+        && walls.iter().all(|&(c, d)| !segments_meet(a, b, c, d))
 }
 
 /// The shortest free polyline from `from` to `to` around the zones inflated by the margin

@@ -153,7 +153,8 @@ pub(super) fn timed_path(
 /// whose margin it enters ("crosses keep_out 'NAME'"), or the area it leaves.
 pub fn crossing(s: &Scenario, q: &[[f64; 2]]) -> Option<PlannerError> {
     let margin_m = s.fence.margin_m;
-    let reason = if let Some(w) = system::zone_clearance(s, q).filter(|w| w.clearance_m < margin_m) {
+    let reason = if let Some(w) = system::zone_clearance(s, q).filter(|w| w.clearance_m < margin_m)
+    {
         format!("crosses {}", w.of)
     } else if system::area_clearance(s, q).is_some_and(|w| w.clearance_m < margin_m) {
         "leaves the area less `fence_margin_m`".to_string()

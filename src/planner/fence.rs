@@ -73,9 +73,9 @@ pub(super) fn rows(b: &mut Builder, s: &Scenario, p: &[[f64; 2]], d: &[[Var; 2]]
     }
     for (o, off) in fence.area_half_planes() {
         let bound = off - (target_m - fence.margin_m);
-        for i in 1..n_slots {
+        for (i, &pi) in p.iter().enumerate().take(n_slots).skip(1) {
             // oᵀq ≤ bound, never tighter than the current point: −oᵀq ≥ −max(bound, oᵀp).
-            let limit = bound.max(dot(o, p[i]));
+            let limit = bound.max(dot(o, pi));
             half_plane(i, [-o[0], -o[1]], -limit);
         }
     }
@@ -171,8 +171,14 @@ pub fn repaired(
     rows(&mut b, s, &p, &d, dev_m);
     for (i, [dx, dy]) in d.iter().enumerate() {
         let (pi, qi) = (p[i + 1], q[i + 1]);
-        b.minimize_square(1.0, &Expr::term(*dx, 1.0).plus_const((pi[0] - qi[0]) / dev_m));
-        b.minimize_square(1.0, &Expr::term(*dy, 1.0).plus_const((pi[1] - qi[1]) / dev_m));
+        b.minimize_square(
+            1.0,
+            &Expr::term(*dx, 1.0).plus_const((pi[0] - qi[0]) / dev_m),
+        );
+        b.minimize_square(
+            1.0,
+            &Expr::term(*dy, 1.0).plus_const((pi[1] - qi[1]) / dev_m),
+        );
     }
     let sol = solve(&b.assemble(), solve::STANDARD, Purpose::Plan, "repair")?;
     let mut out = p.clone();

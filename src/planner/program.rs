@@ -56,9 +56,9 @@
 //! linear in `Δζ` (Theorem 2's convex form). Every block has O(1) non-zeros per (k, n), so
 //! the matrix has O(N K) non-zeros.
 use super::conic::{Builder, Cone, Expr, Var};
-use super::{fence, propulsion};
 use super::solve::{solve, Purpose, Solution};
 use super::PlannerError;
+use super::{fence, propulsion};
 use crate::scenario::Scenario;
 use crate::system::{Allocation, Trajectory};
 

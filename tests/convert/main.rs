@@ -4,6 +4,7 @@
 mod common;
 
 mod at_rest;
+mod fence;
 mod fidelity;
 mod field;
 mod flight;

@@ -90,10 +90,16 @@ fn a_detour_beyond_reach_gives_its_length_and_the_shortest_horizon() {
     // √(5² − 2²) and the arc between them, 10.811 m, beyond the 10.5 m of Vmax·T.
     let pole = "[[keep_out]]\nname = \"pole\"\ncenter_m = [5.0, 0.0]\nradius_m = 1.0";
     let text = |t: f64| {
-        paper_with("fence_margin_m = 1.0", pole).replace("duration_s = 2.0", &format!("duration_s = {t}"))
+        paper_with("fence_margin_m = 1.0", pole)
+            .replace("duration_s = 2.0", &format!("duration_s = {t}"))
     };
-    let e = Scenario::from_toml(&text(1.05)).expect_err("too far").to_string();
-    assert!(e.contains("around keep_out 'pole' inflated by `fence_margin_m` = 1 m"), "{e}");
+    let e = Scenario::from_toml(&text(1.05))
+        .expect_err("too far")
+        .to_string();
+    assert!(
+        e.contains("around keep_out 'pole' inflated by `fence_margin_m` = 1 m"),
+        "{e}"
+    );
     let pick = |after: &str| -> f64 {
         let tail = &e[e.find(after).expect(after) + after.len()..];
         let number: String = tail
@@ -105,11 +111,16 @@ fn a_detour_beyond_reach_gives_its_length_and_the_shortest_horizon() {
     let length_m = pick("= 1 m is ");
     let shortest_s = pick("needs at least ");
     let exact = 2.0 * 21f64.sqrt() + 2.0 * (std::f64::consts::PI - 2.0 * 0.4f64.acos());
-    assert!(length_m >= exact - 1e-3 && length_m <= exact * 1.002, "{length_m} vs {exact}");
+    assert!(
+        length_m >= exact - 1e-3 && length_m <= exact * 1.002,
+        "{length_m} vs {exact}"
+    );
     assert!((shortest_s - length_m / 10.0).abs() < 1e-4, "{e}");
     // At the horizon it names, the way around is within reach.
     let later = Scenario::from_toml(&text(shortest_s * 1.0001));
-    assert!(later.as_ref().map_or_else(|e| !e.to_string().contains("shortest path"), |_| true));
+    assert!(later
+        .as_ref()
+        .map_or_else(|e| !e.to_string().contains("shortest path"), |_| true));
 }
 
 /// A 3-point plan whose middle segment cuts a square's corner between two points outside
@@ -122,7 +133,10 @@ fn the_checker_refuses_a_segment_that_cuts_a_corner() {
     let q = vec![[0.0, 0.0], [2.5, 5.0], [6.0, 2.5], [10.0, 0.0]];
     let zone = &s.fence.zones[0];
     for p in &q {
-        assert!(zone.clearance_m(*p, *p) >= 1.0, "{p:?} is outside the margin");
+        assert!(
+            zone.clearance_m(*p, *p) >= 1.0,
+            "{p:?} is outside the margin"
+        );
     }
     let zeros = |n| vec![vec![0.0; n]; 4];
     let a = Allocation {
@@ -155,7 +169,14 @@ fn zone(kind: u8, c: [f64; 2], size: f64) -> KeepOutFile {
             ..KeepOutFile::default()
         },
         1 => polygon(&[[-1.0, -0.8], [1.0, -1.0], [0.8, 1.0], [-0.9, 0.7]]),
-        _ => polygon(&[[-1.0, -1.0], [1.0, -1.0], [1.0, 0.0], [0.0, 0.0], [0.0, 1.0], [-1.0, 1.0]]),
+        _ => polygon(&[
+            [-1.0, -1.0],
+            [1.0, -1.0],
+            [1.0, 0.0],
+            [0.0, 0.0],
+            [0.0, 1.0],
+            [-1.0, 1.0],
+        ]),
     }
 }
 

@@ -39,7 +39,12 @@ impl<O: JobObserver> Shared<'_, O> {
     }
 
     /// Solves P2 on `path` as the shared start `id`.
-    pub(super) fn begin(&self, s: &Scenario, id: StartId, path: Result<Trajectory, PlannerError>) -> Begun {
+    pub(super) fn begin(
+        &self,
+        s: &Scenario,
+        id: StartId,
+        path: Result<Trajectory, PlannerError>,
+    ) -> Begun {
         let start = self.task(Task::Start(id), |_| path.and_then(|q| Start::new(s, &q)));
         Begun { id, start }
     }
@@ -81,4 +86,3 @@ impl<O: JobObserver> Observer for Reporter<'_, '_, O> {
         });
     }
 }
-

@@ -29,12 +29,12 @@ use super::{
     alternating_options, higher, initial, join, redo_bound, Algorithm, Baseline, Begun, Init,
     JobError, JobObserver, JobResult, JobSpec, RunId, Shared, StartId,
 };
+use super::{Task, ROTARY_ALTERNATING_ITERATIONS};
 use crate::planner::fence;
 use crate::planner::{
     alternating_from, baselines, joint_continue, joint_from, propulsion, racetrack, PlannedRun,
     PlannerError, RunOptions, Stop,
 };
-use super::{Task, ROTARY_ALTERNATING_ITERATIONS};
 
 /// Joint iterations each detour start gets before only the best continues.
 pub const DETOUR_TRIAL_ITERATIONS: usize = 6;
@@ -69,9 +69,8 @@ pub(super) fn run<O: JobObserver>(
     let (starts, line, semi, track, free_line) = std::thread::scope(|scope| {
         let side = scope.spawn(|| {
             let semi = shared.begin(s, StartId::Semicircle, repair(&raw_semi));
-            let track = rotary.then(|| {
-                shared.begin(s, StartId::Racetrack, repair(&racetrack::racetrack(s)))
-            });
+            let track = rotary
+                .then(|| shared.begin(s, StartId::Racetrack, repair(&racetrack::racetrack(s))));
             let free_line = shared.begin(&free, StartId::ZoneFree, raw_line.clone());
             (semi, track, free_line)
         });
@@ -125,9 +124,7 @@ pub(super) fn run<O: JobObserver>(
                 alternate(RunId::AlternatingStraight, &line),
                 alternate(RunId::AlternatingSemicircle, &semi),
             ];
-            let looped = track
-                .as_ref()
-                .map(|t| joint_run(RunId::JointRacetrack, t));
+            let looped = track.as_ref().map(|t| joint_run(RunId::JointRacetrack, t));
             (bound, zone_free, alternated, looped)
         });
         let mut runs: Vec<Baseline> = if default && !starts.is_empty() {
@@ -147,12 +144,22 @@ pub(super) fn run<O: JobObserver>(
         // The best detour continues where its trial stopped.
         let best = runs
             .iter_mut()
-            .filter(|b| b.result.as_ref().is_ok_and(|r| r.stop == Stop::IterationLimit))
+            .filter(|b| {
+                b.result
+                    .as_ref()
+                    .is_ok_and(|r| r.stop == Stop::IterationLimit)
+            })
             .min_by(|a, b| objective_of(a).total_cmp(&objective_of(b)));
-        if let (Some(b), Some(more)) = (best, opts.max_iterations.checked_sub(trial.max_iterations)) {
+        if let (Some(b), Some(more)) = (best, opts.max_iterations.checked_sub(trial.max_iterations))
+        {
             if let Ok(r) = b.result.clone() {
-                let task = Task::Run { run: b.run, from: None };
-                let more = RunOptions { max_iterations: more };
+                let task = Task::Run {
+                    run: b.run,
+                    from: None,
+                };
+                let more = RunOptions {
+                    max_iterations: more,
+                };
                 b.result = Ok(shared.task(task, |obs| joint_continue(s, r, &more, obs)));
             }
         }
@@ -162,11 +169,13 @@ pub(super) fn run<O: JobObserver>(
                 Init::Straight => &line,
                 Init::Semicircle => &semi,
                 Init::Given(_) => {
-                    given = shared.begin(s, StartId::Given, initial(s, &spec.init).map_err(|e| {
-                        PlannerError::Infeasible {
+                    given = shared.begin(
+                        s,
+                        StartId::Given,
+                        initial(s, &spec.init).map_err(|e| PlannerError::Infeasible {
                             reason: e.to_string(),
-                        }
-                    }));
+                        }),
+                    );
                     &given
                 }
             };
@@ -211,16 +220,21 @@ pub(super) fn run<O: JobObserver>(
             )
         })?,
     };
-    let fixed = |run, raw: &Result<Trajectory, PlannerError>, begun: &Begun| {
-        match raw.as_ref().ok().and_then(|q| baselines::crossing(s, q)) {
-            Some(e) => Err(e),
-            None => shared.run_from(run, begun, PlannedRun::from_start),
-        }
+    let fixed = |run, raw: &Result<Trajectory, PlannerError>, begun: &Begun| match raw
+        .as_ref()
+        .ok()
+        .and_then(|q| baselines::crossing(s, q))
+    {
+        Some(e) => Err(e),
+        None => shared.run_from(run, begun, PlannedRun::from_start),
     };
     let [alt_line, alt_semi] = alternated;
     let baselines = [
         (RunId::Straight, fixed(RunId::Straight, &raw_line, &line)),
-        (RunId::Semicircle, fixed(RunId::Semicircle, &raw_semi, &semi)),
+        (
+            RunId::Semicircle,
+            fixed(RunId::Semicircle, &raw_semi, &semi),
+        ),
         (RunId::AlternatingStraight, alt_line),
         (RunId::AlternatingSemicircle, alt_semi),
     ]
