@@ -27,6 +27,7 @@ pub mod mock;
 pub mod plan;
 pub mod plots;
 pub mod signing;
+mod stopwatch;
 
 /// Plan energy-minimal UAV edge-computing missions and hand them to autopilots.
 #[derive(Debug, Parser)]

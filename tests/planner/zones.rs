@@ -220,3 +220,60 @@ proptest! {
         }
     }
 }
+
+/// The default job (detours, baselines, the zone-free run and bound) on seeded random
+/// scenarios with a zone of each kind across the line: its plan and every planned
+/// baseline pass the checker, C12 included, and the price is reported.
+#[test]
+fn the_default_job_keeps_every_plan_out_of_random_zones() {
+    for (seed, kind) in [(11u64, 0u8), (12, 1), (13, 2)] {
+        let base = scenario(
+            &Shape {
+                users: 3,
+                slots: 20,
+                mass_kg: 1.0,
+                duration_s: 4.0,
+                load: 0.5,
+            },
+            seed,
+        );
+        let mut f = base.file().clone();
+        let span = f.end_m[0];
+        f.fence_margin_m = Some(0.05 * span);
+        f.keep_out = vec![zone(kind, [0.5 * span, 0.02 * span], 0.12 * span)];
+        let s = Scenario::from_file(f).expect("a way around");
+        let spec = JobSpec {
+            algorithm: Algorithm::Joint,
+            init: Init::Straight,
+            baselines: true,
+            options: RunOptions::default(),
+        };
+        let started = std::time::Instant::now();
+        let job = job::run(&s, &spec, &mut ()).expect("plans");
+        eprintln!(
+            "default zoned job, seed {seed} kind {kind}: {:?}",
+            started.elapsed()
+        );
+        let plans = job
+            .baselines
+            .iter()
+            .flatten()
+            .chain(&job.starts)
+            .filter_map(|b| b.result.as_ref().ok())
+            .chain([&job.chosen]);
+        for run in plans {
+            let v = system::check(&s, &run.trajectory, &run.allocation).expect("shapes");
+            assert!(v.c12.expect("zones") <= 1e-6 && v.max() <= 1e-6, "{v:?}");
+        }
+        let file = job.plan_file(&s, &[]);
+        let fence = file.fence.expect("a fence record");
+        assert!(fence.price_j.is_some(), "{fence:?}");
+        assert!(
+            job.baselines.as_ref().expect("baselines")[0]
+                .result
+                .as_ref()
+                .is_err_and(|e| e.to_string().contains("crosses keep_out[0]")),
+            "Scheme 1 crosses the zone"
+        );
+    }
+}
