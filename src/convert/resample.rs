@@ -11,7 +11,8 @@
 //! vehicle passes the waypoints when the plan does. Must not: read files, know about formats or geodesy.
 
 use super::deviation::{self, Deviation};
-use super::fidelity::{self, Leg, Route};
+use super::fidelity;
+use super::route::{Leg, Route};
 use super::vehicle::Vehicle;
 use crate::plane::{dist, lerp, segment_distance, sub, turn};
 use crate::system::Timed;

@@ -12,16 +12,16 @@ use mavlink::dialects::common::{
 };
 use mavlink::MavlinkVersion;
 use mavplan::geo::{deg_to_e7, e7_to_deg, Geodetic, LocalFrame};
-use mavplan::link::address::Address;
 use mavplan::link::command::command_long;
-use mavplan::link::faults::Faults;
-use mavplan::link::mock::{self, Flying, MockConfig};
-use mavplan::link::proto::server::Config;
-use mavplan::link::proto::{Peer, Settings};
 use mavplan::link::session::never_cancel;
-use mavplan::link::sim_vehicle::SimConfig;
-use mavplan::link::transport::Connection;
 use mavplan::mission::{Autopilot, Home, Mission, MissionItem, FRAME_RELATIVE_ALT_INT};
+use mavplan::mock::faults::Faults;
+use mavplan::mock::server::Config;
+use mavplan::mock::sim_vehicle::SimConfig;
+use mavplan::mock::{self, Flying, MockConfig};
+use mavplan::wire::address::Address;
+use mavplan::wire::connection::Connection;
+use mavplan::wire::protocol::{Peer, Settings};
 
 const VEHICLE: Peer = Peer {
     system: 1,
@@ -243,10 +243,10 @@ async fn the_flying_mock_flies_an_uploaded_mission_in_auto_over_udp() {
                 port: 0,
             },
             fly: Some(Flying {
-                // The fix 5 simulated minutes (3 s of wall time) after start: well after
+                // The fix a simulated minute (0.6 s of wall time) after start: well after
                 // the upload, so the first GUIDED is refused.
                 vehicle: SimConfig {
-                    gps_fix_after: Duration::from_secs(300),
+                    gps_fix_after: Duration::from_secs(60),
                     ..SimConfig::new(Autopilot::ArduPilot, autopilot.home)
                 },
                 time_scale: 100.0,

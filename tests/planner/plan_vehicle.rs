@@ -1,4 +1,4 @@
-//! plan.json version 2: the `vehicle` and `dynamics` objects for a scenario with a
+//! plan.json version 2 (and 3, which adds optional keys): the `vehicle` and `dynamics` objects for a scenario with a
 //! `[vehicle]` table, nothing new without one, version 1 still read, and the schema.
 
 use mavplan::plan::{self, PlanFile, SCHEMA_VERSION};
@@ -33,7 +33,7 @@ fn a_paper_plan_has_only_the_keys_of_version_1() {
     let v = serde_json::to_value(&file).unwrap();
     assert_eq!(v["schema_version"], 3);
     assert_eq!(SCHEMA_VERSION, 3);
-    for key in ["vehicle", "dynamics", "fence"] {
+    for key in ["vehicle", "dynamics", "battery", "fence"] {
         assert!(v.get(key).is_none(), "{key} in {v}");
     }
     assert!(v["scenario"].get("vehicle").is_none());
