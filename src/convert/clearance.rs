@@ -6,8 +6,8 @@
 //! (decoded from degE7) against every zone and the area, with the full margin.
 //! Must not: loosen anything: a leg that cannot keep the margin is refused, naming it
 //! and the zone.
-use super::route::Route;
 use super::resample::Mark;
+use super::route::Route;
 use super::ConvertError;
 use crate::fence::Fence;
 use crate::system::Timed;

@@ -442,13 +442,8 @@ pub fn run(
         (RunId::Semicircle, fixed(RunId::Semicircle, &semi)),
         (RunId::AlternatingStraight, alt_line),
         (RunId::AlternatingSemicircle, alt_semi),
-    ]
-    .map(|(run, result)| Baseline { run, result });
-    let best_j = baselines
-        .iter()
-        .filter_map(|b| b.result.as_ref().ok())
-        .map(|r| r.energies.objective)
-        .fold(chosen.energies.objective, f64::min);
+    ];
+    let (baselines, best_j) = listed(baselines, chosen.energies.objective);
     let bound = match certified {
         Some(first)
             if propulsion::rotor(s).is_some() || !redo_bound(&first, incumbent_j, best_j) =>
@@ -505,6 +500,21 @@ fn named(s: &Scenario, init: &Init) -> Result<Trajectory, StartError> {
         }),
         Init::Given(q) => Ok(q.clone()),
     }
+}
+
+/// The four baselines as [`Baseline`]s, and the least objective among those planned and
+/// `floor_j` (the best plan the job has, the bound's incumbent when it is redone).
+fn listed(
+    runs: [(RunId, Result<PlannedRun, PlannerError>); 4],
+    floor_j: f64,
+) -> ([Baseline; 4], f64) {
+    let baselines = runs.map(|(run, result)| Baseline { run, result });
+    let best_j = baselines
+        .iter()
+        .filter_map(|b| b.result.as_ref().ok())
+        .map(|r| r.energies.objective)
+        .fold(floor_j, f64::min);
+    (baselines, best_j)
 }
 
 /// A panic on a helper thread is a bug: pass it on as one.

@@ -26,8 +26,8 @@
 //! zones' price). The price is measured against joint from the line on the zone-free
 //! problem: `price = zoned objective − zone-free objective`, beside the bound.
 use super::{
-    alternating_options, higher, initial, join, redo_bound, Algorithm, Baseline, Begun, Init,
-    JobError, JobObserver, JobResult, JobSpec, RunId, Shared, StartId,
+    alternating_options, higher, initial, join, listed, redo_bound, Algorithm, Baseline, Begun,
+    Init, JobError, JobObserver, JobResult, JobSpec, RunId, Shared, StartId,
 };
 use super::{Task, ROTARY_ALTERNATING_ITERATIONS};
 use crate::planner::fence;
@@ -237,16 +237,14 @@ pub(super) fn run<O: JobObserver>(
         ),
         (RunId::AlternatingStraight, alt_line),
         (RunId::AlternatingSemicircle, alt_semi),
-    ]
-    .map(|(run, result)| Baseline { run, result });
+    ];
     // Every plan here is feasible for the zone-free problem; its own plan is the best
     // incumbent for its certificate.
-    let best_j = baselines
-        .iter()
-        .filter_map(|b| b.result.as_ref().ok())
-        .chain(zone_free.as_ref().ok())
-        .map(|r| r.energies.objective)
-        .fold(chosen.energies.objective, f64::min);
+    let floor_j = zone_free
+        .as_ref()
+        .map_or(f64::INFINITY, |r| r.energies.objective)
+        .min(chosen.energies.objective);
+    let (baselines, best_j) = listed(baselines, floor_j);
     let bound = match bound {
         Some(first) if rotary || !redo_bound(&first, incumbent_j, best_j) => first,
         first => higher(shared.certify(&free, best_j), first),
