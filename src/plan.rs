@@ -15,7 +15,8 @@ pub const SCHEMA_VERSION: u64 = 3;
 
 /// The versions this build reads: 1 is 2 without `vehicle` and `dynamics` (and without
 /// `[vehicle]` in the echoed scenario), so it reads as a plan for the paper's vehicle; 3 is
-/// 2 with optional keys added (`battery`), so 2 reads as 3 without them.
+/// 2 with optional keys added (`battery`; `fence`, `baselines.joint_detours`,
+/// `baselines.zone_free` and the zones in the echoed scenario), so 2 reads as 3 without them.
 pub const READABLE_VERSIONS: [u64; 3] = [1, 2, 3];
 
 /// A plan.json that cannot be used.
@@ -97,6 +98,68 @@ pub struct Baselines {
     pub joint_semicircle: Option<BaselineEntry>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub joint_loop: Option<BaselineEntry>,
+    /// With zones: joint from each detour start (the plan is the best of them).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub joint_detours: Option<Vec<DetourEntry>>,
+    /// With zones: joint from the line on the zone-free problem (the zones' price).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub zone_free: Option<BaselineEntry>,
+}
+
+/// A joint run from a detour start: which side of which zone, and its result.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DetourEntry {
+    /// "left of keep_out 'NAME'", "right of …".
+    pub start: String,
+    /// The run.
+    pub run: BaselineEntry,
+}
+
+/// The plan against the fence: the margin, its worst clearances (the checker's) and the
+/// zones' price. Present when the scenario has keep-out zones or an area.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FenceRecord {
+    /// d_f, m.
+    pub margin_m: f64,
+    /// The least distance of a planned segment from a keep-out zone, m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub worst_clearance_m: Option<f64>,
+    /// That zone.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub worst_zone: Option<String>,
+    /// That segment's slot.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub worst_slot: Option<usize>,
+    /// The least depth of a planned point inside the area's edges, m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub worst_area_depth_m: Option<f64>,
+    /// The zone-free plan's objective (joint from the line without zones), J.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub zone_free_objective_j: Option<f64>,
+    /// The zones' price: this plan's objective less the zone-free one, J.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub price_j: Option<f64>,
+}
+
+impl FenceRecord {
+    /// The record of `trajectory` on `s`, without the price; `None` without a fence.
+    pub fn new(s: &Scenario, trajectory: &[[f64; 2]]) -> Option<Self> {
+        if s.fence.is_empty() {
+            return None;
+        }
+        let zone = system::zone_clearance(s, trajectory);
+        Some(FenceRecord {
+            margin_m: s.fence.margin_m,
+            worst_clearance_m: zone.as_ref().map(|w| w.clearance_m),
+            worst_zone: zone.as_ref().map(|w| w.of.clone()),
+            worst_slot: zone.as_ref().map(|w| w.at),
+            worst_area_depth_m: system::area_clearance(s, trajectory).map(|w| w.clearance_m),
+            zone_free_objective_j: None,
+            price_j: None,
+        })
+    }
 }
 
 /// The vehicle a plan was planned for, resolved: the model, every parameter with the
@@ -248,6 +311,9 @@ pub struct PlanFile {
     /// The plan's share of the battery; present with `vehicle.battery_wh`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub battery: Option<BatteryRecord>,
+    /// Clearances and the zones' price; present when the scenario has zones or an area.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fence: Option<FenceRecord>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub lower_bound_j: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -290,6 +356,7 @@ impl PlanFile {
                 .airframe
                 .battery
                 .map(|b| BatteryRecord::new(b, energy_j.objective)),
+            fence: FenceRecord::new(s, trajectory),
             energy_j,
             lower_bound_j: None,
             gap: None,

@@ -7,22 +7,20 @@
 //! The table and sweep.csv are formatted here, not in the library: they are this
 //! command's reports, and the table's wall times are the edge's own measurements.
 
-use std::collections::HashMap;
 use std::convert::Infallible;
 use std::fmt;
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
-use std::time::{Duration, Instant};
 
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use super::io;
-use super::plots::{self, Chart, Marker, Series};
+use super::plots::{self, Chart, Marker, Outline, Series};
+use super::stopwatch::Stopwatch;
+use mavplan::fence::Piece;
 use mavplan::plan;
-use mavplan::planner::job::{
-    self, Algorithm, Event, Init, JobObserver, JobResult, JobSpec, RunId, StartId, Task,
-};
+use mavplan::planner::job::{self, Algorithm, Baseline, Init, JobResult, JobSpec, RunId};
 use mavplan::planner::{PlannedRun, RunOptions};
 use mavplan::scenario::Scenario;
 
@@ -158,119 +156,6 @@ pub struct SweepArgs {
     pub algorithm: AlgorithmArgs,
 }
 
-/// A run's wall times, as the [`Stopwatch`] measured them.
-#[derive(Debug, Clone, Default)]
-struct RunTimes {
-    /// Wall time since the run began (its shared start's P2 included) at each iteration, ms.
-    iteration_ms: Vec<f64>,
-    /// The whole run, its shared start's P2 included.
-    wall: Duration,
-}
-
-/// Timestamps the job's events (the library never reads the clock) and ticks a spinner.
-struct Stopwatch<'a> {
-    bar: &'a ProgressBar,
-    algorithm: Algorithm,
-    began: HashMap<Task, Instant>,
-    /// P2 time of each shared start.
-    starts: HashMap<StartId, Duration>,
-    runs: HashMap<RunId, RunTimes>,
-    /// Time spent certifying the bound, over both certifications when it is redone.
-    bound: Duration,
-}
-
-impl<'a> Stopwatch<'a> {
-    fn new(bar: &'a ProgressBar, algorithm: Algorithm) -> Self {
-        Stopwatch {
-            bar,
-            algorithm,
-            began: HashMap::new(),
-            starts: HashMap::new(),
-            runs: HashMap::new(),
-            bound: Duration::ZERO,
-        }
-    }
-
-    /// Time since `task` began.
-    fn since(&self, task: Task, now: Instant) -> Duration {
-        self.began
-            .get(&task)
-            .map_or(Duration::ZERO, |&t| now.duration_since(t))
-    }
-
-    /// The P2 time of the shared start a run continues, which counts as the run's own.
-    fn offset(&self, from: Option<StartId>) -> Duration {
-        from.and_then(|id| self.starts.get(&id).copied())
-            .unwrap_or(Duration::ZERO)
-    }
-
-    fn run(&self, run: RunId) -> RunTimes {
-        self.runs.get(&run).cloned().unwrap_or_default()
-    }
-
-    /// The spinner's name for what a task is doing.
-    fn label(&self, task: Task) -> &'static str {
-        match task {
-            Task::Run { run, .. } => match run {
-                RunId::Chosen => self.algorithm.name(),
-                RunId::Straight => "scheme 1",
-                RunId::Semicircle => "scheme 2",
-                RunId::AlternatingStraight => "alternating (straight)",
-                RunId::AlternatingSemicircle => "alternating (semicircle)",
-                RunId::JointStraight => "joint (straight)",
-                RunId::JointSemicircle => "joint (semicircle)",
-                RunId::JointRacetrack => "joint (loop)",
-            },
-            Task::Start(_) => "start",
-            Task::Bound => "bound",
-        }
-    }
-}
-
-impl JobObserver for Stopwatch<'_> {
-    fn on_event(&mut self, event: Event) {
-        self.record(event, Instant::now());
-    }
-}
-
-impl Stopwatch<'_> {
-    /// Takes in `event`, which happened at `now`.
-    fn record(&mut self, event: Event, now: Instant) {
-        match event {
-            Event::Began(task) => {
-                self.began.insert(task, now);
-            }
-            Event::Iteration {
-                task,
-                k,
-                objective_j,
-            } => {
-                if let Task::Run { run, from } = task {
-                    let ms = (self.offset(from) + self.since(task, now)).as_secs_f64() * 1e3;
-                    self.runs.entry(run).or_default().iteration_ms.push(ms);
-                }
-                self.bar.set_message(format!(
-                    "{}: iteration {k}, {objective_j:.9} J",
-                    self.label(task)
-                ));
-                self.bar.tick();
-            }
-            Event::Ended(task) => {
-                let spent = self.since(task, now);
-                match task {
-                    Task::Start(id) => {
-                        self.starts.insert(id, spent);
-                    }
-                    Task::Run { run, from } => {
-                        self.runs.entry(run).or_default().wall = self.offset(from) + spent;
-                    }
-                    Task::Bound => self.bound += spent,
-                }
-            }
-        }
-    }
-}
-
 /// A spinner on a terminal (indicatif draws nothing when stderr is not one).
 fn spinner() -> ProgressBar {
     let bar = ProgressBar::with_draw_target(None, ProgressDrawTarget::stderr());
@@ -310,13 +195,33 @@ fn table(s: &Scenario, job: &JobResult, watch: &Stopwatch) -> String {
         );
     };
     row(&mut out, job.algorithm.name(), &job.chosen, job.chosen_run);
-    for b in job.baselines.iter().flatten().chain(&job.starts) {
+    let zone_free = job.zone_free.iter().map(|r| Baseline {
+        run: RunId::ZoneFree,
+        result: r.clone(),
+    });
+    for b in job
+        .baselines
+        .iter()
+        .flatten()
+        .chain(&job.starts)
+        .cloned()
+        .chain(zone_free)
+    {
+        let name = run_name(job, b.run);
         match &b.result {
-            Ok(run) => row(&mut out, b.run.name(), run, b.run),
+            Ok(run) => row(&mut out, &name, run, b.run),
             Err(e) => {
-                let _ = writeln!(out, "{:<24} {e}", b.run.name());
+                let _ = writeln!(out, "{name:<24} {e}");
             }
         }
+    }
+    if let Some(Ok(free)) = &job.zone_free {
+        let _ = writeln!(
+            out,
+            "zones' price: {:.6} J over the zone-free plan's {:.6} J (the bound is the zone-free problem's)",
+            job.chosen.energies.objective - free.energies.objective,
+            free.energies.objective
+        );
     }
     match &job.bound {
         Some(Ok(b)) => {
@@ -341,11 +246,19 @@ fn table(s: &Scenario, job: &JobResult, watch: &Stopwatch) -> String {
     out
 }
 
+/// A run's name in the table and the figures: a detour's says which side of which zone.
+fn run_name(job: &JobResult, run: RunId) -> String {
+    match run {
+        RunId::JointDetour(i) => format!("joint, {}", job.detour_labels[i]),
+        _ => run.name().to_string(),
+    }
+}
+
 /// Fig. 2: trajectories with the users and their bits. A run that coincides with one
 /// already drawn (the same trajectory and energies, as the chosen plan and the start it
 /// came from) is not drawn again: the first's label names it, "joint (= joint_loop)".
 fn trajectories_svg(s: &Scenario, job: &JobResult) -> anyhow::Result<String> {
-    let mut runs: Vec<(String, Vec<&str>, &PlannedRun)> =
+    let mut runs: Vec<(String, Vec<String>, &PlannedRun)> =
         vec![(job.algorithm.name().to_string(), vec![], &job.chosen)];
     for b in job.baselines.iter().flatten().chain(&job.starts) {
         if let Ok(run) = &b.result {
@@ -353,8 +266,8 @@ fn trajectories_svg(s: &Scenario, job: &JobResult) -> anyhow::Result<String> {
                 .iter_mut()
                 .find(|(_, _, r)| r.trajectory == run.trajectory && r.energies == run.energies);
             match same {
-                Some((_, also, _)) => also.push(b.run.name()),
-                None => runs.push((b.run.name().to_string(), vec![], run)),
+                Some((_, also, _)) => also.push(run_name(job, b.run)),
+                None => runs.push((run_name(job, b.run), vec![], run)),
             }
         }
     }
@@ -383,8 +296,38 @@ fn trajectories_svg(s: &Scenario, job: &JobResult) -> anyhow::Result<String> {
         y_label: "north (m)",
         series,
         markers,
+        outlines: fence_outlines(s),
         equal_axes: true,
     })
+}
+
+/// The scenario's keep-out zones (filled) and area (outlined) for Fig. 2.
+fn fence_outlines(s: &Scenario) -> Vec<Outline> {
+    let ring = |piece: &Piece| -> Vec<(f64, f64)> {
+        match piece {
+            Piece::Circle { center_m, radius_m } => (0..96)
+                .map(|i| {
+                    let t = 2.0 * std::f64::consts::PI * f64::from(i) / 96.0;
+                    (
+                        center_m[0] + radius_m * t.cos(),
+                        center_m[1] + radius_m * t.sin(),
+                    )
+                })
+                .collect(),
+            Piece::Convex(v) => v.iter().map(|p| (p[0], p[1])).collect(),
+        }
+    };
+    let zones = s.fence.zones.iter().map(|z| Outline {
+        label: z.label.trim_start_matches("keep_out ").to_string(),
+        points: ring(&z.outline),
+        filled: true,
+    });
+    let area = s.fence.area.iter().map(|v| Outline {
+        label: "area".into(),
+        points: v.iter().map(|p| (p[0], p[1])).collect(),
+        filled: false,
+    });
+    zones.chain(area).collect()
 }
 
 /// Fig. 4: objective against iteration for the iterative runs.
@@ -418,6 +361,7 @@ fn convergence_svg(s: &Scenario, job: &JobResult) -> anyhow::Result<String> {
         y_label: "propulsion + UAV computing (J)",
         series,
         markers: Vec::new(),
+        outlines: Vec::new(),
         equal_axes: false,
     })
 }
@@ -531,6 +475,7 @@ pub fn run_sweep(args: SweepArgs) -> anyhow::Result<()> {
             })
             .collect(),
         markers: Vec::new(),
+        outlines: Vec::new(),
         equal_axes: false,
     })?;
     io::write_atomic(&args.out.join("sweep.csv"), csv.as_bytes())?;
@@ -538,47 +483,4 @@ pub fn run_sweep(args: SweepArgs) -> anyhow::Result<()> {
     super::print(format_args!("{csv}"))?;
     outln!("wrote {}", args.out.join("sweep.csv").display())?;
     Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// A run from a shared start counts the start's P2 in its wall time and in every
-    /// iteration's; the bound's time sums both certifications.
-    #[test]
-    fn runs_from_a_shared_start_count_its_time() {
-        let bar = ProgressBar::hidden();
-        let mut watch = Stopwatch::new(&bar, Algorithm::Joint);
-        let t0 = Instant::now();
-        let at = |ms: u64| t0 + Duration::from_millis(ms);
-        let start = Task::Start(StartId::Straight);
-        let run = Task::Run {
-            run: RunId::Chosen,
-            from: Some(StartId::Straight),
-        };
-        let iteration = |k| Event::Iteration {
-            task: run,
-            k,
-            objective_j: 1.0,
-        };
-        for (event, ms) in [
-            (Event::Began(start), 0),
-            (Event::Ended(start), 40),
-            (Event::Began(Task::Bound), 40),
-            (Event::Began(run), 50),
-            (iteration(0), 50),
-            (iteration(1), 80),
-            (Event::Ended(run), 90),
-            (Event::Ended(Task::Bound), 100),
-            (Event::Began(Task::Bound), 100),
-            (Event::Ended(Task::Bound), 110),
-        ] {
-            watch.record(event, at(ms));
-        }
-        let times = watch.run(RunId::Chosen);
-        assert_eq!(times.iteration_ms, [40.0, 70.0]);
-        assert_eq!(times.wall, Duration::from_millis(80));
-        assert_eq!(watch.bound, Duration::from_millis(70));
-    }
 }
