@@ -96,7 +96,8 @@ fn paper_like_random_scenarios() {
 #[test]
 fn light_uav_heavy_load_bends_the_path() {
     let mut largest_bend_m: f64 = 0.0;
-    for seed in 10..13 {
+    // Seeds 10 and 12 (K = 7 and 4); ten users are `large_random_scenario`'s, at N = 200.
+    for seed in [10, 12] {
         let shape = Shape {
             users: 4 + (seed as usize % 3) * 3,
             slots: 60,
@@ -112,7 +113,11 @@ fn light_uav_heavy_load_bends_the_path() {
     );
 }
 
+/// The largest size the generator makes (K = 10, N = 200): a whole-field-sized run, so it
+/// is left out of `cargo test`'s budget and run by `.ci/run` (`cargo test --test planner --
+/// --ignored`).
 #[test]
+#[ignore = "whole-size run: .ci/run runs it with --ignored"]
 fn large_random_scenario() {
     run_case(
         Shape {
