@@ -403,9 +403,7 @@ pub fn run(args: FlyArgs) -> anyhow::Result<()> {
         written?;
         flushed?;
         let (figures, energy) = record?;
-        if let Some(line) = energy_line(&energy) {
-            say(&bar, &line);
-        }
+        say(&bar, &energy_line(&energy));
         let report = figures.map_or_else(
             || "no figures (the flight did not pass q0 and reach qF)".to_string(),
             |f| {
@@ -446,17 +444,21 @@ pub fn run(args: FlyArgs) -> anyhow::Result<()> {
 }
 
 /// How the vehicle's consumption compares with the plan's, in a line.
-fn energy_line(e: &EnergyRecord) -> Option<String> {
-    let consumed = e.consumed_wh?;
+fn energy_line(e: &EnergyRecord) -> String {
+    let Some(consumed) = e.consumed_wh else {
+        return "energy from q0 to T: not measured (the vehicle reported no energy, charge with a \
+                measured current, or current and voltage over the span)"
+            .into();
+    };
     let source = e.source.map_or("", |s| s.name());
-    Some(match e.plan_wh {
+    match e.plan_wh {
         Some(plan) => format!(
             "energy from q0 to T: the vehicle drew {consumed:.3} Wh ({source}), the plan \
              predicts {plan:.3} Wh ({:+.1}%)",
             100.0 * (consumed / plan - 1.0)
         ),
         None => format!("energy from q0 to T: the vehicle drew {consumed:.3} Wh ({source})"),
-    })
+    }
 }
 
 /// Writes flight.json and flight.svg for what was recorded; the figures, when the record

@@ -261,7 +261,8 @@ fn current_a(ca: i16) -> Option<f64> {
 
 /// BATTERY_STATUS in SI units: the pack voltage is the sum of the cells given (MAVLink puts
 /// the whole pack in cell 0 when cells are not measured, and splits a pack above 65.534 V
-/// over cells 0 and 1; `voltages_ext` holds cells 11–14); hJ, mAh and cA scaled.
+/// over cells 0 and 1; `voltages_ext` holds cells 11–14); hJ, mAh and cA scaled; the mAh
+/// count only where the current is measured.
 fn battery_report(b: &BATTERY_STATUS_DATA) -> Report {
     let cells = b.voltages.iter().chain(&b.voltages_ext);
     let known: Vec<u16> = cells
@@ -271,10 +272,13 @@ fn battery_report(b: &BATTERY_STATUS_DATA) -> Report {
     let voltage_v =
         (!known.is_empty()).then(|| known.iter().map(|&mv| f64::from(mv)).sum::<f64>() / 1e3);
     let count = |n: i32| (n != UNKNOWN_COUNT).then_some(f64::from(n));
+    let current_a = current_a(b.current_battery);
     Report::Battery {
         voltage_v,
-        current_a: current_a(b.current_battery),
-        consumed_mah: count(b.current_consumed),
+        current_a,
+        // A charge count without a measured current is no measurement: PX4 SIH sends
+        // `current_consumed` = 0 with `current_battery` = −1 for its whole flight.
+        consumed_mah: count(b.current_consumed).filter(|_| current_a.is_some()),
         consumed_j: count(b.energy_consumed).map(|hj| hj * 100.0),
     }
 }
@@ -395,21 +399,23 @@ mod tests {
                 consumed_j: Some(89_000.0),
             }))
         );
-        // PX4: four cells, no energy, the current unknown.
+        // PX4: four cells, no energy, the current unknown (as PX4 SIH sends it, with a
+        // charge count of 0 that measures nothing).
         b.voltages[..4].fill(4_150);
         b.energy_consumed = -1;
         b.current_battery = -1;
+        b.current_consumed = 0;
         let Some(Telemetry::Power(Report::Battery {
             voltage_v,
             current_a,
+            consumed_mah,
             consumed_j,
-            ..
         })) = telemetry(&MavMessage::BATTERY_STATUS(b), None)
         else {
             panic!("BATTERY_STATUS is a power report");
         };
         assert!((voltage_v.unwrap() - 16.6).abs() < 1e-9, "{voltage_v:?}");
-        assert_eq!((current_a, consumed_j), (None, None));
+        assert_eq!((current_a, consumed_mah, consumed_j), (None, None, None));
         let sys = |mv: u16, ca: i16| {
             telemetry(
                 &MavMessage::SYS_STATUS(mavlink::dialects::common::SYS_STATUS_DATA {
