@@ -11,6 +11,7 @@
 //! - [`system`]: a plan's energies and the independent checker of C1–C8 (MODEL.md).
 //! - [`plan`]: plans and their plan.json form, the contract with the converter.
 //! - [`mission`]: mission items (MISSION_ITEM_INT fields) and the mission invariants.
+//! - [`reference`]: the smooth reference of a plan (a cubic B-spline) for streaming.
 //!
 //! The work, each part using only the vocabulary:
 //! - [`planner`]: P2, P4, Algorithm 1, the joint SCA, the baselines, a certified lower
@@ -32,6 +33,7 @@ pub mod link;
 pub mod mission;
 pub mod plan;
 pub mod plane;
+pub mod reference;
 pub mod planner;
 pub mod scenario;
 pub mod system;

@@ -3,6 +3,8 @@
 //! Owns the schema (`schema/plan.schema.json` documents it) and its parsing, with errors
 //! that name the key. Must not: solve, convert or touch files.
 
+use std::collections::BTreeMap;
+
 use serde::{Deserialize, Serialize};
 
 use crate::airframe::{Propulsion, RotaryWing};
@@ -11,11 +13,13 @@ use crate::scenario::{Scenario, ScenarioError, ScenarioFile};
 use crate::system::{self, Allocation, Energies, ShapeError, Trajectory, Violations};
 
 /// The plan.json schema version this build writes.
-pub const SCHEMA_VERSION: u64 = 2;
+pub const SCHEMA_VERSION: u64 = 3;
 
 /// The versions this build reads: 1 is 2 without `vehicle` and `dynamics` (and without
-/// `[vehicle]` in the echoed scenario), so it reads as a plan for the paper's vehicle.
-pub const READABLE_VERSIONS: [u64; 2] = [1, 2];
+/// `[vehicle]` in the echoed scenario), so it reads as a plan for the paper's vehicle; 2
+/// is 3 without its optional keys (the vehicle's autopilot, jerk limit and tracking
+/// margin, the plan's peak jerk, `margin_cost_j`, C11).
+pub const READABLE_VERSIONS: [u64; 3] = [1, 2, 3];
 
 /// A plan.json that cannot be used.
 #[derive(Debug, thiserror::Error)]
@@ -27,7 +31,7 @@ pub enum PlanError {
     #[error("key `kind`: found {0:?}, expected \"plan\"")]
     Kind(String),
     /// A schema version this build cannot read.
-    #[error("key `schema_version`: found {found}, this mavplan reads 1 and 2")]
+    #[error("key `schema_version`: found {found}, this mavplan reads 1, 2 and 3")]
     Version { found: u64 },
     /// The echoed scenario is invalid.
     #[error("key `scenario`")]
@@ -118,6 +122,19 @@ pub struct VehicleRecord {
     pub start_at_rest: bool,
     /// C10 at the end.
     pub end_at_rest: bool,
+    /// The firmware whose defaults filled missing limits ("ardupilot" or "px4").
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub autopilot: Option<String>,
+    /// The limits that firmware filled, each with the parameter it comes from
+    /// (`{"max_acceleration_mps2": "WPNAV_ACCEL = 250 cm/s²", …}`).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub autopilot_defaults: BTreeMap<String, String>,
+    /// j_max of C11, m/s³; absent = unlimited.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_jerk_mps3: Option<f64>,
+    /// m, the share of Vmax, a_max and j_max the plan may use; absent = 1.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tracking_margin: Option<f64>,
 }
 
 /// The rotary-wing model's derived quantities (Zeng-Xu-Zhang 2019, eq. (12)).
@@ -157,13 +174,33 @@ impl VehicleRecord {
                 (Some(r), Some(derived))
             }
         };
+        let written = s.file().vehicle.clone().unwrap_or_default();
+        let autopilot_defaults = a
+            .autopilot
+            .map(|ap| {
+                let [accel, jerk] = ap.defaults();
+                [
+                    ("max_acceleration_mps2", written.max_acceleration_mps2, accel),
+                    ("max_jerk_mps3", written.max_jerk_mps3, jerk),
+                ]
+                .into_iter()
+                .filter(|(_, given, _)| given.is_none())
+                .map(|(key, _, d)| (key.to_string(), d.parameter.to_string()))
+                .collect()
+            })
+            .unwrap_or_default();
+        let d = a.dynamics;
         VehicleRecord {
             model: a.propulsion.name().into(),
             rotary_wing,
             derived,
-            max_acceleration_mps2: a.dynamics.max_acceleration_mps2,
-            start_at_rest: a.dynamics.start_at_rest,
-            end_at_rest: a.dynamics.end_at_rest,
+            max_acceleration_mps2: d.max_acceleration_mps2,
+            start_at_rest: d.start_at_rest,
+            end_at_rest: d.end_at_rest,
+            autopilot: a.autopilot.map(|ap| ap.name().to_string()),
+            autopilot_defaults,
+            max_jerk_mps3: d.max_jerk_mps3,
+            tracking_margin: (d.tracking_margin != 1.0).then_some(d.tracking_margin),
         }
     }
 }
@@ -180,6 +217,9 @@ pub struct DynamicsRecord {
     pub mean_power_w: f64,
     /// Propulsion energy, watt-hours.
     pub propulsion_wh: f64,
+    /// The largest C11 second difference over δ², m/s³: present under a jerk limit.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_jerk_mps3: Option<f64>,
 }
 
 impl DynamicsRecord {
@@ -194,6 +234,11 @@ impl DynamicsRecord {
             max_acceleration_mps2: system::max_acceleration_mps2(s, trajectory),
             mean_power_w: propulsion_j / s.duration_s,
             propulsion_wh: propulsion_j / 3600.0,
+            max_jerk_mps3: s
+                .airframe
+                .dynamics
+                .max_jerk_mps3
+                .map(|_| system::max_jerk_mps3(s, trajectory)),
         }
     }
 }
@@ -221,6 +266,11 @@ pub struct PlanFile {
     pub lower_bound_j: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gap: Option<f64>,
+    /// The objective less that of the same scenario planned with tracking margin 1 (C11
+    /// kept), J: what the margin costs. Present when the margin is below 1 and the job ran
+    /// its baselines.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub margin_cost_j: Option<f64>,
     pub iterations: Vec<IterationRecord>,
     pub max_violation: f64,
     pub violations: Violations,
@@ -257,6 +307,7 @@ impl PlanFile {
             dynamics: has_vehicle.then(|| DynamicsRecord::new(s, trajectory)),
             lower_bound_j: None,
             gap: None,
+            margin_cost_j: None,
             iterations: Vec::new(),
             max_violation: violations.max(),
             violations,

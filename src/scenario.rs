@@ -5,7 +5,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::airframe::{Airframe, VehicleError, VehicleFile};
+use crate::airframe::{Airframe, Dynamics, VehicleError, VehicleFile};
 use crate::geo::Geodetic;
 use crate::plane::dist;
 
@@ -50,21 +50,20 @@ pub enum ScenarioError {
     #[error(transparent)]
     Vehicle(#[from] VehicleError),
     /// The end cannot be reached in the horizon under the acceleration limit and rest at
-    /// the ends (C9, C10 with C6), counted on the slot clock as the checker does.
+    /// the ends (C9, C10 with C6), each scaled by the tracking margin, counted on the slot
+    /// clock as the checker does. C11 (jerk) is not counted: the reach is a relaxation.
     #[error(
         "`duration_s` = {duration_s}: flying {distance_m:.6} m from `start_m` to `end_m` in \
-         {slots} slots under `vehicle.max_acceleration_mps2` = {max_acceleration_mps2}{rest} \
-         and `max_speed_mps` = {max_speed_mps} reaches at most {reach_m:.6} m; it needs at \
-         least {shortest_s:.6} s"
+         {slots} slots under {limits} reaches at most {reach_m:.6} m; it needs at least \
+         {shortest_s:.6} s"
     )]
     UnreachableEnd {
         duration_s: f64,
         distance_m: f64,
         slots: usize,
-        max_acceleration_mps2: f64,
-        /// Which ends are at rest, as the message spells it.
-        rest: &'static str,
-        max_speed_mps: f64,
+        /// The limits as the message spells them: speed, acceleration, rest, margin, and
+        /// that C11 is not counted.
+        limits: String,
         reach_m: f64,
         shortest_s: f64,
     },
@@ -277,25 +276,18 @@ impl Scenario {
             None => Airframe::default(),
         };
         let dynamics = airframe.dynamics;
-        if let Some(a) = dynamics.max_acceleration_mps2 {
-            if !dynamics.reaches(distance_m, f.duration_s, f.slots, f.max_speed_mps) {
-                let rest = match (dynamics.start_at_rest, dynamics.end_at_rest) {
-                    (true, true) => " from rest to rest",
-                    (true, false) => " from rest",
-                    (false, true) => " to rest",
-                    (false, false) => "",
-                };
-                return Err(ScenarioError::UnreachableEnd {
-                    duration_s: f.duration_s,
-                    distance_m,
-                    slots: f.slots,
-                    max_acceleration_mps2: a,
-                    rest,
-                    max_speed_mps: f.max_speed_mps,
-                    reach_m: dynamics.reach_m(f.duration_s, f.slots, f.max_speed_mps),
-                    shortest_s: dynamics.shortest_duration_s(distance_m, f.slots, f.max_speed_mps),
-                });
-            }
+        let speed_limit_mps = dynamics.speed_limit_mps(f.max_speed_mps);
+        if (dynamics.max_acceleration_mps2.is_some() || dynamics.tracking_margin < 1.0)
+            && !dynamics.reaches(distance_m, f.duration_s, f.slots, speed_limit_mps)
+        {
+            return Err(ScenarioError::UnreachableEnd {
+                duration_s: f.duration_s,
+                distance_m,
+                slots: f.slots,
+                limits: limits_text(&dynamics, f.max_speed_mps),
+                reach_m: dynamics.reach_m(f.duration_s, f.slots, speed_limit_mps),
+                shortest_s: dynamics.shortest_duration_s(distance_m, f.slots, speed_limit_mps),
+            });
         }
         let scenario = Self {
             name: f.name.clone().unwrap_or_else(|| "scenario".into()),
@@ -355,6 +347,19 @@ impl Scenario {
         let mut file = self.file.clone();
         file.duration_s = duration_s;
         Self::from_file(file)
+    }
+
+    /// The speed a plan may fly, m·Vmax (C6 with the tracking margin m; Vmax when m = 1).
+    pub fn speed_limit_mps(&self) -> f64 {
+        self.airframe.dynamics.speed_limit_mps(self.max_speed_mps)
+    }
+
+    /// The same scenario with every tracking margin at 1 (C11 kept): what `margin_cost_j`
+    /// compares against.
+    pub fn without_margin(&self) -> Self {
+        let mut s = self.clone();
+        s.airframe.dynamics.tracking_margin = 1.0;
+        s
     }
 
     /// Number of users K.
@@ -446,6 +451,33 @@ impl Scenario {
         }
         total(0.5 * (lo + hi)).max(total(0.0)).max(total(energy_j))
     }
+}
+
+/// The limits of a reach check as its error spells them.
+fn limits_text(d: &Dynamics, max_speed_mps: f64) -> String {
+    let margin = |text: String| {
+        if d.tracking_margin < 1.0 {
+            format!("{text} × `vehicle.tracking_margin` = {}", d.tracking_margin)
+        } else {
+            text
+        }
+    };
+    let mut out = String::new();
+    if let Some(a) = d.max_acceleration_mps2 {
+        let rest = match (d.start_at_rest, d.end_at_rest) {
+            (true, true) => " from rest to rest",
+            (true, false) => " from rest",
+            (false, true) => " to rest",
+            (false, false) => "",
+        };
+        out = format!("{}{rest} and ", margin(format!("`vehicle.max_acceleration_mps2` = {a}")));
+    }
+    out += &margin(format!("`max_speed_mps` = {max_speed_mps}"));
+    if d.max_jerk_mps3.is_some() {
+        out += " (C11's jerk limit not counted: the reach is a relaxation, so the true \
+                shortest horizon may be longer)";
+    }
+    out
 }
 
 fn range(key: &str, value: impl std::fmt::Display, expected: &'static str) -> ScenarioError {

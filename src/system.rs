@@ -1,7 +1,8 @@
 //! The paper's system model (MODEL.md, `docs/model.md`): channel gains, harvested energy,
 //! computing and offloading energies, propulsion by the scenario's model (the paper's or
 //! the rotary wing's), and the independent checker of constraints C1–C8 and, where the
-//! vehicle has an acceleration limit, C9 and C10.
+//! vehicle has an acceleration limit, C9 and C10, and where it has a jerk limit, C11; C6,
+//! C9, C10 and C11 at the tracking margin's share of each limit.
 //!
 //! Pure functions of a [`Scenario`], a trajectory and an allocation. The planner builds its
 //! conic programs from the same formulas but never calls back into this checker's logic to
@@ -117,6 +118,10 @@ pub struct Violations {
     /// the vehicle has a_max, 0 when neither end is at rest.
     #[serde(rename = "C10", default, skip_serializing_if = "Option::is_none")]
     pub c10: Option<f64>,
+    /// Jerk, `‖v[n+1] − 2v[n] + v[n−1]‖ ≤ j_max δ²` (with `v[−1] = 0`, `v[N] = 0` at an end
+    /// at rest): present when the vehicle has j_max.
+    #[serde(rename = "C11", default, skip_serializing_if = "Option::is_none")]
+    pub c11: Option<f64>,
 }
 
 impl Violations {
@@ -125,14 +130,22 @@ impl Violations {
         self.as_array().into_iter().fold(0.0, f64::max)
     }
 
-    /// The values present, in order C1..C8, then C9 and C10 (index i is C(i+1)).
+    /// The values present, in order C1..C8, then C9, C10 and C11 where present.
     pub fn as_array(&self) -> Vec<f64> {
+        self.numbered().into_iter().map(|(_, v)| v).collect()
+    }
+
+    /// The values present with their constraint's number: (1, C1) … (8, C8), then C9, C10
+    /// and C11 where present.
+    pub fn numbered(&self) -> Vec<(usize, f64)> {
         [
             self.c1, self.c2, self.c3, self.c4, self.c5, self.c6, self.c7, self.c8,
         ]
         .into_iter()
-        .chain(self.c9)
-        .chain(self.c10)
+        .map(Some)
+        .chain([self.c9, self.c10, self.c11])
+        .enumerate()
+        .filter_map(|(i, v)| Some((i + 1, v?)))
         .collect()
     }
 }
@@ -165,6 +178,31 @@ pub fn max_acceleration_mps2(s: &Scenario, trajectory: &[[f64; 2]]) -> f64 {
     velocities_mps(s, trajectory)
         .windows(2)
         .map(|w| norm(sub(w[1], w[0])) / s.slot_s())
+        .fold(0.0, f64::max)
+}
+
+/// The second differences `v[n+1] − 2v[n] + v[n−1]` that C11 bounds, m/s: n = 1..N−2,
+/// and n = 0 with `v[−1] = 0` where the scenario starts at rest, n = N−1 with `v[N] = 0`
+/// where it ends at rest.
+pub fn velocity_second_differences(s: &Scenario, trajectory: &[[f64; 2]]) -> Vec<[f64; 2]> {
+    let d = s.airframe.dynamics;
+    let v = velocities_mps(s, trajectory);
+    let mut padded = Vec::with_capacity(v.len() + 2);
+    padded.extend(d.start_at_rest.then_some([0.0, 0.0]));
+    padded.extend_from_slice(&v);
+    padded.extend(d.end_at_rest.then_some([0.0, 0.0]));
+    padded
+        .windows(3)
+        .map(|w| sub(sub(w[2], w[1]), sub(w[1], w[0])))
+        .collect()
+}
+
+/// The largest C11 second difference over δ², m/s³ (what C11 bounds by j_max).
+pub fn max_jerk_mps3(s: &Scenario, trajectory: &[[f64; 2]]) -> f64 {
+    let delta2 = s.slot_s() * s.slot_s();
+    velocity_second_differences(s, trajectory)
+        .into_iter()
+        .map(|d| norm(d) / delta2)
         .fold(0.0, f64::max)
 }
 
@@ -220,7 +258,9 @@ pub fn check_shapes(
 }
 
 /// The independent checker: relative violation of every constraint C1–C8 of MODEL.md, and
-/// of C9, C10 (`docs/model.md`) when the scenario's vehicle has an acceleration limit.
+/// of C9, C10 (`docs/model.md`) when the scenario's vehicle has an acceleration limit and
+/// C11 when it has a jerk limit. C6, C9, C10 and C11 are judged against the tracking
+/// margin's share m of each limit, on the scale of that share.
 ///
 /// Fails only when the shapes are wrong (see [`check_shapes`]); a violated constraint is
 /// a value in the result, not an error.
@@ -243,6 +283,7 @@ pub fn check(
         c8: 0.0,
         c9: None,
         c10: None,
+        c11: None,
     };
     for (k, user) in s.users.iter().enumerate() {
         let (l, f) = (&alloc.offload_bits[k], &alloc.user_cpu_hz[k]);
@@ -284,18 +325,18 @@ pub fn check(
     for &f in &alloc.uav_cpu_hz {
         worst(&mut v.c8, (-s.computed_bits(f)).max(0.0) / total_bits);
     }
-    // C6: speed limit on every segment.
-    let step_max = s.max_speed_mps * s.slot_s();
+    // C6: speed limit (m Vmax) on every segment.
+    let step_max = s.speed_limit_mps() * s.slot_s();
     for w in trajectory.windows(2) {
         worst(&mut v.c6, (dist(w[0], w[1]) - step_max).max(0.0) / step_max);
     }
-    // C7: endpoints.
-    let scale = dist(s.start_m, s.end_m).max(step_max);
+    // C7: endpoints, on the scale of the whole of Vmax δ.
+    let scale = dist(s.start_m, s.end_m).max(s.max_speed_mps * s.slot_s());
     let end_error = dist(trajectory[0], s.start_m).max(dist(trajectory[n_slots], s.end_m));
     worst(&mut v.c7, end_error / scale);
-    // C9, C10: acceleration limit and rest at the ends, on the scale a_max δ.
+    // C9, C10: acceleration limit and rest at the ends, on the scale m a_max δ.
     let dynamics = s.airframe.dynamics;
-    if let Some(a) = dynamics.max_acceleration_mps2 {
+    if let Some(a) = dynamics.acceleration_limit_mps2() {
         let step = a * s.slot_s();
         let vel = velocities_mps(s, trajectory);
         let (mut c9, mut c10) = (0.0, 0.0);
@@ -313,6 +354,15 @@ pub fn check(
         }
         v.c9 = Some(c9);
         v.c10 = Some(c10);
+    }
+    // C11: jerk, on the scale m j_max δ².
+    if let Some(j) = dynamics.jerk_limit_mps3() {
+        let step = j * s.slot_s() * s.slot_s();
+        let mut c11 = 0.0;
+        for d in velocity_second_differences(s, trajectory) {
+            worst(&mut c11, (norm(d) - step).max(0.0) / step);
+        }
+        v.c11 = Some(c11);
     }
     Ok(v)
 }

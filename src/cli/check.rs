@@ -28,8 +28,8 @@ pub fn run(args: CheckArgs) -> anyhow::Result<()> {
     let v = system::check(s, &q, &a)
         .with_context(|| format!("{} is not a usable plan.json", args.plan.display()))?;
     let e = system::energies(s, &q, &a);
-    for (i, value) in v.as_array().iter().enumerate() {
-        outln!("C{}  {value:.3e}", i + 1)?;
+    for (number, value) in v.numbered() {
+        outln!("C{number}  {value:.3e}")?;
     }
     outln!(
         "propulsion {:.9} J, UAV computing {:.9} J, objective {:.9} J (T·Pu {:.6e} J beside it)",

@@ -220,6 +220,7 @@ impl<'a> Stopwatch<'a> {
                 RunId::JointStraight => "joint (straight)",
                 RunId::JointSemicircle => "joint (semicircle)",
                 RunId::JointRacetrack => "joint (loop)",
+                RunId::MarginOne => "joint (margin 1)",
             },
             Task::Start(_) => "start",
             Task::Bound => "bound",
@@ -337,6 +338,18 @@ fn table(s: &Scenario, job: &JobResult, watch: &Stopwatch) -> String {
             let _ = writeln!(out, "{:<24} failed: {e}", "certified lower bound");
         }
         None => {}
+    }
+    if let (Some(one), Some(cost_j)) = (&job.margin_one, job.margin_cost_j()) {
+        row(&mut out, RunId::MarginOne.name(), one, RunId::MarginOne);
+        let _ = writeln!(
+            out,
+            "{:<24} {:>14} {:>14} {:>14.6}   ({:.2}% of the margin-1 objective)",
+            "margin cost",
+            "",
+            "",
+            cost_j,
+            100.0 * cost_j / one.energies.objective
+        );
     }
     out
 }

@@ -1,11 +1,12 @@
 //! The paper's benchmark trajectories: Scheme 1 (straight line) and Scheme 2 (half circle).
 //!
 //! Owns: the geometry of both, their timing and their feasibility (speed limit, and the
-//! vehicle's acceleration limit and rest at the ends, C9 and C10). Without an acceleration
-//! limit both are flown at constant speed, as in the paper; with one, each keeps its path
-//! and is re-timed with the fastest trapezoidal speed profile that meets C6, C9 and C10
-//! and ends at T.
+//! vehicle's acceleration and jerk limits and rest at the ends, C9, C10 and C11, each at
+//! the tracking margin's share). Without a limit both are flown at constant speed, as in
+//! the paper; with one, each keeps its path and is re-timed with the fastest trapezoidal
+//! speed profile (an S-curve under a jerk limit) that meets C6, C9, C10, C11 and ends at T.
 //! Must not: allocate (callers pair them with [`super::allocate`]).
+use super::profile::Profile;
 use super::program::straight_line;
 use super::PlannerError;
 use crate::airframe::Dynamics;
@@ -32,12 +33,13 @@ fn span_m(s: &Scenario) -> f64 {
 /// beyond the reach of the acceleration limit in T (which the scenario already rejects).
 pub fn straight(s: &Scenario) -> Result<Trajectory, PlannerError> {
     let length_m = span_m(s);
-    if length_m > s.max_speed_mps * s.duration_s {
+    let speed_mps = s.speed_limit_mps();
+    if length_m > speed_mps * s.duration_s {
         return Err(PlannerError::Infeasible {
             reason: format!(
                 "the straight line is {length_m} m, longer than Vmax·T = {} m; the shortest feasible duration is {} s",
-                s.max_speed_mps * s.duration_s,
-                length_m / s.max_speed_mps
+                speed_mps * s.duration_s,
+                length_m / speed_mps
             ),
         });
     }
@@ -64,11 +66,11 @@ pub fn semicircle(s: &Scenario) -> Result<Trajectory, PlannerError> {
         });
     }
     let arc_m = std::f64::consts::PI * length_m / 2.0;
-    if arc_m > s.max_speed_mps * s.duration_s {
+    if arc_m > s.speed_limit_mps() * s.duration_s {
         return Err(PlannerError::Infeasible {
             reason: format!(
                 "the half circle is {arc_m} m, longer than Vmax·T = {} m",
-                s.max_speed_mps * s.duration_s
+                s.speed_limit_mps() * s.duration_s
             ),
         });
     }
@@ -134,6 +136,10 @@ pub fn semicircle(s: &Scenario) -> Result<Trajectory, PlannerError> {
 /// meets C9 and C10 exactly; a curved path turns as well, so ramps from a_max down are
 /// tried and the first (fastest) whose sampled chords meet C6, C9, C10 is kept.
 ///
+/// Under a jerk limit the profile is the continuous S-curve of [`Profile`] instead, at
+/// the ramp's share of m a_max and of m j_max, sampled at the slot times: on a straight
+/// path it meets C9, C10 and C11 at the full share (see `profile.rs`).
+///
 /// Errors: infeasible when no ramp flies the path in T.
 fn retimed(
     s: &Scenario,
@@ -167,11 +173,37 @@ fn retimed(
             max_acceleration_mps2: Some(ramp),
             ..d
         };
-        if !ramp_dynamics.reaches(length_m, s.duration_s, n, s.max_speed_mps) {
+        if !ramp_dynamics.reaches(length_m, s.duration_s, n, s.speed_limit_mps()) {
             // Slower ramps reach even less.
             break;
         }
-        let path = sample(&trapezoid_fractions(s, &ramp_dynamics, length_m));
+        let fractions = match d.jerk_limit_mps3() {
+            None => trapezoid_fractions(s, &ramp_dynamics, length_m),
+            Some(jerk) => {
+                let share = j as f64 / RAMP_STEPS as f64;
+                let profile = ramp_dynamics
+                    .acceleration_limit_mps2()
+                    .and_then(|accel| {
+                        Profile::new(
+                            length_m,
+                            s.duration_s,
+                            accel,
+                            Some(share * jerk),
+                            d.start_at_rest,
+                            d.end_at_rest,
+                        )
+                    })
+                    .filter(|p| p.cruise_mps() <= s.speed_limit_mps());
+                let Some(profile) = profile else {
+                    // A gentler ramp takes longer still.
+                    break;
+                };
+                (0..=n)
+                    .map(|i| profile.distance_m(i as f64 * s.slot_s()) / length_m)
+                    .collect()
+            }
+        };
+        let path = sample(&fractions);
         match excess(s, &path) {
             None => return Ok(path),
             Some(a) => worst = worst.min(a),
@@ -184,7 +216,7 @@ fn retimed(
             reason: format!(
                 "{what} is {length_m} m, beyond what a_max = {a_max} m/s² allows in T = {} s                  from or to rest; the shortest feasible duration is {} s",
                 s.duration_s,
-                d.shortest_duration_s(length_m, n, s.max_speed_mps)
+                d.shortest_duration_s(length_m, n, s.speed_limit_mps())
             ),
         })
     }
@@ -205,7 +237,7 @@ fn trapezoid_fractions(s: &Scenario, d: &Dynamics, length_m: f64) -> Vec<f64> {
     let (n, slot_s) = (s.slots, s.slot_s());
     let caps: Vec<f64> = (0..n).map(|k| d.speed_cap_mps(k, n, slot_s)).collect();
     let covered = |v: f64| caps.iter().map(|c| c.min(v) * slot_s).sum::<f64>();
-    let (mut lo, mut hi) = (0.0, s.max_speed_mps);
+    let (mut lo, mut hi) = (0.0, s.speed_limit_mps());
     for _ in 0..200 {
         let mid = 0.5 * (lo + hi);
         if covered(mid) < length_m {
@@ -229,21 +261,29 @@ fn excess(s: &Scenario, path: &[[f64; 2]]) -> Option<f64> {
     (!within_limits(s, path, 1.0 + RETIME_TOL)).then(|| system::max_acceleration_mps2(s, path))
 }
 
-/// Whether `path` meets C6, C9 and C10 of the scenario with each limit (Vmax, a_max δ,
-/// a_max δ/2) scaled by `share`: above 1 a tolerance, below it a margin kept free.
+/// Whether `path` meets C6, C9, C10 and C11 of the scenario with each limit (m Vmax,
+/// m a_max δ, m a_max δ/2, m j_max δ²) scaled by `share`: above 1 a tolerance, below it a
+/// margin kept free.
 pub(super) fn within_limits(s: &Scenario, path: &[[f64; 2]], share: f64) -> bool {
     let v = system::velocities_mps(s, path);
-    if v.iter().any(|&x| norm(x) > share * s.max_speed_mps) {
+    if v.iter().any(|&x| norm(x) > share * s.speed_limit_mps()) {
         return false;
     }
     let dynamics = &s.airframe.dynamics;
-    let Some(a_max) = dynamics.max_acceleration_mps2 else {
-        return true;
+    let jerk_ok = dynamics.jerk_limit_mps3().is_none_or(|j| {
+        let step = share * j * s.slot_s() * s.slot_s();
+        system::velocity_second_differences(s, path)
+            .into_iter()
+            .all(|d| norm(d) <= step)
+    });
+    let Some(a_max) = dynamics.acceleration_limit_mps2() else {
+        return jerk_ok;
     };
     let step = share * a_max * s.slot_s();
     let rest_ok =
         |at_rest: bool, v: Option<&[f64; 2]>| !at_rest || v.is_none_or(|&v| norm(v) <= step / 2.0);
-    v.windows(2).all(|w| dist(w[1], w[0]) <= step)
+    jerk_ok
+        && v.windows(2).all(|w| dist(w[1], w[0]) <= step)
         && rest_ok(dynamics.start_at_rest, v.first())
         && rest_ok(dynamics.end_at_rest, v.last())
 }

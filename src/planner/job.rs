@@ -36,6 +36,7 @@ use super::{Observer, PlannedRun, PlannerError, RunOptions, Start};
 use crate::scenario::Scenario;
 use crate::system::Trajectory;
 
+mod margin;
 mod plan_file;
 
 /// Which algorithm plans the mission.
@@ -113,6 +114,8 @@ pub enum RunId {
     JointSemicircle,
     /// Joint from the racetrack, one of the rotary model's starts.
     JointRacetrack,
+    /// Joint from the chosen plan with the tracking margin at 1: what the margin costs.
+    MarginOne,
 }
 
 impl RunId {
@@ -135,6 +138,7 @@ impl RunId {
             RunId::JointStraight => "joint_straight",
             RunId::JointSemicircle => "joint_semicircle",
             RunId::JointRacetrack => "joint_loop",
+            RunId::MarginOne => "margin_1",
         }
     }
 
@@ -221,6 +225,9 @@ pub struct JobResult {
     pub starts: Vec<Baseline>,
     /// The certified lower bound, unless the spec left it out.
     pub bound: Option<Result<Bound, PlannerError>>,
+    /// The chosen plan re-planned with tracking margin 1 (C11 kept), when the margin is
+    /// below 1 and the spec runs the baselines ([`margin`]).
+    pub margin_one: Option<PlannedRun>,
 }
 
 /// The initial trajectory asked for does not exist for the scenario.
@@ -286,6 +293,7 @@ pub fn run(
             baselines: None,
             starts: Vec::new(),
             bound: None,
+            margin_one: None,
         });
     }
     let shared = &shared;
@@ -434,6 +442,7 @@ pub fn run(
         }
         first => higher(shared.certify(s, best_j), first),
     };
+    let margin_one = margin::unmargined(s, &chosen, opts, shared);
     Ok(JobResult {
         algorithm,
         chosen_run,
@@ -441,6 +450,7 @@ pub fn run(
         baselines: Some(baselines),
         starts,
         bound: Some(bound),
+        margin_one,
     })
 }
 /// Outer iterations, and P4 steps in each inner loop, of Algorithm 1's baselines under

@@ -13,6 +13,7 @@
 //! - `conic`: a small builder over Clarabel's CSC form and cones.
 //! - `solve`: the only file that imports clarabel; status → error.
 //! - `program`: the P1-shaped conic program with per-slot models, shared by every step.
+//! - `profile`: the trapezoid and S-curve speed profiles of the re-timed starts.
 //! - `propulsion`: its rows for the rotary-wing model (the induced power's restriction)
 //!   and for C9/C10, and the rotary bound's per-slot minimum power.
 //! - [`allocation`]: P2; [`trajectory`]: P4; [`alternating`](mod@alternating): Algorithm 1;
@@ -27,6 +28,7 @@ pub mod bound;
 mod conic;
 pub mod job;
 pub mod joint;
+mod profile;
 mod program;
 mod propulsion;
 pub mod racetrack;
@@ -70,7 +72,7 @@ pub enum PlannerError {
     Numerical {
         /// Which program.
         program: &'static str,
-        /// The worst constraint, 1..=8 (C1..C8).
+        /// The worst constraint, 1..=11 (C1..C11).
         constraint: usize,
         /// Largest relative violation found.
         violation: f64,
@@ -241,16 +243,16 @@ pub(crate) fn verified(
     allocation: &Allocation,
     program: &'static str,
 ) -> Result<Energies, PlannerError> {
-    let violations = system::check(s, trajectory, allocation)?.as_array();
-    let (worst, violation) =
-        violations.iter().enumerate().fold(
+    let violations = system::check(s, trajectory, allocation)?.numbered();
+    let (constraint, violation) =
+        violations.iter().fold(
             (0, 0.0),
-            |(i, v), (j, &w)| if w > v { (j, w) } else { (i, v) },
+            |(i, v), &(j, w)| if w > v { (j, w) } else { (i, v) },
         );
     if violation > FEASIBILITY_TOL {
         return Err(PlannerError::Numerical {
             program,
-            constraint: worst + 1,
+            constraint,
             violation,
         });
     }

@@ -26,7 +26,8 @@
 //! step's deviations near 0 at any N; deviations measured from a distant reference grow
 //! to many `D`, with `η̂` in the thousands, and the interior-point method stalls on them.
 //! Rows:
-//! - speed `((1 − m_v) V δ / D, d̂[n+1] − d̂[n] + Δp/D) ∈ SOC₃` (D the deviation unit);
+//! - speed `((1 − m_v) m V δ / D, d̂[n+1] − d̂[n] + Δp/D) ∈ SOC₃` (D the deviation unit,
+//!   m the tracking margin, 1 unless the vehicle sets it);
 //! - one squared-norm epigraph per point, `η̂[n] ≥ ‖d̂[n]‖²` as
 //!   `(η̂+1, η̂−1, 2d̂) ∈ SOC₄`, which serves every user: since
 //!   `‖p + D d̂ − q_k‖² = ‖p − q_k‖² + 2D (p − q_k)·d̂ + D²‖d̂‖²`, the affine
@@ -326,7 +327,7 @@ fn build(s: &Scenario, spec: &Spec<'_>) -> (Builder, Layout, Units) {
             b.constrain(
                 Cone::SecondOrder,
                 &[
-                    Expr::constant((1.0 - margin_speed) * s.max_speed_mps * delta / dev_m),
+                    Expr::constant((1.0 - margin_speed) * s.speed_limit_mps() * delta / dev_m),
                     sx,
                     sy,
                 ],

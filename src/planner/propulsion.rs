@@ -1,9 +1,11 @@
-//! Propulsion and acceleration rows of a program whose trajectory is free: the rotary-wing
-//! model's convex parts and its induced-power restriction, and C9/C10 for either model.
+//! Propulsion, acceleration and jerk rows of a program whose trajectory is free: the
+//! rotary-wing model's convex parts and its induced-power restriction, and C9/C10/C11 for
+//! either model.
 //!
-//! Owns: the cones that state `Σ δ P(V[n])` (rotary) and `‖v[n+1] − v[n]‖ ≤ a δ`,
-//! `‖v[0]‖, ‖v[N−1]‖ ≤ a δ/2`, over the step expressions `program.rs` builds, and the
-//! sound per-slot minimum of `P(V)` the rotary bound reads.
+//! Owns: the cones that state `Σ δ P(V[n])` (rotary), `‖v[n+1] − v[n]‖ ≤ m a δ`,
+//! `‖v[0]‖, ‖v[N−1]‖ ≤ m a δ/2` and `‖v[n+1] − 2v[n] + v[n−1]‖ ≤ m j δ²` over the step
+//! expressions `program.rs` builds, and the sound per-slot minimum of `P(V)` the rotary
+//! bound reads.
 //! Must not: build the rest of the program, evaluate a plan's energy (`system.rs`), or
 //! call Clarabel.
 //!
@@ -22,10 +24,12 @@
 //!   the reference (`y = y_j`). Every SCA iterate is therefore feasible and its true
 //!   objective is at most the program's, which at the previous iterate is the true one.
 //!
-//! # C9 and C10 (both models, when `max_acceleration_mps2` is given)
-//! `v[n] = (D/δ) ŝ[n]`, so `(a δ²/D, ŝ[n+1] − ŝ[n]) ∈ SOC₃` and, at rest,
-//! `(a δ²/(2D), ŝ[0]) ∈ SOC₃`, `(a δ²/(2D), ŝ[N−1]) ∈ SOC₃`, each tightened by the plan's
-//! speed margin.
+//! # C9, C10 and C11 (both models, when the limits are given)
+//! `v[n] = (D/δ) ŝ[n]`, so with `a = m a_max`, `j = m j_max` (m the tracking margin):
+//! `(a δ²/D, ŝ[n+1] − ŝ[n]) ∈ SOC₃` and, at rest, `(a δ²/(2D), ŝ[0]) ∈ SOC₃`,
+//! `(a δ²/(2D), ŝ[N−1]) ∈ SOC₃`; `(j δ³/D, ŝ[n+1] − 2ŝ[n] + ŝ[n−1]) ∈ SOC₃` for
+//! n = 1..N−2, and at a rest end the same with `ŝ[−1] = 0` (`ŝ[N] = 0`). Each is
+//! tightened by the plan's speed margin.
 use super::conic::{Builder, Cone, Expr};
 use crate::airframe::{Dynamics, Propulsion, RotaryWing};
 use crate::scenario::Scenario;
@@ -97,8 +101,8 @@ pub(super) fn rotary_terms(
     }
 }
 
-/// Adds C9 and C10 for `steps` (units of `dev_m`) when the scenario limits acceleration,
-/// tightened by the relative `margin`.
+/// Adds C9 and C10 (`m a_max`) and C11 (`m j_max`) for `steps` (units of `dev_m`) where
+/// the scenario has those limits, tightened by the relative `margin`.
 pub(super) fn acceleration_rows(
     b: &mut Builder,
     s: &Scenario,
@@ -107,41 +111,50 @@ pub(super) fn acceleration_rows(
     dev_m: f64,
     margin: f64,
 ) {
-    let Some(a) = dynamics.max_acceleration_mps2 else {
-        return;
-    };
     let delta = s.slot_s();
-    let limit = (1.0 - margin) * a * delta * delta / dev_m;
-    for w in steps.windows(2) {
-        b.constrain(
-            Cone::SecondOrder,
-            &[
-                Expr::constant(limit),
-                w[1][0].clone().add_scaled(&w[0][0], -1.0),
-                w[1][1].clone().add_scaled(&w[0][1], -1.0),
-            ],
-        );
+    let norm_at_most = |b: &mut Builder, limit: f64, [x, y]: [Expr; 2]| {
+        b.constrain(Cone::SecondOrder, &[Expr::constant(limit), x, y]);
+    };
+    let difference = |a: &[Expr; 2], b: &[Expr; 2]| {
+        [0, 1].map(|c| a[c].clone().add_scaled(&b[c], -1.0))
+    };
+    if let Some(a) = dynamics.acceleration_limit_mps2() {
+        let limit = (1.0 - margin) * a * delta * delta / dev_m;
+        for w in steps.windows(2) {
+            norm_at_most(b, limit, difference(&w[1], &w[0]));
+        }
+        let ends = [
+            (dynamics.start_at_rest, steps.first()),
+            (dynamics.end_at_rest, steps.last()),
+        ];
+        for (at_rest, step) in ends {
+            if let (true, Some(step)) = (at_rest, step) {
+                norm_at_most(b, limit / 2.0, step.clone());
+            }
+        }
     }
-    let ends = [
-        (dynamics.start_at_rest, steps.first()),
-        (dynamics.end_at_rest, steps.last()),
-    ];
-    for (at_rest, step) in ends {
-        if let (true, Some([sx, sy])) = (at_rest, step) {
-            b.constrain(
-                Cone::SecondOrder,
-                &[Expr::constant(limit / 2.0), sx.clone(), sy.clone()],
-            );
+    if let Some(j) = dynamics.jerk_limit_mps3() {
+        let limit = (1.0 - margin) * j * delta.powi(3) / dev_m;
+        // The steps padded with a rest step (ŝ = 0) before q0 / after qF where at rest.
+        let rest = || [Expr::default(), Expr::default()];
+        let padded: Vec<[Expr; 2]> = (dynamics.start_at_rest.then(rest).into_iter())
+            .chain(steps.iter().cloned())
+            .chain(dynamics.end_at_rest.then(rest))
+            .collect();
+        for w in padded.windows(3) {
+            let second = difference(&difference(&w[2], &w[1]), &difference(&w[1], &w[0]));
+            norm_at_most(b, limit, second);
         }
     }
 }
 
-/// The highest speed slot `n` can reach: Vmax, and C9/C10 from a rest end.
+/// The highest speed slot `n` can reach: m Vmax, and C9/C10 from a rest end (C11 not
+/// counted, so with a jerk limit an upper bound: a relaxation, which keeps the bound sound).
 pub(crate) fn reachable_speed_mps(s: &Scenario, n: usize) -> f64 {
     s.airframe
         .dynamics
         .speed_cap_mps(n, s.slots, s.slot_s())
-        .min(s.max_speed_mps)
+        .min(s.speed_limit_mps())
 }
 
 /// Intervals of each level of the grid on which [`min_power_w`] bounds `P`.

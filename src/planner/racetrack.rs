@@ -10,10 +10,14 @@
 //! qF (centres `q0 + r u` and `qF − r u`, u along q0 → qF), its straights parallel to
 //! q0–qF on either side, so q0 and qF are opposite points: the path is `m + ½` laps, first
 //! out on the side of the users with more bits. The speed profile is a trapezoid in arc
-//! length (from and to rest when C10 asks for it) at tangential acceleration `a/2`; the
-//! turn's centripetal `V²/r` is kept below `0.8 a`. Among the laps and radii for which the
-//! discrete plan meets C6, C9 and C10 with margin, the one of least propulsion is chosen.
+//! length (from and to rest when C10 asks for it) at tangential acceleration `a/2`, an
+//! S-curve at jerk `j/2` under a jerk limit ([`super::profile`]); the turn's centripetal
+//! `V²/r` is kept below `0.8 a` (and `0.8 j δ` under a jerk limit). a, j and Vmax are the
+//! tracking margin's share of each limit. Among the laps and radii for which the discrete
+//! plan meets C6, C9, C10 and C11 with a further margin, the one of least propulsion is
+//! chosen.
 use super::baselines::within_limits;
+use super::profile::Profile;
 use super::PlannerError;
 use crate::plane::{dist, sub};
 use crate::scenario::Scenario;
@@ -76,66 +80,6 @@ impl Stadium {
     }
 }
 
-/// A trapezoidal speed profile covering `length_m` in `duration_s`, from and to rest as
-/// asked, at acceleration `accel`: the distance flown at each time.
-struct Profile {
-    accel: f64,
-    cruise_mps: f64,
-    duration_s: f64,
-    length_m: f64,
-    from_rest: bool,
-    to_rest: bool,
-}
-
-impl Profile {
-    /// `None` when the length cannot be flown in the time with these ramps.
-    fn new(
-        length_m: f64,
-        duration_s: f64,
-        accel: f64,
-        from_rest: bool,
-        to_rest: bool,
-    ) -> Option<Self> {
-        // length = V T − k V²/(2a), k ramps: the smaller root.
-        let ramps = f64::from(u8::from(from_rest) + u8::from(to_rest));
-        let cruise_mps = if ramps == 0.0 {
-            length_m / duration_s
-        } else {
-            let disc = duration_s * duration_s - 2.0 * ramps * length_m / accel;
-            if disc < 0.0 {
-                return None;
-            }
-            (duration_s - disc.sqrt()) * accel / ramps
-        };
-        Some(Profile {
-            accel,
-            cruise_mps,
-            duration_s,
-            length_m,
-            from_rest,
-            to_rest,
-        })
-    }
-
-    fn distance_m(&self, t: f64) -> f64 {
-        let ramp_s = self.cruise_mps / self.accel;
-        let t1 = if self.from_rest { ramp_s } else { 0.0 };
-        let t2 = if self.to_rest {
-            self.duration_s - ramp_s
-        } else {
-            self.duration_s
-        };
-        if t < t1 {
-            0.5 * self.accel * t * t
-        } else if t <= t2 {
-            0.5 * self.cruise_mps * t1 + self.cruise_mps * (t - t1)
-        } else {
-            let left = self.duration_s - t;
-            self.length_m - 0.5 * self.accel * left * left
-        }
-    }
-}
-
 /// The racetrack start of least propulsion (see the module's notes).
 ///
 /// Errors: infeasible when q0 = qF, or when no racetrack can be flown in T within the
@@ -167,8 +111,15 @@ pub fn racetrack(s: &Scenario) -> Result<Trajectory, PlannerError> {
         [-left[0], -left[1]]
     };
     let dynamics = &s.airframe.dynamics;
-    let accel = dynamics.max_acceleration_mps2;
-    let reach_m = s.max_speed_mps * s.duration_s;
+    let accel = dynamics.acceleration_limit_mps2();
+    let jerk = dynamics.jerk_limit_mps3();
+    // Entering a turn steps the centripetal acceleration up within about a slot, so under
+    // a jerk limit it is also kept below j δ.
+    let turn_cap = match (accel, jerk) {
+        (Some(a), Some(j)) => Some(a.min(j * s.slot_s())),
+        (a, j) => a.or(j.map(|j| j * s.slot_s())),
+    };
+    let reach_m = s.speed_limit_mps() * s.duration_s;
     let mut best: Option<(f64, Trajectory)> = None;
     for i in 1..=RADII {
         let radius_m = 0.5 * span_m * i as f64 / RADII as f64;
@@ -187,13 +138,14 @@ pub fn racetrack(s: &Scenario) -> Result<Trajectory, PlannerError> {
                 length_m,
                 s.duration_s,
                 accel.map_or(1.0, |a| TANGENTIAL * a),
+                jerk.map(|j| TANGENTIAL * j),
                 dynamics.start_at_rest,
                 dynamics.end_at_rest,
             );
             let Some(profile) = profile else { continue };
-            let turn_ok =
-                accel.is_none_or(|a| profile.cruise_mps.powi(2) / radius_m <= CENTRIPETAL * a);
-            if !turn_ok || profile.cruise_mps > MARGIN * s.max_speed_mps {
+            let cruise_mps = profile.cruise_mps();
+            let turn_ok = turn_cap.is_none_or(|a| cruise_mps.powi(2) / radius_m <= CENTRIPETAL * a);
+            if !turn_ok || cruise_mps > MARGIN * s.speed_limit_mps() {
                 continue;
             }
             let mut q: Trajectory = (0..=s.slots)

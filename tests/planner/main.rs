@@ -4,6 +4,7 @@ mod random_scenarios;
 
 mod baselines_vehicle;
 mod field_scenario;
+mod limits;
 mod job;
 mod paper;
 mod plan_vehicle;

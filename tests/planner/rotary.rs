@@ -11,7 +11,9 @@ use mavplan::planner::{
 use mavplan::scenario::Scenario;
 use mavplan::system;
 
-const FIELD_ROTARY: &str = include_str!("../../missions/field-rotary.toml");
+/// The field-rotary scenario as it was before `autopilot` (1 s slots, the whole of each
+/// limit): the rotary job at the size its tests were timed at.
+const FIELD_ROTARY: &str = include_str!("../data/field-rotary-1s.toml");
 
 /// The run's plan passes the checker (C1–C10) and its trace never rises.
 fn assert_feasible_and_monotone(s: &Scenario, run: &PlannedRun, what: &str) {

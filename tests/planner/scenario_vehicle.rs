@@ -90,7 +90,7 @@ fn dynamics_keys_are_read_for_either_model() {
             Dynamics {
                 max_acceleration_mps2: Some(20.0),
                 start_at_rest: true,
-                end_at_rest: false,
+                ..Dynamics::default()
             },
             "{model}"
         );

@@ -43,6 +43,7 @@ impl JobResult {
         };
         file.lower_bound_j = self.lower_bound_j();
         file.gap = self.gap();
+        file.margin_cost_j = self.margin_cost_j();
         file.iterations = run
             .objectives_j
             .iter()
