@@ -4,11 +4,12 @@
 //! The vocabulary, pure, used by everything else:
 //! - [`plane`]: plane geometry on the local frame's east/north metres.
 //! - [`airframe`]: the vehicle: propulsion models (the paper's, rotary-wing) and the
-//!   acceleration and rest limits, with the scenario's `[vehicle]` table.
+//!   acceleration, jerk and rest limits and the tracking margin, with the scenario's
+//!   `[vehicle]` table and the autopilots' defaults.
 //! - [`geo`]: WGS-84 latitude/longitude ↔ ECEF ↔ the plan's local east/north metres.
 //! - [`scenario`]: scenario TOML files, validated into typed SI values, with the model's
 //!   one-line formulas (slot lengths, gains, harvest, computing and offloading energies).
-//! - [`system`]: a plan's energies and the independent checker of C1–C8 (MODEL.md).
+//! - [`system`]: a plan's energies and the independent checker of C1–C11 (MODEL.md, docs/model.md).
 //! - [`plan`]: plans and their plan.json form, the contract with the converter.
 //! - [`mission`]: mission items (MISSION_ITEM_INT fields) and the mission invariants.
 //! - [`reference`]: the smooth reference of a plan (a cubic B-spline) for streaming.
@@ -33,7 +34,7 @@ pub mod link;
 pub mod mission;
 pub mod plan;
 pub mod plane;
-pub mod reference;
 pub mod planner;
+pub mod reference;
 pub mod scenario;
 pub mod system;

@@ -180,7 +180,11 @@ impl VehicleRecord {
             .map(|ap| {
                 let [accel, jerk] = ap.defaults();
                 [
-                    ("max_acceleration_mps2", written.max_acceleration_mps2, accel),
+                    (
+                        "max_acceleration_mps2",
+                        written.max_acceleration_mps2,
+                        accel,
+                    ),
                     ("max_jerk_mps3", written.max_jerk_mps3, jerk),
                 ]
                 .into_iter()

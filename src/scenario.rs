@@ -470,7 +470,10 @@ fn limits_text(d: &Dynamics, max_speed_mps: f64) -> String {
             (false, true) => " to rest",
             (false, false) => "",
         };
-        out = format!("{}{rest} and ", margin(format!("`vehicle.max_acceleration_mps2` = {a}")));
+        out = format!(
+            "{}{rest} and ",
+            margin(format!("`vehicle.max_acceleration_mps2` = {a}"))
+        );
     }
     out += &margin(format!("`max_speed_mps` = {max_speed_mps}"));
     if d.max_jerk_mps3.is_some() {

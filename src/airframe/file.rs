@@ -34,7 +34,9 @@ pub enum VehicleError {
     #[error("`vehicle.tracking_margin` = {0}: expected a share of each limit in (0, 1]")]
     Margin(f64),
     /// Rest at an end asked for without an acceleration limit to define it.
-    #[error("`vehicle.{key}` = true needs `vehicle.max_acceleration_mps2` (or `vehicle.autopilot`)")]
+    #[error(
+        "`vehicle.{key}` = true needs `vehicle.max_acceleration_mps2` (or `vehicle.autopilot`)"
+    )]
     RestWithoutLimit {
         /// `start_at_rest` or `end_at_rest`.
         key: &'static str,
@@ -195,12 +197,12 @@ impl VehicleFile {
         let tracking_margin = match self.tracking_margin {
             Some(m) if m > 0.0 && m <= 1.0 => m,
             Some(m) => return Err(VehicleError::Margin(m)),
-            None if autopilot.is_some() || self.max_jerk_mps3.is_some() => {
-                DEFAULT_TRACKING_MARGIN
-            }
+            None if autopilot.is_some() || self.max_jerk_mps3.is_some() => DEFAULT_TRACKING_MARGIN,
             None => 1.0,
         };
-        let [accel, jerk] = autopilot.map(|a| a.defaults().map(|d| Some(d.value))).unwrap_or_default();
+        let [accel, jerk] = autopilot
+            .map(|a| a.defaults().map(|d| Some(d.value)))
+            .unwrap_or_default();
         let max_acceleration_mps2 = self.max_acceleration_mps2.or(accel);
         let max_jerk_mps3 = self.max_jerk_mps3.or(jerk);
         let start_at_rest = self.start_at_rest.unwrap_or(false);

@@ -160,12 +160,7 @@ impl Dynamics {
     /// The shortest horizon T in which `slots` slots reach `distance_m` ([`Self::reach_m`]),
     /// seconds. Reach grows strictly with T (every slot's cap and length grow), so a
     /// bisection finds it; the result is the upper end of the last bracket, so it [`Self::reaches`].
-    pub fn shortest_duration_s(
-        &self,
-        distance_m: f64,
-        slots: usize,
-        speed_limit_mps: f64,
-    ) -> f64 {
+    pub fn shortest_duration_s(&self, distance_m: f64, slots: usize, speed_limit_mps: f64) -> f64 {
         if distance_m <= 0.0 {
             return 0.0;
         }

@@ -179,7 +179,11 @@ mod tests {
         let p = Profile::new(150.0, 40.0, a, Some(j), true, true).expect("fits");
         let n = 160;
         let x: Vec<f64> = (0..=n).map(|i| p.distance_m(i as f64 * delta)).collect();
-        assert!((x[n] - 150.0).abs() < 1e-9 && x[0].abs() < 1e-12, "{}", x[n]);
+        assert!(
+            (x[n] - 150.0).abs() < 1e-9 && x[0].abs() < 1e-12,
+            "{}",
+            x[n]
+        );
         let mut v: Vec<f64> = vec![0.0];
         v.extend(x.windows(2).map(|w| (w[1] - w[0]) / delta));
         v.push(0.0);

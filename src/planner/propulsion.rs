@@ -115,9 +115,8 @@ pub(super) fn acceleration_rows(
     let norm_at_most = |b: &mut Builder, limit: f64, [x, y]: [Expr; 2]| {
         b.constrain(Cone::SecondOrder, &[Expr::constant(limit), x, y]);
     };
-    let difference = |a: &[Expr; 2], b: &[Expr; 2]| {
-        [0, 1].map(|c| a[c].clone().add_scaled(&b[c], -1.0))
-    };
+    let difference =
+        |a: &[Expr; 2], b: &[Expr; 2]| [0, 1].map(|c| a[c].clone().add_scaled(&b[c], -1.0));
     if let Some(a) = dynamics.acceleration_limit_mps2() {
         let limit = (1.0 - margin) * a * delta * delta / dev_m;
         for w in steps.windows(2) {

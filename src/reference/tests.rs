@@ -101,7 +101,14 @@ proptest! {
 #[test]
 fn outside_its_domain_it_has_no_state() {
     let q = [[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]];
-    let r = Reference::new(Timed { points_m: &q, slot_s: 0.5 }, true, true);
+    let r = Reference::new(
+        Timed {
+            points_m: &q,
+            slot_s: 0.5,
+        },
+        true,
+        true,
+    );
     assert_eq!(r.domain_s(), (-0.5, 1.5));
     assert!(r.at(-0.5000001).is_none() && r.at(1.5000001).is_none() && r.at(f64::NAN).is_none());
     assert!(r.at(-0.5).is_some() && r.at(1.5).is_some());

@@ -5,9 +5,9 @@
 //! plan, the gap and what the margin costs.
 use mavplan::airframe::Autopilot;
 use mavplan::plan::{parse_plan_json, write_plan_json, PlanFile};
+use mavplan::plane::norm;
 use mavplan::planner::job::{self, Algorithm, Init, JobSpec};
 use mavplan::planner::{baselines, joint_from, RunOptions, Start, FEASIBILITY_TOL};
-use mavplan::plane::norm;
 use mavplan::scenario::{Scenario, ScenarioError};
 use mavplan::system;
 
@@ -27,10 +27,16 @@ fn an_autopilot_fills_its_defaults_and_the_margin() {
     let ardupilot = d(&["autopilot = \"ardupilot\""]);
     assert_eq!(ardupilot.autopilot, Some(Autopilot::ArduPilot));
     let dy = ardupilot.dynamics;
-    assert_eq!((dy.max_acceleration_mps2, dy.max_jerk_mps3), (Some(2.5), Some(5.0)));
+    assert_eq!(
+        (dy.max_acceleration_mps2, dy.max_jerk_mps3),
+        (Some(2.5), Some(5.0))
+    );
     assert_eq!(dy.tracking_margin, 0.85);
     let px4 = d(&["autopilot = \"px4\""]).dynamics;
-    assert_eq!((px4.max_acceleration_mps2, px4.max_jerk_mps3), (Some(3.0), Some(4.0)));
+    assert_eq!(
+        (px4.max_acceleration_mps2, px4.max_jerk_mps3),
+        (Some(3.0), Some(4.0))
+    );
     // A key given wins over the firmware's default, and so does a margin.
     let given = d(&[
         "autopilot = \"px4\"",
@@ -38,28 +44,47 @@ fn an_autopilot_fills_its_defaults_and_the_margin() {
         "tracking_margin = 0.9",
     ])
     .dynamics;
-    assert_eq!((given.max_acceleration_mps2, given.max_jerk_mps3), (Some(1.5), Some(4.0)));
+    assert_eq!(
+        (given.max_acceleration_mps2, given.max_jerk_mps3),
+        (Some(1.5), Some(4.0))
+    );
     assert_eq!(given.tracking_margin, 0.9);
     // A jerk limit alone also defaults the margin to 0.85; without either it is 1.
     assert_eq!(d(&["max_jerk_mps3 = 5.0"]).dynamics.tracking_margin, 0.85);
-    assert_eq!(d(&["max_acceleration_mps2 = 2.5"]).dynamics.tracking_margin, 1.0);
+    assert_eq!(
+        d(&["max_acceleration_mps2 = 2.5"]).dynamics.tracking_margin,
+        1.0
+    );
     // Rest needs a limit, which the autopilot gives.
-    assert!(d(&["autopilot = \"ardupilot\"", "start_at_rest = true"]).dynamics.start_at_rest);
+    assert!(
+        d(&["autopilot = \"ardupilot\"", "start_at_rest = true"])
+            .dynamics
+            .start_at_rest
+    );
 }
 
 #[test]
 fn every_bad_new_key_is_named() {
     let m = err(&["autopilot = \"betaflight\""]);
-    assert!(m.contains("`vehicle.autopilot` = \"betaflight\"") && m.contains("\"px4\""), "{m}");
+    assert!(
+        m.contains("`vehicle.autopilot` = \"betaflight\"") && m.contains("\"px4\""),
+        "{m}"
+    );
     let m = err(&["autopilot = 3"]);
     assert!(m.contains("autopilot"), "{m}");
     for bad in ["0.0", "-1.0", "nan", "inf"] {
         let m = err(&[&format!("max_jerk_mps3 = {bad}")]);
-        assert!(m.contains("`vehicle.max_jerk_mps3`") && m.contains("positive"), "{bad}: {m}");
+        assert!(
+            m.contains("`vehicle.max_jerk_mps3`") && m.contains("positive"),
+            "{bad}: {m}"
+        );
     }
     for bad in ["0.0", "-0.5", "1.5", "nan"] {
         let m = err(&[&format!("tracking_margin = {bad}")]);
-        assert!(m.contains("`vehicle.tracking_margin`") && m.contains("(0, 1]"), "{bad}: {m}");
+        assert!(
+            m.contains("`vehicle.tracking_margin`") && m.contains("(0, 1]"),
+            "{bad}: {m}"
+        );
     }
     let m = err(&["max_jerk = 5.0"]);
     assert!(m.contains("max_jerk"), "{m}");
@@ -74,9 +99,19 @@ fn the_reach_check_uses_the_margined_limits_and_says_c11_is_a_relaxation() {
         panic!("UnreachableEnd expected, got {e:?}");
     };
     assert!((shortest_s - 2.5).abs() < 1e-9, "{e}");
-    assert!(e.to_string().contains("× `vehicle.tracking_margin` = 0.4"), "{e}");
-    let m = err(&["autopilot = \"ardupilot\"", "start_at_rest = true", "end_at_rest = true"]);
-    assert!(m.contains("relaxation") && m.contains("from rest to rest"), "{m}");
+    assert!(
+        e.to_string().contains("× `vehicle.tracking_margin` = 0.4"),
+        "{e}"
+    );
+    let m = err(&[
+        "autopilot = \"ardupilot\"",
+        "start_at_rest = true",
+        "end_at_rest = true",
+    ]);
+    assert!(
+        m.contains("relaxation") && m.contains("from rest to rest"),
+        "{m}"
+    );
 }
 
 /// A plan along x whose slot speeds are 5 m/s but for one slot 5 + ε and the next 5 − ε:
@@ -85,7 +120,14 @@ fn bumped(s: &Scenario, eps: f64) -> Vec<[f64; 2]> {
     let delta = s.slot_s();
     let mut q = vec![[0.0, 0.0]];
     for n in 0..s.slots {
-        let v = 5.0 + if n == 20 { eps } else if n == 21 { -eps } else { 0.0 };
+        let v = 5.0
+            + if n == 20 {
+                eps
+            } else if n == 21 {
+                -eps
+            } else {
+                0.0
+            };
         q.push([q[n][0] + v * delta, 0.0]);
     }
     q
@@ -94,7 +136,11 @@ fn bumped(s: &Scenario, eps: f64) -> Vec<[f64; 2]> {
 #[test]
 fn the_checker_refuses_a_plan_over_c11_by_1e_3() {
     // m j δ² = 0.8 · 5 · 0.04² = 0.0064 m/s.
-    let s = vehicle_scenario("2.0", None, &["max_jerk_mps3 = 5.0", "tracking_margin = 0.8"]);
+    let s = vehicle_scenario(
+        "2.0",
+        None,
+        &["max_jerk_mps3 = 5.0", "tracking_margin = 0.8"],
+    );
     let limit = 0.8 * 5.0 * s.slot_s().powi(2);
     let a = zero_allocation(&s);
     let over = bumped(&s, (1.0 + 1e-3) * limit / 3.0);
@@ -107,7 +153,10 @@ fn the_checker_refuses_a_plan_over_c11_by_1e_3() {
     let file = PlanFile::new(&s, "joint", &over, &a).expect("shapes");
     let loaded = parse_plan_json(&write_plan_json(&file)).expect("reads back");
     let again = system::check(&loaded.scenario, &loaded.trajectory(), &a).expect("shapes");
-    assert!(again.max() > FEASIBILITY_TOL && again.c11 == Some(c11), "{again:?}");
+    assert!(
+        again.max() > FEASIBILITY_TOL && again.c11 == Some(c11),
+        "{again:?}"
+    );
     assert_eq!(file.violations.c11, Some(c11));
     // At the limit exactly it passes.
     let at = system::check(&s, &bumped(&s, limit / 3.0), &a).expect("shapes");
@@ -123,14 +172,30 @@ fn c11_pads_a_rest_end_with_a_zero_velocity() {
     let at_rest = vehicle_scenario(
         "2.0",
         None,
-        &[lines[0], lines[1], "start_at_rest = true", "end_at_rest = true"],
+        &[
+            lines[0],
+            lines[1],
+            "start_at_rest = true",
+            "end_at_rest = true",
+        ],
     );
     let line = baselines::straight(&free).expect("the line");
     let jump = 5.0; // ‖v[1] − 2v[0] + v[−1]‖ with v[0] = v[1] = 5 m/s, v[−1] = 0
     let expected = jump / (0.85 * 5.0 * free.slot_s().powi(2)) - 1.0;
-    assert_eq!(system::check(&free, &line, &zero_allocation(&free)).unwrap().c11, Some(0.0));
-    let c11 = system::check(&at_rest, &line, &zero_allocation(&at_rest)).unwrap().c11.unwrap();
-    assert!((c11 - expected).abs() < 1e-9 * expected, "{c11} vs {expected}");
+    assert_eq!(
+        system::check(&free, &line, &zero_allocation(&free))
+            .unwrap()
+            .c11,
+        Some(0.0)
+    );
+    let c11 = system::check(&at_rest, &line, &zero_allocation(&at_rest))
+        .unwrap()
+        .c11
+        .unwrap();
+    assert!(
+        (c11 - expected).abs() < 1e-9 * expected,
+        "{c11} vs {expected}"
+    );
 }
 
 /// Paper users with Table I's quadrotor from rest to rest, a 2.5 m/s² and 5 m/s³ vehicle
@@ -164,10 +229,21 @@ fn the_margin_scales_c6_c9_c10_and_c11_and_each_is_tight() {
     assert!(v.max() <= FEASIBILITY_TOL, "{v:?}");
     let m = 0.8;
     let delta = s.slot_s();
-    let speeds: Vec<f64> = system::velocities_mps(&s, q).into_iter().map(norm).collect();
+    let speeds: Vec<f64> = system::velocities_mps(&s, q)
+        .into_iter()
+        .map(norm)
+        .collect();
     let peaks = [
-        ("C6 speed", speeds.iter().cloned().fold(0.0, f64::max), m * 10.0),
-        ("C9 acceleration", system::max_acceleration_mps2(&s, q), m * 2.5),
+        (
+            "C6 speed",
+            speeds.iter().cloned().fold(0.0, f64::max),
+            m * 10.0,
+        ),
+        (
+            "C9 acceleration",
+            system::max_acceleration_mps2(&s, q),
+            m * 2.5,
+        ),
         ("C10 first slot", speeds[0], m * 2.5 * delta / 2.0),
         ("C10 last slot", speeds[s.slots - 1], m * 2.5 * delta / 2.0),
         ("C11 jerk", system::max_jerk_mps3(&s, q), m * 5.0),
@@ -226,8 +302,14 @@ fn on_random_ardupilot_scenarios_the_bound_holds_and_the_margin_costs_little() {
             .chain([&result.chosen]);
         for run in plans {
             let v = system::check(&s, &run.trajectory, &run.allocation).expect("shapes");
-            assert!(v.max() <= FEASIBILITY_TOL && v.c11.is_some(), "seed {seed}: {v:?}");
-            assert!(bound <= run.energies.objective, "seed {seed}: bound {bound} above a plan");
+            assert!(
+                v.max() <= FEASIBILITY_TOL && v.c11.is_some(),
+                "seed {seed}: {v:?}"
+            );
+            assert!(
+                bound <= run.energies.objective,
+                "seed {seed}: bound {bound} above a plan"
+            );
         }
         let one = result.margin_one.as_ref().expect("the margin-1 run");
         let cost = result.margin_cost_j().expect("a margin cost");

@@ -4,8 +4,8 @@ mod random_scenarios;
 
 mod baselines_vehicle;
 mod field_scenario;
-mod limits;
 mod job;
+mod limits;
 mod paper;
 mod plan_vehicle;
 mod random;

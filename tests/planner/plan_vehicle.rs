@@ -31,8 +31,8 @@ fn schema_errors(plan: &Value) -> Vec<String> {
 fn a_paper_plan_has_only_the_keys_of_version_1() {
     let file = line_plan(&Scenario::paper());
     let v = serde_json::to_value(&file).unwrap();
-    assert_eq!(v["schema_version"], 2);
-    assert_eq!(SCHEMA_VERSION, 2);
+    assert_eq!(v["schema_version"], 3);
+    assert_eq!(SCHEMA_VERSION, 3);
     for key in ["vehicle", "dynamics"] {
         assert!(v.get(key).is_none(), "{key} in {v}");
     }
@@ -42,15 +42,21 @@ fn a_paper_plan_has_only_the_keys_of_version_1() {
 }
 
 #[test]
-fn version_1_is_still_read_and_others_are_named() {
+fn versions_1_and_2_are_still_read_and_others_are_named() {
     let text = plan::write_plan_json(&line_plan(&Scenario::paper()));
-    let v1 = text.replacen("\"schema_version\": 2", "\"schema_version\": 1", 1);
-    assert_ne!(v1, text);
-    let loaded = plan::parse_plan_json(&v1).unwrap();
-    assert_eq!(loaded.scenario, Scenario::paper());
-    let v3 = text.replacen("\"schema_version\": 2", "\"schema_version\": 3", 1);
-    let e = plan::parse_plan_json(&v3).unwrap_err().to_string();
-    assert!(e.contains("schema_version") && e.contains("found 3"), "{e}");
+    for old in [1, 2] {
+        let older = text.replacen(
+            "\"schema_version\": 3",
+            &format!("\"schema_version\": {old}"),
+            1,
+        );
+        assert_ne!(older, text);
+        let loaded = plan::parse_plan_json(&older).unwrap();
+        assert_eq!(loaded.scenario, Scenario::paper());
+    }
+    let v4 = text.replacen("\"schema_version\": 3", "\"schema_version\": 4", 1);
+    let e = plan::parse_plan_json(&v4).unwrap_err().to_string();
+    assert!(e.contains("schema_version") && e.contains("found 4"), "{e}");
 }
 
 #[test]
@@ -145,4 +151,43 @@ fn a_plan_at_rest_exports_without_a_run_up() {
             .all(|w| !w.as_str().unwrap().contains("stops dead")),
         "{warnings:?}"
     );
+}
+
+#[test]
+fn an_autopilot_plan_records_its_limits_margin_and_peak_jerk() {
+    let s = rotary(
+        "4.0",
+        &["autopilot = \"ardupilot\"", "max_acceleration_mps2 = 2.0"],
+    );
+    let file = line_plan(&s);
+    let v = serde_json::to_value(&file).unwrap();
+    assert!(schema_errors(&v).is_empty(), "{:?}", schema_errors(&v));
+    let vehicle = &v["vehicle"];
+    assert_eq!(vehicle["autopilot"], "ardupilot");
+    // The acceleration was given; only the jerk came from the firmware, named.
+    assert_eq!(vehicle["max_acceleration_mps2"], 2.0);
+    assert_eq!(vehicle["max_jerk_mps3"], 5.0);
+    let defaults = vehicle["autopilot_defaults"].as_object().unwrap();
+    assert_eq!(defaults.len(), 1, "{defaults:?}");
+    assert_eq!(defaults["max_jerk_mps3"], "PSC_JERK_XY = 5 m/s³");
+    assert_eq!(vehicle["tracking_margin"], 0.85);
+    // The line at a constant speed has no jerk but where it starts: none here, not at rest.
+    assert!(v["dynamics"]["max_jerk_mps3"].as_f64().unwrap() < 1e-9);
+    assert_eq!(v["violations"]["C11"], 0.0);
+    // It reads back as the same scenario, and without a jerk limit none of it appears.
+    let loaded = plan::parse_plan_json(&plan::write_plan_json(&file)).unwrap();
+    assert_eq!(loaded.scenario.airframe, s.airframe);
+    let old = serde_json::to_value(line_plan(&rotary_4s())).unwrap();
+    for key in [
+        "autopilot",
+        "autopilot_defaults",
+        "max_jerk_mps3",
+        "tracking_margin",
+    ] {
+        assert!(old["vehicle"].get(key).is_none(), "{key}");
+    }
+    assert!(
+        old["dynamics"].get("max_jerk_mps3").is_none() && old["violations"].get("C11").is_none()
+    );
+    assert!(old.get("margin_cost_j").is_none());
 }
