@@ -12,7 +12,7 @@
 //! - [`system`]: a plan's energies and the independent checker of C1–C11 (MODEL.md, docs/model.md).
 //! - [`plan`]: plans and their plan.json form, the contract with the converter.
 //! - [`mission`]: mission items (MISSION_ITEM_INT fields) and the mission invariants.
-//! - [`reference`]: the smooth reference of a plan (a cubic B-spline) for streaming.
+//! - [`reference`](mod@reference): the smooth reference of a plan (a cubic B-spline) for streaming.
 //!
 //! The work, each part using only the vocabulary:
 //! - [`planner`]: P2, P4, Algorithm 1, the joint SCA, the baselines, a certified lower

@@ -226,7 +226,7 @@ pub struct JobResult {
     /// The certified lower bound, unless the spec left it out.
     pub bound: Option<Result<Bound, PlannerError>>,
     /// The chosen plan re-planned with tracking margin 1 (C11 kept), when the margin is
-    /// below 1 and the spec runs the baselines ([`margin`]).
+    /// below 1 and the spec runs the baselines (see `job/margin.rs`).
     pub margin_one: Option<PlannedRun>,
 }
 

@@ -11,7 +11,7 @@
 //! q0–qF on either side, so q0 and qF are opposite points: the path is `m + ½` laps, first
 //! out on the side of the users with more bits. The speed profile is a trapezoid in arc
 //! length (from and to rest when C10 asks for it) at tangential acceleration `a/2`, an
-//! S-curve at jerk `j/2` under a jerk limit ([`super::profile`]); the turn's centripetal
+//! S-curve at jerk `j/2` under a jerk limit (`profile.rs`); the turn's centripetal
 //! `V²/r` is kept below `0.8 a` (and `0.8 j δ` under a jerk limit). a, j and Vmax are the
 //! tracking margin's share of each limit. Among the laps and radii for which the discrete
 //! plan meets C6, C9, C10 and C11 with a further margin, the one of least propulsion is

@@ -83,9 +83,9 @@ proptest! {
         let q: Vec<[f64; 2]> = points.iter().map(|&(x, y)| [x, y]).collect();
         let r = Reference::new(Timed { points_m: &q, slot_s }, false, false);
         let v = |n: usize| sub(q[n + 1], q[n]).map(|c| c / slot_s);
-        for n in 1..q.len() - 1 {
+        for (n, p) in q.iter().enumerate().take(q.len() - 1).skip(1) {
             let at = r.at(n as f64 * slot_s).expect("knot").position_m;
-            let expected = [0, 1].map(|c| q[n][c] + slot_s * (v(n)[c] - v(n - 1)[c]) / 6.0);
+            let expected = [0, 1].map(|c| p[c] + slot_s * (v(n)[c] - v(n - 1)[c]) / 6.0);
             prop_assert!(dist(at, expected) < 1e-9, "{n}");
         }
         let n = q.len() - 1;
