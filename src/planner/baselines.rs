@@ -6,7 +6,7 @@
 //! the paper; with one, each keeps its path and is re-timed with the fastest trapezoidal
 //! speed profile (an S-curve under a jerk limit) that meets C6, C9, C10, C11 and ends at T.
 //! Must not: allocate (callers pair them with [`super::allocate`]).
-use super::profile::Profile;
+use super::profile::{least_covering, Profile};
 use super::program::straight_line;
 use super::PlannerError;
 use crate::airframe::Dynamics;
@@ -237,15 +237,7 @@ fn trapezoid_fractions(s: &Scenario, d: &Dynamics, length_m: f64) -> Vec<f64> {
     let (n, slot_s) = (s.slots, s.slot_s());
     let caps: Vec<f64> = (0..n).map(|k| d.speed_cap_mps(k, n, slot_s)).collect();
     let covered = |v: f64| caps.iter().map(|c| c.min(v) * slot_s).sum::<f64>();
-    let (mut lo, mut hi) = (0.0, s.speed_limit_mps());
-    for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if covered(mid) < length_m {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
+    let hi = least_covering(s.speed_limit_mps(), covered, length_m);
     let mut flown = Vec::with_capacity(n + 1);
     flown.push(0.0);
     for c in &caps {

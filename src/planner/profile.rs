@@ -53,24 +53,15 @@ impl Profile {
                 // ramp reaches a (V ≥ a²/j), else 2√(V/j) ≤ T/k.
                 let per_ramp_s = duration_s / ramps;
                 let full = accel * (per_ramp_s - accel / j);
-                let mut hi = if full >= accel * accel / j {
+                let hi = if full >= accel * accel / j {
                     full
                 } else {
                     j * (per_ramp_s / 2.0).powi(2)
                 };
-                let mut lo = 0.0;
                 if covered(hi) < length_m {
                     return None;
                 }
-                for _ in 0..200 {
-                    let mid = 0.5 * (lo + hi);
-                    if covered(mid) < length_m {
-                        lo = mid;
-                    } else {
-                        hi = mid;
-                    }
-                }
-                hi
+                least_covering(hi, covered, length_m)
             }
         };
         Some(Profile {
@@ -132,6 +123,21 @@ impl Profile {
             self.length_m - ramp_m(self.duration_s - t, v, self.accel, jerk)
         }
     }
+}
+
+/// The least cruise speed in `[0, hi]` whose `covered` distance reaches `length_m`
+/// (`covered` increasing), by 200 bisections: the upper end of the last bracket.
+pub(super) fn least_covering(hi: f64, covered: impl Fn(f64) -> f64, length_m: f64) -> f64 {
+    let (mut lo, mut hi) = (0.0, hi);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if covered(mid) < length_m {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    hi
 }
 
 /// The time an S-curve ramp from rest to `v` takes at acceleration ≤ `a`, jerk `j`:
