@@ -116,7 +116,7 @@ fn plan_json_follows_its_schema() {
     assert!(errors.is_empty(), "{errors:?}");
     // The schema is strict enough to catch what the parser rejects.
     let mut bad = good.clone();
-    bad["violations"]["C11"] = 0.0.into();
+    bad["violations"]["C20"] = 0.0.into();
     assert!(!validator.is_valid(&bad));
     let mut bad = good;
     bad["scenario"]["harvest_efficiency"] = 1.5.into();
