@@ -5,7 +5,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::airframe::{Airframe, Dynamics, VehicleError, VehicleFile};
+use crate::airframe::{Airframe, BatteryError, Dynamics, VehicleError, VehicleFile};
 use crate::geo::Geodetic;
 use crate::plane::dist;
 
@@ -49,6 +49,9 @@ pub enum ScenarioError {
     /// The `[vehicle]` table is invalid (the error names the key).
     #[error(transparent)]
     Vehicle(#[from] VehicleError),
+    /// No plan of this horizon can fit `vehicle.battery_wh`.
+    #[error(transparent)]
+    Battery(#[from] BatteryError),
     /// The end cannot be reached in the horizon under the acceleration limit and rest at
     /// the ends (C9, C10 with C6), each scaled by the tracking margin, counted on the slot
     /// clock as the checker does. C11 (jerk) is not counted: the reach is a relaxation.
@@ -275,6 +278,7 @@ impl Scenario {
             Some(v) => v.resolve(f.mass_kg)?,
             None => Airframe::default(),
         };
+        airframe.check_battery_horizon(f.duration_s, f.max_speed_mps)?;
         let dynamics = airframe.dynamics;
         let speed_limit_mps = dynamics.speed_limit_mps(f.max_speed_mps);
         if (dynamics.max_acceleration_mps2.is_some() || dynamics.tracking_margin < 1.0)

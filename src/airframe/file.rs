@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{Airframe, Dynamics, Propulsion, RotaryWing, G0_MPS2};
+use super::{Airframe, Battery, Dynamics, Propulsion, RotaryWing, G0_MPS2};
 
 /// A `[vehicle]` table that cannot be used, naming the key.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -27,6 +27,18 @@ pub enum VehicleError {
         /// The value as given.
         value: f64,
     },
+    /// A battery given for the paper model, whose propulsion term is not an energy.
+    #[error(
+        "`vehicle.battery_wh` needs `vehicle.model = \"rotary\"`: the paper model's \
+         propulsion term κ V² is in J·s, not joules, so no battery can be checked against it"
+    )]
+    BatteryNeedsRotary,
+    /// `reserve_fraction` outside [0, 1).
+    #[error("`vehicle.reserve_fraction` = {0}: expected a number in [0, 1)")]
+    Reserve(f64),
+    /// `reserve_fraction` without a battery to reserve.
+    #[error("`vehicle.reserve_fraction` needs `vehicle.battery_wh`")]
+    ReserveWithoutBattery,
     /// `autopilot` is neither "ardupilot" nor "px4".
     #[error("`vehicle.autopilot` = {0:?}: expected \"ardupilot\" or \"px4\"")]
     UnknownAutopilot(String),
@@ -84,6 +96,12 @@ pub struct VehicleFile {
     /// C10 at the end.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub end_at_rest: Option<bool>,
+    /// Battery capacity, Wh (rotary model only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub battery_wh: Option<f64>,
+    /// The share of the battery held back, in [0, 1); default 0.2 with `battery_wh`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reserve_fraction: Option<f64>,
     /// "ardupilot" or "px4": fills a missing `max_acceleration_mps2` and `max_jerk_mps3`
     /// with that firmware's defaults ([`Autopilot::defaults`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -140,6 +158,9 @@ impl Autopilot {
     }
 }
 
+/// The reserve held back when `battery_wh` is given without `reserve_fraction`.
+pub const DEFAULT_RESERVE_FRACTION: f64 = 0.2;
+
 /// The tracking margin when `autopilot` or `max_jerk_mps3` is given and
 /// `tracking_margin` is not.
 pub const DEFAULT_TRACKING_MARGIN: f64 = 0.85;
@@ -167,7 +188,8 @@ impl VehicleFile {
     ///
     /// Fails with a [`VehicleError`] naming the key: an unknown model or autopilot, a
     /// rotary key with the paper model, a non-positive value, a tracking margin outside
-    /// (0, 1], or rest at an end without an acceleration limit.
+    /// (0, 1], rest at an end without an acceleration limit, a battery with the paper
+    /// model, or a reserve outside [0, 1) or without a battery.
     pub fn resolve(&self, mass_kg: f64) -> Result<Airframe, VehicleError> {
         let rotary = match self.model.as_deref() {
             None | Some("paper") => false,
@@ -217,6 +239,7 @@ impl VehicleFile {
                 }
             }
         }
+        let battery = self.battery(rotary)?;
         let propulsion = if rotary {
             let d = RotaryWing::table_i(mass_kg * G0_MPS2);
             Propulsion::Rotary(RotaryWing {
@@ -249,7 +272,30 @@ impl VehicleFile {
                 tracking_margin,
             },
             autopilot,
+            battery,
         })
+    }
+
+    /// The battery of `battery_wh` and `reserve_fraction`, checked.
+    fn battery(&self, rotary: bool) -> Result<Option<Battery>, VehicleError> {
+        let Some(capacity_wh) = self.battery_wh else {
+            return match self.reserve_fraction {
+                Some(_) => Err(VehicleError::ReserveWithoutBattery),
+                None => Ok(None),
+            };
+        };
+        if !rotary {
+            return Err(VehicleError::BatteryNeedsRotary);
+        }
+        positive("battery_wh", capacity_wh)?;
+        let reserve_fraction = self.reserve_fraction.unwrap_or(DEFAULT_RESERVE_FRACTION);
+        if !(0.0..1.0).contains(&reserve_fraction) {
+            return Err(VehicleError::Reserve(reserve_fraction));
+        }
+        Ok(Some(Battery {
+            capacity_wh,
+            reserve_fraction,
+        }))
     }
 }
 

@@ -4,13 +4,19 @@
 //! rotary-wing power model of Zeng, Xu and Zhang ("Energy Minimization for Wireless
 //! Communication With Rotary-Wing UAV", IEEE Trans. Wireless Commun. 18(4), 2019) and the
 //! discrete reach under the acceleration limit (C9) and rest at the ends (C10), with the
-//! jerk limit (C11) and the tracking margin that scales them.
+//! jerk limit (C11) and the tracking margin that scales them, and the battery a rotary
+//! plan must fit in.
 //! Must not: evaluate a plan (that is [`crate::system`]) or read files.
 
+mod battery;
 mod file;
 mod rotary;
 
-pub use file::{Autopilot, FirmwareDefault, VehicleError, VehicleFile, DEFAULT_TRACKING_MARGIN};
+pub use battery::{Battery, BatteryError};
+pub use file::{
+    Autopilot, FirmwareDefault, VehicleError, VehicleFile, DEFAULT_RESERVE_FRACTION,
+    DEFAULT_TRACKING_MARGIN,
+};
 pub use rotary::RotaryWing;
 
 /// Standard gravity, m/s²: the weight of a vehicle of `mass_kg` is `mass_kg · G0`.
@@ -26,6 +32,34 @@ pub struct Airframe {
     pub dynamics: Dynamics,
     /// The firmware whose defaults filled missing limits (`vehicle.autopilot`).
     pub autopilot: Option<Autopilot>,
+    /// The battery the plan must fit in (rotary model only); `None`: not checked.
+    pub battery: Option<Battery>,
+}
+
+impl Airframe {
+    /// Whether a horizon of `duration_s` can fit the battery at all ([`Battery::check_horizon`]);
+    /// always without a battery (or under the paper model, which has none).
+    pub fn check_battery_horizon(
+        &self,
+        duration_s: f64,
+        max_speed_mps: f64,
+    ) -> Result<(), BatteryError> {
+        match (self.battery, self.propulsion) {
+            (Some(b), Propulsion::Rotary(r)) => {
+                b.check_horizon(duration_s, r.min_power(max_speed_mps).1)
+            }
+            _ => Ok(()),
+        }
+    }
+
+    /// Whether a plan of `plan_j` joules (propulsion + UAV computing) fits the battery
+    /// ([`Battery::fit`]); always without a battery.
+    pub fn check_battery_plan(&self, plan_j: f64, max_speed_mps: f64) -> Result<(), BatteryError> {
+        match (self.battery, self.propulsion) {
+            (Some(b), Propulsion::Rotary(r)) => b.fit(plan_j, r.min_power(max_speed_mps).1),
+            _ => Ok(()),
+        }
+    }
 }
 
 /// A propulsion energy model.

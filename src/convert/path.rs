@@ -5,7 +5,7 @@
 //! Owns positions and directions by arc length; [`super::fidelity::Flyer`] moves along it.
 //! Must not: keep time, read files or print.
 
-use super::fidelity::Route;
+use super::route::Route;
 use super::vehicle::Vehicle;
 use crate::plane::{along, norm, sub, turn, unit};
 

@@ -1,4 +1,4 @@
-//! plan.json version 2: the `vehicle` and `dynamics` objects for a scenario with a
+//! plan.json version 2 (and 3, which adds optional keys): the `vehicle` and `dynamics` objects for a scenario with a
 //! `[vehicle]` table, nothing new without one, version 1 still read, and the schema.
 
 use mavplan::plan::{self, PlanFile, SCHEMA_VERSION};
