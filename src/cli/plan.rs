@@ -295,9 +295,12 @@ fn table(s: &Scenario, job: &JobResult, watch: &Stopwatch) -> String {
     );
     let row = |out: &mut String, name: &str, run: &PlannedRun, id: RunId| {
         let e = &run.energies;
-        let g = lb.map_or("-".to_string(), |lb| {
-            format!("{:.2e}", job::relative_gap(e.objective, lb))
-        });
+        // The margin-1 run solves another problem than the bound's: no gap for it.
+        let g = lb
+            .filter(|_| id != RunId::MarginOne)
+            .map_or("-".to_string(), |lb| {
+                format!("{:.2e}", job::relative_gap(e.objective, lb))
+            });
         let _ = writeln!(
             out,
             "{name:<24} {:>14.6} {:>14.6} {:>14.6} {:>11.4e} {:>5} {:>9.1} {:>10}",
