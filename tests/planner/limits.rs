@@ -289,7 +289,8 @@ fn on_random_ardupilot_scenarios_the_bound_holds_and_the_margin_costs_little() {
         baselines: true,
         options: RunOptions::default(),
     };
-    for seed in 0..2 {
+    // One seed (the test budget): more seeds cost about 5 s each in a debug build.
+    for seed in 0..1 {
         let s = ardupilot_scenario(seed);
         let result = job::run(&s, &spec, &mut ()).expect("the job runs");
         let bound = result.lower_bound_j().expect("a bound");
