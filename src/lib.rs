@@ -7,6 +7,8 @@
 //!   acceleration, jerk and rest limits and the tracking margin, with the scenario's
 //!   `[vehicle]` table and the autopilots' defaults.
 //! - [`geo`]: WGS-84 latitude/longitude ↔ ECEF ↔ the plan's local east/north metres.
+//! - [`fence`]: the operating area and keep-out zones, their convex pieces, clearances
+//!   and the shortest path around them.
 //! - [`scenario`]: scenario TOML files, validated into typed SI values, with the model's
 //!   one-line formulas (slot lengths, gains, harvest, computing and offloading energies).
 //! - [`system`]: a plan's energies and the independent checker of C1–C11 (MODEL.md, docs/model.md).
@@ -37,6 +39,7 @@
 //! is the only code that touches files and the terminal.
 pub mod airframe;
 pub mod convert;
+pub mod fence;
 pub mod fly;
 pub mod formats;
 pub mod geo;

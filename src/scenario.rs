@@ -5,9 +5,13 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::airframe::{Airframe, BatteryError, Dynamics, VehicleError, VehicleFile};
+use crate::airframe::{Airframe, BatteryError, VehicleError, VehicleFile};
+use crate::fence::{self, AreaFile, Fence, FenceError, KeepOutFile};
 use crate::geo::Geodetic;
 use crate::plane::dist;
+use reach::{check_fence, limits_text};
+
+mod reach;
 
 /// The paper's scenario (its Table II), as bundled in `missions/paper.toml`.
 pub const PAPER_TOML: &str = include_str!("../missions/paper.toml");
@@ -70,6 +74,38 @@ pub enum ScenarioError {
         reach_m: f64,
         shortest_s: f64,
     },
+    /// The `[area]` or a `[[keep_out]]` table is invalid, or q0 or qF is inside a zone's
+    /// margin or outside the area less the margin (the error names the zone).
+    #[error(transparent)]
+    Fence(#[from] FenceError),
+    /// The zones inflated by the margin leave no way from q0 to qF inside the area.
+    #[error(
+        "`keep_out`: no path from `start_m` to `end_m` around {zones} inflated by \
+         `fence_margin_m` = {margin_m} m{inside}"
+    )]
+    NoPath {
+        /// The zones the straight line enters, as the message spells them.
+        zones: String,
+        margin_m: f64,
+        /// " inside the area less the margin", or "".
+        inside: &'static str,
+    },
+    /// The shortest path around the inflated zones is beyond the reach in T.
+    #[error(
+        "`duration_s` = {duration_s}: the shortest path from `start_m` to `end_m` around \
+         {zones} inflated by `fence_margin_m` = {margin_m} m is {length_m:.3} m, beyond the \
+         {reach_m:.3} m reachable in T under {limits}; it needs at least {shortest_s:.6} s"
+    )]
+    Detour {
+        duration_s: f64,
+        zones: String,
+        margin_m: f64,
+        length_m: f64,
+        reach_m: f64,
+        /// The limits as the message spells them (as in `UnreachableEnd`).
+        limits: String,
+        shortest_s: f64,
+    },
     /// A user's workload exceeds what it could process even with the UAV above it throughout.
     #[error(
         "`users[{index}].bits` = {bits} ({name:?}): even with the UAV hovering above it for the \
@@ -121,6 +157,15 @@ pub struct ScenarioFile {
     /// The vehicle (propulsion model and dynamic limits); absent = the paper's model.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub vehicle: Option<VehicleFile>,
+    /// d_f, kept from every keep-out zone and inside the area's edges, m (default 5).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fence_margin_m: Option<f64>,
+    /// The operating area: a convex inclusion polygon.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub area: Option<AreaFile>,
+    /// Keep-out zones: circles and simple polygons.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub keep_out: Vec<KeepOutFile>,
     pub users: Vec<UserFile>,
 }
 
@@ -172,6 +217,8 @@ pub struct Scenario {
     pub origin: Option<Geodetic>,
     /// The vehicle: propulsion model and C9/C10 limits (the paper's, unlimited, by default).
     pub airframe: Airframe,
+    /// The operating area and keep-out zones with their margin (C12, C13); empty by default.
+    pub fence: Fence,
     file: ScenarioFile,
 }
 
@@ -293,6 +340,12 @@ impl Scenario {
                 shortest_s: dynamics.shortest_duration_s(distance_m, f.slots, speed_limit_mps),
             });
         }
+        let fence = Fence::new(
+            f.fence_margin_m.unwrap_or(fence::DEFAULT_MARGIN_M),
+            f.area.as_ref(),
+            &f.keep_out,
+        )?;
+        check_fence(f, &fence, &airframe)?;
         let scenario = Self {
             name: f.name.clone().unwrap_or_else(|| "scenario".into()),
             altitude_m: f.altitude_m,
@@ -322,6 +375,7 @@ impl Scenario {
                 .collect(),
             origin: f.origin,
             airframe,
+            fence,
             file,
         };
         // Hovering straight above gives every user the same best gain β0/H².
@@ -363,6 +417,17 @@ impl Scenario {
     pub fn without_margin(&self) -> Self {
         let mut s = self.clone();
         s.airframe.dynamics.tracking_margin = 1.0;
+        s
+    }
+
+    /// The same scenario without its area and keep-out zones: the zone-free problem whose
+    /// optimum the zones' price is measured against.
+    pub fn without_fence(&self) -> Self {
+        let mut s = self.clone();
+        s.fence.area = None;
+        s.fence.zones.clear();
+        s.file.area = None;
+        s.file.keep_out.clear();
         s
     }
 
@@ -455,36 +520,6 @@ impl Scenario {
         }
         total(0.5 * (lo + hi)).max(total(0.0)).max(total(energy_j))
     }
-}
-
-/// The limits of a reach check as its error spells them.
-fn limits_text(d: &Dynamics, max_speed_mps: f64) -> String {
-    let margin = |text: String| {
-        if d.tracking_margin < 1.0 {
-            format!("{text} × `vehicle.tracking_margin` = {}", d.tracking_margin)
-        } else {
-            text
-        }
-    };
-    let mut out = String::new();
-    if let Some(a) = d.max_acceleration_mps2 {
-        let rest = match (d.start_at_rest, d.end_at_rest) {
-            (true, true) => " from rest to rest",
-            (true, false) => " from rest",
-            (false, true) => " to rest",
-            (false, false) => "",
-        };
-        out = format!(
-            "{}{rest} and ",
-            margin(format!("`vehicle.max_acceleration_mps2` = {a}"))
-        );
-    }
-    out += &margin(format!("`max_speed_mps` = {max_speed_mps}"));
-    if d.max_jerk_mps3.is_some() {
-        out += " (C11's jerk limit not counted: the reach is a relaxation, so the true \
-                shortest horizon may be longer)";
-    }
-    out
 }
 
 fn range(key: &str, value: impl std::fmt::Display, expected: &'static str) -> ScenarioError {

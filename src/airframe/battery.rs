@@ -1,4 +1,36 @@
-//! The battery a rotary plan must fit in, and its errors.
+//! The battery a rotary plan must fit in, and the refusals when it does not.
+//!
+//! Owns the usable energy (capacity less the reserve), the load-time floor (every slot
+//! costs at least δ·min P(V)) and the plan's check. Must not: plan, or count the radiated
+//! T·Pu or take-off and landing, which are outside the model.
+
+use super::{Airframe, Propulsion};
+
+impl Airframe {
+    /// Whether a horizon of `duration_s` can fit the battery at all ([`Battery::check_horizon`]);
+    /// always without a battery (or under the paper model, which has none).
+    pub fn check_battery_horizon(
+        &self,
+        duration_s: f64,
+        max_speed_mps: f64,
+    ) -> Result<(), BatteryError> {
+        match (self.battery, self.propulsion) {
+            (Some(b), Propulsion::Rotary(r)) => {
+                b.check_horizon(duration_s, r.min_power(max_speed_mps).1)
+            }
+            _ => Ok(()),
+        }
+    }
+
+    /// Whether a plan of `plan_j` joules (propulsion + UAV computing) fits the battery
+    /// ([`Battery::fit`]); always without a battery.
+    pub fn check_battery_plan(&self, plan_j: f64, max_speed_mps: f64) -> Result<(), BatteryError> {
+        match (self.battery, self.propulsion) {
+            (Some(b), Propulsion::Rotary(r)) => b.fit(plan_j, r.min_power(max_speed_mps).1),
+            _ => Ok(()),
+        }
+    }
+}
 
 /// The battery a rotary plan must fit in: its capacity less a reserve the plan may not use.
 ///
@@ -113,5 +145,42 @@ impl Battery {
             smallest_battery_wh: plan_wh / (1.0 - self.reserve_fraction),
             longest_s: self.longest_s(min_power_w),
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn close(found: f64, expected: f64, tol: f64) {
+        assert!(
+            (found - expected).abs() <= tol,
+            "found {found}, expected {expected} ± {tol}"
+        );
+    }
+
+    #[test]
+    fn a_plan_fits_up_to_the_usable_energy_and_the_error_gives_what_would_fit() {
+        let b = Battery {
+            capacity_wh: 10.0,
+            reserve_fraction: 0.25,
+        };
+        // 7.5 Wh usable: exactly 7.5 Wh (27 kJ) fits, a joule more does not.
+        assert_eq!(b.fit(27_000.0, 100.0), Ok(()));
+        let Err(BatteryError::PlanTooLarge {
+            usable_wh,
+            smallest_battery_wh,
+            longest_s,
+            ..
+        }) = b.fit(27_001.0, 100.0)
+        else {
+            panic!("a joule over the usable energy must be refused");
+        };
+        close(usable_wh, 7.5, 1e-12);
+        close(smallest_battery_wh, 27_001.0 / 3600.0 / 0.75, 1e-12);
+        // 7.5 Wh at 100 W is 270 s.
+        close(longest_s, 270.0, 1e-9);
+        assert_eq!(b.check_horizon(270.0, 100.0), Ok(()));
+        assert!(b.check_horizon(270.001, 100.0).is_err());
     }
 }

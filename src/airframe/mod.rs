@@ -36,32 +36,6 @@ pub struct Airframe {
     pub battery: Option<Battery>,
 }
 
-impl Airframe {
-    /// Whether a horizon of `duration_s` can fit the battery at all ([`Battery::check_horizon`]);
-    /// always without a battery (or under the paper model, which has none).
-    pub fn check_battery_horizon(
-        &self,
-        duration_s: f64,
-        max_speed_mps: f64,
-    ) -> Result<(), BatteryError> {
-        match (self.battery, self.propulsion) {
-            (Some(b), Propulsion::Rotary(r)) => {
-                b.check_horizon(duration_s, r.min_power(max_speed_mps).1)
-            }
-            _ => Ok(()),
-        }
-    }
-
-    /// Whether a plan of `plan_j` joules (propulsion + UAV computing) fits the battery
-    /// ([`Battery::fit`]); always without a battery.
-    pub fn check_battery_plan(&self, plan_j: f64, max_speed_mps: f64) -> Result<(), BatteryError> {
-        match (self.battery, self.propulsion) {
-            (Some(b), Propulsion::Rotary(r)) => b.fit(plan_j, r.min_power(max_speed_mps).1),
-            _ => Ok(()),
-        }
-    }
-}
-
 /// A propulsion energy model.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub enum Propulsion {

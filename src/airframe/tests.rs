@@ -100,28 +100,3 @@ fn defaults_resolve_to_the_paper_model_without_limits() {
         }
     );
 }
-
-#[test]
-fn a_plan_fits_up_to_the_usable_energy_and_the_error_gives_what_would_fit() {
-    let b = Battery {
-        capacity_wh: 10.0,
-        reserve_fraction: 0.25,
-    };
-    // 7.5 Wh usable: exactly 7.5 Wh (27 kJ) fits, a joule more does not.
-    assert_eq!(b.fit(27_000.0, 100.0), Ok(()));
-    let Err(BatteryError::PlanTooLarge {
-        usable_wh,
-        smallest_battery_wh,
-        longest_s,
-        ..
-    }) = b.fit(27_001.0, 100.0)
-    else {
-        panic!("a joule over the usable energy must be refused");
-    };
-    close(usable_wh, 7.5, 1e-12);
-    close(smallest_battery_wh, 27_001.0 / 3600.0 / 0.75, 1e-12);
-    // 7.5 Wh at 100 W is 270 s.
-    close(longest_s, 270.0, 1e-9);
-    assert_eq!(b.check_horizon(270.0, 100.0), Ok(()));
-    assert!(b.check_horizon(270.001, 100.0).is_err());
-}

@@ -14,6 +14,8 @@
 //! - `solve`: the only file that imports clarabel; status → error.
 //! - `program`: the P1-shaped conic program with per-slot models, shared by every step.
 //! - `profile`: the trapezoid and S-curve speed profiles of the re-timed starts.
+//! - [`fence`](mod@fence): C12 and C13's rows, the detour starts and the repair of a
+//!   start that crosses a zone.
 //! - `propulsion`: its rows for the rotary-wing model (the induced power's restriction)
 //!   and for C9/C10, and the rotary bound's per-slot minimum power.
 //! - [`allocation`]: P2; [`trajectory`]: P4; [`alternating`](mod@alternating): Algorithm 1;
@@ -26,6 +28,7 @@ pub mod alternating;
 pub mod baselines;
 pub mod bound;
 mod conic;
+pub mod fence;
 pub mod job;
 pub mod joint;
 mod profile;
@@ -42,7 +45,7 @@ use crate::system::{self, Allocation, Energies, Trajectory};
 pub use allocation::{allocate, Allocated};
 pub use alternating::{alternating, alternating_from};
 pub use bound::{certified, Bound};
-pub use joint::{joint, joint_from};
+pub use joint::{joint, joint_continue, joint_from};
 
 /// Largest relative violation (MODEL.md's scales) a returned plan may have.
 pub const FEASIBILITY_TOL: f64 = 1e-6;
@@ -72,7 +75,7 @@ pub enum PlannerError {
     Numerical {
         /// Which program.
         program: &'static str,
-        /// The worst constraint, 1..=11 (C1..C11).
+        /// The worst constraint's number (C1..C13).
         constraint: usize,
         /// Largest relative violation found.
         violation: f64,

@@ -33,7 +33,7 @@ fn a_paper_plan_has_only_the_keys_of_version_1() {
     let v = serde_json::to_value(&file).unwrap();
     assert_eq!(v["schema_version"], 3);
     assert_eq!(SCHEMA_VERSION, 3);
-    for key in ["vehicle", "dynamics"] {
+    for key in ["vehicle", "dynamics", "battery", "fence"] {
         assert!(v.get(key).is_none(), "{key} in {v}");
     }
     assert!(v["scenario"].get("vehicle").is_none());
