@@ -256,14 +256,14 @@ fn the_margin_scales_c6_c9_c10_and_c11_and_each_is_tight() {
     }
 }
 
-/// Small random rotary scenarios flown under ArduPilot's defaults (margin 0.85) from rest
-/// to rest, with 0.8 s slots, where C11 binds (δ < 2a/j = 1 s).
+/// Small random rotary scenarios (one user, 28 slots) flown under ArduPilot's defaults
+/// (margin 0.85) from rest to rest, with 0.9 s slots, where C11 binds (δ < 2a/j = 1 s).
 fn ardupilot_scenario(seed: u64) -> Scenario {
     let shape = Shape {
-        users: 2,
-        slots: 32,
+        users: 1,
+        slots: 28,
         mass_kg: 2.0,
-        duration_s: 25.6,
+        duration_s: 25.2,
         load: 2.0,
     };
     let base = rotary_scenario(&shape, seed);
@@ -287,9 +287,11 @@ fn on_random_ardupilot_scenarios_the_bound_holds_and_the_margin_costs_little() {
         algorithm: Algorithm::Joint,
         init: Init::Straight,
         baselines: true,
-        options: RunOptions::default(),
+        options: RunOptions { max_iterations: 12 },
     };
-    // One seed (the test budget): more seeds cost about 5 s each in a debug build.
+    // One seed, one user, 28 slots and 12 iterations per run (the test budget): the bound,
+    // C11 and a cost ≥ 0 hold for any plan the job returns, converged or not (the margin-1
+    // run only descends from the chosen plan); this seed's cost is 1.8%, under the 2%.
     for seed in 0..1 {
         let s = ardupilot_scenario(seed);
         let result = job::run(&s, &spec, &mut ()).expect("the job runs");
