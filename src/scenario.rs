@@ -6,9 +6,12 @@
 use serde::{Deserialize, Serialize};
 
 use crate::airframe::{Airframe, BatteryError, VehicleError, VehicleFile};
-use crate::fence::{self, visibility, AreaFile, Fence, FenceError, KeepOutFile};
+use crate::fence::{self, AreaFile, Fence, FenceError, KeepOutFile};
 use crate::geo::Geodetic;
 use crate::plane::dist;
+use reach::{check_fence, limits_text};
+
+mod reach;
 
 /// The paper's scenario (its Table II), as bundled in `missions/paper.toml`.
 pub const PAPER_TOML: &str = include_str!("../missions/paper.toml");
@@ -54,21 +57,20 @@ pub enum ScenarioError {
     #[error(transparent)]
     Battery(#[from] BatteryError),
     /// The end cannot be reached in the horizon under the acceleration limit and rest at
-    /// the ends (C9, C10 with C6), counted on the slot clock as the checker does.
+    /// the ends (C9, C10 with C6), each scaled by the tracking margin, counted on the slot
+    /// clock as the checker does. C11 (jerk) is not counted: the reach is a relaxation.
     #[error(
         "`duration_s` = {duration_s}: flying {distance_m:.6} m from `start_m` to `end_m` in \
-         {slots} slots under `vehicle.max_acceleration_mps2` = {max_acceleration_mps2}{rest} \
-         and `max_speed_mps` = {max_speed_mps} reaches at most {reach_m:.6} m; it needs at \
-         least {shortest_s:.6} s"
+         {slots} slots under {limits} reaches at most {reach_m:.6} m; it needs at least \
+         {shortest_s:.6} s"
     )]
     UnreachableEnd {
         duration_s: f64,
         distance_m: f64,
         slots: usize,
-        max_acceleration_mps2: f64,
-        /// Which ends are at rest, as the message spells it.
-        rest: &'static str,
-        max_speed_mps: f64,
+        /// The limits as the message spells them: speed, acceleration, rest, margin, and
+        /// that C11 is not counted.
+        limits: String,
         reach_m: f64,
         shortest_s: f64,
     },
@@ -92,8 +94,7 @@ pub enum ScenarioError {
     #[error(
         "`duration_s` = {duration_s}: the shortest path from `start_m` to `end_m` around \
          {zones} inflated by `fence_margin_m` = {margin_m} m is {length_m:.3} m, beyond the \
-         {reach_m:.3} m reachable in T at `max_speed_mps` = {max_speed_mps}{limits}; it \
-         needs at least {shortest_s:.6} s"
+         {reach_m:.3} m reachable in T under {limits}; it needs at least {shortest_s:.6} s"
     )]
     Detour {
         duration_s: f64,
@@ -101,9 +102,8 @@ pub enum ScenarioError {
         margin_m: f64,
         length_m: f64,
         reach_m: f64,
-        max_speed_mps: f64,
-        /// " under the acceleration limit" or "".
-        limits: &'static str,
+        /// The limits as the message spells them (as in `UnreachableEnd`).
+        limits: String,
         shortest_s: f64,
     },
     /// A user's workload exceeds what it could process even with the UAV above it throughout.
@@ -327,25 +327,18 @@ impl Scenario {
         };
         airframe.check_battery_horizon(f.duration_s, f.max_speed_mps)?;
         let dynamics = airframe.dynamics;
-        if let Some(a) = dynamics.max_acceleration_mps2 {
-            if !dynamics.reaches(distance_m, f.duration_s, f.slots, f.max_speed_mps) {
-                let rest = match (dynamics.start_at_rest, dynamics.end_at_rest) {
-                    (true, true) => " from rest to rest",
-                    (true, false) => " from rest",
-                    (false, true) => " to rest",
-                    (false, false) => "",
-                };
-                return Err(ScenarioError::UnreachableEnd {
-                    duration_s: f.duration_s,
-                    distance_m,
-                    slots: f.slots,
-                    max_acceleration_mps2: a,
-                    rest,
-                    max_speed_mps: f.max_speed_mps,
-                    reach_m: dynamics.reach_m(f.duration_s, f.slots, f.max_speed_mps),
-                    shortest_s: dynamics.shortest_duration_s(distance_m, f.slots, f.max_speed_mps),
-                });
-            }
+        let speed_limit_mps = dynamics.speed_limit_mps(f.max_speed_mps);
+        if (dynamics.max_acceleration_mps2.is_some() || dynamics.tracking_margin < 1.0)
+            && !dynamics.reaches(distance_m, f.duration_s, f.slots, speed_limit_mps)
+        {
+            return Err(ScenarioError::UnreachableEnd {
+                duration_s: f.duration_s,
+                distance_m,
+                slots: f.slots,
+                limits: limits_text(&dynamics, f.max_speed_mps),
+                reach_m: dynamics.reach_m(f.duration_s, f.slots, speed_limit_mps),
+                shortest_s: dynamics.shortest_duration_s(distance_m, f.slots, speed_limit_mps),
+            });
         }
         let fence = Fence::new(
             f.fence_margin_m.unwrap_or(fence::DEFAULT_MARGIN_M),
@@ -412,6 +405,19 @@ impl Scenario {
         let mut file = self.file.clone();
         file.duration_s = duration_s;
         Self::from_file(file)
+    }
+
+    /// The speed a plan may fly, m·Vmax (C6 with the tracking margin m; Vmax when m = 1).
+    pub fn speed_limit_mps(&self) -> f64 {
+        self.airframe.dynamics.speed_limit_mps(self.max_speed_mps)
+    }
+
+    /// The same scenario with every tracking margin at 1 (C11 kept): what `margin_cost_j`
+    /// compares against.
+    pub fn without_margin(&self) -> Self {
+        let mut s = self.clone();
+        s.airframe.dynamics.tracking_margin = 1.0;
+        s
     }
 
     /// The same scenario without its area and keep-out zones: the zone-free problem whose
@@ -514,57 +520,6 @@ impl Scenario {
         }
         total(0.5 * (lo + hi)).max(total(0.0)).max(total(energy_j))
     }
-}
-
-/// q0 and qF outside every zone's margin and inside the area less it, and a path around
-/// the inflated zones that the vehicle can fly in T (checked only when the straight line
-/// enters a zone's margin; the area is convex, so it holds the line when it holds both ends).
-fn check_fence(f: &ScenarioFile, fence: &Fence, airframe: &Airframe) -> Result<(), ScenarioError> {
-    if fence.is_empty() {
-        return Ok(());
-    }
-    fence.check_end("start_m", f.start_m)?;
-    fence.check_end("end_m", f.end_m)?;
-    let blocking = visibility::blocking(fence, f.start_m, f.end_m);
-    if blocking.is_empty() {
-        return Ok(());
-    }
-    let zones = blocking
-        .iter()
-        .map(|&i| fence.zones[i].label.as_str())
-        .collect::<Vec<_>>()
-        .join(", ");
-    let margin_m = fence.margin_m;
-    let Some(path) = visibility::shortest(fence, f.start_m, f.end_m, 0.0, &[]) else {
-        return Err(ScenarioError::NoPath {
-            zones,
-            margin_m,
-            inside: if fence.area.is_some() {
-                " inside the area less the margin"
-            } else {
-                ""
-            },
-        });
-    };
-    let length_m = fence::polyline_m(&path);
-    let d = airframe.dynamics;
-    if d.reaches(length_m, f.duration_s, f.slots, f.max_speed_mps) {
-        return Ok(());
-    }
-    Err(ScenarioError::Detour {
-        duration_s: f.duration_s,
-        zones,
-        margin_m,
-        length_m,
-        reach_m: d.reach_m(f.duration_s, f.slots, f.max_speed_mps),
-        max_speed_mps: f.max_speed_mps,
-        limits: if d.limited() {
-            " under the acceleration limit"
-        } else {
-            ""
-        },
-        shortest_s: d.shortest_duration_s(length_m, f.slots, f.max_speed_mps),
-    })
 }
 
 fn range(key: &str, value: impl std::fmt::Display, expected: &'static str) -> ScenarioError {

@@ -1,8 +1,9 @@
 //! The paper's system model (MODEL.md, `docs/model.md`): channel gains, harvested energy,
 //! computing and offloading energies, propulsion by the scenario's model (the paper's or
 //! the rotary wing's), and the independent checker of constraints C1–C8 and, where the
-//! vehicle has an acceleration limit, C9 and C10, and where the scenario has them, C12
-//! (keep-out zones) and C13 (the area).
+//! vehicle has an acceleration limit, C9 and C10, where it has a jerk limit, C11 (C6, C9,
+//! C10 and C11 at the tracking margin's share of each limit), and where the scenario has
+//! them, C12 (keep-out zones) and C13 (the area).
 //!
 //! Pure functions of a [`Scenario`], a trajectory and an allocation. The planner builds its
 //! conic programs from the same formulas but never calls back into this checker's logic to
@@ -118,6 +119,10 @@ pub struct Violations {
     /// the vehicle has a_max, 0 when neither end is at rest.
     #[serde(rename = "C10", default, skip_serializing_if = "Option::is_none")]
     pub c10: Option<f64>,
+    /// Jerk, `‖v[n+1] − 2v[n] + v[n−1]‖ ≤ j_max δ²` (with `v[−1] = 0`, `v[N] = 0` at an end
+    /// at rest): present when the vehicle has j_max.
+    #[serde(rename = "C11", default, skip_serializing_if = "Option::is_none")]
+    pub c11: Option<f64>,
     /// Keep-out, `(d_f − clearance)⁺ / d_f` over every segment and zone: present when the
     /// scenario has keep-out zones.
     #[serde(rename = "C12", default, skip_serializing_if = "Option::is_none")]
@@ -133,7 +138,7 @@ impl Violations {
         self.as_array().into_iter().fold(0.0, f64::max)
     }
 
-    /// The values present, in order C1..C8, then C9, C10, C12, C13 where present.
+    /// The values present, in order C1..C8, then C9, C10, C11, C12, C13 where present.
     pub fn as_array(&self) -> Vec<f64> {
         self.numbered().into_iter().map(|(_, v)| v).collect()
     }
@@ -143,7 +148,13 @@ impl Violations {
         let fixed = [
             self.c1, self.c2, self.c3, self.c4, self.c5, self.c6, self.c7, self.c8,
         ];
-        let optional = [(9, self.c9), (10, self.c10), (12, self.c12), (13, self.c13)];
+        let optional = [
+            (9, self.c9),
+            (10, self.c10),
+            (11, self.c11),
+            (12, self.c12),
+            (13, self.c13),
+        ];
         (1..)
             .zip(fixed)
             .chain(optional.into_iter().filter_map(|(i, v)| Some((i, v?))))
@@ -286,7 +297,9 @@ pub fn check_shapes(
 }
 
 /// The independent checker: relative violation of every constraint C1–C8 of MODEL.md, and
-/// of C9, C10 (`docs/model.md`) when the scenario's vehicle has an acceleration limit.
+/// of C9, C10 (`docs/model.md`) when the scenario's vehicle has an acceleration limit and
+/// C11 when it has a jerk limit. C6, C9, C10 and C11 are judged against the tracking
+/// margin's share m of each limit, on the scale of that share.
 ///
 /// Fails only when the shapes are wrong (see [`check_shapes`]); a violated constraint is
 /// a value in the result, not an error.
@@ -309,6 +322,7 @@ pub fn check(
         c8: 0.0,
         c9: None,
         c10: None,
+        c11: None,
         c12: None,
         c13: None,
     };
@@ -352,18 +366,18 @@ pub fn check(
     for &f in &alloc.uav_cpu_hz {
         worst(&mut v.c8, (-s.computed_bits(f)).max(0.0) / total_bits);
     }
-    // C6: speed limit on every segment.
-    let step_max = s.max_speed_mps * s.slot_s();
+    // C6: speed limit (m Vmax) on every segment.
+    let step_max = s.speed_limit_mps() * s.slot_s();
     for w in trajectory.windows(2) {
         worst(&mut v.c6, (dist(w[0], w[1]) - step_max).max(0.0) / step_max);
     }
-    // C7: endpoints.
-    let scale = dist(s.start_m, s.end_m).max(step_max);
+    // C7: endpoints, on the scale of the whole of Vmax δ.
+    let scale = dist(s.start_m, s.end_m).max(s.max_speed_mps * s.slot_s());
     let end_error = dist(trajectory[0], s.start_m).max(dist(trajectory[n_slots], s.end_m));
     worst(&mut v.c7, end_error / scale);
-    // C9, C10: acceleration limit and rest at the ends, on the scale a_max δ.
+    // C9, C10: acceleration limit and rest at the ends, on the scale m a_max δ.
     let dynamics = s.airframe.dynamics;
-    if let Some(a) = dynamics.max_acceleration_mps2 {
+    if let Some(a) = dynamics.acceleration_limit_mps2() {
         let step = a * s.slot_s();
         let vel = velocities_mps(s, trajectory);
         let (mut c9, mut c10) = (0.0, 0.0);
@@ -381,6 +395,15 @@ pub fn check(
         }
         v.c9 = Some(c9);
         v.c10 = Some(c10);
+    }
+    // C11: jerk, on the scale m j_max δ².
+    if let Some(j) = dynamics.jerk_limit_mps3() {
+        let step = j * s.slot_s() * s.slot_s();
+        let mut c11 = 0.0;
+        for d in velocity_second_differences(s, trajectory) {
+            worst(&mut c11, (norm(d) - step).max(0.0) / step);
+        }
+        v.c11 = Some(c11);
     }
     // C12, C13: every segment against every zone, every point inside the area, with the margin.
     let margin_m = s.fence.margin_m;

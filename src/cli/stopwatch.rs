@@ -79,6 +79,7 @@ impl<'a> Stopwatch<'a> {
                 RunId::JointRacetrack => "joint (loop)",
                 RunId::JointDetour(_) => "joint (detour)",
                 RunId::ZoneFree => "joint (zone-free)",
+                RunId::MarginOne => "joint (margin 1)",
             },
             Task::Start(_) => "start",
             Task::Bound => "bound",

@@ -90,7 +90,8 @@ pub(super) fn clear(s: &Scenario, q: &[[f64; 2]]) -> bool {
 }
 
 /// A detour timed on the slot clock as the baselines are: constant speed, or under an
-/// acceleration limit the fastest trapezoid that meets C6, C9, C10.
+/// acceleration limit the fastest trapezoid that meets C6, C9, C10 (under a jerk limit
+/// the S-curve that meets C11 too).
 fn timed(s: &Scenario, d: &Detour) -> Result<Trajectory, PlannerError> {
     let length_m = d.length_m();
     let at = |w: f64| visibility::along_polyline(&d.path, w);
@@ -100,7 +101,7 @@ fn timed(s: &Scenario, d: &Detour) -> Result<Trajectory, PlannerError> {
 /// The detour starts: for each zone the straight line enters (with its margin), the
 /// shortest path passing it on the left and on the right, timed, each keeping the margin
 /// on every slot's chord (the outlines are widened until the chords clear them), and
-/// meeting C6, C9, C10; the shortest first. Empty when the line enters no zone.
+/// meeting C6, C9, C10, C11; the shortest first. Empty when the line enters no zone.
 pub fn detour_starts(s: &Scenario) -> Vec<(String, Result<Trajectory, PlannerError>)> {
     let fence = &s.fence;
     if visibility::blocking(fence, s.start_m, s.end_m).is_empty() {

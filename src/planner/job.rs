@@ -37,6 +37,7 @@ use crate::scenario::Scenario;
 use crate::system::Trajectory;
 use shared::{Begun, Shared};
 
+mod margin;
 mod plan_file;
 mod shared;
 mod zoned;
@@ -120,6 +121,8 @@ pub enum RunId {
     JointSemicircle,
     /// Joint from the racetrack, one of the rotary model's starts.
     JointRacetrack,
+    /// Joint from the chosen plan with the tracking margin at 1: what the margin costs.
+    MarginOne,
     /// Joint from a detour around the zones (index into [`JobResult::detour_labels`]).
     JointDetour(usize),
     /// Joint from the line on the zone-free problem, for the zones' price.
@@ -146,6 +149,7 @@ impl RunId {
             RunId::JointStraight => "joint_straight",
             RunId::JointSemicircle => "joint_semicircle",
             RunId::JointRacetrack => "joint_loop",
+            RunId::MarginOne => "margin_1",
             RunId::JointDetour(_) => "joint_detour",
             RunId::ZoneFree => "zone_free",
         }
@@ -235,6 +239,9 @@ pub struct JobResult {
     /// The certified lower bound, unless the spec left it out (with zones, the
     /// zone-free problem's).
     pub bound: Option<Result<Bound, PlannerError>>,
+    /// The chosen plan re-planned with tracking margin 1 (C11 kept), when the margin is
+    /// below 1 and the spec runs the baselines (see `job/margin.rs`).
+    pub margin_one: Option<PlannedRun>,
     /// With zones: the detour starts' labels, for [`RunId::JointDetour`]'s index.
     pub detour_labels: Vec<String>,
     /// With zones and baselines: joint from the line on the zone-free problem.
@@ -304,6 +311,7 @@ pub fn run(
             baselines: None,
             starts: Vec::new(),
             bound: None,
+            margin_one: None,
             detour_labels: Vec::new(),
             zone_free: None,
         });
@@ -452,6 +460,7 @@ pub fn run(
         }
         first => higher(shared.certify(s, best_j), first),
     };
+    let margin_one = margin::unmargined(s, &chosen, opts, shared);
     Ok(JobResult {
         algorithm,
         chosen_run,
@@ -459,6 +468,7 @@ pub fn run(
         baselines: Some(baselines),
         starts,
         bound: Some(bound),
+        margin_one,
         detour_labels: Vec::new(),
         zone_free: None,
     })

@@ -13,6 +13,7 @@
 //! - `conic`: a small builder over Clarabel's CSC form and cones.
 //! - `solve`: the only file that imports clarabel; status → error.
 //! - `program`: the P1-shaped conic program with per-slot models, shared by every step.
+//! - `profile`: the trapezoid and S-curve speed profiles of the re-timed starts.
 //! - [`fence`](mod@fence): C12 and C13's rows, the detour starts and the repair of a
 //!   start that crosses a zone.
 //! - `propulsion`: its rows for the rotary-wing model (the induced power's restriction)
@@ -30,6 +31,7 @@ mod conic;
 pub mod fence;
 pub mod job;
 pub mod joint;
+mod profile;
 mod program;
 mod propulsion;
 pub mod racetrack;

@@ -5,6 +5,7 @@ mod random_scenarios;
 mod baselines_vehicle;
 mod field_scenario;
 mod job;
+mod limits;
 mod paper;
 mod plan_vehicle;
 mod random;

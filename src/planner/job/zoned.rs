@@ -249,6 +249,7 @@ pub(super) fn run<O: JobObserver>(
         Some(first) if rotary || !redo_bound(&first, incumbent_j, best_j) => first,
         first => higher(shared.certify(&free, best_j), first),
     };
+    let margin_one = super::margin::unmargined(s, &chosen, opts, shared);
     Ok(JobResult {
         algorithm,
         chosen_run,
@@ -256,6 +257,7 @@ pub(super) fn run<O: JobObserver>(
         baselines: Some(baselines),
         starts: starts_out,
         bound: Some(bound),
+        margin_one,
         detour_labels: detours.into_iter().map(|(label, _)| label).collect(),
         zone_free: Some(zone_free),
     })
