@@ -242,7 +242,7 @@ fn signing_setup_then_only_the_key_is_answered_until_disabled() {
         out.contains("uploaded 10 items") && out.contains("signed, no frame dropped"),
         "{out}"
     );
-    let quick = ["--timeout-ms", "300", "--retries", "1"];
+    let quick = ["--timeout-ms", "150", "--retries", "1"];
     let (code, _, _) = mavplan(&[&["clear", "--url", &url][..], &quick].concat());
     assert_eq!(code, 1, "an unsigned clear is ignored");
     let (code, _, err) = mavplan(&[
@@ -252,7 +252,7 @@ fn signing_setup_then_only_the_key_is_answered_until_disabled() {
         "--signing-passphrase",
         "other",
         "--heartbeat-wait-ms",
-        "800",
+        "300",
     ]);
     assert_eq!(code, 1);
     assert!(err.contains("no signed reply with this key"), "{err}");
@@ -335,7 +335,7 @@ fn a_mock_told_to_refuse_setup_signing_stays_unsigned() {
         "--signing-passphrase",
         "refused",
         "--heartbeat-wait-ms",
-        "800",
+        "300",
     ]);
     assert_eq!(code, 1, "{err}");
     assert!(err.contains("did not take the key"), "{err}");

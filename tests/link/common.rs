@@ -51,14 +51,25 @@ pub fn mission(n: u16) -> Mission {
     Mission::new(items).expect("a valid test mission")
 }
 
-/// Starts a mock on an ephemeral loopback port.
+/// Starts a mock on an ephemeral loopback port that heartbeats every 100 ms, so a test
+/// finds it at once; finding a vehicle at ArduPilot's once-a-second pace is
+/// [`start_paced_mock`]'s.
 pub async fn start_mock(autopilot: Config, version: MavlinkVersion, faults: Faults) -> MockHandle {
+    start_signed_mock(autopilot, version, faults, None).await
+}
+
+/// Starts a mock on an ephemeral loopback port with `autopilot`'s own heartbeat period
+/// (ArduPilot's once a second by default).
+pub async fn start_paced_mock(
+    autopilot: Config,
+    version: MavlinkVersion,
+    faults: Faults,
+) -> MockHandle {
     launch(autopilot, version, faults, None).await
 }
 
 /// Starts a mock on an ephemeral loopback port that signs with `key` (and, without one,
-/// takes SETUP_SIGNING). It heartbeats every 100 ms, so the signing tests find it at once;
-/// finding a vehicle at ArduPilot's once-a-second pace is [`start_mock`]'s.
+/// takes SETUP_SIGNING), heartbeating every 100 ms.
 pub async fn start_signed_mock(
     autopilot: Config,
     version: MavlinkVersion,

@@ -7,7 +7,7 @@
 
 use std::time::Duration;
 
-use crate::common::{attach, bounded, connect_to, mission, start_mock, MISSION};
+use crate::common::{attach, bounded, connect_to, mission, start_mock, start_paced_mock, MISSION};
 use mavlink::dialects::common::{
     MavMessage, MavMissionResult, MISSION_ACK_DATA, MISSION_CLEAR_ALL_DATA,
     MISSION_REQUEST_INT_DATA, MISSION_REQUEST_LIST_DATA,
@@ -231,7 +231,9 @@ async fn mavlink1_autopilot_works() {
             request_with_v1_message: true,
             ..Config::default()
         };
-        let mock = start_mock(config, MavlinkVersion::V1, Faults::default()).await;
+        // ArduPilot's once-a-second heartbeat: the session finds the vehicle, and its
+        // version, at that pace.
+        let mock = start_paced_mock(config, MavlinkVersion::V1, Faults::default()).await;
         let mut gcs = connect_to(mock.local_addr(), Settings::default()).await;
         assert_eq!(gcs.found.version, MavlinkVersion::V1);
         let report = gcs
