@@ -433,8 +433,8 @@ pub fn run_plan(args: PlanArgs) -> anyhow::Result<()> {
 
 /// `mavplan sweep`: the paper's Fig. 3 as CSV and SVG.
 ///
-/// Fails when the scenario cannot be used at one of the durations, its job fails, or an
-/// output cannot be written.
+/// Fails when the scenario cannot be used at one of the durations (all are checked before
+/// the first is planned), its job fails, or an output cannot be written.
 pub fn run_sweep(args: SweepArgs) -> anyhow::Result<()> {
     let base = load_scenario(&args.scenario)?;
     let spec = args.algorithm.spec()?;
@@ -449,10 +449,17 @@ pub fn run_sweep(args: SweepArgs) -> anyhow::Result<()> {
         .chain(RunId::BASELINES.map(RunId::name))
         .collect();
     let mut series: Vec<Vec<(f64, f64)>> = vec![Vec::new(); names.len()];
-    for &t in &args.duration {
-        let s = base
-            .with_duration(t)
-            .with_context(|| format!("--duration {t}"))?;
+    // Every duration is checked before the first is planned: a bad one is known at once.
+    let scenarios = args
+        .duration
+        .iter()
+        .map(|&t| {
+            base.with_duration(t)
+                .map(|s| (t, s))
+                .with_context(|| format!("--duration {t}"))
+        })
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    for (t, s) in scenarios {
         bar.set_message(format!("T = {t} s"));
         let job = job::run(&s, &spec, &mut ()).with_context(|| args.algorithm.what())?;
         let mut values = vec![Some(job.chosen.energies.objective)];

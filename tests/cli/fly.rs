@@ -221,11 +221,11 @@ fn bad_input_exits_2_and_vehicle_failures_exit_1() {
     let idle = Mock::start(&["--time-scale", "10"]);
     let (code, text) = fly(
         &field_plan(),
-        &["--url", &idle.address, "--wait-s", "1", "--out", out],
+        &["--url", &idle.address, "--wait-s", "0.3", "--out", out],
     );
     assert_eq!(code, 1, "{text}");
     assert!(
-        text.contains("waiting up to 1 s for the pilot to arm and switch to AUTO"),
+        text.contains("waiting up to 0.3 s for the pilot to arm and switch to AUTO"),
         "{text}"
     );
     assert!(

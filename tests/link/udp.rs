@@ -84,7 +84,15 @@ async fn lossy_upload(seed: u64, config: Config) {
     };
     let autopilot = config.autopilot;
     let mock = start_mock(config, MavlinkVersion::V2, faults).await;
-    let mut gcs = attach(mock.local_addr(), Settings::default(), autopilot).await;
+    let mut gcs = attach(
+        mock.local_addr(),
+        Settings {
+            min_resend: Duration::from_millis(5),
+            ..Settings::default()
+        },
+        autopilot,
+    )
+    .await;
     let result = gcs
         .upload(&mission(100), true, &mut |_| {}, &never_cancel())
         .await;
@@ -100,7 +108,9 @@ async fn lossy_upload(seed: u64, config: Config) {
     mock.stop().await.unwrap();
 }
 
-/// Two seeds and both autopilots, the four uploads at once.
+/// Two seeds and both autopilots, the four uploads at once. Fast resends may go down to
+/// 5 ms: loopback answers in well under a millisecond, and the default 20 ms floor (for
+/// radio links) would spend most of the test waiting.
 #[tokio::test]
 async fn twenty_percent_loss_each_way_with_duplicates_and_reordering_verifies() {
     bounded(180, async {

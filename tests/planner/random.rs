@@ -79,38 +79,61 @@ fn run_case(shape: Shape, seed: u64) -> f64 {
 
 #[test]
 fn paper_like_random_scenarios() {
-    for seed in 0..4 {
-        let shape = Shape {
-            users: 2 + seed as usize * 2,
-            slots: 40,
-            mass_kg: 9.65,
-            duration_s: 2.0,
-            load: 1.3,
-        };
-        run_case(shape, seed);
-    }
+    [0, 3].into_iter().for_each(paper_like_case);
+}
+
+/// [`paper_like_random_scenarios`] at the seeds between: left out of `cargo test`'s time
+/// budget and run by `.ci/run` (`cargo test --test planner -- --ignored`).
+#[test]
+#[ignore = "more seeds of a property cargo test holds: .ci/run runs them with --ignored"]
+fn paper_like_random_scenarios_more_seeds() {
+    [1, 2].into_iter().for_each(paper_like_case);
+}
+
+fn paper_like_case(seed: u64) {
+    let shape = Shape {
+        users: 2 + seed as usize * 2,
+        slots: 40,
+        mass_kg: 9.65,
+        duration_s: 2.0,
+        load: 1.3,
+    };
+    run_case(shape, seed);
 }
 
 /// A light UAV, heavy loads and a longer horizon: UAV computing matters and the optimal
-/// path bends by metres.
+/// path bends by metres (seed 10, K = 7).
 #[test]
 fn light_uav_heavy_load_bends_the_path() {
-    let mut largest_bend_m: f64 = 0.0;
-    // Seeds 10 and 12 (K = 7 and 4); ten users are `large_random_scenario`'s, at N = 200.
-    for seed in [10, 12] {
-        let shape = Shape {
-            users: 4 + (seed as usize % 3) * 3,
-            slots: 60,
-            mass_kg: 0.05,
-            duration_s: 6.0,
-            load: 3.0,
-        };
-        largest_bend_m = largest_bend_m.max(run_case(shape, seed));
-    }
+    let bend_m = light_uav_case(10);
     assert!(
-        largest_bend_m > 1.0,
-        "the optimal paths stayed within {largest_bend_m} m of the line"
+        bend_m > 1.0,
+        "the optimal path stayed within {bend_m} m of the line"
     );
+}
+
+/// [`light_uav_heavy_load_bends_the_path`] at seed 12 (K = 4), left out of `cargo test`'s
+/// time budget and run by `.ci/run`.
+#[test]
+#[ignore = "more seeds of a property cargo test holds: .ci/run runs them with --ignored"]
+fn light_uav_heavy_load_bends_the_path_more_seeds() {
+    let bend_m = light_uav_case(12);
+    assert!(
+        bend_m > 1.0,
+        "the optimal path stayed within {bend_m} m of the line"
+    );
+}
+
+/// Ten users are `large_random_scenario`'s, at N = 200.
+fn light_uav_case(seed: u64) -> f64 {
+    let shape = Shape {
+        users: 4 + (seed as usize % 3) * 3,
+        slots: 60,
+        mass_kg: 0.05,
+        duration_s: 6.0,
+        load: 3.0,
+    };
+    run_case(shape, seed)
 }
 
 /// The largest size the generator makes (K = 10, N = 200): a whole-field-sized run, so it

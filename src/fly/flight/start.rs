@@ -163,7 +163,7 @@ impl Flight {
             let wanted = pilot_wanted(&self.config);
             let state = self.state_text();
             self.say(format!(
-                "waiting up to {wait:.0} s for the pilot to {wanted} (the vehicle is {state})"
+                "waiting up to {wait} s for the pilot to {wanted} (the vehicle is {state})"
             ));
             self.phase = Phase::AwaitPilot { since: now };
             self.await_pilot(now, now);
