@@ -52,7 +52,7 @@ pub(crate) const DT_S: f64 = 0.01;
 const CRAWL_MPS: f64 = 0.2;
 
 /// The jerk-limited speed tracker: one step toward `target` from (v, a).
-fn track(vehicle: &Vehicle, v: f64, a: f64, target: f64, dt: f64) -> (f64, f64) {
+pub(crate) fn track(vehicle: &Vehicle, v: f64, a: f64, target: f64, dt: f64) -> (f64, f64) {
     let j = vehicle.jerk_mps3;
     let gap = target - v;
     // Acceleration wanted now: full effort, or easing off so that a reaches 0 as v reaches

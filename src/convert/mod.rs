@@ -15,7 +15,7 @@ pub mod deviation;
 pub mod export;
 pub mod fidelity;
 pub mod figures;
-mod path;
+pub(crate) mod path;
 pub mod resample;
 pub mod route;
 pub mod vehicle;

@@ -26,13 +26,18 @@ pub struct Gains {
 }
 
 impl Default for Gains {
-    /// Gains for a multirotor that takes about a second to reach a new speed (ArduCopter's
-    /// jerk-limited 1 m/s³ ramps): the proportional term closes a metre in about two
-    /// seconds, the integral takes out a 10 % speed error in about ten.
+    /// Gains designed against ArduCopter's response to DO_CHANGE_SPEED in AUTO as the
+    /// paced field record shows it (docs/fly.md, "Pacing"): the speed follows the command
+    /// after a dead time of 1.0–1.4 s and a first-order lag of 1.9–2.5 s, so the loop
+    /// from commanded speed to along-track position is `e^(−sτ) / (s (1 + sT))`. At
+    /// 0.2 /s and 0.005 /s² it crosses over at 0.18–0.19 rad/s with 47–50° of phase margin
+    /// and 11–14 dB of gain margin over the three identifications (ad8b782's 0.6 /s and
+    /// 0.08 /s² had −5…4° and −1…1 dB: the limit cycle the record shows). The integral
+    /// learns a vehicle that flies 10 % off what it is told in about 40 s.
     fn default() -> Self {
         Self {
-            proportional_per_s: 0.6,
-            integral_per_s2: 0.08,
+            proportional_per_s: 0.2,
+            integral_per_s2: 0.005,
             integral_limit_mps: 1.5,
         }
     }
@@ -105,19 +110,19 @@ mod tests {
         assert_eq!(pacer.update(0.0, 0.0, 1.0), Some(1.0));
         assert_eq!(pacer.update(0.1, 0.0, 1.0), None, "2 Hz at most");
         assert_eq!(
-            pacer.update(0.5, 10.0, 1.0),
+            pacer.update(0.5, 20.0, 1.0),
             Some(3.0),
             "clamped to the maximum"
         );
-        assert_eq!(pacer.update(1.0, -10.0, 1.0), Some(MIN_SPEED_MPS));
+        assert_eq!(pacer.update(1.0, -20.0, 1.0), Some(MIN_SPEED_MPS));
         // A steady lag of 0.5 m: the integral grows the command beyond the P term.
         let mut lag = Pacer::new(Gains::default(), 10.0);
         let mut last = 0.0;
-        for i in 0..=20 {
+        for i in 0..=80 {
             if let Some(v) = lag.update(f64::from(i) * 0.5, 0.5, 1.0) {
                 last = v;
             }
         }
-        assert!(last > 1.0 + 0.6 * 0.5 + 0.3, "{last}");
+        assert!(last > 1.0 + 0.2 * 0.5 + 0.05, "{last}");
     }
 }

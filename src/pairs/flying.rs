@@ -1,7 +1,8 @@
 //! The flight ([`crate::fly`]) against the flying mock's vehicle
 //! ([`crate::mock::sim_vehicle`]) on simulated time, every command and report through its
 //! MAVLink spelling ([`crate::link::command`]) and the HEARTBEAT the mock's server streams:
-//! the field mission flown paced, open loop and followed, and the sequence's failures.
+//! the field mission flown paced, open loop and followed (the sequence's failures are in
+//! `failures.rs`).
 
 use std::time::{Duration, Instant};
 
@@ -109,13 +110,13 @@ impl Mock {
 pub(super) struct Flown {
     pub(super) outcome: Result<(), FlyError>,
     pub(super) said: Vec<String>,
-    counts: Counts,
+    pub(super) counts: Counts,
     /// The figures of the record (what the vehicle reported, GPS noise and all).
-    figures: Option<Figures>,
+    pub(super) figures: Option<Figures>,
     /// The figures of where the vehicle truly was at the same reports.
-    truth: Option<Figures>,
+    pub(super) truth: Option<Figures>,
     /// The vehicle's mode at the end.
-    final_mode: Mode,
+    pub(super) final_mode: Mode,
     /// The flight's energy record from the record's time zero.
     pub(super) energy: EnergyRecord,
     /// What the mock's battery truly gave over the same span, Wh.
@@ -127,6 +128,9 @@ pub(super) struct Flown {
     pub(super) asked: Vec<String>,
     /// The vehicle was armed at some point.
     pub(super) armed: bool,
+    /// Per position report after time zero: plan time and the loop's along-track error
+    /// (m).
+    pub(super) along: Vec<(f64, f64)>,
 }
 
 /// How the simulated vehicle misbehaves: the flying mock's faults.
@@ -184,6 +188,8 @@ pub(super) struct Run {
     /// `--limit-share`, and whether the limits are enforced (`--no-limit-check`: not).
     pub(super) limit_share: f64,
     pub(super) limit_check: bool,
+    /// The pacing loop's gains.
+    pub(super) gains: Gains,
 }
 
 impl Run {
@@ -200,6 +206,7 @@ impl Run {
             silent_at_s: None,
             limit_share: DEFAULT_SHARE,
             limit_check: true,
+            gains: Gains::default(),
         }
     }
 }
@@ -265,7 +272,7 @@ pub(super) fn fly(run: Run) -> Flown {
         arm,
         wait: Duration::from_secs(run.wait_s),
         max_speed_mps: loaded.scenario.max_speed_mps,
-        gains: Gains::default(),
+        gains: run.gains,
         frame: frame.clone(),
         path: PlannedPath::new(plan),
         mission: agreed,
@@ -282,7 +289,7 @@ pub(super) fn fly(run: Run) -> Flown {
     let (mut track, mut truth, mut said) = (Vec::new(), Vec::new(), Vec::new());
     let mut drawn: Vec<(f64, f64)> = Vec::new();
     let mut elapsed = Duration::ZERO;
-    let (mut asked, mut armed) = (Vec::new(), false);
+    let (mut asked, mut armed, mut along) = (Vec::new(), false, Vec::new());
     let outcome = loop {
         while let Some(c) = flight.poll_transmit() {
             mock.send(&c, elapsed, &mut asked);
@@ -290,7 +297,12 @@ pub(super) fn fly(run: Run) -> Flown {
         armed |= mock.vehicle.is_armed();
         while let Some(event) = flight.poll_event() {
             match event {
-                Event::Sample(s) => track.push([s.fix.time_s, s.position_m[0], s.position_m[1]]),
+                Event::Sample(s) => {
+                    track.push([s.fix.time_s, s.position_m[0], s.position_m[1]]);
+                    if let (Some(t), Some(e)) = (s.plan_t_s, s.along_error_m) {
+                        along.push((t, e));
+                    }
+                }
                 Event::Said(text) => said.push(text),
                 Event::TimeZero(_) | Event::VehicleText(_) => {}
             }
@@ -349,10 +361,11 @@ pub(super) fn fly(run: Run) -> Flown {
         asked,
         armed,
         fitted_offset_s: fitted_offset_s(&track, plan, flight.time_zero_s()),
+        along,
     }
 }
 
-fn faults(speed_scale: f64, gps_noise_m: f64) -> Faults {
+pub(super) fn faults(speed_scale: f64, gps_noise_m: f64) -> Faults {
     Faults {
         speed_scale,
         gps_noise_m,
@@ -361,8 +374,8 @@ fn faults(speed_scale: f64, gps_noise_m: f64) -> Faults {
 }
 
 /// The loop keeps time on a vehicle that flies 0.9× or 1.1× what it is told, and on
-/// noisy positions: where the vehicle truly was stays within 1 m of the plan and arrives
-/// within 0.3 s. (The record itself carries the noise on top, which no loop can take
+/// noisy positions: where the vehicle truly was stays within 1 m of the plan (1.5 m with
+/// a speed fault) and arrives within 0.3 s. (The record itself carries the noise on top, which no loop can take
 /// out.)
 #[test]
 fn paced_flights_keep_time_whatever_the_vehicle_makes_of_the_speed() {
@@ -370,8 +383,12 @@ fn paced_flights_keep_time_whatever_the_vehicle_makes_of_the_speed() {
         let flown = fly(Run::new(How::Pace, faults(scale, noise)));
         assert_eq!(flown.outcome, Ok(()), "{:?}", flown.said);
         let (f, truth) = (flown.figures.unwrap(), flown.truth.unwrap());
+        // A 10 % speed fault is learnt by the integral in about 40 s; until then the
+        // proportional term alone holds it at 0.1 v / 0.2 /s ≈ 0.85 m, a little more
+        // while the plan speeds up.
+        let bound = if scale == 1.0 { 1.0 } else { 1.5 };
         assert!(
-            truth.max_deviation_m <= 1.0,
+            truth.max_deviation_m <= bound,
             "×{scale}, {noise} m: {truth:?}"
         );
         assert!(
@@ -425,176 +442,4 @@ fn following_keeps_within_a_few_decimetres() {
         let offset = flown.fitted_offset_s.unwrap();
         assert!(offset.abs() <= 0.3, "{autopilot:?}: fitted {offset:+.3} s");
     }
-}
-
-#[test]
-fn a_vehicle_away_from_the_takeoff_point_is_not_armed() {
-    let flown = fly(Run {
-        offset_m: [30.0, -40.0],
-        ..Run::new(How::Pace, Faults::default())
-    });
-    let Err(FlyError::FarFromTakeoff { distance_m, .. }) = flown.outcome else {
-        panic!("{:?}", flown.outcome);
-    };
-    assert!((distance_m - 50.0).abs() < 0.1, "{distance_m}");
-    assert!(
-        !flown.said.iter().any(|s| s.contains("arming")),
-        "{:?}",
-        flown.said
-    );
-}
-
-#[test]
-fn without_arm_it_waits_for_the_pilot_and_says_for_what() {
-    let flown = fly(Run {
-        arm: false,
-        wait_s: 5,
-        ..Run::new(How::Pace, Faults::default())
-    });
-    assert!(
-        matches!(flown.outcome, Err(FlyError::NeverStarted { .. })),
-        "{:?}",
-        flown.outcome
-    );
-    assert!(flown.said[2].contains("switch to AUTO"), "{:?}", flown.said);
-}
-
-/// Before its GPS fix the mock refuses what the autopilot refuses: ArduCopter GUIDED
-/// (FAILED, "PreArm: …"), PX4 arming (TEMPORARILY_REJECTED). The flight asks again.
-#[test]
-fn arming_is_retried_while_refused_and_given_up_after_the_wait() {
-    // The fix comes at 8 s: the step succeeds after being refused.
-    let late_fix = Faults {
-        gps_fix_after: Duration::from_secs(8),
-        ..Faults::default()
-    };
-    for (autopilot, refused) in [
-        (
-            Autopilot::ArduPilot,
-            "switching to GUIDED: refused (PreArm: Mode change: waiting for GPS 3D fix)",
-        ),
-        (
-            Autopilot::Px4,
-            "arming: refused (Arming denied: no valid position estimate)",
-        ),
-    ] {
-        let flown = fly(Run {
-            autopilot,
-            ..Run::new(How::Record, late_fix.clone())
-        });
-        assert_eq!(flown.outcome, Ok(()), "{autopilot:?}: {:?}", flown.said);
-        assert!(
-            flown.said.iter().any(|s| s.contains(refused)),
-            "{autopilot:?}: {:?}",
-            flown.said
-        );
-    }
-    // … but not within a 4 s wait.
-    let guided = fly(Run {
-        wait_s: 4,
-        ..Run::new(How::Record, late_fix.clone())
-    });
-    assert!(
-        matches!(&guided.outcome, Err(FlyError::Command { what, why })
-            if what == "switching to GUIDED" && why.starts_with("refused for 4 s")),
-        "{:?}",
-        guided.outcome
-    );
-    let arming = fly(Run {
-        wait_s: 4,
-        autopilot: Autopilot::Px4,
-        ..Run::new(How::Record, late_fix)
-    });
-    assert!(
-        matches!(arming.outcome, Err(FlyError::ArmingRefused { .. })),
-        "{:?}",
-        arming.outcome
-    );
-}
-
-#[test]
-fn auto_refused_is_a_vehicle_failure() {
-    let flown = fly(Run::new(
-        How::Pace,
-        Faults {
-            denied_modes: vec![sim_vehicle::Mode::Auto],
-            ..Faults::default()
-        },
-    ));
-    let Err(FlyError::Command { what, why }) = &flown.outcome else {
-        panic!("{:?}", flown.outcome);
-    };
-    assert!(
-        what.contains("AUTO") && why.contains("MAV_RESULT 2"),
-        "{what}: {why}"
-    );
-}
-
-#[test]
-fn rejected_speed_commands_are_counted_and_the_mission_flies_on() {
-    let flown = fly(Run::new(
-        How::Pace,
-        Faults {
-            denied: vec![MavCmd::MAV_CMD_DO_CHANGE_SPEED],
-            ..faults(0.9, 0.0)
-        },
-    ));
-    let c = flown.counts;
-    assert!(
-        c.speed_commands > 300 && c.rejected_commands == c.speed_commands,
-        "{c:?}"
-    );
-    assert!(
-        matches!(
-            flown.outcome,
-            Err(FlyError::SpeedRejected { result: 2, .. })
-        ),
-        "{:?}",
-        flown.outcome
-    );
-    // Flown open loop, so late.
-    assert!(flown.figures.unwrap().arrival_error_s.unwrap() > 5.0);
-}
-
-#[test]
-fn telemetry_that_stops_ends_the_flight() {
-    let flown = fly(Run {
-        silent_at_s: Some(60.0),
-        ..Run::new(How::Pace, Faults::default())
-    });
-    assert!(
-        matches!(
-            flown.outcome,
-            Err(FlyError::TelemetryStopped {
-                following: false,
-                ..
-            })
-        ),
-        "{:?}",
-        flown.outcome
-    );
-}
-
-#[test]
-fn ctrl_c_stops_pacing_as_it_is_and_leaves_following_for_loiter() {
-    let paced = fly(Run {
-        cancel_at_s: Some(60.0),
-        ..Run::new(How::Pace, Faults::default())
-    });
-    assert_eq!(paced.outcome, Err(FlyError::Interrupted));
-    assert!(
-        !paced.said.iter().any(|s| s.contains("LOITER")),
-        "{:?}",
-        paced.said
-    );
-    let followed = fly(Run {
-        cancel_at_s: Some(60.0),
-        ..Run::new(How::Follow, Faults::default())
-    });
-    assert_eq!(followed.outcome, Err(FlyError::Interrupted));
-    assert_eq!(
-        followed.said.last().map(String::as_str),
-        Some("switching to LOITER")
-    );
-    assert_eq!(followed.final_mode, Mode::Loiter);
 }

@@ -8,8 +8,10 @@
 //! through each way it can be reported, `limits` checks plans against its parameters;
 //! `sim_vehicle` drives the simulated vehicle with the flight's commands.
 
+mod band;
 mod battery;
 mod download;
+mod failures;
 mod flying;
 mod limits;
 mod protocol;

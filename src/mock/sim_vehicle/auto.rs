@@ -1,7 +1,9 @@
 //! AUTO: the stored mission flown item by item from the current one. Runs of NAV_WAYPOINTs
-//! (with the DO_CHANGE_SPEED items between them) are flown by the converter's
-//! [`Flyer`] with its vehicle model, so the mock flies a mission the way the replay
-//! predicts; take-off, loiter, land and RTL items use the position controller.
+//! (with the DO_CHANGE_SPEED items between them) are flown by the firmware's waypoint
+//! navigation ([`WpNav`], its limits from the vehicle's parameters); take-off, loiter,
+//! land and RTL items use the position controller. A speed item between two waypoints
+//! runs when the second becomes current, as the vehicle passes the first (ArduPilot's
+//! mission runs the DO items it passes over on its way to the next NAV item).
 //!
 //! Owns the mission's progress (current item, items reached, the speed in force) and the
 //! mapping of route legs back to item seqs. Must not: know modes or send messages (it
@@ -9,12 +11,12 @@
 
 use mavlink::dialects::common::{MavCmd, MavFrame};
 
-use crate::convert::fidelity::Flyer;
 use crate::convert::route::{Leg, Route};
 use crate::convert::vehicle::Vehicle;
 use crate::geo::{e7_to_deg, Geodetic, LocalFrame};
 use crate::mission::{is_do_command, is_global_frame, MissionItem};
 use crate::mock::sim_vehicle::motion::{Kinematics, Vertical};
+use crate::mock::sim_vehicle::wpnav::{Shaping, WpNav};
 use crate::plane::dist;
 
 /// A take-off item is complete this close below its altitude.
@@ -40,8 +42,10 @@ pub struct Context<'a> {
     pub items: &'a [MissionItem],
     /// The home frame (origin at home, on the ground).
     pub frame: &'a LocalFrame,
-    /// The converter's vehicle model.
+    /// The converter's vehicle model (the position controller's limits).
     pub vehicle: &'a Vehicle,
+    /// AUTO's waypoint limits, from the parameters, and how speed changes are shaped.
+    pub waypoints: &'a (Vehicle, Shaping),
     /// Climb and descent rates.
     pub vertical: &'a Vertical,
     /// The vehicle flies this many times the commanded ground speed.
@@ -54,10 +58,10 @@ enum Phase {
     Next,
     /// Climbing to `alt_m` where it is.
     Takeoff { alt_m: f64 },
-    /// A run of waypoints: the flyer, each leg's item seq and altitude, and how many of
-    /// its passages were reported.
+    /// A run of waypoints: the navigation, each leg's item seq and altitude, and how
+    /// many of its passages were reported.
     Legs {
-        flyer: Box<Flyer>,
+        flyer: Box<WpNav>,
         seqs: Vec<u16>,
         alts: Vec<f64>,
         reported: usize,
@@ -90,13 +94,13 @@ impl Auto {
         }
     }
 
-    /// A DO_CHANGE_SPEED command: flown at `speed_mps` (scaled by `speed_scale`) until a
-    /// later leg's own speed item takes effect (the flyer's rule); items flown outside a run
+    /// A DO_CHANGE_SPEED command: flown at `speed_mps` (scaled by `speed_scale`) as the
+    /// waypoint navigation takes it, until a later speed item; items flown outside a run
     /// of waypoints keep it.
     pub fn command_speed(&mut self, speed_mps: f64, speed_scale: f64) {
         self.speed_mps = speed_mps;
         if let Phase::Legs { flyer, .. } = &mut self.phase {
-            flyer.command_speed(speed_mps * speed_scale);
+            flyer.change_speed(speed_mps * speed_scale);
         }
     }
 
@@ -248,21 +252,30 @@ impl Auto {
         }
     }
 
-    fn apply_speed_item(&mut self, item: &MissionItem) {
+    /// Applies a DO_CHANGE_SPEED item; true when it set a speed.
+    fn apply_speed_item(&mut self, item: &MissionItem) -> bool {
         // Speed types 0 (air) and 1 (ground) are both the horizontal speed on a copter;
         // -1 and -2 (no change, default) leave it.
-        if item.param1 <= 1.0 && item.param2.is_finite() && item.param2 > 0.0 {
+        let sets = item.param1 <= 1.0 && item.param2.is_finite() && item.param2 > 0.0;
+        if sets {
             self.speed_mps = f64::from(item.param2);
         }
+        sets
     }
 
     /// The run of waypoints from the current item, as one route for the flyer.
     fn legs(&mut self, kin: &Kinematics, cx: &Context<'_>) -> Phase {
         let mut legs = Vec::new();
-        let (mut seqs, mut alts) = (Vec::new(), Vec::new());
+        let (mut seqs, mut alts, mut items) = (Vec::new(), Vec::new(), Vec::new());
+        let start_mps = self.speed_mps * cx.speed_scale;
+        let mut own = None;
         for item in &cx.items[usize::from(self.seq)..] {
             match item.command {
-                MavCmd::MAV_CMD_DO_CHANGE_SPEED => self.apply_speed_item(item),
+                MavCmd::MAV_CMD_DO_CHANGE_SPEED => {
+                    if self.apply_speed_item(item) {
+                        own = Some(self.speed_mps * cx.speed_scale);
+                    }
+                }
                 MavCmd::MAV_CMD_NAV_WAYPOINT | MavCmd::MAV_CMD_NAV_SPLINE_WAYPOINT
                     if is_global_frame(item.frame) =>
                 {
@@ -277,6 +290,7 @@ impl Auto {
                     });
                     seqs.push(item.seq);
                     alts.push(altitude_m(item, cx.frame));
+                    items.push(own.take());
                 }
                 c if is_do_command(c) => {}
                 _ => break,
@@ -287,8 +301,9 @@ impl Auto {
             legs,
             run_up: false,
         };
+        let (limits, shaping) = *cx.waypoints;
         Phase::Legs {
-            flyer: Box::new(Flyer::new(&route, *cx.vehicle)),
+            flyer: Box::new(WpNav::new(&route, items, limits, shaping, start_mps)),
             seqs,
             alts,
             reported: 0,

@@ -18,6 +18,7 @@ mod battery;
 mod commands;
 mod motion;
 mod params;
+mod wpnav;
 
 use std::collections::VecDeque;
 use std::time::Duration;
@@ -39,6 +40,7 @@ use battery::Battery;
 pub use battery::{BatteryConfig, Reported};
 use motion::{Kinematics, Vertical};
 pub use params::{defaults as default_params, set as set_param, Param, UnknownParam};
+use wpnav::Shaping;
 
 /// The simulation step.
 pub const STEP: Duration = Duration::from_millis(10);
@@ -164,6 +166,8 @@ pub struct SimVehicle {
     target: Option<Target>,
     /// The ground speed in force outside AUTO's own items, unscaled.
     speed_mps: f64,
+    /// AUTO's waypoint limits, from the parameters.
+    waypoints: (Vehicle, Shaping),
     position_interval: Option<u64>,
     next_position: u64,
     /// BATTERY_STATUS's and SYS_STATUS's intervals and next times, ticks.
@@ -207,6 +211,7 @@ impl SimVehicle {
             mission_state: MissionState::MISSION_STATE_NO_MISSION,
             target: None,
             speed_mps: config.vehicle.default_speed_mps,
+            waypoints: params::waypoint_limits(&config.params, config.autopilot, &config.vehicle),
             position_interval: interval,
             next_position: 0,
             power_streams: [(interval, 0); 2],
@@ -427,6 +432,7 @@ impl SimVehicle {
                     items: &self.mission,
                     frame: &self.frame,
                     vehicle: &vehicle,
+                    waypoints: &self.waypoints,
                     vertical: &self.vertical,
                     speed_scale: self.config.speed_scale,
                 };

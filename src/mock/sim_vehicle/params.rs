@@ -10,7 +10,9 @@ use mavlink::dialects::common::{
     MavMessage, MavParamType, PARAM_REQUEST_READ_DATA, PARAM_VALUE_DATA,
 };
 
+use super::wpnav::Shaping;
 use super::SimVehicle;
+use crate::convert::vehicle::Vehicle;
 use crate::mission::Autopilot;
 use crate::wire::protocol::Peer;
 
@@ -41,6 +43,7 @@ pub fn defaults(autopilot: Autopilot) -> Vec<Param> {
             ("WPNAV_SPEED", REAL32, 1000.0),
             ("WPNAV_ACCEL", REAL32, 250.0),
             ("WPNAV_JERK", REAL32, 1.0),
+            ("WPNAV_RADIUS", REAL32, 200.0),
             ("PSC_JERK_XY", REAL32, 5.0),
             ("ANGLE_MAX", INT16, 3000.0),
             ("PSC_ANGLE_MAX", REAL32, 0.0),
@@ -61,6 +64,52 @@ pub fn defaults(autopilot: Autopilot) -> Vec<Param> {
             value,
         })
         .collect()
+}
+
+/// The value of `name` in `params`, when the table has it.
+fn value(params: &[Param], name: &str) -> Option<f64> {
+    params.iter().find(|p| p.name == name).map(|p| p.value)
+}
+
+/// AUTO's waypoint limits as `autopilot`'s parameters set them, over `base` (the
+/// converter's vehicle, for what no parameter names): ArduCopter WPNAV_SPEED (cm/s, the
+/// speed before any change), WPNAV_ACCEL (cm/s², along the path and across it in a
+/// corner), WPNAV_JERK (m/s³), WPNAV_RADIUS (cm); PX4 MPC_XY_VEL_MAX (m/s, the fastest
+/// a change may ask), MPC_ACC_HOR (m/s²), MPC_JERK_AUTO (m/s³). A parameter missing from
+/// the table keeps `base`'s value.
+pub(super) fn waypoint_limits(
+    params: &[Param],
+    autopilot: Autopilot,
+    base: &Vehicle,
+) -> (Vehicle, Shaping) {
+    let get = |name: &str, scale: f64, or: f64| value(params, name).map_or(or, |v| v * scale);
+    match autopilot {
+        Autopilot::ArduPilot => {
+            let accel = get("WPNAV_ACCEL", 0.01, base.accel_mps2);
+            let vehicle = Vehicle {
+                wp_radius_m: get("WPNAV_RADIUS", 0.01, base.wp_radius_m),
+                corner_accel_mps2: accel,
+                accel_mps2: accel,
+                brake_mps2: accel,
+                jerk_mps3: get("WPNAV_JERK", 1.0, base.jerk_mps3),
+                default_speed_mps: get("WPNAV_SPEED", 0.01, base.default_speed_mps),
+                ..*base
+            };
+            (vehicle, Shaping::SCurve)
+        }
+        Autopilot::Px4 => {
+            let accel = get("MPC_ACC_HOR", 1.0, base.accel_mps2);
+            let vehicle = Vehicle {
+                corner_accel_mps2: accel,
+                accel_mps2: accel,
+                brake_mps2: accel,
+                jerk_mps3: get("MPC_JERK_AUTO", 1.0, base.jerk_mps3),
+                max_speed_mps: get("MPC_XY_VEL_MAX", 1.0, base.max_speed_mps),
+                ..*base
+            };
+            (vehicle, Shaping::Immediate)
+        }
+    }
 }
 
 /// Sets `name` in `params` to `value` (the mock's `--param`).

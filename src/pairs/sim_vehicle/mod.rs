@@ -10,8 +10,6 @@ use mavlink::dialects::common::{
     PositionTargetTypemask, SET_POSITION_TARGET_LOCAL_NED_DATA,
 };
 
-use crate::convert::fidelity::replay;
-use crate::convert::route::{Leg, Route};
 use crate::convert::vehicle::Vehicle;
 use crate::geo::{deg_to_e7, e7_to_deg, Geodetic};
 use crate::link::command::command_long;
@@ -276,28 +274,27 @@ fn a_stop_the_braking_falls_short_of_is_still_reached() {
     assert!(sim.t() - start < 60.0, "{}", sim.t() - start);
 }
 
+/// AUTO flies the firmware's S-curve from its parameters (WPNAV_ACCEL 2.5 m/s², WPNAV_JERK
+/// 1 m/s³): a straight leg from rest to rest takes its length at the cruise speed plus
+/// one jerk-limited ramp, and the speed fault scales the cruise.
 #[test]
-fn auto_flies_the_route_as_the_replay_does_and_the_speed_fault_scales_it() {
+fn auto_flies_the_s_curve_of_its_parameters_and_the_speed_fault_scales_it() {
     let points = [[300.0, 0.0]];
-    let route = |speed_mps| Route {
-        start_m: [0.0, 0.0],
-        legs: vec![Leg {
-            to_m: points[0],
-            speed_mps,
-            hold_s: 0.0,
-        }],
-        run_up: false,
+    let v = Vehicle {
+        accel_mps2: 2.5,
+        jerk_mps3: 1.0,
+        ..Vehicle::ARDUCOPTER
     };
-    let v = Vehicle::ARDUCOPTER;
     let mut times = Vec::new();
     for scale in [1.0, 0.8] {
         let (sim, start) = fly_auto(&points, 6.0, scale);
         let arrival = sim.reached().last().unwrap().0 - start;
-        let expected = replay(&route(6.0 * scale), &v).arrival_s();
-        assert!((arrival - expected).abs() < 0.05, "{arrival} vs {expected}");
+        let cruise = 6.0 * scale;
+        let expected = 300.0 / cruise + v.ramp_s(cruise, v.accel_mps2);
+        // Within half a second: the tracker's easing and the crawl onto the stop.
+        assert!((arrival - expected).abs() < 0.5, "{arrival} vs {expected}");
         times.push(arrival);
     }
-    // The cruise (most of the leg) takes 1/0.8 as long; the ramps at 4.8 m/s are shorter.
     let ratio = times[1] / times[0];
     assert!((1.2..1.25).contains(&ratio), "{ratio}");
 }
@@ -323,7 +320,9 @@ fn a_speed_command_is_acked_and_flown_and_refused_where_arducopter_refuses_it() 
         sim.command(MavCmd::MAV_CMD_DO_CHANGE_SPEED, speed),
         MavResult::MAV_RESULT_ACCEPTED
     );
-    sim.run(10.0);
+    // Taken in the leg's constant-speed segment, reached through the track filter's
+    // 2.5 s time constant.
+    sim.run(20.0);
     let after = sim.v.velocity_mps()[0];
     assert!((after - 8.0).abs() < 0.01, "{after}");
     let nonsense = [1.0, f32::NAN, -1.0, 0.0, 0.0, 0.0, 0.0];
