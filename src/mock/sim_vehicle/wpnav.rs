@@ -42,14 +42,9 @@ pub enum Shaping {
 /// Where the leg being flown is in its S-curve.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Phase {
-    /// Holding the leg before's speed `held_mps` until `from_s` (the blend of the two
-    /// legs' S-curves), then accelerating to the leg's speed (or changing to a new one),
-    /// at least until `until_s`.
-    Accel {
-        held_mps: f64,
-        from_s: f64,
-        until_s: f64,
-    },
+    /// Changing to the leg's speed (from the leg before's, or to a new one) until
+    /// `until_s`.
+    Accel { until_s: f64 },
     /// At the leg's speed: a change is taken at once.
     Const,
     /// Past the constant-speed segment (within the leg's own braking distance of the
@@ -72,8 +67,10 @@ pub struct WpNav {
     a: f64,
     hint: usize,
     position: [f64; 2],
-    /// The next waypoint to pass.
+    /// The next waypoint to pass, and the leg whose S-curve is flown (the one to
+    /// `next`, or already the one after it while the two blend).
     next: usize,
+    flown_leg: usize,
     /// The leg's own S-curve speed, and the speed the track filter lets it fly.
     cruise_mps: f64,
     tracked_mps: f64,
@@ -111,6 +108,7 @@ impl WpNav {
             hint: 0,
             position: route.start_m,
             next: 0,
+            flown_leg: 0,
             cruise_mps: 0.0,
             tracked_mps: speed_mps,
             speed_mps,
@@ -121,7 +119,7 @@ impl WpNav {
             crawling: false,
             passages: Vec::with_capacity(route.legs.len()),
         };
-        nav.start_leg();
+        nav.start_leg(0);
         nav
     }
 
@@ -163,35 +161,70 @@ impl WpNav {
         self.next >= self.holds_s.len()
     }
 
-    /// A leg begins: its S-curve planned at the speed in force. After a fly-through
-    /// waypoint the leg before's speed holds for [`Vehicle::speed_item_delay_s`] (half the
-    /// new leg's ramp from rest, and the lag the open-loop record fitted): the blend of the
-    /// two S-curves passes the apex at the old speed.
-    fn start_leg(&mut self) {
-        if let Some(item) = self.items.get(self.next).copied().flatten() {
-            self.speed_mps = item.clamp(0.0, self.vehicle.max_speed_mps);
+    /// The speed leg `k` is planned at: its own speed item, else the speed in force.
+    fn planned_mps(&self, k: usize) -> f64 {
+        self.items
+            .get(k)
+            .copied()
+            .flatten()
+            .map_or(self.speed_mps, |item| {
+                item.clamp(0.0, self.vehicle.max_speed_mps)
+            })
+    }
+
+    /// The distance the leg's own S-curve takes to stop from (or start to) `speed_mps`:
+    /// its jerk-limited ramp, and the lag of its raised-cosine jerk beyond this model's
+    /// constant jerk ([`Vehicle::speed_item_lag_s`]).
+    fn stop_m(&self, speed_mps: f64) -> f64 {
+        let ramp = self.vehicle.ramp_s(speed_mps, self.vehicle.accel_mps2);
+        0.5 * speed_mps * (ramp + self.vehicle.speed_item_lag_s)
+    }
+
+    /// The fastest leg `k`'s S-curve reaches: `speed_mps`, or less on a leg too short to
+    /// start and stop at it (found by bisection).
+    fn peak_mps(&self, k: usize, speed_mps: f64) -> f64 {
+        if self.shaping == Shaping::Immediate {
+            return speed_mps;
         }
-        let held_mps = self.cruise_mps;
-        self.cruise_mps = self.speed_mps;
-        self.braking = false;
-        let from_s = if self.next == 0 || self.holds_s[self.next - 1] > 0.0 {
-            self.t
-        } else {
-            self.t + self.vehicle.speed_item_delay_s(self.cruise_mps)
-        };
+        let from = k
+            .checked_sub(1)
+            .map_or(0.0, |j| self.path.waypoints[j].s_pass);
+        let length = self.path.waypoints[k].s_pass - from;
+        if 2.0 * self.stop_m(speed_mps) <= length {
+            return speed_mps;
+        }
+        let (mut lo, mut hi) = (0.0, speed_mps);
+        for _ in 0..30 {
+            let mid = 0.5 * (lo + hi);
+            if 2.0 * self.stop_m(mid) <= length {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        lo
+    }
+
+    /// Leg `k` begins: its S-curve planned at its own speed item or the speed in force
+    /// (as fast as the leg's length allows), changing to it from the leg before's over
+    /// the jerk-limited ramp between the two.
+    fn start_leg(&mut self, k: usize) {
+        self.flown_leg = k;
+        self.speed_mps = self.planned_mps(k);
+        let cruise = self.peak_mps(k, self.speed_mps);
         let ramp = self
             .vehicle
-            .ramp_s(self.cruise_mps - held_mps, self.vehicle.accel_mps2);
+            .ramp_s(cruise - self.cruise_mps, self.vehicle.accel_mps2);
+        self.cruise_mps = cruise;
+        self.braking = false;
         self.phase = Phase::Accel {
-            held_mps,
-            from_s,
-            until_s: from_s + ramp,
+            until_s: self.t + ramp,
         };
     }
 
-    /// The distance left to the next waypoint's passage.
+    /// The distance left to the passage of the waypoint the flown leg ends at.
     fn remaining_m(&self) -> f64 {
-        self.path.waypoints[self.next].s_pass - self.s
+        self.path.waypoints[self.flown_leg].s_pass - self.s
     }
 
     /// The constant-speed segment takes a change that fits in what is left of the leg
@@ -201,14 +234,12 @@ impl WpNav {
     fn take(&mut self, speed_mps: f64) {
         let vehicle = &self.vehicle;
         let ramp = vehicle.ramp_s(speed_mps - self.cruise_mps, vehicle.accel_mps2);
-        let needed = 0.5 * (speed_mps + self.cruise_mps) * ramp + vehicle.accelerating_m(speed_mps);
+        let needed = 0.5 * (speed_mps + self.cruise_mps) * ramp + self.stop_m(speed_mps);
         if needed > self.remaining_m() {
             return;
         }
         self.cruise_mps = speed_mps;
         self.phase = Phase::Accel {
-            held_mps: speed_mps,
-            from_s: self.t,
             until_s: self.t + ramp,
         };
     }
@@ -232,22 +263,29 @@ impl WpNav {
         if !self.braking && gap <= self.vehicle.braking_m(v, limit) {
             self.braking = true;
         }
-        if self.braking || self.remaining_m() <= self.vehicle.accelerating_m(self.cruise_mps) {
+        // The flown leg is past its constant-speed segment (braking for the corner of the
+        // leg before, still being blended, is not this leg's).
+        let braking_here = self.braking && self.flown_leg == self.next;
+        if braking_here || self.remaining_m() <= self.stop_m(self.cruise_mps) {
             self.phase = Phase::Decel;
         }
-        let mut cruise = self.cruise_mps;
-        if let Phase::Accel {
-            held_mps,
-            from_s,
-            until_s,
-        } = self.phase
-        {
-            if self.t >= until_s {
-                self.phase = Phase::Const;
-            } else if self.t < from_s {
-                cruise = held_mps;
+        // The next leg's S-curve starts before the waypoint: the blend of the two is
+        // centred on it, half the ramp between their speeds either side.
+        if !mark.stop && self.flown_leg == self.next && self.next + 1 < n {
+            let ramp = self.vehicle.ramp_s(
+                self.planned_mps(self.next + 1) - self.cruise_mps,
+                self.vehicle.accel_mps2,
+            );
+            if self.remaining_m() <= 0.5 * v * ramp {
+                self.start_leg(self.next + 1);
             }
         }
+        if let Phase::Accel { until_s } = self.phase {
+            if self.t >= until_s {
+                self.phase = Phase::Const;
+            }
+        }
+        let cruise = self.cruise_mps;
         // The track filter: the S-curve's speed reached with the time constant
         // acceleration / jerk (AC_WPNav's track scaler, 2.5 s at the defaults).
         let tc = self.vehicle.accel_mps2 / self.vehicle.jerk_mps3;
@@ -287,7 +325,10 @@ impl WpNav {
                 depart_s: self.t,
             });
             self.next += 1;
-            self.start_leg();
+            self.braking = false;
+            if self.flown_leg < self.next {
+                self.start_leg(self.next);
+            }
             return;
         }
         if !mark.stop || s < mark.s_pass || v > 0.0 {
@@ -312,7 +353,7 @@ impl WpNav {
                     depart_s: self.t,
                 });
                 self.next += 1;
-                self.start_leg();
+                self.start_leg(self.next);
             }
             Some(_) => {}
         }
