@@ -5,16 +5,18 @@
 //!
 //! ArduCopter 4.7 (AC_WPNav, SCurve): each leg is an S-curve planned when the leg starts
 //! at the speed then in force (the leg's own speed item included: the mission runs it as
-//! the leg begins), jerk-limited at WPNAV_JERK within WPNAV_ACCEL. A speed change
-//! (DO_CHANGE_SPEED) reaches the next leg, still unplanned, at once; the leg being flown
-//! takes it only in its constant-speed segment, and only if the change and the braking
-//! after it fit in what is left of the leg. A change that comes while the leg is still
-//! accelerating, already changing speed, or past its constant-speed segment (within its
-//! own braking distance of the next waypoint) is ignored; the corner itself slows to the
-//! next leg's speed. A leg's acceleration phase lasts at least half the S-curve's ramp
-//! from rest to its speed after the waypoint before it is passed: the next leg's S-curve
-//! starts from rest and is blended with this one's stop. PX4 (FlightTaskAuto): every
-//! change applies at once, shaped by MPC_ACC_HOR and MPC_JERK_AUTO.
+//! the leg begins), jerk-limited at WPNAV_JERK within WPNAV_ACCEL, and no faster than a
+//! leg of its length can start and stop at. The next leg begins before the waypoint:
+//! the change to its speed is centred the S-curve's raised-cosine lag
+//! ([`Vehicle::speed_item_lag_s`]) before it. A speed change (DO_CHANGE_SPEED) reaches the
+//! next leg, still unplanned, at once; the leg being flown takes it only in its
+//! constant-speed segment, and only if the change and the stop after it fit in what is
+//! left of the leg. A change that comes while the leg is still changing speed, or past its
+//! constant-speed segment (within its own stopping distance of the next waypoint), is
+//! ignored; the corner itself slows to the next leg's speed. The speed flown follows the
+//! S-curve's through the track filter's time constant WPNAV_ACCEL / WPNAV_JERK. PX4
+//! (FlightTaskAuto): every change applies at once, shaped by MPC_ACC_HOR and
+//! MPC_JERK_AUTO.
 //!
 //! Owns the motion along the run and its speed phases. Must not: know items, modes or
 //! messages (`auto.rs` maps legs to items), nor change the converter's replay
@@ -269,14 +271,16 @@ impl WpNav {
         if braking_here || self.remaining_m() <= self.stop_m(self.cruise_mps) {
             self.phase = Phase::Decel;
         }
-        // The next leg's S-curve starts before the waypoint: the blend of the two is
-        // centred on it, half the ramp between their speeds either side.
+        // The next leg's S-curve starts before the waypoint (ArduCopter counts a fast
+        // waypoint reached, and runs the DO items after it, as its S-curve starts braking
+        // for it): the change between the two legs' speeds is centred the raised-cosine
+        // lag before the waypoint, half its ramp either side.
         if !mark.stop && self.flown_leg == self.next && self.next + 1 < n {
             let ramp = self.vehicle.ramp_s(
                 self.planned_mps(self.next + 1) - self.cruise_mps,
                 self.vehicle.accel_mps2,
             );
-            if self.remaining_m() <= 0.5 * v * ramp {
+            if self.remaining_m() <= v * (0.5 * ramp + self.vehicle.speed_item_lag_s) {
                 self.start_leg(self.next + 1);
             }
         }
