@@ -63,7 +63,7 @@ const FIELD_OPEN_RECORD: (f64, f64, f64) = (1.92, 1.41, 1.40);
 /// Whether `flown`'s true figures are in the mock band of `record` (max, rms, arrival):
 /// max and rms within max(30 %, 0.1 m), arrival within 0.3 s.
 fn in_band(flown: &Flown, record: (f64, f64, f64)) -> Result<(), String> {
-    let f = flown.truth.clone().ok_or("no figures")?;
+    let f = flown.truth.ok_or("no figures")?;
     let near = |got: f64, want: f64| (got - want).abs() <= (0.3 * want).max(0.1);
     let arrival = f.arrival_error_s.ok_or("never arrived")?;
     if near(f.max_deviation_m, record.0)
