@@ -174,9 +174,7 @@ impl Flyer {
 
     /// Its velocity (m/s, east and north).
     pub fn velocity_mps(&self) -> [f64; 2] {
-        let mut hint = self.hint;
-        let d = self.path.direction(self.s, &mut hint);
-        [d[0] * self.v, d[1] * self.v]
+        self.path.velocity(self.s, self.v, self.hint)
     }
 
     /// The leg being flown: the index in the route's legs of the waypoint the vehicle flies

@@ -151,6 +151,13 @@ impl Path {
         }
     }
 
+    /// The velocity of a vehicle at arc length `s` moving along at `speed_mps` (the
+    /// hint is the caller's, copied: a velocity read does not move it).
+    pub(crate) fn velocity(&self, s: f64, speed_mps: f64, mut hint: usize) -> [f64; 2] {
+        let d = self.direction(s, &mut hint);
+        [d[0] * speed_mps, d[1] * speed_mps]
+    }
+
     /// The unit direction of travel at arc length `s`.
     pub(crate) fn direction(&self, s: f64, hint: &mut usize) -> [f64; 2] {
         let Some((ds, piece)) = self.piece(s, hint) else {

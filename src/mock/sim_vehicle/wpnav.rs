@@ -143,9 +143,7 @@ impl WpNav {
 
     /// Its velocity (m/s, east and north).
     pub fn velocity_mps(&self) -> [f64; 2] {
-        let mut hint = self.hint;
-        let d = self.path.direction(self.s, &mut hint);
-        [d[0] * self.v, d[1] * self.v]
+        self.path.velocity(self.s, self.v, self.hint)
     }
 
     /// The index of the waypoint flown to (MISSION_CURRENT's leg).
