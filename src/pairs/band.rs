@@ -2,7 +2,7 @@
 //! gains, which the paced record was flown with, against the designed ones.
 
 use super::flying::{faults, fly, Flown, Run};
-use crate::fly::flight::How;
+use crate::fly::flight::{FlyError, How};
 use crate::fly::pace::Gains;
 
 /// ad8b782's pacing gains, which the paced records were flown with.
@@ -18,7 +18,7 @@ pub(super) fn peak_to_peak_m(flown: &Flown) -> f64 {
         .along
         .iter()
         .filter(|a| a.0 >= 10.0)
-        .copied()
+        .map(|a| (a.0, a.1))
         .collect();
     let mut worst: f64 = 0.0;
     for (i, &(t, _)) in after.iter().enumerate() {
@@ -83,4 +83,32 @@ fn the_open_loop_field_flight_is_in_the_mock_band() {
     let flown = fly(Run::new(How::Record, faults(1.0, 0.0)));
     assert_eq!(flown.outcome, Ok(()), "{:?}", flown.said);
     in_band(&flown, FIELD_OPEN_RECORD).unwrap();
+}
+
+/// The mock band on the rotary AUTO record (`../shared/flights/field-rotary-arducopter/
+/// auto-paced/`: the committed field-rotary plan of ad8b782, 10 m/s loops, flown paced
+/// with ad8b782's gains and no limit check): ArduCopter's S-curves slow for each of its
+/// 176 short legs, and at plan time 250 s the vehicle was at item 88 of the mission,
+/// 74 m from qF, and the flight failed. The mock is within 10 items of it, and the
+/// flight fails the same way.
+#[test]
+fn the_rotary_auto_flight_is_in_the_mock_band() {
+    let flown = fly(Run {
+        plan: include_str!("../../tests/data/flights/field-rotary-arducopter/plan.json"),
+        gains: AD8B782,
+        limit_check: false,
+        ..Run::new(How::Pace, faults(1.0, 0.0))
+    });
+    assert!(
+        matches!(flown.outcome, Err(FlyError::NotArrived { .. })),
+        "{:?}",
+        flown.outcome
+    );
+    let at = flown.along.iter().rfind(|a| a.0 <= 250.0).unwrap();
+    assert!(
+        at.2.abs_diff(88) <= 10,
+        "at plan time {:.1} s: item {}",
+        at.0,
+        at.2
+    );
 }

@@ -128,9 +128,9 @@ pub(super) struct Flown {
     pub(super) asked: Vec<String>,
     /// The vehicle was armed at some point.
     pub(super) armed: bool,
-    /// Per position report after time zero: plan time and the loop's along-track error
-    /// (m).
-    pub(super) along: Vec<(f64, f64)>,
+    /// Per position report after time zero: plan time, the loop's along-track error (m)
+    /// and the mission item the vehicle flew to (MISSION_CURRENT).
+    pub(super) along: Vec<(f64, f64, u16)>,
 }
 
 /// How the simulated vehicle misbehaves: the flying mock's faults.
@@ -300,7 +300,7 @@ pub(super) fn fly(run: Run) -> Flown {
                 Event::Sample(s) => {
                     track.push([s.fix.time_s, s.position_m[0], s.position_m[1]]);
                     if let (Some(t), Some(e)) = (s.plan_t_s, s.along_error_m) {
-                        along.push((t, e));
+                        along.push((t, e, mock.vehicle.current_seq()));
                     }
                 }
                 Event::Said(text) => said.push(text),
