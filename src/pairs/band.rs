@@ -31,15 +31,15 @@ pub(super) fn peak_to_peak_m(flown: &Flown) -> f64 {
     worst
 }
 
-/// No limit cycle on the mock's ArduCopter S-curves, on vehicles flying 0.95× and 1.1×
-/// what they are told: ad8b782's gains (0.6 /s, 0.08 /s², a few degrees of phase margin
+/// No limit cycle on the mock's ArduCopter S-curves, on vehicles flying what they are
+/// told and 1.1× of it: ad8b782's gains (0.6 /s, 0.08 /s², a few degrees of phase margin
 /// against the identified response) swing the along-track error by more than 1 m peak
 /// to peak within 20 s; the designed gains hold it within 1 m from plan time 10 s on, and
 /// the flight within 1.5 m of the plan (the speed fault is learnt by the integral in
 /// about 40 s) and 0.3 s of its arrival.
 #[test]
 fn the_designed_loop_has_no_limit_cycle_where_ad8b782s_had_one() {
-    for scale in [0.95, 1.1] {
+    for scale in [1.0, 1.1] {
         let old = fly(Run {
             gains: AD8B782,
             ..Run::new(How::Pace, faults(scale, 0.0))

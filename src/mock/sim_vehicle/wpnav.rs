@@ -207,7 +207,7 @@ impl WpNav {
 
     /// Leg `k` begins: its S-curve planned at its own speed item or the speed in force
     /// (as fast as the leg's length allows), changing to it from the leg before's over
-    /// the jerk-limited ramp between the two.
+    /// the jerk-limited ramp between the two and the raised-cosine lag.
     fn start_leg(&mut self, k: usize) {
         self.flown_leg = k;
         self.speed_mps = self.planned_mps(k);
@@ -218,7 +218,7 @@ impl WpNav {
         self.cruise_mps = cruise;
         self.braking = false;
         self.phase = Phase::Accel {
-            until_s: self.t + ramp,
+            until_s: self.t + ramp + self.vehicle.speed_item_lag_s,
         };
     }
 
@@ -229,8 +229,8 @@ impl WpNav {
 
     /// The constant-speed segment takes a change that fits in what is left of the leg
     /// (the change's ramp, then braking from the new speed to rest): a speed-change
-    /// segment as long as the jerk-limited ramp between the two speeds. One that does not
-    /// fit is ignored.
+    /// segment as long as the jerk-limited ramp between the two speeds and the
+    /// raised-cosine lag. One that does not fit is ignored.
     fn take(&mut self, speed_mps: f64) {
         let vehicle = &self.vehicle;
         let ramp = vehicle.ramp_s(speed_mps - self.cruise_mps, vehicle.accel_mps2);
@@ -240,7 +240,7 @@ impl WpNav {
         }
         self.cruise_mps = speed_mps;
         self.phase = Phase::Accel {
-            until_s: self.t + ramp,
+            until_s: self.t + ramp + self.vehicle.speed_item_lag_s,
         };
     }
 
