@@ -52,7 +52,7 @@ pub(crate) const DT_S: f64 = 0.01;
 const CRAWL_MPS: f64 = 0.2;
 
 /// The jerk-limited speed tracker: one step toward `target` from (v, a).
-fn track(vehicle: &Vehicle, v: f64, a: f64, target: f64, dt: f64) -> (f64, f64) {
+pub(crate) fn track(vehicle: &Vehicle, v: f64, a: f64, target: f64, dt: f64) -> (f64, f64) {
     let j = vehicle.jerk_mps3;
     let gap = target - v;
     // Acceleration wanted now: full effort, or easing off so that a reaches 0 as v reaches
@@ -174,9 +174,7 @@ impl Flyer {
 
     /// Its velocity (m/s, east and north).
     pub fn velocity_mps(&self) -> [f64; 2] {
-        let mut hint = self.hint;
-        let d = self.path.direction(self.s, &mut hint);
-        [d[0] * self.v, d[1] * self.v]
+        self.path.velocity(self.s, self.v, self.hint)
     }
 
     /// The leg being flown: the index in the route's legs of the waypoint the vehicle flies

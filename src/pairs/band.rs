@@ -1,0 +1,114 @@
+//! The pacing loop against the mock's ArduCopter AUTO (its S-curves, `wpnav.rs`): ad8b782's
+//! gains, which the paced record was flown with, against the designed ones.
+
+use super::flying::{faults, fly, Flown, Run};
+use crate::fly::flight::{FlyError, How};
+use crate::fly::pace::Gains;
+
+/// ad8b782's pacing gains, which the paced records were flown with.
+pub(super) const AD8B782: Gains = Gains {
+    proportional_per_s: 0.6,
+    integral_per_s2: 0.08,
+    integral_limit_mps: 1.5,
+};
+
+/// The largest peak-to-peak along-track error in any 20 s window from plan time 10 s.
+pub(super) fn peak_to_peak_m(flown: &Flown) -> f64 {
+    let after: Vec<(f64, f64)> = flown
+        .along
+        .iter()
+        .filter(|a| a.0 >= 10.0)
+        .map(|a| (a.0, a.1))
+        .collect();
+    let mut worst: f64 = 0.0;
+    for (i, &(t, _)) in after.iter().enumerate() {
+        let window = after[i..].iter().take_while(|a| a.0 <= t + 20.0);
+        let (lo, hi) = window.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), a| {
+            (lo.min(a.1), hi.max(a.1))
+        });
+        worst = worst.max(hi - lo);
+    }
+    worst
+}
+
+/// No limit cycle on the mock's ArduCopter S-curves, on vehicles flying what they are
+/// told and 1.1× of it: ad8b782's gains (0.6 /s, 0.08 /s², a few degrees of phase margin
+/// against the identified response) swing the along-track error by more than 1 m peak
+/// to peak within 20 s; the designed gains hold it within 1 m from plan time 10 s on, and
+/// the flight within 1.5 m of the plan (the speed fault is learnt by the integral in
+/// about 40 s) and 0.3 s of its arrival.
+#[test]
+fn the_designed_loop_has_no_limit_cycle_where_ad8b782s_had_one() {
+    for scale in [1.0, 1.1] {
+        let old = fly(Run {
+            gains: AD8B782,
+            ..Run::new(How::Pace, faults(scale, 0.0))
+        });
+        let swing = peak_to_peak_m(&old);
+        assert!(swing > 1.0, "ad8b782, ×{scale}: {swing:.2} m");
+        let new = fly(Run::new(How::Pace, faults(scale, 0.0)));
+        assert_eq!(new.outcome, Ok(()), "{:?}", new.said);
+        let swing = peak_to_peak_m(&new);
+        assert!(swing <= 1.0, "designed, ×{scale}: {swing:.2} m");
+        let f = new.truth.unwrap();
+        assert!(f.max_deviation_m <= 1.5, "×{scale}: {f:?}");
+        assert!(f.arrival_error_s.unwrap().abs() <= 0.3, "×{scale}: {f:?}");
+    }
+}
+
+/// The observer's figures of `../shared/flights/field-arducopter-open/` (the field
+/// mission of ad8b782 flown `--no-pace` on ArduCopter 4.7 SITL): max, rms, arrival.
+const FIELD_OPEN_RECORD: (f64, f64, f64) = (1.92, 1.41, 1.40);
+
+/// Whether `flown`'s true figures are in the mock band of `record` (max, rms, arrival):
+/// max and rms within max(30 %, 0.1 m), arrival within 0.3 s.
+fn in_band(flown: &Flown, record: (f64, f64, f64)) -> Result<(), String> {
+    let f = flown.truth.ok_or("no figures")?;
+    let near = |got: f64, want: f64| (got - want).abs() <= (0.3 * want).max(0.1);
+    let arrival = f.arrival_error_s.ok_or("never arrived")?;
+    if near(f.max_deviation_m, record.0)
+        && near(f.rms_deviation_m, record.1)
+        && (arrival - record.2).abs() <= 0.3
+    {
+        Ok(())
+    } else {
+        Err(format!("{f:?} against the record's {record:?}"))
+    }
+}
+
+/// The mock band on the open-loop field record: the mission's own speed items, flown by
+/// the mock's S-curves with nothing commanded, keep the record's lag.
+#[test]
+fn the_open_loop_field_flight_is_in_the_mock_band() {
+    let flown = fly(Run::new(How::Record, faults(1.0, 0.0)));
+    assert_eq!(flown.outcome, Ok(()), "{:?}", flown.said);
+    in_band(&flown, FIELD_OPEN_RECORD).unwrap();
+}
+
+/// The mock band on the rotary AUTO record (`../shared/flights/field-rotary-arducopter/
+/// auto-paced/`: the committed field-rotary plan of ad8b782, 10 m/s loops, flown paced
+/// with ad8b782's gains and no limit check): ArduCopter's S-curves slow for each of its
+/// 176 short legs, and at plan time 250 s the vehicle was at item 88 of the mission,
+/// 74 m from qF, and the flight failed. The mock is within 10 items of it, and the
+/// flight fails the same way.
+#[test]
+fn the_rotary_auto_flight_is_in_the_mock_band() {
+    let flown = fly(Run {
+        plan: include_str!("../../tests/data/flights/field-rotary-arducopter/plan.json"),
+        gains: AD8B782,
+        limit_check: false,
+        ..Run::new(How::Pace, faults(1.0, 0.0))
+    });
+    assert!(
+        matches!(flown.outcome, Err(FlyError::NotArrived { .. })),
+        "{:?}",
+        flown.outcome
+    );
+    let at = flown.along.iter().rfind(|a| a.0 <= 250.0).unwrap();
+    assert!(
+        at.2.abs_diff(88) <= 10,
+        "at plan time {:.1} s: item {}",
+        at.0,
+        at.2
+    );
+}
