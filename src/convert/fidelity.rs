@@ -97,9 +97,7 @@ pub(crate) fn track(vehicle: &Vehicle, v: f64, a: f64, target: f64, dt: f64) -> 
 /// It starts at rest at the route's start (after the takeoff). A waypoint completes as the
 /// vehicle passes it (the corner's apex) or at the end of its hold; a leg's own speed item
 /// takes effect [`Vehicle::speed_item_delay_s`] after a fly-through waypoint completes (at
-/// once after a hold). [`Flyer::command_speed`] (a DO_CHANGE_SPEED command) takes effect
-/// at once and stays in force until a later leg's own speed item does. A leg has its own
-/// speed item when its speed differs from the leg before (the converter writes one only
+/// once after a hold). A leg has its own speed item when its speed differs from the leg before (the converter writes one only
 /// there). Corners and stops limit the speed as the [`Vehicle`] says, hold waypoints are
 /// waited out, and the flight is done once stopped at the last waypoint. Times are from
 /// the start.
@@ -126,8 +124,6 @@ pub struct Flyer {
     /// Per waypoint: braking for its limit has begun (and, once begun, goes through).
     braking: Vec<bool>,
     crawling: bool,
-    /// A speed command in force until the next waypoint completes.
-    commanded_mps: Option<f64>,
     passages: Vec<Passage>,
 }
 
@@ -151,15 +147,8 @@ impl Flyer {
             arrived_s: 0.0,
             braking: vec![false; route.legs.len()],
             crawling: false,
-            commanded_mps: None,
             passages: Vec::with_capacity(route.legs.len()),
         }
-    }
-
-    /// A ground speed command (DO_CHANGE_SPEED as a command): in force from now until a
-    /// later leg's own speed item takes effect.
-    pub fn command_speed(&mut self, speed_mps: f64) {
-        self.commanded_mps = Some(speed_mps);
     }
 
     /// Time since the start (s).
@@ -184,11 +173,10 @@ impl Flyer {
         self.next_pass.min(self.legs.len().saturating_sub(1))
     }
 
-    /// The ground speed in force (m/s): the last speed command, or the speed item of the
-    /// leg whose item took effect last.
+    /// The ground speed in force (m/s): the speed item of the leg whose item took effect
+    /// last.
     pub fn speed_in_force_mps(&self) -> f64 {
-        self.commanded_mps
-            .unwrap_or(self.legs[self.leg.min(self.legs.len().saturating_sub(1))].speed_mps)
+        self.legs[self.leg.min(self.legs.len().saturating_sub(1))].speed_mps
     }
 
     /// The waypoints passed so far, in order (MISSION_ITEM_REACHED): times from the start.
@@ -309,17 +297,10 @@ impl Flyer {
         }
     }
 
-    /// The next leg's speed item takes effect, replacing any speed command, if the leg
-    /// has one of its own (its speed differs from the leg before).
+    /// The next leg's speed item takes effect (a leg without an item of its own has the
+    /// speed of the leg before).
     fn complete(&mut self) {
         self.leg += 1;
-        let own_item = match (self.legs.get(self.leg), self.legs.get(self.leg - 1)) {
-            (Some(next), Some(before)) => next.speed_mps != before.speed_mps,
-            _ => false,
-        };
-        if own_item {
-            self.commanded_mps = None;
-        }
     }
 }
 
@@ -501,14 +482,14 @@ mod tests {
     }
 
     #[test]
-    fn a_speed_command_lasts_until_a_leg_with_its_own_speed_item() {
-        // Legs at 3, 4 and 4 m/s (the third has no speed item of its own).
+    fn a_legs_speed_item_takes_effect_its_delay_after_the_waypoint() {
+        // Legs at 3, 6 and 6 m/s (the third has no speed item of its own).
         let route = Route {
             start_m: [0.0, 0.0],
             legs: vec![
                 leg(100.0, 0.0, 3.0),
-                leg(200.0, 0.0, 4.0),
-                leg(300.0, 0.0, 4.0),
+                leg(200.0, 0.0, 6.0),
+                leg(300.0, 0.0, 6.0),
             ],
             run_up: false,
         };
@@ -521,23 +502,17 @@ mod tests {
         fly_to(&mut flyer, 20.0);
         assert!((flyer.velocity_mps()[0] - 3.0).abs() < 1e-9);
         assert_eq!((flyer.leg(), flyer.speed_in_force_mps()), (0, 3.0));
-        flyer.command_speed(6.0);
         fly_to(&mut flyer, 100.0);
-        let v = flyer.velocity_mps();
-        assert!((v[0] - 6.0).abs() < 1e-9 && v[1] == 0.0, "{v:?}");
-        // Passing the waypoint moves MISSION_CURRENT on; leg 2's own 4 m/s takes effect
-        // half a 0 → 6 m/s ramp (2.5 s) and the lag later.
+        // Passing the waypoint moves MISSION_CURRENT on; leg 2's own 6 m/s takes effect
+        // its delay later, flown at 3 m/s till then.
         assert_eq!((flyer.leg(), flyer.passages().len()), (1, 1));
-        let delay_m = 6.0 * V.speed_item_delay_s(6.0);
+        let delay_m = 3.0 * V.speed_item_delay_s(3.0);
         fly_to(&mut flyer, 99.0 + delay_m);
-        assert_eq!(flyer.speed_in_force_mps(), 6.0);
+        assert_eq!(flyer.speed_in_force_mps(), 3.0);
         fly_to(&mut flyer, 101.0 + delay_m);
-        assert_eq!(flyer.speed_in_force_mps(), 4.0);
-        // A command on leg 2 outlasts the third waypoint, whose leg has no speed item.
-        fly_to(&mut flyer, 150.0);
-        flyer.command_speed(5.0);
+        assert_eq!(flyer.speed_in_force_mps(), 6.0);
         fly_to(&mut flyer, 250.0);
-        assert_eq!((flyer.leg(), flyer.speed_in_force_mps()), (2, 5.0));
+        assert_eq!((flyer.leg(), flyer.speed_in_force_mps()), (2, 6.0));
         while !flyer.done() {
             flyer.step(DT_S);
         }
