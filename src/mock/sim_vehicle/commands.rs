@@ -1,22 +1,20 @@
 //! The simulated vehicle's commands (COMMAND_LONG and COMMAND_INT alike), each answered
-//! with a COMMAND_ACK, and the two ways a ground station steers it without one: SET_MODE
-//! and position targets.
+//! with a COMMAND_ACK, and SET_MODE, which has none (position targets and the EKF origin
+//! are `targets.rs`'s).
 //!
 //! Owns which commands and mode changes are allowed when, and what they start: arming
 //! (refused until the GPS fix), modes, GUIDED and PX4 take-off, starting the mission,
-//! RTL and LAND, DO_CHANGE_SPEED, message intervals. Anything else is
+//! RTL and LAND, DO_CHANGE_SPEED, message intervals, the messages sent on request.
+//! Anything else is
 //! MAV_RESULT_UNSUPPORTED, and the commands the configuration denies are DENIED. MAV_CMD_DO_SET_MISSION_CURRENT is the server's (it owns the
 //! mission). Must not: move the vehicle itself (the tasks it sets do).
 
 use mavlink::dialects::common::{
-    MavCmd, MavFrame, MavResult, MavSeverity, MissionState, PositionTargetTypemask,
-    COMMAND_INT_DATA, COMMAND_LONG_DATA, SET_POSITION_TARGET_GLOBAL_INT_DATA,
-    SET_POSITION_TARGET_LOCAL_NED_DATA,
+    MavCmd, MavResult, MavSeverity, MissionState, COMMAND_INT_DATA, COMMAND_LONG_DATA,
 };
 use mavlink::MessageData;
 
-use super::{Mode, SimVehicle, Target, Task, OFFBOARD_LOSS_S, PX4_TAKEOFF_ALT_M};
-use crate::geo::{e7_to_deg, Geodetic};
+use super::{targets, Mode, SimVehicle, Task, OFFBOARD_LOSS_S, PX4_TAKEOFF_ALT_M};
 use crate::mission::Autopilot;
 use crate::mock::server::command_ack;
 use crate::wire::protocol::Peer;
@@ -83,6 +81,9 @@ impl SimVehicle {
             MavCmd::MAV_CMD_REQUEST_MESSAGE if is_position_message(p1) => {
                 self.send_position_now();
                 MavResult::MAV_RESULT_ACCEPTED
+            }
+            MavCmd::MAV_CMD_REQUEST_MESSAGE if targets::is_origin_message(p1) => {
+                self.request_origin(from)
             }
             MavCmd::MAV_CMD_REQUEST_MESSAGE => MavResult::MAV_RESULT_DENIED,
             _ => MavResult::MAV_RESULT_UNSUPPORTED,
@@ -328,101 +329,6 @@ impl SimVehicle {
         self.send_position();
         self.next_position = next;
     }
-
-    /// A position target in the home frame (`None`s where the type mask ignores them),
-    /// taken in GUIDED in flight (ArduCopter) and before and in OFFBOARD (PX4).
-    fn take_target(&mut self, target: Target) {
-        self.target = Some(target);
-        let follows = match self.config.autopilot {
-            Autopilot::ArduPilot => self.mode == Mode::Guided && self.armed && !self.on_ground(),
-            Autopilot::Px4 => self.mode == Mode::Offboard && self.armed,
-        };
-        if follows {
-            self.task = Task::Follow;
-        }
-    }
-
-    /// SET_POSITION_TARGET_GLOBAL_INT in frame 6 (altitude above home) or 5 (AMSL).
-    // The `_INT` frames are deprecated in the dialect, yet they are what this message and
-    // the autopilots use.
-    #[allow(deprecated)]
-    pub(super) fn target_global(&mut self, t: &SET_POSITION_TARGET_GLOBAL_INT_DATA) {
-        let relative = match t.coordinate_frame {
-            MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT_INT => true,
-            MavFrame::MAV_FRAME_GLOBAL_INT => false,
-            other => {
-                tracing::debug!(frame = ?other, "position target in a frame the mock ignores");
-                return;
-            }
-        };
-        let mask = t.type_mask;
-        let origin = self.frame.origin();
-        let xy = (!ignores(
-            mask,
-            PositionTargetTypemask::POSITION_TARGET_TYPEMASK_X_IGNORE,
-        ))
-        .then(|| {
-            let p = self.frame.to_enu(&Geodetic {
-                lat_deg: e7_to_deg(t.lat_int),
-                lon_deg: e7_to_deg(t.lon_int),
-                alt_m: origin.alt_m,
-            });
-            [p[0], p[1]]
-        });
-        let alt_m = (!ignores(
-            mask,
-            PositionTargetTypemask::POSITION_TARGET_TYPEMASK_Z_IGNORE,
-        ))
-        .then(|| {
-            let z = f64::from(t.alt);
-            if relative {
-                z
-            } else {
-                z - origin.alt_m
-            }
-        });
-        let v = velocity(mask, [t.vy, t.vx, -t.vz]);
-        let at_s = self.t_s();
-        self.take_target(Target { xy, alt_m, v, at_s });
-    }
-
-    /// SET_POSITION_TARGET_LOCAL_NED in MAV_FRAME_LOCAL_NED (north, east, down from home).
-    pub(super) fn target_local(&mut self, t: &SET_POSITION_TARGET_LOCAL_NED_DATA) {
-        if t.coordinate_frame != MavFrame::MAV_FRAME_LOCAL_NED {
-            tracing::debug!(frame = ?t.coordinate_frame, "position target in a frame the mock ignores");
-            return;
-        }
-        let mask = t.type_mask;
-        let xy = (!ignores(
-            mask,
-            PositionTargetTypemask::POSITION_TARGET_TYPEMASK_X_IGNORE,
-        ))
-        .then_some([f64::from(t.y), f64::from(t.x)]);
-        let alt_m = (!ignores(
-            mask,
-            PositionTargetTypemask::POSITION_TARGET_TYPEMASK_Z_IGNORE,
-        ))
-        .then_some(-f64::from(t.z));
-        let v = velocity(mask, [t.vy, t.vx, -t.vz]);
-        let at_s = self.t_s();
-        self.take_target(Target { xy, alt_m, v, at_s });
-    }
-}
-
-fn ignores(mask: PositionTargetTypemask, bit: PositionTargetTypemask) -> bool {
-    mask.contains(bit)
-}
-
-/// The target's velocity east, north, up from `enu`, zero where the mask ignores it or it
-/// is not finite.
-fn velocity(mask: PositionTargetTypemask, enu: [f32; 3]) -> [f64; 3] {
-    if ignores(
-        mask,
-        PositionTargetTypemask::POSITION_TARGET_TYPEMASK_VX_IGNORE,
-    ) {
-        return [0.0; 3];
-    }
-    enu.map(|c| if c.is_finite() { f64::from(c) } else { 0.0 })
 }
 
 /// True when `id` (a command's float param) is GLOBAL_POSITION_INT's message id.

@@ -8,7 +8,8 @@
 //! Time moves in steps of [`STEP`]; `time_boot_ms` is simulated time, so a mock running
 //! faster than the wall clock measures the same. Owns the flight: modes ([`crate::wire::mode`]),
 //! arming, the commands and their COMMAND_ACKs (`commands.rs`), the motion
-//! (`motion.rs`), the mission's progress (`auto.rs`), its parameters (`params.rs`) and
+//! (`motion.rs`), position targets and the EKF origin (`targets.rs`), the mission's
+//! progress (`auto.rs`), its parameters (`params.rs`) and
 //! the telemetry, with GPS noise
 //! drawn from a seeded RNG. Must not: touch sockets, read the clock, or handle the
 //! mission protocol (the server stores the mission and hands it over).
@@ -18,6 +19,7 @@ mod battery;
 mod commands;
 mod motion;
 mod params;
+mod targets;
 
 use std::collections::VecDeque;
 use std::time::Duration;
@@ -39,6 +41,8 @@ use battery::Battery;
 pub use battery::{BatteryConfig, Reported};
 use motion::{Kinematics, Vertical};
 pub use params::{defaults as default_params, set as set_param, Param, UnknownParam};
+pub use targets::EkfOrigin;
+use targets::Target;
 
 /// The simulation step.
 pub const STEP: Duration = Duration::from_millis(10);
@@ -46,9 +50,6 @@ pub const STEP: Duration = Duration::from_millis(10);
 pub const DEFAULT_POSITION_INTERVAL: Duration = Duration::from_secs(1);
 /// How long after boot the simulated GPS gets its fix (arming is refused before).
 pub const DEFAULT_GPS_FIX: Duration = Duration::from_secs(3);
-/// A position target's velocity is flown for this long after it arrives, then the
-/// vehicle holds the target's point (ArduCopter's GUIDED position-velocity timeout).
-const TARGET_TIMEOUT_S: f64 = 3.0;
 /// PX4 leaves OFFBOARD for HOLD when no target came for this long (COM_OF_LOSS_T), and
 /// refuses to enter it unless one came within it.
 const OFFBOARD_LOSS_S: f64 = 1.0;
@@ -91,6 +92,8 @@ pub struct SimConfig {
     pub battery: BatteryConfig,
     /// The parameters PARAM_REQUEST_READ is answered from (by default the firmware's).
     pub params: Vec<Param>,
+    /// Where the EKF's origin is (LOCAL_NED targets are relative to it).
+    pub ekf_origin: EkfOrigin,
 }
 
 impl SimConfig {
@@ -114,6 +117,7 @@ impl SimConfig {
             denied_modes: Vec::new(),
             battery: BatteryConfig::default(),
             params: params::defaults(autopilot),
+            ekf_origin: EkfOrigin::Home,
         }
     }
 }
@@ -135,15 +139,6 @@ enum Task {
     Rtl,
     /// Descending where it is.
     Land,
-}
-
-/// A position target: where (absent: velocity only), how fast, and when it came.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct Target {
-    xy: Option<[f64; 2]>,
-    alt_m: Option<f64>,
-    v: [f64; 3],
-    at_s: f64,
 }
 
 /// The simulated vehicle.
@@ -482,42 +477,6 @@ impl SimVehicle {
         self.armed = false;
         self.task = Task::Ground;
         self.text(MavSeverity::MAV_SEVERITY_INFO, "Landed, disarmed");
-    }
-
-    /// Follows the position target: its point moved on by its velocity (for at most
-    /// [`TARGET_TIMEOUT_S`]), the velocity as feed-forward. PX4 drops to HOLD when the
-    /// stream stalls.
-    fn follow(&mut self, t: f64, dt: f64) {
-        let Some(target) = self.target else {
-            self.task = Task::Hold { at: self.kin.p };
-            return;
-        };
-        let age = t - target.at_s;
-        if self.mode == Mode::Offboard && age > OFFBOARD_LOSS_S {
-            self.mode = Mode::Loiter;
-            self.task = Task::Hold { at: self.kin.p };
-            self.text(
-                MavSeverity::MAV_SEVERITY_WARNING,
-                "Failsafe: offboard signal lost, holding",
-            );
-            return;
-        }
-        let flown = age.min(TARGET_TIMEOUT_S);
-        let v = if age <= TARGET_TIMEOUT_S {
-            target.v
-        } else {
-            [0.0; 3]
-        };
-        let xy = target.xy.map_or(self.kin.xy(), |p| {
-            [p[0] + target.v[0] * flown, p[1] + target.v[1] * flown]
-        });
-        let vehicle = self.config.vehicle;
-        self.kin
-            .pursue_xy(xy, [v[0], v[1]], vehicle.max_speed_mps, &vehicle, dt);
-        let alt = target
-            .alt_m
-            .map_or(self.kin.p[2], |z| z + target.v[2] * flown);
-        self.kin.pursue_z(alt.max(0.0), &self.vertical, dt);
     }
 
     /// Starts (or restarts) the mission at the current item; ArduPilot's seq 0 is home, so

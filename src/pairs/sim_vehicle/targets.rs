@@ -28,13 +28,14 @@ fn target(p: [f64; 2], v: [f64; 2]) -> MavMessage {
     .expect("a setpoint is always spelled")
 }
 
-/// Streams a target moving east at 4 m/s from (0, 20) at 10 Hz for `secs`, from `t0`;
-/// returns the largest distance from it over the last `settled` seconds.
-fn stream(sim: &mut Sim, t0: f64, secs: f64, settled: f64) -> f64 {
+/// Streams a target moving east at 4 m/s from (0, 20) at 10 Hz for `secs`, from `t0`,
+/// each for `lead_s` after it is sent; returns the largest distance from where it is
+/// over the last `settled` seconds.
+fn stream(sim: &mut Sim, t0: f64, secs: f64, settled: f64, lead_s: f64) -> f64 {
     let mut worst: f64 = 0.0;
     let end = sim.t() + secs;
     while sim.t() < end - 1e-9 {
-        let t = sim.t() - t0;
+        let t = sim.t() - t0 + lead_s;
         let at = |t: f64| [4.0 * t, 20.0];
         sim.send(target(at(t), [4.0, 0.0]));
         for _ in 0..10 {
@@ -53,7 +54,7 @@ fn guided_follows_a_moving_position_target_and_converges_on_it() {
     let mut sim = Sim::ardupilot();
     sim.guided_takeoff(10.0);
     let t0 = sim.t();
-    let worst = stream(&mut sim, t0, 40.0, 10.0);
+    let worst = stream(&mut sim, t0, 40.0, 10.0, 0.0);
     assert!(worst < 0.05, "{worst}");
     let v = sim.v.velocity_mps();
     assert!((v[0] - 4.0).abs() < 0.01 && v[1].abs() < 0.01, "{v:?}");
@@ -93,11 +94,13 @@ fn offboard_is_refused_without_targets_and_a_stalled_stream_drops_to_hold() {
     );
     assert_eq!(sim.v.mode(), Mode::Loiter);
     let t0 = sim.t();
-    stream(&mut sim, t0, 1.0, 0.0);
+    stream(&mut sim, t0, 1.0, 0.0, 0.05);
     assert_eq!(sim.set_mode(6.0, 0.0), MavResult::MAV_RESULT_ACCEPTED);
     assert_eq!(sim.v.status().custom_mode, 6 << 16, "OFFBOARD");
-    let worst = stream(&mut sim, t0 + 0.0, 40.0, 10.0);
-    assert!(worst < 0.05, "{worst}");
+    // PX4 holds each target as sent: stamped half a period ahead, the vehicle is within
+    // half a period's travel (0.2 m) of where the target is now.
+    let worst = stream(&mut sim, t0, 40.0, 10.0, 0.05);
+    assert!(worst < 0.22, "{worst}");
     sim.run(0.9);
     assert_eq!(sim.v.mode(), Mode::Offboard);
     sim.run(0.3);
@@ -279,5 +282,114 @@ fn a_denied_command_or_mode_is_denied_whatever_the_state() {
     assert!(
         (sim.v.velocity_mps()[0] - 4.0).abs() < 0.01,
         "the mission's speed"
+    );
+}
+
+/// A LOCAL_NED target at `ned` from the EKF origin, with velocity `v_ne` and acceleration
+/// `a_ne` (north, east), the acceleration used unless `ignore_acceleration`.
+fn local(ned: [f32; 3], v_ne: [f32; 2], a_ne: [f32; 2], ignore_acceleration: bool) -> MavMessage {
+    let mask = if ignore_acceleration {
+        0x1C0 | 0xC00
+    } else {
+        0xC00
+    };
+    MavMessage::SET_POSITION_TARGET_LOCAL_NED(SET_POSITION_TARGET_LOCAL_NED_DATA {
+        x: ned[0],
+        y: ned[1],
+        z: ned[2],
+        vx: v_ne[0],
+        vy: v_ne[1],
+        afx: a_ne[0],
+        afy: a_ne[1],
+        type_mask: PositionTargetTypemask::from_bits_truncate(mask),
+        target_system: 1,
+        target_component: 1,
+        coordinate_frame: MavFrame::MAV_FRAME_LOCAL_NED,
+        ..SET_POSITION_TARGET_LOCAL_NED_DATA::DEFAULT
+    })
+}
+
+/// GPS_GLOBAL_ORIGIN messages sent since log entry `from`.
+fn origins(sim: &Sim, from: usize) -> Vec<(i32, i32, i32)> {
+    sim.log[from..]
+        .iter()
+        .filter_map(|(_, m)| match m {
+            MavMessage::GPS_GLOBAL_ORIGIN(o) => Some((o.latitude, o.longitude, o.altitude)),
+            _ => None,
+        })
+        .collect()
+}
+
+const REQUEST_ORIGIN: [f32; 7] = [49.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+
+#[test]
+fn the_ekf_origin_is_sent_on_request_once_set_and_as_each_persona_answers_without() {
+    let mut sim = Sim::ardupilot();
+    let ask = |sim: &mut Sim| {
+        let from = sim.log.len();
+        let result = sim.command(MavCmd::MAV_CMD_REQUEST_MESSAGE, REQUEST_ORIGIN);
+        (result, origins(sim, from))
+    };
+    // Before the GPS fix ArduCopter has none: accepted, nothing sent.
+    assert_eq!(ask(&mut sim), (MavResult::MAV_RESULT_ACCEPTED, vec![]));
+    sim.run(3.5);
+    let home = (SITL_HOME.lat_e7, SITL_HOME.lon_e7, 584_000);
+    assert_eq!(ask(&mut sim), (MavResult::MAV_RESULT_ACCEPTED, vec![home]));
+    for (autopilot, result) in [
+        (Autopilot::ArduPilot, MavResult::MAV_RESULT_ACCEPTED),
+        (Autopilot::Px4, MavResult::MAV_RESULT_DENIED),
+    ] {
+        let mut unset = Sim::new(SimConfig {
+            ekf_origin: EkfOrigin::Unset,
+            ..SimConfig::new(autopilot, SITL_HOME)
+        });
+        unset.run(3.5);
+        assert_eq!(ask(&mut unset), (result, vec![]), "{autopilot:?}");
+    }
+}
+
+#[test]
+fn local_ned_targets_are_relative_to_the_ekf_origin_and_their_acceleration_is_flown() {
+    // An origin 1e-4° (11.1 m) south and west of home, 2 m lower.
+    let origin = Home {
+        lat_e7: SITL_HOME.lat_e7 - 1_000,
+        lon_e7: SITL_HOME.lon_e7 - 1_000,
+        alt_amsl_m: SITL_HOME.alt_amsl_m - 2.0,
+    };
+    let run = |ignore_acceleration: bool| {
+        let mut sim = Sim::new(SimConfig {
+            ekf_origin: EkfOrigin::At(origin),
+            ..SimConfig::new(Autopilot::ArduPilot, SITL_HOME)
+        });
+        sim.guided_takeoff(10.0);
+        let from = sim.log.len();
+        sim.command(MavCmd::MAV_CMD_REQUEST_MESSAGE, REQUEST_ORIGIN);
+        let sent = origins(&sim, from);
+        assert_eq!(sent, [(origin.lat_e7, origin.lon_e7, 582_000)]);
+        // Home as the origin sees it: 10 m up over home is 12 m above the origin.
+        let o = frame_at(origin);
+        let home = o.to_enu(&frame_at(SITL_HOME).origin());
+        let over_home = [home[1] as f32, home[0] as f32, -12.0];
+        sim.send(local(over_home, [0.0; 2], [0.0; 2], true));
+        sim.run(20.0);
+        let p = sim.v.position_m();
+        assert!(
+            near(p, [0.0, 0.0], 0.01) && (p[2] - 10.0).abs() < 0.01,
+            "{p:?}"
+        );
+        // One target at rest there accelerating east at 1 m/s²: ArduCopter moves it on.
+        sim.send(local(over_home, [0.0; 2], [0.0, 1.0], ignore_acceleration));
+        sim.run(2.0);
+        (sim.v.position_m(), sim.v.velocity_mps())
+    };
+    let (p, v) = run(false);
+    assert!(
+        near(p, [2.0, 0.0], 0.05) && (v[0] - 2.0).abs() < 0.05,
+        "{p:?} {v:?}"
+    );
+    let (p, v) = run(true);
+    assert!(
+        near(p, [0.0, 0.0], 0.01) && v[0].abs() < 0.01,
+        "{p:?} {v:?}"
     );
 }
