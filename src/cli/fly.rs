@@ -35,6 +35,7 @@ use mavplan::formats::{self, Document, Format};
 use mavplan::geo::LocalFrame;
 use mavplan::link::flying::{self, Held};
 use mavplan::plan::{parse_plan_json, LoadedPlan};
+use mavplan::reference::Reference;
 use mavplan::system::Timed;
 
 /// The header of flight.csv.
@@ -312,6 +313,7 @@ pub fn run(args: FlyArgs) -> anyhow::Result<()> {
         slot_s: loaded.scenario.slot_s(),
     };
     let (q0, qf) = (points[0], points[points.len() - 1]);
+    let dynamics = loaded.scenario.airframe.dynamics;
     let agreed =
         agree(&doc.mission, &frame, q0, qf).context("the mission does not fly the plan")?;
     std::fs::create_dir_all(&args.out)
@@ -358,6 +360,7 @@ pub fn run(args: FlyArgs) -> anyhow::Result<()> {
             gains: Gains::default(),
             frame: frame.clone(),
             path: PlannedPath::new(plan),
+            reference: Reference::new(plan, dynamics.start_at_rest, dynamics.end_at_rest),
             mission: agreed,
             plan_energy: PlanEnergy::of(&loaded),
             limits: LimitCheck {

@@ -14,6 +14,7 @@ mod limit_check;
 mod power;
 mod record;
 mod start;
+mod stream;
 
 use std::collections::VecDeque;
 use std::time::{Duration, Instant};
@@ -25,10 +26,11 @@ use super::pace::{Gains, Pacer};
 use super::params::Reads;
 use super::path::PlannedPath;
 use super::zero::{passes_moving, TimeZero};
-use super::{AckResult, Command, CommandKind, Fix, Mode, Setpoint, Telemetry};
+use super::{AckResult, Command, CommandKind, Fix, Mode, Telemetry};
 use crate::geo::LocalFrame;
 use crate::mission::Autopilot;
 use crate::plane::{dist, sub, unit};
+use crate::reference::Reference;
 pub use error::FlyError;
 pub use limit_check::LimitCheck;
 pub use power::EnergyRecord;
@@ -91,6 +93,8 @@ pub struct Config {
     pub path: PlannedPath,
     /// The mission's take-off point and altitude.
     pub mission: Agreed,
+    /// The plan's smooth reference, which `--follow` streams.
+    pub reference: Reference,
     /// The plan's cumulative energy, to judge consumption by (`None`: the paper model,
     /// whose propulsion term is not an energy).
     pub plan_energy: Option<PlanEnergy>,
@@ -145,6 +149,8 @@ pub struct Flight {
     time_zero_s: Option<f64>,
     pacer: Pacer,
     follow: Follow,
+    /// The EKF origin (ArduCopter's LOCAL_NED targets are relative to it), once heard.
+    origin: Option<LocalFrame>,
     commanded_mps: Option<f64>,
     arrived_s: Option<f64>,
     counts: Counts,
@@ -169,7 +175,8 @@ impl Flight {
         let mut flight = Self {
             zero: TimeZero::new(q0, direction, moving),
             pacer: Pacer::new(config.gains, config.max_speed_mps),
-            follow: Follow::new(config.path.clone(), takeoff),
+            follow: Follow::new(config.reference.clone(), takeoff),
+            origin: None,
             config,
             phase: Phase::Setup {
                 since: now,
@@ -286,6 +293,7 @@ impl Flight {
             }
             Telemetry::Power(report) => self.on_power(report),
             Telemetry::Param { name, value } => self.on_param(name, *value),
+            Telemetry::Origin(g) => self.origin = Some(LocalFrame::new(*g)),
         }
         self.advance(now);
     }
@@ -327,47 +335,15 @@ impl Flight {
                 self.pace(&sample);
                 sample.commanded_mps = self.commanded_mps;
             }
-            Phase::Following { start_s } => {
-                let start = start_s.unwrap_or(fix.time_s);
-                if start_s.is_none() {
-                    self.phase = Phase::Following {
-                        start_s: Some(start),
-                    };
-                    let t0 = start + self.follow.run_up_s();
-                    self.time_zero_s = Some(t0);
-                    self.events.push_back(Event::TimeZero(t0));
-                }
-                self.measure(&mut sample);
-                let lead_s = 1.0 / TELEMETRY_HZ;
-                let t = fix.time_s + lead_s;
-                let target = self.follow.at(t - start - self.follow.run_up_s());
-                self.stream(t, target.position_m, target.velocity_mps);
-                sample.commanded_mps = Some(crate::plane::norm(target.velocity_mps));
-            }
+            Phase::Following { start_s } => self.follow_fix(fix, start_s, &mut sample),
             Phase::Done | Phase::Leaving { .. } => {}
             _ if self.config.how == How::Follow && family(&self.config) == Autopilot::Px4 => {
-                // PX4 leaves for OFFBOARD only while setpoints flow: hold the take-off
-                // point at altitude until the stream begins.
-                let at = self.config.mission.takeoff_m;
-                self.stream(fix.time_s + 1.0 / TELEMETRY_HZ, at, [0.0, 0.0]);
+                self.hold_before_offboard(fix);
             }
             _ => {}
         }
         self.power_fields(&mut sample);
         self.events.push_back(Event::Sample(sample));
-    }
-
-    /// Queues a setpoint at local `p` with velocity `v` (east, north) for vehicle time `t`.
-    fn stream(&mut self, t_s: f64, p: [f64; 2], v: [f64; 2]) {
-        let alt = self.config.mission.takeoff_alt_m;
-        let g = self.config.frame.to_geodetic([p[0], p[1], alt]);
-        self.outbox.push_back(Command::Setpoint(Setpoint {
-            time_s: t_s,
-            lat_deg: g.lat_deg,
-            lon_deg: g.lon_deg,
-            alt_rel_m: alt,
-            velocity_ne_mps: [v[1], v[0]],
-        }));
     }
 
     /// Fills the plan-relative fields of `sample` and notes the arrival at qF.
@@ -498,24 +474,6 @@ impl Flight {
         }
         if let Some(result) = self.arrival() {
             self.finish(result);
-        }
-    }
-
-    fn following(&mut self, now: Instant) {
-        if let Some((armed, mode)) = self.status {
-            let wanted = follow_mode(family(&self.config));
-            if !armed || mode != wanted {
-                let at_s = self.plan_time();
-                self.finish(Err(FlyError::LeftMode {
-                    wanted,
-                    now: mode,
-                    at_s,
-                }));
-                return;
-            }
-        }
-        if let Some(result) = self.arrival() {
-            self.end(result, now);
         }
     }
 

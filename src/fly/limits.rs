@@ -1,10 +1,10 @@
 //! The vehicle's limits against the plan's peaks: which parameters bound the mode a plan
 //! is flown in, what each allows, and what a plan beyond a share of it needs changed.
 //!
-//! ArduCopter, followed in GUIDED: acceleration against WPNAV_ACCEL (no acceleration is
-//! sent, so the correction toward the target carries it) and against g·tan(lean), lean =
-//! PSC_ANGLE_MAX (degrees) when > 0, else ANGLE_MAX (centidegrees), which bounds the
-//! total; jerk against PSC_JERK_XY. ArduCopter in AUTO: WPNAV_SPEED, WPNAV_ACCEL,
+//! ArduCopter, followed in GUIDED: acceleration against g·tan(lean), lean = PSC_ANGLE_MAX
+//! (degrees) when > 0, else ANGLE_MAX (centidegrees), which bounds the total (the stream
+//! sends the acceleration as feed-forward, so WPNAV_ACCEL, which bounds only the
+//! correction toward the target, does not carry it); jerk against PSC_JERK_XY. ArduCopter in AUTO: WPNAV_SPEED, WPNAV_ACCEL,
 //! WPNAV_JERK. PX4 OFFBOARD: MPC_XY_VEL_MAX and g·tan(MPC_TILTMAX_AIR); PX4 AUTO:
 //! MPC_XY_VEL_MAX, MPC_ACC_HOR, MPC_JERK_AUTO. Must not: read or write parameters (the
 //! flight reads them through [`super::params`]; nothing here sets one).
@@ -151,9 +151,7 @@ pub fn mode_name(family: Autopilot, how: How) -> &'static str {
 /// The parameters that bound the mode a plan flown `how` on `family` is in.
 pub fn params(family: Autopilot, how: How) -> &'static [&'static str] {
     match (family, how) {
-        (Autopilot::ArduPilot, How::Follow) => {
-            &["WPNAV_ACCEL", "PSC_JERK_XY", "ANGLE_MAX", "PSC_ANGLE_MAX"]
-        }
+        (Autopilot::ArduPilot, How::Follow) => &["PSC_JERK_XY", "ANGLE_MAX", "PSC_ANGLE_MAX"],
         (Autopilot::ArduPilot, _) => &["WPNAV_SPEED", "WPNAV_ACCEL", "WPNAV_JERK"],
         (Autopilot::Px4, How::Follow) => &["MPC_XY_VEL_MAX", "MPC_TILTMAX_AIR"],
         (Autopilot::Px4, _) => &["MPC_XY_VEL_MAX", "MPC_ACC_HOR", "MPC_JERK_AUTO"],
@@ -169,7 +167,7 @@ fn bounds(family: Autopilot, how: How, values: &Values) -> Vec<Bound> {
             } else {
                 ANGLE_MAX
             };
-            vec![WPNAV_ACCEL, lean, PSC_JERK_XY]
+            vec![lean, PSC_JERK_XY]
         }
         (Autopilot::ArduPilot, _) => vec![WPNAV_SPEED, WPNAV_ACCEL, WPNAV_JERK],
         (Autopilot::Px4, How::Follow) => vec![MPC_XY_VEL_MAX, MPC_TILTMAX_AIR],
@@ -370,7 +368,6 @@ mod tests {
     fn the_lean_comes_from_psc_angle_max_when_set_else_angle_max() {
         let lean = |psc: f64, angle: f64| {
             let v = values(&[
-                ("WPNAV_ACCEL", 500.0),
                 ("PSC_JERK_XY", 5.0),
                 ("ANGLE_MAX", angle),
                 ("PSC_ANGLE_MAX", psc),

@@ -63,6 +63,8 @@ pub struct Fix {
     pub lon_deg: f64,
     /// Altitude above home, metres.
     pub alt_rel_m: f64,
+    /// Altitude above mean sea level, metres (with `alt_rel_m`, home's altitude).
+    pub alt_amsl_m: f64,
 }
 
 /// How the vehicle answered a command (COMMAND_ACK's MAV_RESULT, as far as we act on it).
@@ -97,6 +99,8 @@ pub enum Telemetry {
     /// PARAM_VALUE: a parameter by name, in the vehicle's units (integers decoded as the
     /// autopilot encodes them).
     Param { name: String, value: f64 },
+    /// GPS_GLOBAL_ORIGIN: the EKF origin local targets are relative to (altitude AMSL).
+    Origin(crate::geo::Geodetic),
 }
 
 /// The commands the flight sends, by kind (what a COMMAND_ACK answers).
@@ -114,22 +118,37 @@ pub enum CommandKind {
     MissionStart,
     /// MAV_CMD_DO_CHANGE_SPEED.
     ChangeSpeed,
+    /// MAV_CMD_REQUEST_MESSAGE (for the EKF origin).
+    RequestMessage,
 }
 
-/// A position target with velocity feed-forward (SET_POSITION_TARGET_GLOBAL_INT, frame
-/// GLOBAL_RELATIVE_ALT_INT, position and velocity used, acceleration and yaw ignored).
+/// Where a position target is: on the Earth (ArduPilot's GLOBAL_INT frame, PX4) or from
+/// the EKF origin (ArduCopter's MAV_FRAME_LOCAL_NED, the one frame whose acceleration it
+/// reads).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Place {
+    /// Latitude and longitude in degrees, altitude above home in metres.
+    Global {
+        lat_deg: f64,
+        lon_deg: f64,
+        alt_rel_m: f64,
+    },
+    /// North, east, down from the EKF origin, metres.
+    Local { ned_m: [f64; 3] },
+}
+
+/// A position target with velocity and acceleration feed-forward (yaw and yaw rate
+/// ignored).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Setpoint {
     /// The vehicle time the target is for, seconds (time_boot_ms of the message).
     pub time_s: f64,
-    /// Latitude, degrees.
-    pub lat_deg: f64,
-    /// Longitude, degrees.
-    pub lon_deg: f64,
-    /// Altitude above home, metres.
-    pub alt_rel_m: f64,
+    /// Where.
+    pub place: Place,
     /// Velocity north and east, m/s.
     pub velocity_ne_mps: [f64; 2],
+    /// Acceleration north and east, m/s².
+    pub acceleration_ne_mps2: [f64; 2],
 }
 
 /// A message the flight asks the vehicle to stream (SET_MESSAGE_INTERVAL).
@@ -162,6 +181,8 @@ pub enum Command {
     Setpoint(Setpoint),
     /// Read a parameter by name (PARAM_REQUEST_READ). There is no command that sets one.
     ReadParam { name: &'static str },
+    /// Ask for the EKF origin (MAV_CMD_REQUEST_MESSAGE for GPS_GLOBAL_ORIGIN).
+    RequestOrigin,
 }
 
 impl Command {
@@ -175,6 +196,7 @@ impl Command {
             Command::Takeoff { .. } => CommandKind::Takeoff,
             Command::MissionStart => CommandKind::MissionStart,
             Command::ChangeSpeed { .. } => CommandKind::ChangeSpeed,
+            Command::RequestOrigin => CommandKind::RequestMessage,
             Command::Setpoint(_) | Command::ReadParam { .. } => return None,
         })
     }

@@ -1,5 +1,6 @@
 //! The flight's commands and telemetry in MAVLink's spelling: [`crate::fly::Command`] as
-//! COMMAND_LONG, SET_POSITION_TARGET_GLOBAL_INT or PARAM_REQUEST_READ (never PARAM_SET), and the messages the flight reads as
+//! COMMAND_LONG, SET_POSITION_TARGET_GLOBAL_INT, SET_POSITION_TARGET_LOCAL_NED or
+//! PARAM_REQUEST_READ (never PARAM_SET), and the messages the flight reads as
 //! [`crate::fly::Telemetry`], with each autopilot's mode numbers and the battery's units
 //! (mV, cA, mAh, hJ) turned into SI, and PARAM_VALUE decoded as each autopilot encodes
 //! integers (PX4 byte-wise).
@@ -10,15 +11,15 @@
 //! anything is sent (that is [`crate::fly::flight`]) or touch sockets.
 
 use mavlink::dialects::common::{
-    MavCmd, MavMessage, MavModeFlag, MavParamType, MavResult, PositionTargetTypemask,
-    BATTERY_STATUS_DATA, COMMAND_LONG_DATA, PARAM_REQUEST_READ_DATA, PARAM_VALUE_DATA,
-    SET_POSITION_TARGET_GLOBAL_INT_DATA,
+    MavCmd, MavMessage, MavModeFlag, MavParamType, MavResult, BATTERY_STATUS_DATA,
+    COMMAND_LONG_DATA, GPS_GLOBAL_ORIGIN_DATA, PARAM_REQUEST_READ_DATA, PARAM_VALUE_DATA,
 };
+use mavlink::MessageData;
 
 use crate::fly::energy::Report;
 use crate::fly::{AckResult, Command, CommandKind, Fix, Mode, Stream, Telemetry};
-use crate::geo::{deg_to_e7, e7_to_deg};
-use crate::mission::{Autopilot, FRAME_RELATIVE_ALT_INT};
+use crate::geo::{e7_to_deg, Geodetic};
+use crate::mission::Autopilot;
 use crate::wire::mode::Mode as WireMode;
 use crate::wire::protocol::Peer;
 
@@ -142,32 +143,20 @@ pub fn message(
             MavCmd::MAV_CMD_DO_CHANGE_SPEED,
             [1.0, mps as f32, -1.0, 0.0, 0.0, 0.0, 0.0],
         ),
-        Command::Setpoint(s) => {
-            // Position and velocity; acceleration, yaw and yaw rate ignored (0x1C0 | 0xC00).
-            let type_mask = PositionTargetTypemask::POSITION_TARGET_TYPEMASK_AX_IGNORE
-                | PositionTargetTypemask::POSITION_TARGET_TYPEMASK_AY_IGNORE
-                | PositionTargetTypemask::POSITION_TARGET_TYPEMASK_AZ_IGNORE
-                | PositionTargetTypemask::POSITION_TARGET_TYPEMASK_YAW_IGNORE
-                | PositionTargetTypemask::POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE;
-            MavMessage::SET_POSITION_TARGET_GLOBAL_INT(SET_POSITION_TARGET_GLOBAL_INT_DATA {
-                time_boot_ms: (s.time_s * 1000.0).round().max(0.0) as u32,
-                lat_int: deg_to_e7(s.lat_deg),
-                lon_int: deg_to_e7(s.lon_deg),
-                alt: s.alt_rel_m as f32,
-                vx: s.velocity_ne_mps[0] as f32,
-                vy: s.velocity_ne_mps[1] as f32,
-                vz: 0.0,
-                afx: 0.0,
-                afy: 0.0,
-                afz: 0.0,
-                yaw: 0.0,
-                yaw_rate: 0.0,
-                type_mask,
-                target_system: target.system,
-                target_component: target.component,
-                coordinate_frame: FRAME_RELATIVE_ALT_INT,
-            })
-        }
+        Command::Setpoint(s) => super::setpoint::message(&s, target),
+        Command::RequestOrigin => command_long(
+            target,
+            MavCmd::MAV_CMD_REQUEST_MESSAGE,
+            [
+                GPS_GLOBAL_ORIGIN_DATA::ID as f32,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+            ],
+        ),
         // By name: param_index −1.
         Command::ReadParam { name } => MavMessage::PARAM_REQUEST_READ(PARAM_REQUEST_READ_DATA {
             param_index: -1,
@@ -207,6 +196,7 @@ fn kind_of(command: MavCmd) -> Option<CommandKind> {
         MavCmd::MAV_CMD_NAV_TAKEOFF => CommandKind::Takeoff,
         MavCmd::MAV_CMD_MISSION_START => CommandKind::MissionStart,
         MavCmd::MAV_CMD_DO_CHANGE_SPEED => CommandKind::ChangeSpeed,
+        MavCmd::MAV_CMD_REQUEST_MESSAGE => CommandKind::RequestMessage,
         _ => return None,
     })
 }
@@ -225,6 +215,12 @@ pub fn telemetry(msg: &MavMessage, autopilot: Option<Autopilot>) -> Option<Telem
             lat_deg: e7_to_deg(p.lat),
             lon_deg: e7_to_deg(p.lon),
             alt_rel_m: f64::from(p.relative_alt) / 1000.0,
+            alt_amsl_m: f64::from(p.alt) / 1000.0,
+        }),
+        MavMessage::GPS_GLOBAL_ORIGIN(o) => Telemetry::Origin(Geodetic {
+            lat_deg: e7_to_deg(o.latitude),
+            lon_deg: e7_to_deg(o.longitude),
+            alt_m: f64::from(o.altitude) / 1000.0,
         }),
         MavMessage::MISSION_CURRENT(c) => Telemetry::MissionCurrent(c.seq),
         MavMessage::COMMAND_ACK(ack) => Telemetry::Ack {
@@ -305,21 +301,6 @@ mod tests {
             system: 1,
             component: 1,
         };
-        let Some(MavMessage::SET_POSITION_TARGET_GLOBAL_INT(s)) = message(
-            &Command::Setpoint(crate::fly::Setpoint {
-                time_s: 12.3456,
-                lat_deg: 51.8,
-                lon_deg: -0.37,
-                alt_rel_m: 20.0,
-                velocity_ne_mps: [1.0, 2.0],
-            }),
-            Some(Autopilot::ArduPilot),
-            target,
-        ) else {
-            panic!("a setpoint is SET_POSITION_TARGET_GLOBAL_INT");
-        };
-        assert_eq!(s.type_mask.bits(), 0x1C0 | 0xC00);
-        assert_eq!((s.time_boot_ms, s.vx, s.vy), (12_346, 1.0, 2.0));
         assert!(message(
             &Command::SetMode(Mode::Guided),
             Some(Autopilot::Px4),

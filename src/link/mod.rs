@@ -2,12 +2,13 @@
 //! mission protocol's client state machines, one per operation, sans-IO ([`client`]); the
 //! `select!` loop that drives them over a connection, our HEARTBEAT and finding the
 //! target ([`transport`]); whole operations with one vehicle ([`session`]); and flying a
-//! plan: the flight's commands and telemetry as MAVLink ([`command`]) and the loop that
+//! plan: the flight's commands and telemetry as MAVLink ([`command`], its setpoints in
+//! [`setpoint`]) and the loop that
 //! drives [`crate::fly`] over a session ([`flying`]).
 //!
 //! Uses the shared vocabulary of [`crate::wire`] and never the mock autopilot
 //! ([`crate::mock`]); tests that pair the two live apart (`src/pairs/`, `tests/link/`).
-//! Dependencies point one way: `client` and `command` are pure (`command` adds the
+//! Dependencies point one way: `client`, `command` and `setpoint` are pure (`command` adds the
 //! flight's vocabulary); `transport`, `session` and `flying` add tokio and sockets.
 //! Nothing here touches files or the terminal.
 
@@ -15,4 +16,5 @@ pub mod client;
 pub mod command;
 pub mod flying;
 pub mod session;
+pub mod setpoint;
 pub mod transport;

@@ -22,10 +22,11 @@ use crate::link::command;
 use crate::mission::{Autopilot, Home, MissionItem};
 use crate::mock::server::{self, Server};
 use crate::mock::sim_vehicle::{
-    self, default_params, frame_at, set_param, BatteryConfig, SimConfig, SimVehicle,
+    self, default_params, frame_at, set_param, BatteryConfig, EkfOrigin, SimConfig, SimVehicle,
     DEFAULT_GPS_FIX, STEP,
 };
 use crate::plan::parse_plan_json;
+use crate::reference::Reference;
 use crate::system::Timed;
 use crate::wire::protocol::Peer;
 
@@ -109,20 +110,20 @@ impl Mock {
 pub(super) struct Flown {
     pub(super) outcome: Result<(), FlyError>,
     pub(super) said: Vec<String>,
-    counts: Counts,
+    pub(super) counts: Counts,
     /// The figures of the record (what the vehicle reported, GPS noise and all).
-    figures: Option<Figures>,
+    pub(super) figures: Option<Figures>,
     /// The figures of where the vehicle truly was at the same reports.
-    truth: Option<Figures>,
+    pub(super) truth: Option<Figures>,
     /// The vehicle's mode at the end.
-    final_mode: Mode,
+    pub(super) final_mode: Mode,
     /// The flight's energy record from the record's time zero.
     pub(super) energy: EnergyRecord,
     /// What the mock's battery truly gave over the same span, Wh.
     pub(super) truth_wh: Option<f64>,
     /// flight.json's `fitted_offset_s`: the clock that best fits the record, less the
     /// loop's time zero.
-    fitted_offset_s: Option<f64>,
+    pub(super) fitted_offset_s: Option<f64>,
     /// The parameters read (PARAM_REQUEST_READ by name), each ask.
     pub(super) asked: Vec<String>,
     /// The vehicle was armed at some point.
@@ -148,6 +149,8 @@ pub(super) struct Faults {
     pub(super) params: Vec<(&'static str, f64)>,
     /// Parameters the vehicle does not answer for.
     pub(super) unanswered: Vec<&'static str>,
+    /// Where the vehicle's EKF origin is.
+    pub(super) ekf_origin: EkfOrigin,
 }
 
 impl Default for Faults {
@@ -161,6 +164,7 @@ impl Default for Faults {
             battery: BatteryConfig::default(),
             params: Vec::new(),
             unanswered: Vec::new(),
+            ekf_origin: EkfOrigin::Home,
         }
     }
 }
@@ -256,9 +260,11 @@ pub(super) fn fly(run: Run) -> Flown {
         denied: faults.denied.clone(),
         denied_modes: faults.denied_modes.clone(),
         battery: faults.battery,
+        ekf_origin: faults.ekf_origin,
         ..SimConfig::new(autopilot, home)
     };
     let vehicle_frame = frame_at(home);
+    let rest = loaded.scenario.airframe.dynamics;
     let config = Config {
         autopilot: Some(autopilot),
         how,
@@ -268,6 +274,7 @@ pub(super) fn fly(run: Run) -> Flown {
         gains: Gains::default(),
         frame: frame.clone(),
         path: PlannedPath::new(plan),
+        reference: Reference::new(plan, rest.start_at_rest, rest.end_at_rest),
         mission: agreed,
         plan_energy: PlanEnergy::of(&loaded),
         limits: LimitCheck {
@@ -352,7 +359,7 @@ pub(super) fn fly(run: Run) -> Flown {
     }
 }
 
-fn faults(speed_scale: f64, gps_noise_m: f64) -> Faults {
+pub(super) fn faults(speed_scale: f64, gps_noise_m: f64) -> Faults {
     Faults {
         speed_scale,
         gps_noise_m,
@@ -403,28 +410,6 @@ fn open_loop_at_nine_tenths_arrives_late() {
     let f = flown.figures.unwrap();
     assert!(f.arrival_error_s.unwrap() > 5.0, "{f:?}");
     assert_eq!(flown.counts.speed_commands, 0);
-}
-
-#[test]
-fn following_keeps_within_a_few_decimetres() {
-    for autopilot in [Autopilot::ArduPilot, Autopilot::Px4] {
-        let flown = fly(Run {
-            autopilot,
-            ..Run::new(How::Follow, Faults::default())
-        });
-        assert_eq!(flown.outcome, Ok(()), "{:?}", flown.said);
-        let f = flown.figures.unwrap();
-        assert!(f.max_deviation_m <= 0.3, "{autopilot:?}: {f:?}");
-        assert!(
-            f.arrival_error_s.unwrap().abs() <= 0.2,
-            "{autopilot:?}: {f:?}"
-        );
-        // The record fits a clock 0.11 s ahead of the stream's: the mock, as ArduCopter,
-        // moves each target on by its velocity from when it arrives, a period before its
-        // stamp.
-        let offset = flown.fitted_offset_s.unwrap();
-        assert!(offset.abs() <= 0.3, "{autopilot:?}: fitted {offset:+.3} s");
-    }
 }
 
 #[test]

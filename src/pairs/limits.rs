@@ -64,34 +64,22 @@ fn the_ad8b782_rotary_plan_paced_is_refused_against_arducopters_defaults() {
     assert_eq!(flown.asked, ["WPNAV_SPEED", "WPNAV_ACCEL", "WPNAV_JERK"]);
 }
 
-/// Followed in GUIDED: no acceleration is sent, so WPNAV_ACCEL bounds it; the lean
-/// (ANGLE_MAX, or PSC_ANGLE_MAX when set) bounds the total, so ANGLE_MAX = 1000 (10°)
-/// is named whatever WPNAV_ACCEL allows; PSC_JERK_XY bounds the jerk.
+/// Followed in GUIDED: the acceleration is sent as feed-forward, so the lean (ANGLE_MAX,
+/// or PSC_ANGLE_MAX when set) bounds it, not WPNAV_ACCEL (which bounds the correction
+/// only): ANGLE_MAX = 1000 (10°) is named alone; PSC_JERK_XY bounds the jerk.
 #[test]
-fn followed_on_arducopter_the_lean_wpnav_accel_and_psc_jerk_xy_bound_it() {
-    let (names, text) = refused(&rotary(
-        Autopilot::ArduPilot,
-        How::Follow,
-        &[("ANGLE_MAX", 1000.0)],
-    ));
-    assert_eq!(names, ["WPNAV_ACCEL", "ANGLE_MAX"], "{text}");
+fn followed_on_arducopter_the_lean_and_psc_jerk_xy_bound_it() {
+    let lean = rotary(Autopilot::ArduPilot, How::Follow, &[("ANGLE_MAX", 1000.0)]);
+    assert_eq!(lean.asked, ["PSC_JERK_XY", "ANGLE_MAX", "PSC_ANGLE_MAX"]);
+    let (names, text) = refused(&lean);
+    assert_eq!(names, ["ANGLE_MAX"], "{text}");
     assert!(
         text.contains("ANGLE_MAX = 1000 cdeg (plan 2.5 m/s²): allows 1.73 m/s²"),
         "{text}"
     );
-    let cases: [(Params, &[&str]); 3] = [
-        (
-            &[("WPNAV_ACCEL", 500.0), ("ANGLE_MAX", 1000.0)],
-            &["ANGLE_MAX"],
-        ),
-        (
-            &[("WPNAV_ACCEL", 500.0), ("PSC_ANGLE_MAX", 10.0)],
-            &["PSC_ANGLE_MAX"],
-        ),
-        (
-            &[("WPNAV_ACCEL", 500.0), ("PSC_JERK_XY", 2.0)],
-            &["PSC_JERK_XY"],
-        ),
+    let cases: [(Params, &[&str]); 2] = [
+        (&[("PSC_ANGLE_MAX", 10.0)], &["PSC_ANGLE_MAX"]),
+        (&[("PSC_JERK_XY", 2.0)], &["PSC_JERK_XY"]),
     ];
     for (params, named) in cases {
         let (names, text) = refused(&rotary(Autopilot::ArduPilot, How::Follow, params));

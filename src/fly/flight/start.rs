@@ -19,6 +19,8 @@ pub(super) enum Step {
     Takeoff,
     Climb,
     Start,
+    /// Reading the EKF origin (ArduPilot, before following).
+    Origin,
 }
 
 /// The step in progress.
@@ -81,6 +83,12 @@ impl Flight {
                     AckResult::Failed(n) => n,
                     _ => 1,
                 };
+                if step == Step::Origin {
+                    let asks = attempt.tries;
+                    let refused = Some(code);
+                    self.end(Err(FlyError::NoOrigin { asks, refused }), now);
+                    return;
+                }
                 let what = step_text(step, &self.config);
                 let why = format!(
                     "the vehicle answered MAV_RESULT {code}{}",
@@ -182,6 +190,7 @@ impl Flight {
             Step::Arm => armed,
             Step::Takeoff | Step::Climb => armed && alt >= target - CLIMBED_M,
             Step::Start => armed && mode == Mode::Auto,
+            Step::Origin => !self.needs_origin(),
         }
     }
 
@@ -204,12 +213,16 @@ impl Flight {
             });
             return;
         }
-        self.begin();
+        self.begin(now);
     }
 
-    /// The vehicle is started: fly, record or follow.
-    pub(super) fn begin(&mut self) {
-        if self.config.how == How::Follow {
+    /// The vehicle is started: fly, record or follow (once the EKF origin is known where
+    /// the stream needs it).
+    pub(super) fn begin(&mut self, now: Instant) {
+        if self.config.how == How::Follow && self.needs_origin() {
+            self.steps.push_front(Step::Origin);
+            self.next_step(now);
+        } else if self.config.how == How::Follow {
             self.say("following the plan".into());
             self.phase = Phase::Following { start_s: None };
         } else {
@@ -275,7 +288,16 @@ impl Flight {
         if now < attempt.sent_at + RESEND {
             return;
         }
-        if attempt.tries >= TRIES {
+        if attempt.tries >= TRIES && attempt.step == Step::Origin {
+            let asks = attempt.tries;
+            self.end(
+                Err(FlyError::NoOrigin {
+                    asks,
+                    refused: None,
+                }),
+                now,
+            );
+        } else if attempt.tries >= TRIES {
             let what = step_text(attempt.step, &self.config);
             let why = format!(
                 "no effect after {TRIES} tries (the vehicle is {})",
@@ -308,7 +330,7 @@ impl Flight {
             (_, None) => false,
         };
         if ready {
-            self.begin();
+            self.begin(now);
             return;
         }
         let waited = now.saturating_duration_since(since);
@@ -328,6 +350,7 @@ pub(super) fn start_steps(family: Autopilot, how: How) -> VecDeque<Step> {
     let steps: &[Step] = match (family, how) {
         (Autopilot::ArduPilot, How::Follow) => &[
             Step::Mode(Mode::Guided),
+            Step::Origin,
             Step::Arm,
             Step::Takeoff,
             Step::Climb,
@@ -367,6 +390,7 @@ pub(super) fn step_command(step: Step, config: &Config) -> Option<Command> {
         },
         Step::Climb => return None,
         Step::Start => Command::MissionStart,
+        Step::Origin => Command::RequestOrigin,
     })
 }
 
@@ -378,6 +402,7 @@ pub(super) fn step_kind(step: Step) -> Option<CommandKind> {
         Step::Takeoff => CommandKind::Takeoff,
         Step::Climb => return None,
         Step::Start => CommandKind::MissionStart,
+        Step::Origin => CommandKind::RequestMessage,
     })
 }
 
@@ -389,5 +414,6 @@ pub(super) fn step_text(step: Step, config: &Config) -> String {
         Step::Takeoff => format!("taking off to {:.1} m", config.mission.takeoff_alt_m),
         Step::Climb => format!("climbing to {:.1} m", config.mission.takeoff_alt_m),
         Step::Start => "starting the mission (MISSION_START)".into(),
+        Step::Origin => "reading the EKF origin (GPS_GLOBAL_ORIGIN)".into(),
     }
 }

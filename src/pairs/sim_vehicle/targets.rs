@@ -11,10 +11,13 @@ fn target(p: [f64; 2], v: [f64; 2]) -> MavMessage {
     let g = frame.to_geodetic([p[0], p[1], 0.0]);
     let setpoint = crate::fly::Setpoint {
         time_s: 0.0,
-        lat_deg: g.lat_deg,
-        lon_deg: g.lon_deg,
-        alt_rel_m: 10.0,
+        place: crate::fly::Place::Global {
+            lat_deg: g.lat_deg,
+            lon_deg: g.lon_deg,
+            alt_rel_m: 10.0,
+        },
         velocity_ne_mps: [v[1], v[0]],
+        acceleration_ne_mps2: [0.0; 2],
     };
     let to = Peer {
         system: 1,
