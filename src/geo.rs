@@ -114,6 +114,37 @@ impl LocalFrame {
     }
 }
 
+/// ArduPilot's Earth radius (`RADIUS_OF_EARTH`), metres: its local frame is a sphere's.
+const ARDUPILOT_RADIUS_M: f64 = 6_378_100.0;
+
+/// North, east, down metres of `g` from `origin` as ArduPilot measures its local frame
+/// (`Location::get_distance_NE`): a sphere of [`ARDUPILOT_RADIUS_M`], longitude scaled by
+/// the cosine of the mean latitude. Not the tangent plane: at 52° its east metres are
+/// 0.21% short (200 m east is 199.58 m), so a LOCAL_NED target in tangent-plane metres
+/// would land 0.4 m beyond the plan 200 m from the origin (measured on ArduCopter SITL).
+pub fn ardupilot_ned_m(origin: &Geodetic, g: &Geodetic) -> [f64; 3] {
+    let per_deg = ARDUPILOT_RADIUS_M.to_radians();
+    let mean_lat = (0.5 * (origin.lat_deg + g.lat_deg)).to_radians();
+    [
+        (g.lat_deg - origin.lat_deg) * per_deg,
+        (g.lon_deg - origin.lon_deg) * per_deg * mean_lat.cos().max(0.01),
+        origin.alt_m - g.alt_m,
+    ]
+}
+
+/// The point `ned_m` north, east, down metres from `origin` in ArduPilot's local frame
+/// (`Location::offset`), the inverse of [`ardupilot_ned_m`].
+pub fn ardupilot_offset(origin: &Geodetic, ned_m: [f64; 3]) -> Geodetic {
+    let per_deg = ARDUPILOT_RADIUS_M.to_radians();
+    let lat_deg = origin.lat_deg + ned_m[0] / per_deg;
+    let mean_lat = (0.5 * (origin.lat_deg + lat_deg)).to_radians();
+    Geodetic {
+        lat_deg,
+        lon_deg: origin.lon_deg + ned_m[1] / (per_deg * mean_lat.cos().max(0.01)),
+        alt_m: origin.alt_m - ned_m[2],
+    }
+}
+
 /// Degrees as the degE7 integer MISSION_ITEM_INT carries (nearest, like MAVSDK and QGC).
 /// Latitudes and longitudes always fit: |180e7| < i32::MAX.
 pub fn deg_to_e7(deg: f64) -> i32 {
@@ -128,6 +159,30 @@ pub fn e7_to_deg(e7: i32) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn ardupilots_local_frame_is_its_sphere_and_round_trips() {
+        let origin = Geodetic {
+            lat_deg: 51.80934,
+            lon_deg: -0.37259,
+            alt_m: 128.0,
+        };
+        // 200 m east on the ellipsoid is 199.58 m in ArduPilot's frame: its sphere's
+        // radius against the prime vertical's there, a / √(1 − e² sin² φ).
+        let g = LocalFrame::new(origin).to_geodetic([200.0, 0.0, 0.0]);
+        let ned = ardupilot_ned_m(&origin, &g);
+        let n = WGS84_A_M / (1.0 - E2 * 51.80934_f64.to_radians().sin().powi(2)).sqrt();
+        let east = 200.0 * ARDUPILOT_RADIUS_M / n;
+        assert!(
+            (ned[1] - east).abs() < 0.005 && ned[0].abs() < 0.01,
+            "{ned:?} {east}"
+        );
+        assert!((east - 199.58).abs() < 0.01, "{east}");
+        let back = ardupilot_offset(&origin, [12.5, -300.0, -20.0]);
+        let again = ardupilot_ned_m(&origin, &back);
+        assert!((again[0] - 12.5).abs() < 1e-6 && (again[1] + 300.0).abs() < 1e-6);
+        assert!((again[2] + 20.0).abs() < 1e-9, "{again:?}");
+    }
 
     const SITL: Geodetic = Geodetic {
         lat_deg: -35.363261,

@@ -150,7 +150,7 @@ pub struct Flight {
     pacer: Pacer,
     follow: Follow,
     /// The EKF origin (ArduCopter's LOCAL_NED targets are relative to it), once heard.
-    origin: Option<LocalFrame>,
+    origin: Option<crate::geo::Geodetic>,
     commanded_mps: Option<f64>,
     arrived_s: Option<f64>,
     counts: Counts,
@@ -293,7 +293,7 @@ impl Flight {
             }
             Telemetry::Power(report) => self.on_power(report),
             Telemetry::Param { name, value } => self.on_param(name, *value),
-            Telemetry::Origin(g) => self.origin = Some(LocalFrame::new(*g)),
+            Telemetry::Origin(g) => self.origin = Some(*g),
         }
         self.advance(now);
     }

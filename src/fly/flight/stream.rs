@@ -9,7 +9,7 @@ use std::time::Instant;
 use super::{family, follow_mode, Flight, FlyError, Phase, Sample, TELEMETRY_HZ};
 use crate::fly::follow::Target;
 use crate::fly::{Command, Fix, Place, Setpoint};
-use crate::geo::Geodetic;
+use crate::geo::{ardupilot_ned_m, Geodetic};
 use crate::mission::Autopilot;
 
 /// How far ahead of the position report a target is stamped and computed for, seconds.
@@ -75,12 +75,12 @@ impl Flight {
                 };
                 // Home's altitude from the report; the target that far above it.
                 let home_amsl_m = fix.alt_amsl_m - fix.alt_rel_m;
-                let enu = origin.to_enu(&Geodetic {
+                let at = Geodetic {
                     alt_m: home_amsl_m + alt,
                     ..g
-                });
+                };
                 Place::Local {
-                    ned_m: [enu[1], enu[0], -enu[2]],
+                    ned_m: ardupilot_ned_m(origin, &at),
                 }
             }
         };

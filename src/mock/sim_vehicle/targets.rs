@@ -1,6 +1,7 @@
 //! The simulated vehicle's position targets and the EKF origin they may be relative to:
 //! SET_POSITION_TARGET_GLOBAL_INT (frames 5 and 6) and SET_POSITION_TARGET_LOCAL_NED
-//! (MAV_FRAME_LOCAL_NED, north/east/down from the EKF origin), each with position,
+//! (MAV_FRAME_LOCAL_NED, north/east/down from the EKF origin, on ArduPilot's sphere:
+//! [`crate::geo::ardupilot_offset`]), each with position,
 //! velocity and acceleration as the type mask says, and GPS_GLOBAL_ORIGIN sent on
 //! MAV_CMD_REQUEST_MESSAGE.
 //!
@@ -17,7 +18,7 @@ use mavlink::dialects::common::{
 use mavlink::MessageData;
 
 use super::{frame_at, Mode, SimVehicle, Task, OFFBOARD_LOSS_S};
-use crate::geo::{deg_to_e7, e7_to_deg, Geodetic, LocalFrame};
+use crate::geo::{ardupilot_offset, deg_to_e7, e7_to_deg, Geodetic};
 use crate::mission::{Autopilot, Home};
 use crate::wire::protocol::Peer;
 
@@ -160,10 +161,10 @@ impl SimVehicle {
             return;
         };
         let mask = t.type_mask;
-        // The target in the home frame, through the Earth (the origin need not be home).
-        let from_origin = LocalFrame::new(origin);
-        let g = from_origin.to_geodetic([f64::from(t.y), f64::from(t.x), -f64::from(t.z)]);
-        let p = self.frame.to_enu(&g);
+        // The target in the home frame, through the Earth (the origin need not be home),
+        // from ArduPilot's local frame.
+        let ned = [t.x, t.y, t.z].map(f64::from);
+        let p = self.frame.to_enu(&ardupilot_offset(&origin, ned));
         let xy = uses(
             mask,
             PositionTargetTypemask::POSITION_TARGET_TYPEMASK_X_IGNORE,

@@ -206,11 +206,15 @@ fn a_local_ned_target_is_flown_to_and_land_comes_down_and_disarms() {
     sim.send(target);
     sim.run(30.0);
     let p = sim.v.position_m();
-    // North 30, east -20, 12 m up.
-    assert!(
-        near(p, [-20.0, 30.0], 0.01) && (p[2] - 12.0).abs() < 0.01,
-        "{p:?}"
-    );
+    // North 30, east -20 on ArduPilot's sphere from the origin (home), 12 m up.
+    let home = frame_at(SITL_HOME);
+    let at = home.to_enu(&crate::geo::ardupilot_offset(
+        &home.origin(),
+        [30.0, -20.0, -12.0],
+    ));
+    let want = [at[0], at[1]];
+    assert!(near(p, want, 0.01) && (p[2] - 12.0).abs() < 0.01, "{p:?}");
+    assert!(near(p, [-20.0, 30.0], 0.15), "{p:?}");
     let land = [0.0; 7];
     assert_eq!(
         sim.command(MavCmd::MAV_CMD_NAV_LAND, land),
@@ -221,7 +225,7 @@ fn a_local_ned_target_is_flown_to_and_land_comes_down_and_disarms() {
         "landed and disarmed"
     );
     let p = sim.v.position_m();
-    assert!(near(p, [-20.0, 30.0], 0.01) && p[2] == 0.0, "{p:?}");
+    assert!(near(p, want, 0.01) && p[2] == 0.0, "{p:?}");
     assert_eq!(sim.v.mode(), Mode::Land);
 }
 
@@ -369,10 +373,11 @@ fn local_ned_targets_are_relative_to_the_ekf_origin_and_their_acceleration_is_fl
         sim.command(MavCmd::MAV_CMD_REQUEST_MESSAGE, REQUEST_ORIGIN);
         let sent = origins(&sim, from);
         assert_eq!(sent, [(origin.lat_e7, origin.lon_e7, 582_000)]);
-        // Home as the origin sees it: 10 m up over home is 12 m above the origin.
-        let o = frame_at(origin);
-        let home = o.to_enu(&frame_at(SITL_HOME).origin());
-        let over_home = [home[1] as f32, home[0] as f32, -12.0];
+        // Home as the origin sees it, on ArduPilot's sphere: 10 m up over home is 12 m
+        // above the origin.
+        let home = frame_at(SITL_HOME).origin();
+        let ned = crate::geo::ardupilot_ned_m(&frame_at(origin).origin(), &home);
+        let over_home = [ned[0] as f32, ned[1] as f32, -12.0];
         sim.send(local(over_home, [0.0; 2], [0.0; 2], true));
         sim.run(20.0);
         let p = sim.v.position_m();
