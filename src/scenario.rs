@@ -9,8 +9,10 @@ use crate::airframe::{Airframe, BatteryError, VehicleError, VehicleFile};
 use crate::fence::{self, AreaFile, Fence, FenceError, KeepOutFile};
 use crate::geo::Geodetic;
 use crate::plane::dist;
+pub use rally::{FenceTableFile, Rally, RallyError, RallyFile};
 use reach::{check_fence, limits_text};
 
+mod rally;
 mod reach;
 
 /// The paper's scenario (its Table II), as bundled in `missions/paper.toml`.
@@ -78,6 +80,9 @@ pub enum ScenarioError {
     /// margin or outside the area less the margin (the error names the zone).
     #[error(transparent)]
     Fence(#[from] FenceError),
+    /// A `[[rally]]` table or `[fence] return_m` is invalid (the error names the key).
+    #[error(transparent)]
+    Rally(#[from] RallyError),
     /// The zones inflated by the margin leave no way from q0 to qF inside the area.
     #[error(
         "`keep_out`: no path from `start_m` to `end_m` around {zones} inflated by \
@@ -166,6 +171,12 @@ pub struct ScenarioFile {
     /// Keep-out zones: circles and simple polygons.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub keep_out: Vec<KeepOutFile>,
+    /// `[fence]`: the fence's return point.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fence: Option<FenceTableFile>,
+    /// Rally points: where the vehicle may return instead of home.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub rally: Vec<RallyFile>,
     pub users: Vec<UserFile>,
 }
 
@@ -219,6 +230,10 @@ pub struct Scenario {
     pub airframe: Airframe,
     /// The operating area and keep-out zones with their margin (C12, C13); empty by default.
     pub fence: Fence,
+    /// Rally points, in file order.
+    pub rally: Vec<Rally>,
+    /// The fence's return point: `[fence] return_m`, else the first rally point.
+    pub return_m: Option<[f64; 2]>,
     file: ScenarioFile,
 }
 
@@ -346,6 +361,8 @@ impl Scenario {
             &f.keep_out,
         )?;
         check_fence(f, &fence, &airframe)?;
+        let rally = rally::resolve_rally(&fence, &f.rally)?;
+        let return_m = rally::resolve_return(&fence, f.fence.as_ref(), &rally)?;
         let scenario = Self {
             name: f.name.clone().unwrap_or_else(|| "scenario".into()),
             altitude_m: f.altitude_m,
@@ -376,6 +393,8 @@ impl Scenario {
             origin: f.origin,
             airframe,
             fence,
+            rally,
+            return_m,
             file,
         };
         // Hovering straight above gives every user the same best gain β0/H².

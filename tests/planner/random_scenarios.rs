@@ -68,6 +68,8 @@ fn file(shape: &Shape, rng: &mut Rng) -> ScenarioFile {
         fence_margin_m: None,
         area: None,
         keep_out: Vec::new(),
+        fence: None,
+        rally: Vec::new(),
         users: (0..shape.users)
             .map(|k| UserFile {
                 name: format!("u{k}"),
