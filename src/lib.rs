@@ -14,6 +14,7 @@
 //! - [`system`]: a plan's energies and the independent checker of C1–C11 (MODEL.md, docs/model.md).
 //! - [`plan`]: plans and their plan.json form, the contract with the converter.
 //! - [`mission`]: mission items (MISSION_ITEM_INT fields) and the mission invariants.
+//! - [`geofence`]: fences and rally points on the Earth, as FENCE and RALLY items.
 //! - [`reference`](mod@reference): the smooth reference of a plan (a cubic B-spline) for streaming.
 //!
 //! The work, each part using only the vocabulary:
@@ -43,6 +44,7 @@ pub mod fence;
 pub mod fly;
 pub mod formats;
 pub mod geo;
+pub mod geofence;
 pub mod link;
 pub mod mission;
 pub mod mock;
