@@ -398,7 +398,7 @@ impl Zones {
             }
         }
         for (i, c) in self.fence.circles.iter().enumerate() {
-            if !(c.radius_m.is_finite() && c.radius_m > 0.0) || !on_earth(&c.center) {
+            if !(c.radius_m.is_finite() && c.radius_m > 0.0 && on_earth(&c.center)) {
                 return shape(
                     format!("circle {i}"),
                     format!(

@@ -137,6 +137,7 @@ fn mission_for(loaded: &LoadedPlan, file: Option<&Path>) -> anyhow::Result<Docum
             mission: c.mission,
             autopilot: c.autopilot,
             home: Some(c.home),
+            zones: Default::default(),
         });
     };
     let format =

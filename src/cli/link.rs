@@ -308,6 +308,7 @@ pub fn download(args: DownloadArgs) -> anyhow::Result<()> {
             mission,
             autopilot: vehicle.found.autopilot.unwrap_or_default(),
             home: None,
+            zones: Default::default(),
         };
         write_atomic(
             &args.output,

@@ -11,6 +11,7 @@ use super::{io, parse_geodetic, parse_non_negative, parse_positive};
 use mavplan::convert::{self, resample::Tolerances, ConvertError, EndAction, Options};
 use mavplan::formats::{self, Format};
 use mavplan::geo::Geodetic;
+use mavplan::geofence::Zones;
 use mavplan::mission::Autopilot;
 use mavplan::plan::{self, LoadedPlan};
 
@@ -110,6 +111,13 @@ pub fn export_plan(
     let exported = convert::export(loaded, flags.origin, &flags.options()).map_err(|err| {
         // The library speaks of settings; the user set them as flags.
         let flag = match err {
+            ConvertError::NoOrigin
+                if !loaded.scenario.file().keep_out.is_empty()
+                    || loaded.scenario.file().area.is_some()
+                    || !loaded.scenario.rally.is_empty() =>
+            {
+                "the mission and the scenario's fence and rally points need --origin LAT,LON,ALT"
+            }
             ConvertError::NoOrigin => "the mission needs --origin LAT,LON,ALT",
             ConvertError::MaxItemsTooSmall { .. } => "--max-items",
             _ => return anyhow::Error::new(err),
@@ -123,6 +131,12 @@ pub fn export_plan(
         ("mission.json", &exported.mission_json),
     ] {
         io::write_atomic(&out_dir.join(name), text.as_bytes())?;
+    }
+    for path in write_side_files(&out_dir.join("mission.waypoints"), &exported.zones)? {
+        outln!(
+            "{} written (Mission Planner's fence or rally file)",
+            path.display()
+        )?;
     }
     let converted = &exported.converted;
     let r = &converted.report;
@@ -164,17 +178,73 @@ pub fn run_convert(args: ConvertArgs) -> anyhow::Result<()> {
     let to = Format::of_path(&args.output)
         .with_context(|| format!("cannot write {}", args.output.display()))?;
     let text = io::read_text(&args.input)?;
-    let doc = formats::import_document(from, &text, args.autopilot)
+    let mut doc = formats::import_document(from, &text, args.autopilot)
         .with_context(|| format!("cannot read {}", args.input.display()))?;
+    // A .plan carries its fence and rally points; the other formats have them beside.
+    if from != Format::QgcPlan {
+        doc.zones = read_side_files(&args.input)?;
+    }
     io::write_atomic(&args.output, formats::export_document(to, &doc).as_bytes())?;
+    if to != Format::QgcPlan {
+        write_side_files(&args.output, &doc.zones)?;
+    }
+    let z = &doc.zones;
     outln!(
-        "{} → {}: {} items ({})",
+        "{} → {}: {} items ({}), fence: {} polygons, {} circles{}, {} rally points",
         args.input.display(),
         args.output.display(),
         doc.mission.len(),
-        doc.autopilot.name()
+        doc.autopilot.name(),
+        z.fence.polygons.len(),
+        z.fence.circles.len(),
+        if z.fence.return_point.is_some() {
+            " and a return point"
+        } else {
+            ""
+        },
+        z.rally.len()
     )?;
     Ok(())
+}
+
+/// The fence and rally points in the files beside `mission` (`NAME.fence.waypoints`,
+/// `NAME.rally.waypoints`), where they exist.
+///
+/// Fails when one exists but cannot be read or spells no fence or rally points.
+pub fn read_side_files(mission: &Path) -> anyhow::Result<Zones> {
+    let (fence, rally) = formats::side_paths(mission);
+    let read = |p: &Path| -> anyhow::Result<Option<String>> {
+        if p.exists() {
+            Ok(Some(io::read_text(p)?))
+        } else {
+            Ok(None)
+        }
+    };
+    let (fence_text, rally_text) = (read(&fence)?, read(&rally)?);
+    formats::read_side_files(fence_text.as_deref(), rally_text.as_deref()).with_context(|| {
+        format!(
+            "cannot read the fence and rally files {} and {}",
+            fence.display(),
+            rally.display()
+        )
+    })
+}
+
+/// Writes the fence and rally files beside `mission` for what `zones` holds (nothing
+/// for an empty part), and says which it wrote.
+///
+/// Fails when a file cannot be written.
+fn write_side_files(mission: &Path, zones: &Zones) -> anyhow::Result<Vec<PathBuf>> {
+    let (fence_path, rally_path) = formats::side_paths(mission);
+    let (fence, rally) = formats::side_files(zones)?;
+    let mut written = Vec::new();
+    for (path, text) in [(fence_path, fence), (rally_path, rally)] {
+        if let Some(text) = text {
+            io::write_atomic(&path, text.as_bytes())?;
+            written.push(path);
+        }
+    }
+    Ok(written)
 }
 
 #[cfg(test)]

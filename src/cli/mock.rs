@@ -281,6 +281,7 @@ fn dump(path: &Path, items: Vec<MissionItem>, autopilot: Autopilot) -> anyhow::R
         mission,
         autopilot,
         home: None,
+        zones: Default::default(),
     };
     write_atomic(
         path,

@@ -8,6 +8,7 @@
 
 use crate::formats::{self, geojson, mission_json, Document, Format};
 use crate::geo::{Geodetic, LocalFrame};
+use crate::geofence::Zones;
 use crate::mission::Autopilot;
 use crate::plan::LoadedPlan;
 use crate::system::Timed;
@@ -30,6 +31,9 @@ pub struct Exported {
     pub geojson: String,
     /// mission.json with the `fidelity` and `options` sections.
     pub mission_json: String,
+    /// The plan's fence and rally points on the Earth (in the .plan and the GeoJSON;
+    /// [`formats::side_files`] spells them for Mission Planner).
+    pub zones: Zones,
 }
 
 /// Converts `plan` into a mission and spells it as every mission file. `origin`, when
@@ -64,12 +68,14 @@ pub fn export(
         },
         options,
     )?;
+    let frame = LocalFrame::new(origin);
+    let zones = super::zones::zones(&plan.scenario, &frame);
     let doc = Document {
         mission: converted.mission.clone(),
         autopilot: converted.autopilot,
         home: Some(converted.home),
+        zones,
     };
-    let frame = LocalFrame::new(origin);
     let at = |x: f64, y: f64| frame.to_geodetic([x, y, altitude_m]);
     let track: Vec<geojson::TrackPoint> = points
         .iter()
@@ -132,8 +138,10 @@ pub fn export(
             altitude_m,
             users: &users,
             mission: &converted.mission,
+            zones: &doc.zones,
         }),
         mission_json: mission_json::write(&file),
+        zones: doc.zones,
         converted,
     })
 }

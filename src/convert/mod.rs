@@ -20,6 +20,7 @@ pub mod resample;
 pub mod route;
 pub mod vehicle;
 mod warnings;
+pub mod zones;
 
 pub use export::{export, Exported};
 
@@ -64,7 +65,7 @@ pub enum ConvertError {
     #[error("a limit of {max_items} items leaves no room for a waypoint (the mission needs at least {needed})")]
     MaxItemsTooSmall { max_items: usize, needed: usize },
     /// No geo-reference: the plan's scenario has no `[origin]` and none was given.
-    #[error("the plan's scenario has no [origin] to place its local frame on the Earth")]
+    #[error("the plan's scenario has no [origin] to place its local frame (the mission, and its fence and rally points if any) on the Earth")]
     NoOrigin,
     /// The items broke a mission invariant (a bug if it ever happens).
     #[error("mission: {0}")]

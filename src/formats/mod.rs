@@ -6,13 +6,17 @@
 
 pub mod geojson;
 pub mod mission_json;
+mod plan_zones;
 pub mod qgc_plan;
 pub mod wpl;
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
+
+use mavlink::dialects::common::MavMissionType;
 
 use serde::Serialize;
 
+use crate::geofence::{Geofence, Zones, ZonesError};
 use crate::mission::{Autopilot, Home, Mission, MissionError};
 
 /// A mission file that cannot be read, with the line or key that is wrong.
@@ -37,6 +41,13 @@ pub enum FormatError {
         #[source]
         source: MissionError,
     },
+    /// A fence or rally point that the file spells but that is no fence or rally point.
+    #[error("{location}: {source}")]
+    Zones {
+        location: String,
+        #[source]
+        source: ZonesError,
+    },
     /// A line of a text format that is not what the format expects.
     #[error("line {line}: {message}")]
     Line { line: usize, message: String },
@@ -56,6 +67,8 @@ pub struct Document {
     pub mission: Mission,
     pub autopilot: Autopilot,
     pub home: Option<Home>,
+    /// The fence and rally points the file carries beside the mission (none by default).
+    pub zones: Zones,
 }
 
 impl Document {
@@ -66,6 +79,7 @@ impl Document {
             mission,
             autopilot: Autopilot::ArduPilot,
             home,
+            zones: Zones::default(),
         }
     }
 
@@ -130,6 +144,7 @@ pub fn import_document(
                     mission: file.mission,
                     autopilot: Autopilot::Px4,
                     home,
+                    zones: Zones::default(),
                 },
             };
             Ok(doc)
@@ -160,6 +175,66 @@ pub fn export_document(format: Format, doc: &Document) -> String {
 /// Writes an ArduPilot-convention mission (home at seq 0) in `format`.
 pub fn export(format: Format, mission: &Mission) -> String {
     export_document(format, &Document::ardupilot(mission.clone()))
+}
+
+/// The fence file and the rally file beside a mission file: `DIR/NAME.fence.waypoints`
+/// and `DIR/NAME.rally.waypoints` for `DIR/NAME.EXT`.
+pub fn side_paths(path: &Path) -> (PathBuf, PathBuf) {
+    let stem = path
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or("mission");
+    (
+        path.with_file_name(format!("{stem}.fence.waypoints")),
+        path.with_file_name(format!("{stem}.rally.waypoints")),
+    )
+}
+
+/// The texts of the fence file and the rally file for `zones` (Mission Planner's form:
+/// [`wpl::write_items`]); `None` for the one that would be empty.
+///
+/// Fails only when the zones break the mission invariants (more than 65535 items).
+pub fn side_files(zones: &Zones) -> Result<(Option<String>, Option<String>), ZonesError> {
+    let fence = if zones.fence.is_empty() {
+        None
+    } else {
+        Some(wpl::write_items(&zones.fence.to_mission()?))
+    };
+    let rally = if zones.rally.is_empty() {
+        None
+    } else {
+        Some(wpl::write_items(&crate::geofence::rally_mission(
+            &zones.rally,
+        )?))
+    };
+    Ok((fence, rally))
+}
+
+/// Zones from the texts of a fence file and a rally file (either may be absent).
+///
+/// Fails with the file's line, or the item that spells no fence or rally point.
+pub fn read_side_files(fence: Option<&str>, rally: Option<&str>) -> Result<Zones, FormatError> {
+    let mut zones = Zones::default();
+    let spelled = |what: &str| {
+        let what = what.to_string();
+        move |source| FormatError::Zones {
+            location: what,
+            source,
+        }
+    };
+    if let Some(text) = fence {
+        let m = wpl::parse_items(text, MavMissionType::MAV_MISSION_TYPE_FENCE)?;
+        zones.fence = Geofence::from_items(m.items()).map_err(spelled("the fence file"))?;
+    }
+    if let Some(text) = rally {
+        let m = wpl::parse_items(text, MavMissionType::MAV_MISSION_TYPE_RALLY)?;
+        zones.rally =
+            crate::geofence::rally_from_items(m.items()).map_err(spelled("the rally file"))?;
+    }
+    zones
+        .check()
+        .map_err(spelled("the fence and rally files"))?;
+    Ok(zones)
 }
 
 /// `value` as pretty JSON ending in a newline: how every JSON file mavplan writes looks.

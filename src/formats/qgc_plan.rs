@@ -3,8 +3,8 @@
 //! Owns the plan spelling: every item as a `SimpleItem` (`command`, `frame`,
 //! `autoContinue`, `doJumpId`, seven `params` with latitude/longitude as params 5/6 in
 //! degrees for global frames and NaN as `null`), `plannedHomePosition`, `cruiseSpeed` and
-//! `hoverSpeed`, and empty `geoFence` and `rallyPoints` (version 2) sections, which
-//! MAVSDK's importer requires. `firmwareType` decides home: ArduPilot (3) gets
+//! `hoverSpeed`, and the `geoFence` and `rallyPoints` (version 2) sections, empty
+//! without zones, which MAVSDK's importer requires (their spelling: `plan_zones.rs`). `firmwareType` decides home: ArduPilot (3) gets
 //! `plannedHomePosition` as item 0 on import, as QGroundControl does on upload; anything
 //! else (PX4 is 12) keeps it out of the items. Must not: open files.
 
@@ -95,7 +95,7 @@ pub fn write(doc: &Document, speeds: &Speeds) -> String {
         .collect();
     let plan = json!({
         "fileType": "Plan",
-        "geoFence": {"circles": [], "polygons": [], "version": 2},
+        "geoFence": super::plan_zones::write_fence(&doc.zones.fence),
         "groundStation": "mavplan",
         "mission": {
             "cruiseSpeed": speeds.cruise_mps,
@@ -110,7 +110,7 @@ pub fn write(doc: &Document, speeds: &Speeds) -> String {
             "vehicleType": VEHICLE_QUADROTOR,
             "version": 2,
         },
-        "rallyPoints": {"points": [], "version": 2},
+        "rallyPoints": super::plan_zones::write_rally(&doc.zones.rally),
         "version": 1,
     });
     super::to_pretty_json(&plan)
@@ -122,8 +122,8 @@ struct RawPlan {
     file_type: String,
     version: u64,
     mission: RawMission,
-    geo_fence: RawSection,
-    rally_points: RawSection,
+    geo_fence: Value,
+    rally_points: Value,
 }
 
 #[derive(Deserialize, Serialize)]
@@ -133,11 +133,6 @@ struct RawMission {
     firmware_type: u32,
     items: Vec<Value>,
     planned_home_position: [f64; 3],
-}
-
-#[derive(Deserialize, Serialize)]
-struct RawSection {
-    version: u64,
 }
 
 #[derive(Deserialize)]
@@ -189,8 +184,7 @@ pub fn parse(text: &str, autopilot: Option<Autopilot>) -> Result<Document, Forma
     }
     check_version("version", raw.version, 1)?;
     check_version("mission.version", raw.mission.version, 2)?;
-    check_version("geoFence.version", raw.geo_fence.version, 2)?;
-    check_version("rallyPoints.version", raw.rally_points.version, 2)?;
+    let zones = super::plan_zones::read(&raw.geo_fence, &raw.rally_points)?;
     let autopilot = autopilot.unwrap_or(if raw.mission.firmware_type == FIRMWARE_ARDUPILOT {
         Autopilot::ArduPilot
     } else {
@@ -259,5 +253,6 @@ pub fn parse(text: &str, autopilot: Option<Autopilot>) -> Result<Document, Forma
         mission,
         autopilot,
         home: Some(home),
+        zones,
     })
 }

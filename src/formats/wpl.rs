@@ -8,9 +8,11 @@
 //! degE7 integer, so they read back as the same integer; params and altitude in the
 //! shortest form that reads back to the same `f32` bits; NaN as `NaN`, which pymavlink
 //! (Python `float`), MAVSDK (`std::strtod`), Mission Planner (.NET `NaN` symbol) and Rust
-//! all read. Must not: open files or decide anything about the mission beyond its spelling.
+//! all read. Fence and rally files are the same rows with no home row
+//! ([`write_items`], [`parse_items`]). Must not: open files or decide anything about the mission beyond its spelling.
 
 use super::{Document, FormatError};
+use crate::geofence::Zones;
 use crate::mission::{
     command_from_id, command_id, frame_from_id, frame_id, is_global_frame, Autopilot, Home,
     Mission, MissionItem,
@@ -29,18 +31,18 @@ pub fn write(doc: &Document) -> String {
     let shift = match doc.autopilot {
         Autopilot::ArduPilot => 0,
         Autopilot::Px4 => {
-            text.push_str(&row(0, &doc.home_or_fallback().item()));
+            text.push_str(&row(0, &doc.home_or_fallback().item(), 1));
             1
         }
     };
     for item in doc.mission.items() {
-        text.push_str(&row(u32::from(item.seq) + shift, item));
+        let seq = u32::from(item.seq) + shift;
+        text.push_str(&row(seq, item, if seq == 0 { 1 } else { item.current }));
     }
     text
 }
 
-fn row(seq: u32, i: &MissionItem) -> String {
-    let current = if seq == 0 { 1 } else { i.current };
+fn row(seq: u32, i: &MissionItem, current: u8) -> String {
     let (x, y) = if is_global_frame(i.frame) {
         (e7_text(i.x), e7_text(i.y))
     } else {
@@ -72,6 +74,29 @@ fn e7_text(e7: i32) -> String {
 /// pymavlink does; CRLF line ends and a leading byte-order mark (Windows editors) are
 /// accepted. Fails with the line that is wrong.
 pub fn parse(text: &str, autopilot: Autopilot) -> Result<Document, FormatError> {
+    let mut rows = rows(text, MavMissionType::MAV_MISSION_TYPE_MISSION)?;
+    let mut home = None;
+    if autopilot == Autopilot::Px4 && !rows.is_empty() {
+        home = Some(Home::of_item(&rows.remove(0).1));
+        for (_, item) in &mut rows {
+            item.seq -= 1;
+        }
+    }
+    let mission = checked(&rows)?;
+    let home = home.or_else(|| mission.items().first().map(Home::of_item));
+    Ok(Document {
+        mission,
+        autopilot,
+        home,
+        zones: Zones::default(),
+    })
+}
+
+/// The header, then every row as an item of `mission_type`, with its line.
+fn rows(
+    text: &str,
+    mission_type: MavMissionType,
+) -> Result<Vec<(usize, MissionItem)>, FormatError> {
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let mut lines = text.lines().enumerate().map(|(i, l)| (i + 1, l.trim_end()));
     match lines.next() {
@@ -94,32 +119,47 @@ pub fn parse(text: &str, autopilot: Autopilot) -> Result<Document, FormatError> 
         if text.trim().is_empty() || text.starts_with('#') {
             continue;
         }
-        rows.push((line, parse_row(line, text, rows.len())?));
+        let mut item = parse_row(line, text, rows.len(), mission_type)?;
+        item.mission_type = mission_type;
+        rows.push((line, item));
     }
-    let mut home = None;
-    if autopilot == Autopilot::Px4 && !rows.is_empty() {
-        home = Some(Home::of_item(&rows.remove(0).1));
-        for (_, item) in &mut rows {
-            item.seq -= 1;
-        }
-    }
-    let items: Vec<MissionItem> = rows.iter().map(|(_, item)| *item).collect();
-    let mission = Mission::new(items).map_err(|source| FormatError::Item {
+    Ok(rows)
+}
+
+/// The rows' items as a mission, or the line that breaks its invariants.
+fn checked(rows: &[(usize, MissionItem)]) -> Result<Mission, FormatError> {
+    Mission::new(rows.iter().map(|(_, item)| *item).collect()).map_err(|source| FormatError::Item {
         location: source
             .seq()
             .and_then(|seq| rows.get(usize::from(seq)))
             .map_or("rows".into(), |(line, _)| format!("line {line}")),
         source,
-    })?;
-    let home = home.or_else(|| mission.items().first().map(Home::of_item));
-    Ok(Document {
-        mission,
-        autopilot,
-        home,
     })
 }
 
-fn parse_row(line: usize, text: &str, index: usize) -> Result<MissionItem, FormatError> {
+/// Writes a fence or rally mission as Mission Planner saves its fence and rally files:
+/// the header, then one row per item from seq 0, no home row, `current` as the item has it.
+pub fn write_items(mission: &Mission) -> String {
+    let mut text = format!("{HEADER}\n");
+    for item in mission.items() {
+        text.push_str(&row(u32::from(item.seq), item, item.current));
+    }
+    text
+}
+
+/// Reads a fence or rally file ([`write_items`]'s form): every row is an item of
+/// `mission_type`, row 0 included. Fails with the line that is wrong.
+pub fn parse_items(text: &str, mission_type: MavMissionType) -> Result<Mission, FormatError> {
+    checked(&rows(text, mission_type)?)
+}
+
+fn parse_row(
+    line: usize,
+    text: &str,
+    index: usize,
+    mission_type: MavMissionType,
+) -> Result<MissionItem, FormatError> {
+    let home_row = index == 0 && mission_type == MavMissionType::MAV_MISSION_TYPE_MISSION;
     let err = |message: String| FormatError::Line { line, message };
     let fields: Vec<&str> = text.split_whitespace().collect();
     if fields.len() != 12 {
@@ -160,7 +200,7 @@ fn parse_row(line: usize, text: &str, index: usize) -> Result<MissionItem, Forma
     let frame = frame_from_id(int(2, "frame")?).map_err(|e| err(e.to_string()))?;
     let command = match int(3, "command")? {
         // Mission Planner writes its home row with command 0; pymavlink reads it as 16.
-        0 if seq == 0 => MavCmd::MAV_CMD_NAV_WAYPOINT,
+        0 if home_row => MavCmd::MAV_CMD_NAV_WAYPOINT,
         id => command_from_id(id).map_err(|e| err(e.to_string()))?,
     };
     let coordinate = |col: usize, name: &str| -> Result<i32, FormatError> {
@@ -183,7 +223,7 @@ fn parse_row(line: usize, text: &str, index: usize) -> Result<MissionItem, Forma
         frame,
         command,
         // The home row's flag marks home for the ground stations, not a current item.
-        current: if seq == 0 { 0 } else { current },
+        current: if home_row { 0 } else { current },
         autocontinue: flag(11, "autocontinue")?,
         param1: float(4, "param1")?,
         param2: float(5, "param2")?,
@@ -192,6 +232,6 @@ fn parse_row(line: usize, text: &str, index: usize) -> Result<MissionItem, Forma
         x: coordinate(8, "x (latitude)")?,
         y: coordinate(9, "y (longitude)")?,
         z: float(10, "z (altitude)")?,
-        mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+        mission_type,
     })
 }

@@ -165,3 +165,36 @@ fn convert_between_formats_by_extension() {
         "{text}"
     );
 }
+
+#[test]
+fn convert_carries_the_fence_and_rally_points_through_every_format() {
+    let dir = tempfile::tempdir().unwrap();
+    let original = format!(
+        "{}/missions/field-zones/mission.plan",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let text = std::fs::read_to_string(&original).unwrap();
+    let mut plan: serde_json::Value = serde_json::from_str(&text).unwrap();
+    // A rally point beside the scenario's fence, so that all three travel.
+    plan["rallyPoints"]["points"] = serde_json::json!([[51.80893, -0.37296, 15.0]]);
+    let src = dir.path().join("in.plan");
+    std::fs::write(&src, formats::to_pretty_json(&plan)).unwrap();
+    let wpl = dir.path().join("m.waypoints");
+    let json = dir.path().join("m.json");
+    let back = dir.path().join("back.plan");
+    for (a, b) in [(&src, &wpl), (&wpl, &json), (&json, &back)] {
+        let (code, text) = mavplan(&["convert", a.to_str().unwrap(), b.to_str().unwrap()]);
+        assert_eq!(code, 0, "{text}");
+    }
+    assert!(dir.path().join("m.fence.waypoints").exists());
+    assert!(dir.path().join("m.rally.waypoints").exists());
+    let read = |p: &Path| {
+        formats::import_document(Format::QgcPlan, &std::fs::read_to_string(p).unwrap(), None)
+            .unwrap()
+    };
+    let (a, b) = (read(&src), read(&back));
+    assert_eq!(a.zones.fence.polygons.len(), 2);
+    assert_eq!(a.zones.rally.len(), 1);
+    assert_eq!(b.zones, a.zones);
+    assert_same(&b.mission, &a.mission);
+}

@@ -29,6 +29,7 @@ fn layers_text() -> String {
         altitude_m: 10.0,
         users: &users,
         mission: &mission,
+        zones: &Default::default(),
     })
 }
 

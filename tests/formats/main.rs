@@ -6,3 +6,4 @@ mod common;
 mod geojson;
 mod plan;
 mod wpl;
+mod zones;

@@ -43,6 +43,7 @@ fn px4_round_trip_keeps_home_out_of_the_items() {
         mission: sample_mission(false),
         autopilot: Autopilot::Px4,
         home: Some(HOME),
+        zones: Default::default(),
     };
     let text = qgc_plan::write(&doc, &qgc_plan::Speeds::of(&doc.mission));
     let back = qgc_plan::parse(&text, None).unwrap();
@@ -190,6 +191,7 @@ fn mission_json_round_trip_and_px4_options() {
         mission: sample_mission(false),
         autopilot: Autopilot::Px4,
         home: Some(HOME),
+        zones: Default::default(),
     };
     let text = formats::export_document(Format::MissionJson, &doc);
     let back = formats::import_document(Format::MissionJson, &text, None).unwrap();

@@ -23,6 +23,7 @@ fn px4_round_trip_keeps_items_and_home() {
         mission: sample_mission(false),
         autopilot: Autopilot::Px4,
         home: Some(HOME),
+        zones: Default::default(),
     };
     let text = wpl::write(&doc);
     // The home row is always there, current as the ground stations write it, and the
