@@ -517,4 +517,4 @@ pub fn compare(sent: &Zones, got: &Zones) -> Result<(), ZonesMismatch> {
 }
 
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;

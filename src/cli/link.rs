@@ -16,9 +16,12 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use super::exit::{Interrupted, VehicleMission};
 use super::io::{read_text, write_atomic};
 use super::keys::SigningArgs;
+use mavlink::dialects::common::MavMissionType;
 use mavplan::formats::{self, Format};
+use mavplan::geofence::{rally_from_items, Geofence};
 use mavplan::link::client::Downloaded;
 use mavplan::link::session::{Cancel, Session, SessionError, Verified};
+use mavplan::link::zones::ListType;
 use mavplan::mission::Mission;
 use mavplan::wire::address::Address;
 use mavplan::wire::connection::Signing;
@@ -82,8 +85,16 @@ impl LinkArgs {
 /// `mavplan upload FILE`.
 #[derive(Debug, Args)]
 pub struct UploadArgs {
-    /// Mission file: mission.json, .waypoints or .plan.
+    /// Mission file: mission.json, .waypoints or .plan (a .plan also carries its fence and
+    /// rally points, which are uploaded after the mission).
     pub file: PathBuf,
+    /// A fence to upload after the mission: Mission Planner's fence file (QGC WPL 110,
+    /// MAV_CMD_NAV_FENCE_* rows, no home row). Not with a .plan, which has its own.
+    #[arg(long, value_name = "FILE")]
+    pub fence: Option<PathBuf>,
+    /// Rally points to upload after the mission: Mission Planner's rally file.
+    #[arg(long, value_name = "FILE")]
+    pub rally: Option<PathBuf>,
     #[command(flatten)]
     pub link: LinkArgs,
     /// Skip downloading the mission back and comparing it.
@@ -95,8 +106,14 @@ pub struct UploadArgs {
 #[derive(Debug, Args)]
 pub struct DownloadArgs {
     /// Where to write the mission; the extension picks the format (.json: mission.json).
+    /// The fence and rally points go into a .plan, else beside it (NAME.fence.waypoints,
+    /// NAME.rally.waypoints); with `--type fence` or `rally` alone a .waypoints FILE is
+    /// that fence or rally file.
     #[arg(short, long)]
     pub output: PathBuf,
+    /// What to download: mission, fence, rally or all (three downloads).
+    #[arg(long = "type", default_value = "mission")]
+    pub list: ListType,
     #[command(flatten)]
     pub link: LinkArgs,
 }
@@ -106,6 +123,10 @@ pub struct DownloadArgs {
 /// Fails when no vehicle answers or the vehicle refuses.
 #[derive(Debug, Args)]
 pub struct ClearArgs {
+    /// What to clear: mission, fence, rally or all (PX4: one MAV_MISSION_TYPE_ALL clear;
+    /// ArduPilot: three clears).
+    #[arg(long = "type", default_value = "mission")]
+    pub list: ListType,
     #[command(flatten)]
     pub link: LinkArgs,
 }
@@ -249,11 +270,26 @@ pub fn upload(args: UploadArgs) -> anyhow::Result<()> {
     let format = Format::of_path(&args.file)
         .with_context(|| format!("cannot read {}", args.file.display()))?;
     let text = read_text(&args.file)?;
-    let doc = formats::import_document(format, &text, None)
+    let mut doc = formats::import_document(format, &text, None)
         .with_context(|| format!("cannot read {}", args.file.display()))?;
+    if args.fence.is_some() || args.rally.is_some() {
+        if format == Format::QgcPlan {
+            anyhow::bail!(
+                "{} carries its own fence and rally points: --fence and --rally are for .waypoints and mission.json files",
+                args.file.display()
+            );
+        }
+        let read = |p: &Option<PathBuf>| p.as_deref().map(read_text).transpose();
+        let (fence, rally) = (read(&args.fence)?, read(&args.rally)?);
+        doc.zones = formats::read_side_files(fence.as_deref(), rally.as_deref())
+            .context("cannot read the --fence or --rally file")?;
+    }
     runtime()?.block_on(async {
         let cancel = ctrl_c_cancels();
         let mut vehicle = connect_signed(&args.link, &cancel).await?;
+        if vehicle.found.armed && !doc.zones.fence.is_empty() {
+            return Err(SessionError::Armed.into());
+        }
         let bar = progress_bar("upload");
         let result = vehicle
             .upload_written_for(
@@ -281,8 +317,47 @@ pub fn upload(args: UploadArgs) -> anyhow::Result<()> {
             report.resends,
             plan_id_text(report.opaque_id),
             drops_text(&vehicle),
+        )?;
+        if doc.zones.is_empty() {
+            return Ok(());
+        }
+        let bar = progress_bar("fence and rally");
+        let result = vehicle
+            .upload_zones(&doc.zones, !args.no_verify, &mut observe(&bar), &cancel)
+            .await;
+        bar.finish_and_clear();
+        let z = after_ctrl_c(result, &cancel)?;
+        let ids: Vec<String> = z
+            .opaque_ids
+            .iter()
+            .map(|(t, id)| format!("{} plan id {id:#010x}", type_name(*t)))
+            .collect();
+        outln!(
+            "uploaded the fence ({} items) and {} rally points; {}{}",
+            z.fence_items,
+            z.rally_items,
+            if z.verified {
+                "verified by download (compared by meaning)"
+            } else {
+                "not verified"
+            },
+            if ids.is_empty() {
+                String::new()
+            } else {
+                format!("; {}", ids.join(", "))
+            }
         )
     })
+}
+
+/// The mission type as the command line names it.
+fn type_name(t: MavMissionType) -> &'static str {
+    match t {
+        MavMissionType::MAV_MISSION_TYPE_FENCE => "fence",
+        MavMissionType::MAV_MISSION_TYPE_RALLY => "rally",
+        MavMissionType::MAV_MISSION_TYPE_ALL => "all",
+        _ => "mission",
+    }
 }
 
 /// `mavplan download`.
@@ -293,32 +368,86 @@ pub fn download(args: DownloadArgs) -> anyhow::Result<()> {
     // An unknown extension fails before anything is asked of the vehicle.
     let format = Format::of_path(&args.output)
         .with_context(|| format!("cannot write {}", args.output.display()))?;
+    let zones_only = matches!(args.list, ListType::Fence | ListType::Rally);
+    if zones_only && format == Format::MissionJson {
+        anyhow::bail!(
+            "cannot write {}: a fence or rally download goes into a .plan or Mission Planner's .waypoints file",
+            args.output.display()
+        );
+    }
     runtime()?.block_on(async {
         let cancel = ctrl_c_cancels();
         let mut vehicle = connect_signed(&args.link, &cancel).await?;
         let start = Instant::now();
         let bar = progress_bar("download");
-        let result = vehicle.download(&mut observe(&bar), &cancel).await;
+        let result = vehicle
+            .download_lists(args.list, &mut observe(&bar), &cancel)
+            .await;
         bar.finish_and_clear();
-        let Downloaded { items, opaque_id } = after_ctrl_c(result, &cancel)?;
-        let n = items.len();
+        let lists = after_ctrl_c(result, &cancel)?;
+        let mut items = Vec::new();
+        let mut zones = mavplan::geofence::Zones::default();
+        let mut summary = Vec::new();
+        for (
+            t,
+            Downloaded {
+                items: got,
+                opaque_id,
+            },
+        ) in lists
+        {
+            summary.push(format!(
+                "{} {} items, {}",
+                type_name(t),
+                got.len(),
+                plan_id_text(opaque_id)
+            ));
+            let vehicle_items = |source| SessionError::Zones {
+                what: type_name(t),
+                source,
+            };
+            match t {
+                MavMissionType::MAV_MISSION_TYPE_FENCE => {
+                    if zones_only && format == Format::Waypoints {
+                        items = got.clone();
+                    }
+                    zones.fence = Geofence::from_items(&got).map_err(vehicle_items)?;
+                }
+                MavMissionType::MAV_MISSION_TYPE_RALLY => {
+                    if zones_only && format == Format::Waypoints {
+                        items = got.clone();
+                    }
+                    zones.rally = rally_from_items(&got).map_err(vehicle_items)?;
+                }
+                _ => items = got,
+            }
+        }
         let mission = Mission::new(items).map_err(VehicleMission)?;
-        // As the vehicle spells it: a PX4 mission has no home row.
-        let doc = formats::Document {
-            mission,
-            autopilot: vehicle.found.autopilot.unwrap_or_default(),
-            home: None,
-            zones: Default::default(),
-        };
-        write_atomic(
-            &args.output,
-            formats::export_document(format, &doc).as_bytes(),
-        )?;
+        if zones_only && format == Format::Waypoints {
+            write_atomic(&args.output, formats::wpl::write_items(&mission).as_bytes())?;
+        } else {
+            // As the vehicle spells it: a PX4 mission has no home row.
+            let doc = formats::Document {
+                mission,
+                autopilot: vehicle.found.autopilot.unwrap_or_default(),
+                home: None,
+                zones,
+            };
+            write_atomic(
+                &args.output,
+                formats::export_document(format, &doc).as_bytes(),
+            )?;
+            if format != Format::QgcPlan {
+                for path in super::mission::write_side_files(&args.output, &doc.zones)? {
+                    outln!("{} written", path.display())?;
+                }
+            }
+        }
         outln!(
-            "downloaded {n} items in {:.2} s to {}, {}{}",
+            "downloaded in {:.2} s to {}: {}{}",
             start.elapsed().as_secs_f64(),
             args.output.display(),
-            plan_id_text(opaque_id),
+            summary.join("; "),
             drops_text(&vehicle),
         )
     })
@@ -329,9 +458,20 @@ pub fn clear(args: ClearArgs) -> anyhow::Result<()> {
     runtime()?.block_on(async {
         let cancel = ctrl_c_cancels();
         let mut vehicle = connect_signed(&args.link, &cancel).await?;
-        after_ctrl_c(vehicle.clear(&mut |_| {}, &cancel).await, &cancel)?;
+        let clears = after_ctrl_c(
+            vehicle.clear_lists(args.list, &mut |_| {}, &cancel).await,
+            &cancel,
+        )?;
+        let what = match args.list {
+            ListType::All => {
+                format!("the mission, fence and rally points ({clears} MISSION_CLEAR_ALL)")
+            }
+            ListType::Mission => "the mission".into(),
+            ListType::Fence => "the fence".into(),
+            ListType::Rally => "the rally points".into(),
+        };
         outln!(
-            "cleared the mission of {}{}",
+            "cleared {what} of {}{}",
             vehicle.found.target,
             drops_text(&vehicle)
         )

@@ -234,7 +234,7 @@ pub fn read_side_files(mission: &Path) -> anyhow::Result<Zones> {
 /// for an empty part), and says which it wrote.
 ///
 /// Fails when a file cannot be written.
-fn write_side_files(mission: &Path, zones: &Zones) -> anyhow::Result<Vec<PathBuf>> {
+pub(super) fn write_side_files(mission: &Path, zones: &Zones) -> anyhow::Result<Vec<PathBuf>> {
     let (fence_path, rally_path) = formats::side_paths(mission);
     let (fence, rally) = formats::side_files(zones)?;
     let mut written = Vec::new();

@@ -1,7 +1,8 @@
 //! The ground station: handing missions to autopilots and flying plans over MAVLink. The
 //! mission protocol's client state machines, one per operation, sans-IO ([`client`]); the
 //! `select!` loop that drives them over a connection, our HEARTBEAT and finding the
-//! target ([`transport`]); whole operations with one vehicle ([`session`]); and flying a
+//! target ([`transport`]); whole operations with one vehicle ([`session`]), the fence and
+//! rally points among them ([`zones`]); and flying a
 //! plan: the flight's commands and telemetry as MAVLink ([`command`]) and the loop that
 //! drives [`crate::fly`] over a session ([`flying`]).
 //!
@@ -16,3 +17,4 @@ pub mod command;
 pub mod flying;
 pub mod session;
 pub mod transport;
+pub mod zones;

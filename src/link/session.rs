@@ -12,6 +12,7 @@ use std::time::{Duration, Instant};
 use mavlink::dialects::common::{MavMessage, MavMissionType, SETUP_SIGNING_DATA};
 use tokio::sync::watch;
 
+use crate::geofence::{ZonesError, ZonesMismatch};
 use crate::link::client::{Client, Downloaded, Operation, Unconfirmed, Uploaded};
 use crate::link::transport::{self, Found};
 use crate::mission::{Autopilot, Home, Mission, MissionError};
@@ -60,6 +61,21 @@ pub enum SessionError {
         #[source]
         source: Mismatch,
     },
+    /// A fence upload to an armed vehicle, which mavplan never sends.
+    #[error(
+        "the vehicle is armed: mavplan never uploads a fence to an armed vehicle (disarm it first)"
+    )]
+    Armed,
+    /// The vehicle's fence or rally items spell no fence or rally points.
+    #[error("the vehicle's {what} items: {source}")]
+    Zones {
+        what: &'static str,
+        #[source]
+        source: ZonesError,
+    },
+    /// The fence or rally points downloaded after an upload differ in meaning.
+    #[error("the vehicle holds other fence or rally points than were sent: {0}")]
+    ZonesMismatch(#[source] ZonesMismatch),
 }
 
 /// How an upload was confirmed.
@@ -138,7 +154,7 @@ impl Session {
     }
 
     /// Runs `client` to its end; a protocol failure is `operation`'s.
-    async fn run<Op: Operation>(
+    pub(crate) async fn run<Op: Operation>(
         &mut self,
         operation: &'static str,
         client: &mut Client<Op>,
@@ -293,10 +309,23 @@ impl Session {
         observer: &mut dyn FnMut(&Event),
         cancel: &Cancel,
     ) -> Result<Downloaded, SessionError> {
+        self.download_type(MISSION, observer, cancel).await
+    }
+
+    /// Downloads the vehicle's items of `mission_type` (mission, fence or rally) and their
+    /// plan id (PX4 keys each type by its own).
+    ///
+    /// Fails on a link or protocol failure.
+    pub async fn download_type(
+        &mut self,
+        mission_type: MavMissionType,
+        observer: &mut dyn FnMut(&Event),
+        cancel: &Cancel,
+    ) -> Result<Downloaded, SessionError> {
         let mut client = Client::download(
             self.me,
             self.found.target,
-            MISSION,
+            mission_type,
             self.found.autopilot,
             self.settings,
             Instant::now(),
@@ -312,10 +341,23 @@ impl Session {
         observer: &mut dyn FnMut(&Event),
         cancel: &Cancel,
     ) -> Result<(), SessionError> {
+        self.clear_type(MISSION, observer, cancel).await
+    }
+
+    /// Clears the vehicle's items of `mission_type` with one MISSION_CLEAR_ALL (ALL too:
+    /// [`Session::clear_all`] knows who takes it).
+    ///
+    /// Fails on a link or protocol failure.
+    pub async fn clear_type(
+        &mut self,
+        mission_type: MavMissionType,
+        observer: &mut dyn FnMut(&Event),
+        cancel: &Cancel,
+    ) -> Result<(), SessionError> {
         let mut client = Client::clear(
             self.me,
             self.found.target,
-            MISSION,
+            mission_type,
             self.settings,
             Instant::now(),
         );

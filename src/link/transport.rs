@@ -37,6 +37,8 @@ pub struct Found {
     pub version: MavlinkVersion,
     /// Its family; `None` for an autopilot that is neither ArduPilot nor PX4.
     pub autopilot: Option<Autopilot>,
+    /// Armed, as the HEARTBEAT that found it said (MAV_MODE_FLAG_SAFETY_ARMED).
+    pub armed: bool,
 }
 
 /// Waits up to `wait` for a HEARTBEAT from `wanted` (or from any autopilot, if `None`),
@@ -69,6 +71,7 @@ pub async fn find_target(
                         target: frame.from,
                         version: frame.version,
                         autopilot: crate::wire::spelling::family(hb.autopilot),
+                        armed: hb.base_mode.contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED),
                     });
                 }
             }

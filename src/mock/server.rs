@@ -29,6 +29,7 @@ use crate::mission::{
 };
 use crate::wire::protocol::Peer;
 use crate::wire::spelling::ardupilot_view;
+use crate::wire::zones::{ardupilot_refuses, ardupilot_zone_view};
 pub use stream::Status;
 
 /// ArduPilot SITL's default home (CMAC, Canberra), the mock's unless told otherwise.
@@ -193,7 +194,8 @@ impl Server {
     }
 
     /// The mission of `mission_type` as a download returns it (ArduPilot: home at seq 0,
-    /// frames rewritten, NaN stored as 0).
+    /// frames rewritten, NaN stored as 0; fence and rally items normalised as
+    /// [`ardupilot_zone_view`] says).
     pub fn mission(&self, mission_type: MavMissionType) -> Vec<MissionItem> {
         let stored = self.stored(mission_type);
         match self.config.autopilot {
@@ -209,8 +211,10 @@ impl Server {
                     .map(|i| {
                         if with_home && i == 0 {
                             self.config.home.item()
-                        } else {
+                        } else if with_home {
                             ardupilot_view(&stored[i])
+                        } else {
+                            ardupilot_zone_view(&stored[i])
                         }
                     })
                     .collect()
@@ -369,7 +373,17 @@ impl Server {
             }
             MavMessage::MISSION_REQUEST(r) => self.on_download_request(from, r.seq, r.mission_type),
             MavMessage::MISSION_CLEAR_ALL(c) => {
-                let types: Vec<u8> = if c.mission_type == MavMissionType::MAV_MISSION_TYPE_ALL {
+                let all = c.mission_type == MavMissionType::MAV_MISSION_TYPE_ALL;
+                if all && self.config.autopilot == Autopilot::ArduPilot {
+                    // ArduPilot clears one type at a time (GCS_MAVLink: no handler for ALL).
+                    self.ack(
+                        from,
+                        c.mission_type,
+                        MavMissionResult::MAV_MISSION_UNSUPPORTED,
+                    );
+                    return;
+                }
+                let types: Vec<u8> = if all {
                     self.store.keys().copied().collect()
                 } else {
                     vec![mission_type_id(c.mission_type)]
@@ -483,6 +497,9 @@ impl Server {
                 && is_global_frame(item.frame) =>
             {
                 Some(MavMissionResult::MAV_MISSION_UNSUPPORTED)
+            }
+            _ if autopilot == Autopilot::ArduPilot && ardupilot_refuses(&item) => {
+                Some(MavMissionResult::MAV_MISSION_INVALID_PARAM1)
             }
             _ => None,
         };

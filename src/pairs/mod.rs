@@ -15,3 +15,4 @@ mod limits;
 mod protocol;
 pub mod sim;
 mod sim_vehicle;
+mod zones;

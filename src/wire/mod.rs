@@ -2,7 +2,8 @@
 //! over the crate's raw frames ([`frame`]) and signing ([`signing`]), flight modes as
 //! autopilots number them ([`mode`]), what ArduPilot and PX4 do to a mission's spelling
 //! ([`spelling`]), the mission protocol's core (peers, errors, settings: [`protocol`]),
-//! and a socket connection with no operation of its own ([`connection`]).
+//! what they do to fence and rally items ([`zones`]), and a socket connection with no
+//! operation of its own ([`connection`]).
 //!
 //! The ground station ([`crate::link`]) and the mock autopilot ([`crate::mock`]) each use
 //! this and never each other. Dependencies point one way: everything here but
@@ -16,3 +17,4 @@ pub mod mode;
 pub mod protocol;
 pub mod signing;
 pub mod spelling;
+pub mod zones;

@@ -157,6 +157,7 @@ pub async fn attach(
             },
             version: MavlinkVersion::V2,
             autopilot: Some(autopilot),
+            armed: false,
         },
         me: Peer::GROUND_STATION,
         settings,

@@ -8,3 +8,4 @@ mod frames;
 mod signing;
 mod tcp;
 mod udp;
+mod zones;

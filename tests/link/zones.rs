@@ -1,0 +1,132 @@
+//! Fence and rally points through a whole session over loopback UDP, against both
+//! personas: upload verified by meaning, `download --type all` as three downloads,
+//! `clear --type all` as one clear on PX4 and three on ArduPilot, and no fence for an
+//! armed vehicle.
+
+use mavlink::dialects::common::MavMissionType;
+use mavlink::MavlinkVersion;
+use mavplan::geofence::{self, FenceCircle, FencePolygon, Geofence, LatLon, Spot, Zones};
+use mavplan::link::session::{never_cancel, SessionError};
+use mavplan::link::zones::ListType;
+use mavplan::mission::Autopilot;
+use mavplan::mock::faults::Faults;
+use mavplan::mock::server::Config;
+use mavplan::wire::protocol::Settings;
+
+use crate::common::{attach, bounded, start_mock};
+
+const FENCE: MavMissionType = MavMissionType::MAV_MISSION_TYPE_FENCE;
+const RALLY: MavMissionType = MavMissionType::MAV_MISSION_TYPE_RALLY;
+
+fn zones() -> Zones {
+    let at = |k: i32| LatLon {
+        lat_e7: -353_632_610 + 900 * k,
+        lon_e7: 1_491_652_300 + 500 * (k % 3),
+    };
+    Zones {
+        fence: Geofence {
+            polygons: vec![FencePolygon {
+                inclusion: true,
+                vertices: (0..5).map(at).collect(),
+                name: None,
+            }],
+            circles: vec![FenceCircle {
+                inclusion: false,
+                center: at(2),
+                radius_m: 12.5,
+                name: None,
+            }],
+            return_point: Some(Spot {
+                at: at(1),
+                alt_m: 20.0,
+                name: None,
+            }),
+        },
+        rally: vec![Spot {
+            at: at(3),
+            alt_m: 17.4,
+            name: None,
+        }],
+    }
+}
+
+#[tokio::test]
+async fn both_personas_take_verify_and_clear_the_fence_and_rally_points() {
+    bounded(30, async {
+        for autopilot in [Autopilot::ArduPilot, Autopilot::Px4] {
+            let config = Config {
+                autopilot,
+                ..Config::default()
+            };
+            let mock = start_mock(config, MavlinkVersion::V2, Faults::default()).await;
+            let mut gcs = attach(mock.local_addr(), Settings::default(), autopilot).await;
+            let cancel = never_cancel();
+            let report = gcs
+                .upload_zones(&zones(), true, &mut |_| {}, &cancel)
+                .await
+                .expect("fence and rally verify");
+            assert!(report.verified);
+            assert_eq!((report.fence_items, report.rally_items), (7, 1));
+            assert_eq!(
+                report.opaque_ids.len(),
+                if autopilot == Autopilot::Px4 { 2 } else { 0 }
+            );
+            // The mock's own store agrees, independently of our download.
+            let fence = Geofence::from_items(&mock.mission(FENCE)).unwrap();
+            assert_eq!(
+                fence.polygons[0].vertices,
+                zones().fence.polygons[0].vertices
+            );
+            let lists = gcs
+                .download_lists(ListType::All, &mut |_| {}, &cancel)
+                .await
+                .expect("three downloads");
+            let types: Vec<_> = lists.iter().map(|(t, _)| *t).collect();
+            assert_eq!(types, ListType::All.types());
+            let rally = geofence::rally_from_items(&lists[2].1.items).unwrap();
+            assert_eq!(
+                rally[0].alt_m,
+                if autopilot == Autopilot::Px4 {
+                    17.4
+                } else {
+                    17.0
+                }
+            );
+            let clears = gcs
+                .clear_lists(ListType::All, &mut |_| {}, &cancel)
+                .await
+                .expect("cleared");
+            assert_eq!(clears, if autopilot == Autopilot::Px4 { 1 } else { 3 });
+            assert!(mock.mission(FENCE).is_empty() && mock.mission(RALLY).is_empty());
+            mock.stop().await.unwrap();
+        }
+    })
+    .await;
+}
+
+#[tokio::test]
+async fn no_fence_goes_to_an_armed_vehicle() {
+    bounded(10, async {
+        let mock = start_mock(Config::default(), MavlinkVersion::V2, Faults::default()).await;
+        let mut gcs = attach(mock.local_addr(), Settings::default(), Autopilot::ArduPilot).await;
+        gcs.found.armed = true;
+        let err = gcs
+            .upload_zones(&zones(), true, &mut |_| {}, &never_cancel())
+            .await
+            .unwrap_err();
+        assert!(matches!(err, SessionError::Armed), "{err}");
+        assert!(mock.mission(FENCE).is_empty(), "nothing was sent");
+        // Rally points alone may still go.
+        let rally_only = Zones {
+            fence: Geofence::default(),
+            ..zones()
+        };
+        let report = gcs
+            .upload_zones(&rally_only, true, &mut |_| {}, &never_cancel())
+            .await
+            .expect("rally points go to an armed vehicle");
+        assert_eq!((report.fence_items, report.rally_items), (0, 1));
+        mock.stop().await.unwrap();
+    })
+    .await;
+}
