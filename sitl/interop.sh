@@ -4,7 +4,10 @@
 #  2. mavplan against the pymavlink autopilot peer (sitl/peer.py), clean and with loss;
 #  3. a pymavlink ground station (sitl/gcs.py) against the mock, MAVLink 2 and 1;
 #  4. mavplan signing against a pymavlink peer that requires it: a signed upload and
-#     download pass, an unsigned one and one with another key fail.
+#     download pass, an unsigned one and one with another key fail;
+#  5. the fence and rally points: mavplan uploads the field-zones .plan (with rally points
+#     and a return point added) to the mock as ArduPilot and as PX4; pymavlink downloads
+#     them back and MAVSDK imports the .plan (sitl/zones.py).
 # Needs python3 with pymavlink. MAVPLAN names the binary (default: target/debug/mavplan).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -88,4 +91,17 @@ code=$?
 set -e
 grep -q "no signed reply with this key" "$work/wrong-key.err" && [ "$code" = 1 ] \
     || { echo "a wrong key gave exit $code:" >&2; cat "$work/wrong-key.err" >&2; exit 1; }
+echo "== 5. fence and rally: mavplan -> mock, read by pymavlink and MAVSDK"
+python3 - missions/field-zones/mission.plan "$work/zones.plan" <<'PY'
+import json, sys
+p = json.load(open(sys.argv[1]))
+p["rallyPoints"]["points"] = [[51.80893, -0.37296, 15.0], [51.80905, -0.3694, 22.6]]
+p["geoFence"]["breachReturn"] = [51.80893, -0.37296, 20.0]
+json.dump(p, open(sys.argv[2], "w"), indent=4)
+PY
+for persona in "" --px4; do
+    MOCK_LISTEN=udpin:127.0.0.1:0 start "zones-mock$persona" sitl/mock.sh $persona
+    timeout 30 "$MAVPLAN" upload "$work/zones.plan" --url "udpout:127.0.0.1:$PORT"
+    timeout 60 python3 sitl/zones.py --port "$PORT" --plan "$work/zones.plan"
+done
 echo "interop: all passed"
