@@ -94,7 +94,8 @@ fn classify(e: &(dyn Error + 'static)) -> Option<u8> {
         || e.is::<StartError>()
         || e.is::<SigningArgError>()
         || e.is::<BatteryError>()
-        || e.is::<UnknownParam>();
+        || e.is::<UnknownParam>()
+        || e.is::<mavplan::fly::fence::FenceRefusal>();
     if input {
         return Some(EXIT_INPUT);
     }

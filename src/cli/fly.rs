@@ -81,6 +81,10 @@ pub struct FlyArgs {
     /// exceeded is said).
     #[arg(long)]
     pub no_limit_check: bool,
+    /// With a zoned plan, fly without checking that the vehicle holds the plan's fence and
+    /// has it enabled (said on the terminal).
+    #[arg(long)]
+    pub no_fence_check: bool,
     /// Folder for flight.csv, flight.json and flight.svg.
     #[arg(long)]
     pub out: PathBuf,
@@ -350,6 +354,16 @@ pub fn run(args: FlyArgs) -> anyhow::Result<()> {
                 Held::Uploaded(r) => outln!("uploaded and verified {} items", r.items)?,
             }
         }
+        super::fly_fence::check(
+            &mut vehicle,
+            &loaded,
+            &frame,
+            &doc,
+            &points,
+            args.no_fence_check,
+            &cancel,
+        )
+        .await?;
         let config = Config {
             autopilot: vehicle.found.autopilot,
             how,

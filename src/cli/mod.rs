@@ -19,6 +19,7 @@ macro_rules! outln {
 pub mod check;
 pub mod exit;
 pub mod fly;
+mod fly_fence;
 pub mod io;
 pub mod keys;
 pub mod link;

@@ -11,6 +11,7 @@
 //! vehicle on simulated time).
 
 pub mod energy;
+pub mod fence;
 pub mod flight;
 pub mod follow;
 pub mod limits;

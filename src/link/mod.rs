@@ -14,6 +14,7 @@
 
 pub mod client;
 pub mod command;
+pub mod fence_check;
 pub mod flying;
 pub mod session;
 pub mod transport;

@@ -130,3 +130,93 @@ async fn no_fence_goes_to_an_armed_vehicle() {
     })
     .await;
 }
+
+/// A flying mock of `autopilot` at 50× time (SYS_STATUS every 20 ms of wall time), with
+/// `params` changed from the firmware's defaults.
+async fn flying_mock(autopilot: Autopilot, params: &[(&str, f64)]) -> mavplan::mock::MockHandle {
+    use mavplan::mock::sim_vehicle::{set_param, SimConfig};
+    use mavplan::mock::{Flying, MockConfig};
+    let config = Config {
+        autopilot,
+        stream_period: std::time::Duration::from_millis(100),
+        ..Config::default()
+    };
+    let mut vehicle = SimConfig::new(autopilot, config.home);
+    for (name, value) in params {
+        set_param(&mut vehicle.params, autopilot, name, *value).unwrap();
+    }
+    mavplan::mock::start(MockConfig {
+        listen: mavplan::wire::address::Address::UdpIn {
+            host: "127.0.0.1".into(),
+            port: 0,
+        },
+        fly: Some(Flying {
+            vehicle,
+            time_scale: 50.0,
+        }),
+        autopilot: config,
+        version: MavlinkVersion::V2,
+        faults: Faults::default(),
+        signing: None,
+        signing_link_id: 0,
+        setup_signing: true,
+    })
+    .await
+    .expect("mock starts on 127.0.0.1:0")
+}
+
+#[tokio::test]
+async fn the_fence_check_enables_ardupilot_s_fence_and_refuses_what_would_not_hold() {
+    use mavplan::fly::fence::FenceRefusal;
+    use mavplan::link::fence_check::{check_fence, FenceCheckError};
+    bounded(30, async {
+        let cancel = never_cancel();
+        let plan = zones().fence;
+        // ArduPilot, fence configured but off: held, then enabled by DO_FENCE_ENABLE.
+        let mock = flying_mock(Autopilot::ArduPilot, &[]).await;
+        let mut gcs = attach(mock.local_addr(), Settings::default(), Autopilot::ArduPilot).await;
+        let err = check_fence(&mut gcs, &plan, &cancel).await.unwrap_err();
+        assert!(
+            matches!(err, FenceCheckError::Refused(FenceRefusal::Differs(_))),
+            "{err}"
+        );
+        gcs.upload_zones(&zones(), true, &mut |_| {}, &cancel)
+            .await
+            .unwrap();
+        let check = check_fence(&mut gcs, &plan, &cancel).await.expect("passes");
+        assert!(check.enabled_by_us);
+        let again = check_fence(&mut gcs, &plan, &cancel).await.expect("passes");
+        assert!(!again.enabled_by_us, "now SYS_STATUS says it is on");
+        mock.stop().await.unwrap();
+        // ArduPilot reporting only.
+        let mock = flying_mock(Autopilot::ArduPilot, &[("FENCE_ACTION", 0.0)]).await;
+        let mut gcs = attach(mock.local_addr(), Settings::default(), Autopilot::ArduPilot).await;
+        gcs.upload_zones(&zones(), true, &mut |_| {}, &cancel)
+            .await
+            .unwrap();
+        let err = check_fence(&mut gcs, &plan, &cancel).await.unwrap_err();
+        assert!(
+            matches!(err, FenceCheckError::Refused(FenceRefusal::ReportOnly)),
+            "{err}"
+        );
+        mock.stop().await.unwrap();
+        // PX4: GF_ACTION 1 (its default) only warns: refused naming the parameter; 3 flies.
+        for (gf_action, ok) in [(1.0, false), (3.0, true)] {
+            let mock = flying_mock(Autopilot::Px4, &[("GF_ACTION", gf_action)]).await;
+            let mut gcs = attach(mock.local_addr(), Settings::default(), Autopilot::Px4).await;
+            gcs.upload_zones(&zones(), true, &mut |_| {}, &cancel)
+                .await
+                .unwrap();
+            let got = check_fence(&mut gcs, &plan, &cancel).await;
+            match got {
+                Ok(c) => assert!(ok && !c.enabled_by_us),
+                Err(e) => {
+                    assert!(!ok, "{e}");
+                    assert!(e.to_string().contains("GF_ACTION = 1"), "{e}");
+                }
+            }
+            mock.stop().await.unwrap();
+        }
+    })
+    .await;
+}

@@ -219,7 +219,7 @@ impl SimVehicle {
                     self.battery.battery_status(self.config.autopilot)
                 }
                 0 => continue,
-                _ => self.battery.sys_status(),
+                _ => self.with_fence_bits(self.battery.sys_status()),
             };
             self.send(None, msg);
         }

@@ -85,6 +85,7 @@ impl SimVehicle {
                 MavResult::MAV_RESULT_ACCEPTED
             }
             MavCmd::MAV_CMD_REQUEST_MESSAGE => MavResult::MAV_RESULT_DENIED,
+            MavCmd::MAV_CMD_DO_FENCE_ENABLE => self.fence_enable(p1),
             _ => MavResult::MAV_RESULT_UNSUPPORTED,
         };
         tracing::debug!(command = ?cmd.command, ?result, "command");

@@ -16,6 +16,7 @@
 mod auto;
 mod battery;
 mod commands;
+mod fence;
 mod motion;
 mod params;
 

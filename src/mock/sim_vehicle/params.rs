@@ -32,10 +32,14 @@ pub struct UnknownParam {
 }
 
 /// The defaults of `autopilot`'s firmware (ArduCopter 4.7, PX4 main of 2026-03) for the
-/// parameters that bound its flight modes, and PX4's GF_ACTION (an INT32).
+/// parameters that bound its flight modes, and their fence settings: ArduCopter's
+/// FENCE_ENABLE 0, FENCE_TYPE 7 (altitude, circle, polygon), FENCE_ACTION 1 (RTL), INT8;
+/// PX4's GF_ACTION 1 (warn), INT32.
 pub fn defaults(autopilot: Autopilot) -> Vec<Param> {
     use MavParamType::MAV_PARAM_TYPE_REAL32 as REAL32;
-    use MavParamType::{MAV_PARAM_TYPE_INT16 as INT16, MAV_PARAM_TYPE_INT32 as INT32};
+    use MavParamType::{
+        MAV_PARAM_TYPE_INT16 as INT16, MAV_PARAM_TYPE_INT32 as INT32, MAV_PARAM_TYPE_INT8 as INT8,
+    };
     let table: &[(&str, MavParamType, f64)] = match autopilot {
         Autopilot::ArduPilot => &[
             ("WPNAV_SPEED", REAL32, 1000.0),
@@ -44,6 +48,9 @@ pub fn defaults(autopilot: Autopilot) -> Vec<Param> {
             ("PSC_JERK_XY", REAL32, 5.0),
             ("ANGLE_MAX", INT16, 3000.0),
             ("PSC_ANGLE_MAX", REAL32, 0.0),
+            ("FENCE_ENABLE", INT8, 0.0),
+            ("FENCE_TYPE", INT8, 7.0),
+            ("FENCE_ACTION", INT8, 1.0),
         ],
         Autopilot::Px4 => &[
             ("MPC_XY_VEL_MAX", REAL32, 12.0),
