@@ -1,14 +1,14 @@
 #!/usr/bin/env python3
 """Independent readers of what mavplan writes and uploads: the fence and rally points.
 
-    python3 sitl/zones.py --port PORT --plan FILE.plan [--px4]
+    python3 sitl/zones.py (--port PORT | --url udpin:127.0.0.1:PORT) --plan FILE.plan
 
 1. pymavlink downloads the fence (MAV_MISSION_TYPE_FENCE) and the rally points
    (MAV_MISSION_TYPE_RALLY) from the vehicle at 127.0.0.1:PORT (`mavplan mock`, after
    `mavplan upload FILE.plan`) with the classic request loop, and checks them against the
    .plan's geoFence and rallyPoints read here with json: every polygon vertex, each
    circle's centre and radius, the return point's position, the rally points (altitude
-   within 0.5 m: ArduPilot keeps whole metres).
+   within 1 m: ArduPilot keeps whole metres, truncated).
 2. MAVSDK (pip `mavsdk`, its C library) imports the .plan with
    mission_raw.import_qgroundcontrol_mission and must produce the same fence and rally
    items.
@@ -21,7 +21,8 @@ import sys
 import time
 
 parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-parser.add_argument("--port", type=int, required=True)
+parser.add_argument("--port", type=int, help="the vehicle at udpout:127.0.0.1:PORT")
+parser.add_argument("--url", help="or any pymavlink connection, e.g. udpin:127.0.0.1:PORT (a SITL)")
 parser.add_argument("--plan", required=True)
 parser.add_argument("--timeout", type=float, default=30.0)
 args = parser.parse_args()
@@ -70,7 +71,7 @@ def same_rally(want, got, who):
     if len(want) != len(got):
         fail(f"{who}: {len(got)} rally points, expected {len(want)}")
     for i, (a, b) in enumerate(zip(want, got)):
-        if a[:2] != b[:2] or abs(a[2] - b[2]) > 0.5:
+        if a[:2] != b[:2] or abs(a[2] - b[2]) >= 1.0:
             fail(f"{who}: rally point {i} is {b}, expected {a}")
 
 
@@ -79,8 +80,8 @@ want_fence, want_rally = expected_items(plan)
 if not want_fence or not want_rally:
     fail("the .plan needs a fence and rally points for this check")
 
-conn = mavutil.mavlink_connection(f"udpout:127.0.0.1:{args.port}", source_system=255,
-                                  source_component=190, dialect="common")
+url = args.url or f"udpout:127.0.0.1:{args.port}"
+conn = mavutil.mavlink_connection(url, source_system=255, source_component=190, dialect="common")
 
 
 def recv(types):
@@ -129,7 +130,8 @@ try:
 except ImportError as e:
     fail(f"MAVSDK is not installed (pip install mavsdk): {e}")
 sdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
-sdk.add_any_connection(f"udpout://127.0.0.1:{args.port}")
+scheme, _, rest = url.partition(":")
+sdk.add_any_connection(f"{scheme}://{rest}")
 system = sdk.first_autopilot(10.0)
 if system is None:
     fail("MAVSDK found no autopilot at the mock")

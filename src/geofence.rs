@@ -441,7 +441,7 @@ pub struct ZonesMismatch(pub Vec<String>);
 /// Compares `got` with `sent` by meaning: the same polygons (kind and every vertex, in
 /// order), circles (kind, centre, radius within 1 cm), return point (position; its
 /// altitude is not compared, ArduPilot keeps none) and rally points (position, altitude
-/// within 0.5 m: ArduPilot keeps whole metres). Names are not compared.
+/// within 1 m: ArduPilot keeps whole metres, truncated, as ArduCopter 4.7 SITL showed). Names are not compared.
 ///
 /// Fails listing every difference.
 pub fn compare(sent: &Zones, got: &Zones) -> Result<(), ZonesMismatch> {
@@ -502,7 +502,7 @@ pub fn compare(sent: &Zones, got: &Zones) -> Result<(), ZonesMismatch> {
         ));
     }
     for (i, (p, q)) in sent.rally.iter().zip(&got.rally).enumerate() {
-        if p.at != q.at || (p.alt_m - q.alt_m).abs() > 0.5 {
+        if p.at != q.at || (p.alt_m - q.alt_m).abs() >= 1.0 {
             d.push(format!(
                 "rally point {i}: {:?} at {} m vs {:?} at {} m",
                 p.at, p.alt_m, q.at, q.alt_m

@@ -130,7 +130,7 @@ fn every_fence_message_carries_its_type_and_both_personas_read_back_equal() {
                     .all(|i| i.frame == MavFrame::MAV_FRAME_GLOBAL && i.z == 0.0));
                 assert_eq!(
                     (rally[1].z, rally[1].frame),
-                    (26.0, MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT)
+                    (25.0, MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT)
                 );
                 assert_eq!(got.fence.return_point.unwrap().alt_m, 0.0);
             }

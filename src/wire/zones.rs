@@ -2,7 +2,7 @@
 //!
 //! Owns ArduPilot's normalisation of FENCE items on download (frame 0, z 0, params 2–4
 //! zero: it keeps only the kind, the vertex count or radius and the position) and of RALLY
-//! items (altitudes as whole metres, `_INT` frames as their plain twins), and the check
+//! items (altitudes as whole metres, truncated, `_INT` frames as their plain twins), and the check
 //! that a fence fits the vehicle (ArduPilot counts a polygon's vertices in one byte: at
 //! most 255). PX4 hands both back as stored. Must not: do I/O or know the protocol's
 //! messages.
@@ -31,7 +31,8 @@ pub fn ardupilot_zone_view(item: &MissionItem) -> MissionItem {
         }
         MavMissionType::MAV_MISSION_TYPE_RALLY => {
             out.frame = ardupilot_frame(item.frame);
-            out.z = item.z.round();
+            // Whole metres, truncated (ArduCopter 4.7 SITL: 22.6 m came back as 22).
+            out.z = item.z.trunc();
             out.param1 = 0.0;
             out.param2 = 0.0;
             out.param3 = 0.0;
@@ -115,7 +116,7 @@ mod tests {
         let r = ardupilot_zone_view(&rally.items()[0]);
         assert_eq!(
             (r.frame, r.z),
-            (MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT, 23.0)
+            (MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT, 22.0)
         );
     }
 
