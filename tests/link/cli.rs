@@ -137,7 +137,7 @@ fn upload_download_round_trip_through_the_binary() {
         back.to_str().unwrap(),
     ]);
     assert_eq!(code, 0, "{err}");
-    assert!(out.contains("downloaded 40 items"), "{out}");
+    assert!(out.contains(": mission 40 items"), "{out}");
     let text = std::fs::read_to_string(&back).unwrap();
     let parsed = mavplan::formats::mission_json::parse(&text).unwrap();
     assert_eq!(parsed.mission.len(), 40);

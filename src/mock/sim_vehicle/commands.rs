@@ -86,6 +86,7 @@ impl SimVehicle {
                 self.request_origin(from)
             }
             MavCmd::MAV_CMD_REQUEST_MESSAGE => MavResult::MAV_RESULT_DENIED,
+            MavCmd::MAV_CMD_DO_FENCE_ENABLE => self.fence_enable(p1),
             _ => MavResult::MAV_RESULT_UNSUPPORTED,
         };
         tracing::debug!(command = ?cmd.command, ?result, "command");

@@ -17,6 +17,7 @@
 mod auto;
 mod battery;
 mod commands;
+mod fence;
 mod motion;
 mod params;
 mod targets;

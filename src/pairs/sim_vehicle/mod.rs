@@ -332,9 +332,10 @@ fn a_speed_command_is_acked_and_flown_and_refused_where_arducopter_refuses_it() 
     );
     let unknown = [0.0; 7];
     assert_eq!(
-        sim.command(MavCmd::MAV_CMD_DO_FENCE_ENABLE, unknown),
+        sim.command(MavCmd::MAV_CMD_DO_SET_SERVO, unknown),
         MavResult::MAV_RESULT_UNSUPPORTED
-    ); // Leaving AUTO pauses the mission.
+    );
+    // Leaving AUTO pauses the mission.
     assert_eq!(sim.set_mode(5.0, 0.0), MavResult::MAV_RESULT_ACCEPTED);
     let state = sim.v.status().mission_state;
     assert_eq!(state, Some(MissionState::MISSION_STATE_PAUSED));
