@@ -43,9 +43,98 @@ fn target_m(s: &Scenario) -> f64 {
     s.fence.margin_m * (1.0 + TIGHTEN) + ENCODING_M
 }
 
-/// Adds C12 and C13 for the free points `d` (points 1..N−1, deviations in units of `dev_m`
-/// from the pinned reference `p`, the current iterate).
-pub(super) fn rows(b: &mut Builder, s: &Scenario, p: &[[f64; 2]], d: &[[Var; 2]], dev_m: f64) {
+/// Which of C12's (slot, piece) pairs and C13's (point, edge) pairs a program states.
+///
+/// A pair far from the current iterate rarely binds, so a program states only the pairs
+/// within [`NEAR_STEPS`] slot lengths of it ([`Active::near`]); its answer is then
+/// checked on every pair left out ([`Active::admit`]) and solved again with those it
+/// violates. Each program is a relaxation of the one with every pair, the current
+/// iterate is feasible for it, and its answer is accepted only when it keeps the margin
+/// on every pair: every property of the full program's step holds.
+#[derive(Debug, Clone, PartialEq)]
+pub(super) struct Active {
+    /// `zones[n * pieces + j]`: slot n against piece j.
+    zones: Vec<bool>,
+    /// `area[i * edges + e]`: point i against area edge e.
+    area: Vec<bool>,
+}
+
+/// Pairs whose current clearance is within this many slot lengths (`Vmax δ`) of the
+/// target are stated from the start.
+const NEAR_STEPS: f64 = 2.0;
+
+impl Active {
+    /// Every pair: the repair program states them all.
+    fn all(s: &Scenario) -> Active {
+        let fence = &s.fence;
+        Active {
+            zones: vec![true; s.slots * fence.pieces().count()],
+            area: vec![true; (s.slots + 1) * fence.area_half_planes().len()],
+        }
+    }
+
+    /// The pairs within [`NEAR_STEPS`] slot lengths of the margin at `p`.
+    pub(super) fn near(s: &Scenario, p: &[[f64; 2]]) -> Active {
+        let near_m = target_m(s) + NEAR_STEPS * s.max_speed_mps * s.slot_s();
+        Active::where_clearance(s, p, |c| c <= near_m)
+    }
+
+    /// The pairs of `p` whose clearance meets `keep`.
+    fn where_clearance(s: &Scenario, p: &[[f64; 2]], keep: impl Fn(f64) -> bool) -> Active {
+        let fence = &s.fence;
+        let zones = p
+            .windows(2)
+            .flat_map(|w| {
+                fence
+                    .pieces()
+                    .map(|(_, piece)| piece.separation(w[0], w[1]))
+            })
+            .map(|sep| keep(sep.distance_m))
+            .collect();
+        let edges = fence.area_half_planes();
+        let area = p
+            .iter()
+            .flat_map(|&q| {
+                edges
+                    .iter()
+                    .map(move |&(o, b)| b + fence.margin_m - dot(o, q))
+            })
+            .map(&keep)
+            .collect();
+        Active { zones, area }
+    }
+
+    /// States the pairs that `q` (a program's answer) violates and this set left out;
+    /// whether there were any.
+    pub(super) fn admit(&mut self, s: &Scenario, q: &[[f64; 2]]) -> bool {
+        let need = target_m(s);
+        let cut = Active::where_clearance(s, q, |c| c < need);
+        let mut more = false;
+        for (on, cut) in self
+            .zones
+            .iter_mut()
+            .chain(&mut self.area)
+            .zip(cut.zones.iter().chain(&cut.area))
+        {
+            if *cut && !*on {
+                *on = true;
+                more = true;
+            }
+        }
+        more
+    }
+}
+
+/// Adds C12 and C13's `active` pairs for the free points `d` (points 1..N−1, deviations
+/// in units of `dev_m` from the pinned reference `p`, the current iterate).
+pub(super) fn rows(
+    b: &mut Builder,
+    s: &Scenario,
+    p: &[[f64; 2]],
+    d: &[[Var; 2]],
+    dev_m: f64,
+    active: &Active,
+) {
     let fence = &s.fence;
     let n_slots = s.slots;
     // aᵀ(p + D d̂) ≥ rhs  ⇔  aᵀd̂ + (aᵀp − rhs)/D ≥ 0; the ends are fixed.
@@ -61,8 +150,12 @@ pub(super) fn rows(b: &mut Builder, s: &Scenario, p: &[[f64; 2]], d: &[[Var; 2]]
         );
     };
     let target_m = target_m(s);
+    let pieces = fence.pieces().count();
     for n in 0..n_slots {
-        for (_, piece) in fence.pieces() {
+        for (j, (_, piece)) in fence.pieces().enumerate() {
+            if !active.zones[n * pieces + j] {
+                continue;
+            }
             let sep = piece.separation(p[n], p[n + 1]);
             let a = sep.normal;
             let current = dot(a, p[n]).min(dot(a, p[n + 1]));
@@ -71,9 +164,13 @@ pub(super) fn rows(b: &mut Builder, s: &Scenario, p: &[[f64; 2]], d: &[[Var; 2]]
             half_plane(n + 1, a, rhs);
         }
     }
-    for (o, off) in fence.area_half_planes() {
+    let edges = fence.area_half_planes();
+    for (e, &(o, off)) in edges.iter().enumerate() {
         let bound = off - (target_m - fence.margin_m);
         for (i, &pi) in p.iter().enumerate().take(n_slots).skip(1) {
+            if !active.area[i * edges.len() + e] {
+                continue;
+            }
             // oᵀq ≤ bound, never tighter than the current point: −oᵀq ≥ −max(bound, oᵀp).
             let limit = bound.max(dot(o, pi));
             half_plane(i, [-o[0], -o[1]], -limit);
@@ -169,7 +266,7 @@ pub fn repaired(
     let d: Vec<[Var; 2]> = (1..s.slots).map(|_| [b.var(), b.var()]).collect();
     let steps = super::program::motion_rows(&mut b, s, &p, &d, dev_m, 1e-5, |_, _| {});
     super::propulsion::acceleration_rows(&mut b, s, &s.airframe.dynamics, &steps, dev_m, 1e-5);
-    rows(&mut b, s, &p, &d, dev_m);
+    rows(&mut b, s, &p, &d, dev_m, &Active::all(s));
     for (i, [dx, dy]) in d.iter().enumerate() {
         let (pi, qi) = (p[i + 1], q[i + 1]);
         b.minimize_square(
@@ -190,4 +287,51 @@ pub fn repaired(
         ];
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::PAPER_TOML;
+
+    /// The paper scenario (δ = 0.04 s, Vmax δ = 0.4 m) with a pole of radius 1 m 4 m
+    /// north of the line's middle, a margin of 1 m.
+    fn with_pole() -> Scenario {
+        let (head, users) = PAPER_TOML.split_once("[[users]]").expect("users");
+        let pole = "[[keep_out]]\nname = \"pole\"\ncenter_m = [5.0, 5.0]\nradius_m = 1.0\n";
+        Scenario::from_toml(&format!(
+            "fence_margin_m = 1.0\n{head}{pole}[[users]]{users}"
+        ))
+        .expect("the pole is off the line")
+    }
+
+    /// Pairs far from the reference are left out, an answer that cuts a left-out pair
+    /// states it (once), and one that keeps the margin states nothing more.
+    #[test]
+    fn far_pairs_are_left_out_until_an_answer_cuts_them() {
+        let s = with_pole();
+        let line = super::super::program::straight_line(&s);
+        let mut active = Active::near(&s, &line);
+        assert!(
+            active.zones.iter().all(|on| !on),
+            "the pole is 4 m off the line"
+        );
+        assert!(
+            !active.clone().admit(&s, &line),
+            "the line keeps the margin"
+        );
+        // Bent up to y = 4.5 around the middle: inside the pole's margin.
+        let bent: Trajectory = line
+            .iter()
+            .map(|p| [p[0], 4.5 * (1.0 - ((p[0] - 5.0) / 5.0).powi(2)).max(0.0)])
+            .collect();
+        assert!(
+            active.admit(&s, &bent),
+            "the bent path cuts the pole's margin"
+        );
+        let stated = active.zones.iter().filter(|on| **on).count();
+        assert!(stated > 0 && stated < s.slots, "{stated} pairs stated");
+        assert!(!active.admit(&s, &bent), "each pair is stated once");
+        assert_eq!(Active::near(&s, &bent).zones.len(), s.slots);
+    }
 }

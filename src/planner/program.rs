@@ -216,26 +216,38 @@ pub(crate) fn solve_program(
     spec: &Spec<'_>,
     what: &'static str,
 ) -> Result<SolvedProgram, PlannerError> {
-    let (builder, layout, u) = build(s, spec);
-    let solution = solve(&builder.assemble(), spec.tolerance, spec.purpose, what)?;
-    let x = &solution.x;
-    let trajectory = match spec.path {
-        Path::Fixed => None,
-        Path::Free { reference, .. } => Some(
-            pinned(s, reference)
-                .iter()
-                .enumerate()
-                .map(|(i, p)| {
-                    if i == 0 || i == s.slots {
-                        *p
-                    } else {
-                        let [dx, dy] = layout.d[i - 1];
-                        [p[0] + layout.dev_m * x[dx.0], p[1] + layout.dev_m * x[dy.0]]
-                    }
-                })
-                .collect(),
-        ),
+    // A plan's C12/C13 pairs near the reference, more when the answer violates others.
+    let mut active = match spec.path {
+        Path::Free { reference, .. } if spec.purpose == Purpose::Plan && !s.fence.is_empty() => {
+            Some(fence::Active::near(s, &pinned(s, reference)))
+        }
+        _ => None,
     };
+    let mut solver_time_s = 0.0;
+    let (layout, u, mut solution, trajectory) = loop {
+        let (builder, layout, u) = build(s, spec, active.as_ref());
+        let solution = solve(&builder.assemble(), spec.tolerance, spec.purpose, what)?;
+        solver_time_s += solution.solver_time_s;
+        let trajectory = match spec.path {
+            Path::Fixed => None,
+            Path::Free { reference, .. } => {
+                let mut q = pinned(s, reference);
+                for (qi, [dx, dy]) in q[1..].iter_mut().zip(&layout.d) {
+                    qi[0] += layout.dev_m * solution.x[dx.0];
+                    qi[1] += layout.dev_m * solution.x[dy.0];
+                }
+                Some(q)
+            }
+        };
+        if let (Some(active), Some(q)) = (&mut active, &trajectory) {
+            if active.admit(s, q) {
+                continue;
+            }
+        }
+        break (layout, u, solution, trajectory);
+    };
+    solution.solver_time_s = solver_time_s;
+    let x = &solution.x;
     let allocation = match spec.alloc {
         Alloc::Fixed(_) => None,
         Alloc::Free => {
@@ -272,7 +284,11 @@ pub(crate) fn solve_program(
     })
 }
 
-fn build(s: &Scenario, spec: &Spec<'_>) -> (Builder, Layout, Units) {
+fn build(
+    s: &Scenario,
+    spec: &Spec<'_>,
+    active: Option<&fence::Active>,
+) -> (Builder, Layout, Units) {
     let u = units(s, spec.channels);
     let n_slots = s.slots;
     let k_users = s.users.len();
@@ -318,9 +334,9 @@ fn build(s: &Scenario, spec: &Spec<'_>) -> (Builder, Layout, Units) {
             propulsion::rotary_terms(&mut b, s, rotor, &steps, &reference_steps, dev_m);
         }
         propulsion::acceleration_rows(&mut b, s, &s.airframe.dynamics, &steps, dev_m, margin_speed);
-        if matches!(spec.purpose, Purpose::Plan) {
-            // C12, C13 (none without zones; a relaxation for the zone-free bound has none).
-            fence::rows(&mut b, s, &p, &d, dev_m);
+        if let Some(active) = active {
+            // C12, C13: a plan's, with zones (a relaxation for the zone-free bound has none).
+            fence::rows(&mut b, s, &p, &d, dev_m, active);
         }
         for i in 1..n_slots {
             let [dx, dy] = d[i - 1];
@@ -571,7 +587,7 @@ mod tests {
                 tolerance: super::super::solve::STANDARD,
                 with_propulsion: true,
             };
-            let (b, _, _) = build(&s, &spec);
+            let (b, _, _) = build(&s, &spec, None);
             b.assemble().a.nzval.len() as f64 / slots as f64
         };
         let (small, large) = (per_slot(50), per_slot(400));

@@ -14,22 +14,30 @@
 //! ([`baselines::crossing`]). Under the rotary model joint also runs from the racetrack,
 //! repaired.
 //!
-//! The detours first run [`DETOUR_TRIAL_ITERATIONS`] joint iterations each; only the
-//! best of them then continues to convergence (a worse side rarely overtakes: from the
-//! far side of a zone the SCA creeps, each step's half-plane turning a little, and the
-//! field's far side took 100 iterations to stay 33% worse). Algorithm 1's baselines are
-//! capped as under the rotary model ([`super::ROTARY_ALTERNATING_ITERATIONS`]).
+//! The detours first run [`DETOUR_TRIAL_ITERATIONS`] joint iterations each, shared
+//! between the two threads; only the best of them then continues to convergence (a worse
+//! side rarely overtakes: from the far side of a zone the SCA creeps, each step's
+//! half-plane turning a little, and the field's far side took 100 iterations to stay 33%
+//! worse). Algorithm 1's baselines are capped at [`ZONED_ALTERNATING_ITERATIONS`].
+//!
+//! # Two threads
+//! Phase 1 solves P2 on the starts (the detours and the repaired line here; the repaired
+//! half circle, the racetrack and the zone-free line on the other thread); phase 2 runs
+//! the detours' trials, even ones here and odd ones there; phase 3 continues the best
+//! detour and then Algorithm 1 from the line here, and the zone-free joint, the bound
+//! (certified once, from the zone-free plan) and Algorithm 1 from the half circle there.
 //!
 //! # The certificate and the price
 //! The bound is the zone-free certificate on the zone-free problem (every zoned plan is
 //! feasible for it, so it is a valid lower bound with zones too, only looser by the
-//! zones' price). The price is measured against joint from the line on the zone-free
+//! zones' price), certified from the zone-free plan (the best incumbent it can have;
+//! again from a better plan of the job only if one turns up, which none did on the field). The price is measured against joint from the line on the zone-free
 //! problem: `price = zoned objective − zone-free objective`, beside the bound.
+use super::Task;
 use super::{
     alternating_options, higher, initial, join, listed, redo_bound, Algorithm, Baseline, Begun,
     Init, JobError, JobObserver, JobResult, JobSpec, RunId, Shared, StartId,
 };
-use super::{Task, ROTARY_ALTERNATING_ITERATIONS};
 use crate::planner::fence;
 use crate::planner::{
     alternating_from, baselines, joint_continue, joint_from, propulsion, racetrack, PlannedRun,
@@ -38,6 +46,11 @@ use crate::planner::{
 
 /// Joint iterations each detour start gets before only the best continues.
 pub const DETOUR_TRIAL_ITERATIONS: usize = 6;
+
+/// Outer iterations of Algorithm 1's baselines with zones (each a P2 at 1e-11 and up to
+/// as many P4 steps): they were over a third of the field-zones job at
+/// [`super::ROTARY_ALTERNATING_ITERATIONS`], and from the repaired line they only show it stall.
+pub const ZONED_ALTERNATING_ITERATIONS: usize = 2;
 use crate::scenario::Scenario;
 use crate::system::Trajectory;
 
@@ -96,7 +109,7 @@ pub(super) fn run<O: JobObserver>(
     let alt_opts = match algorithm {
         Algorithm::Alternating => alternating_options(s, algorithm, opts),
         Algorithm::Joint => RunOptions {
-            max_iterations: opts.max_iterations.min(ROTARY_ALTERNATING_ITERATIONS),
+            max_iterations: opts.max_iterations.min(ZONED_ALTERNATING_ITERATIONS),
         },
     };
     let trial = RunOptions {
@@ -105,43 +118,54 @@ pub(super) fn run<O: JobObserver>(
     let joint_run = |run, begun: &Begun| {
         shared.run_from(run, begun, |start, obs| joint_from(s, start, opts, obs))
     };
-    // Phase 2: joint from every detour (or the chosen algorithm) here; the zone-free
-    // bound, the zone-free joint, Algorithm 1 and the racetrack on the other thread.
-    let (runs, chosen, bound, zone_free, alternated, looped) = std::thread::scope(|scope| {
+    let trial_run = |i: usize, b: &Begun| Baseline {
+        run: RunId::JointDetour(i),
+        result: shared.run_from(RunId::JointDetour(i), b, |start, obs| {
+            joint_from(s, start, &trial, obs)
+        }),
+    };
+    // Phase 2: the detours' trials, shared between the two threads (even ones here).
+    let mut runs: Vec<Baseline> = if default && !starts.is_empty() {
+        let (mut even, mut odd) = std::thread::scope(|scope| {
+            let side = scope.spawn(|| {
+                let odd = starts.iter().enumerate().skip(1).step_by(2);
+                odd.map(|(i, b)| trial_run(i, b)).collect::<Vec<_>>()
+            });
+            let even = starts.iter().enumerate().step_by(2);
+            let even: Vec<_> = even.map(|(i, b)| trial_run(i, b)).collect();
+            (even.into_iter(), join(side).into_iter())
+        });
+        (0..starts.len())
+            .filter_map(|i| if i % 2 == 0 { even.next() } else { odd.next() })
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let alternate = |run, begun: &Begun| {
+        shared.run_from(run, begun, |start, obs| {
+            alternating_from(s, start, &alt_opts, obs)
+        })
+    };
+    // Phase 3: the best detour continues where its trial stopped (or the chosen algorithm
+    // runs) here; the zone-free joint, the zone-free bound from its plan, Algorithm 1 and
+    // the racetrack on the other thread.
+    let (chosen, bound, zone_free, alternated, looped) = std::thread::scope(|scope| {
         let side = scope.spawn(|| {
-            let bound = incumbent_j
-                .is_finite()
-                .then(|| shared.certify(&free, incumbent_j));
             let zone_free = shared.run_from(RunId::ZoneFree, &free_line, |start, obs| {
                 joint_from(&free, start, opts, obs)
             });
-            let alternate = |run, begun: &Begun| {
-                shared.run_from(run, begun, |start, obs| {
-                    alternating_from(s, start, &alt_opts, obs)
-                })
-            };
-            let alternated = [
-                alternate(RunId::AlternatingStraight, &line),
-                alternate(RunId::AlternatingSemicircle, &semi),
-            ];
+            // Its own plan is the best incumbent for the zone-free certificate.
+            let free_j = zone_free
+                .as_ref()
+                .map_or(f64::INFINITY, |r| r.energies.objective);
+            let bound_from_j = free_j.min(incumbent_j);
+            let bound = bound_from_j
+                .is_finite()
+                .then(|| (bound_from_j, shared.certify(&free, bound_from_j)));
+            let alt_semi = alternate(RunId::AlternatingSemicircle, &semi);
             let looped = track.as_ref().map(|t| joint_run(RunId::JointRacetrack, t));
-            (bound, zone_free, alternated, looped)
+            (bound, zone_free, alt_semi, looped)
         });
-        let mut runs: Vec<Baseline> = if default && !starts.is_empty() {
-            starts
-                .iter()
-                .enumerate()
-                .map(|(i, b)| Baseline {
-                    run: RunId::JointDetour(i),
-                    result: shared.run_from(RunId::JointDetour(i), b, |start, obs| {
-                        joint_from(s, start, &trial, obs)
-                    }),
-                })
-                .collect()
-        } else {
-            Vec::new()
-        };
-        // The best detour continues where its trial stopped.
         let best = runs
             .iter_mut()
             .filter(|b| {
@@ -184,8 +208,9 @@ pub(super) fn run<O: JobObserver>(
                 Algorithm::Alternating => alternating_from(s, start, opts, obs),
             })
         });
-        let (bound, zone_free, alternated, looped) = join(side);
-        (runs, chosen, bound, zone_free, alternated, looped)
+        let alt_line = alternate(RunId::AlternatingStraight, &line);
+        let (bound, zone_free, alt_semi, looped) = join(side);
+        (chosen, bound, zone_free, [alt_line, alt_semi], looped)
     });
     let mut starts_out = runs;
     if let Some(looped) = looped {
@@ -246,8 +271,8 @@ pub(super) fn run<O: JobObserver>(
         .min(chosen.energies.objective);
     let (baselines, best_j) = listed(baselines, floor_j);
     let bound = match bound {
-        Some(first) if rotary || !redo_bound(&first, incumbent_j, best_j) => first,
-        first => higher(shared.certify(&free, best_j), first),
+        Some((from_j, first)) if rotary || !redo_bound(&first, from_j, best_j) => first,
+        first => higher(shared.certify(&free, best_j), first.map(|(_, b)| b)),
     };
     let margin_one = super::margin::unmargined(s, &chosen, opts, shared);
     Ok(JobResult {
