@@ -145,6 +145,8 @@ pub struct Flight {
     status: Option<(bool, Mode)>,
     last_fix: Option<(Fix, [f64; 2])>,
     last_fix_at: Option<Instant>,
+    /// The vehicle reported no position (0°, 0°) before any fix: setup waits for one.
+    unplaced: bool,
     zero: TimeZero,
     time_zero_s: Option<f64>,
     pacer: Pacer,
@@ -189,6 +191,7 @@ impl Flight {
             status: None,
             last_fix: None,
             last_fix_at: None,
+            unplaced: false,
             time_zero_s: None,
             commanded_mps: None,
             arrived_s: None,
@@ -285,6 +288,15 @@ impl Flight {
                 }
             }
             Telemetry::Position(fix) => self.on_fix(*fix, now),
+            Telemetry::NoPosition if !self.unplaced && self.last_fix.is_none() => {
+                self.unplaced = true;
+                let wait = self.config.wait.as_secs_f64();
+                self.say(format!(
+                    "the vehicle has no position yet (GLOBAL_POSITION_INT at 0°, 0°: no GPS \
+                     fix): waiting up to {wait} s for one"
+                ));
+            }
+            Telemetry::NoPosition => {}
             Telemetry::MissionCurrent(_) => {}
             Telemetry::Ack { command, result } => self.on_ack(*command, *result, now),
             Telemetry::Text(text) => {

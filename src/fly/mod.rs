@@ -86,6 +86,9 @@ pub enum Telemetry {
     Heartbeat { armed: bool, mode: Mode },
     /// GLOBAL_POSITION_INT.
     Position(Fix),
+    /// GLOBAL_POSITION_INT at exactly 0°, 0°: ArduPilot's report before its EKF has a
+    /// position (no GPS fix yet), which is no position at all.
+    NoPosition,
     /// MISSION_CURRENT: the item being flown.
     MissionCurrent(u16),
     /// COMMAND_ACK for one of our commands.

@@ -210,6 +210,7 @@ pub fn telemetry(msg: &MavMessage, autopilot: Option<Autopilot>) -> Option<Telem
                 .contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED),
             mode: mode_of(autopilot, hb.custom_mode),
         },
+        MavMessage::GLOBAL_POSITION_INT(p) if p.lat == 0 && p.lon == 0 => Telemetry::NoPosition,
         MavMessage::GLOBAL_POSITION_INT(p) => Telemetry::Position(Fix {
             time_s: f64::from(p.time_boot_ms) / 1000.0,
             lat_deg: e7_to_deg(p.lat),

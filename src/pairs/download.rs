@@ -50,7 +50,13 @@ fn download_from(
     faults: Faults,
     now: Instant,
 ) -> Option<Result<Downloaded, ProtoError>> {
-    let client = Client::new(GCS, VEHICLE, lossy_settings(), download, now);
+    // 25 retries: at 40% loss each way a round trip fails 64% of the time, so 11 tries
+    // all fail once in 140 downloads (a seed the property found); 26 once in 10^5.
+    let settings = Settings {
+        retries: 25,
+        ..lossy_settings()
+    };
+    let client = Client::new(GCS, VEHICLE, settings, download, now);
     let mut sim = Sim::new(client, Config::default(), faults, now);
     sim.server = server.clone();
     sim.run(2_000_000)

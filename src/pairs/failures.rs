@@ -41,22 +41,55 @@ fn without_arm_it_waits_for_the_pilot_and_says_for_what() {
         "{:?}",
         flown.outcome
     );
-    assert!(flown.said[2].contains("switch to AUTO"), "{:?}", flown.said);
+    assert!(flown.said[3].contains("switch to AUTO"), "{:?}", flown.said);
 }
 
-/// Before its GPS fix the mock refuses what the autopilot refuses: ArduCopter GUIDED
-/// (FAILED, "PreArm: …"), PX4 arming (TEMPORARILY_REJECTED). The flight asks again.
+/// Before its GPS fix ArduCopter reports its position as 0°, 0°: the flight waits for a
+/// real one (it once took it for the vehicle's and refused it as 4992 km from the take-off
+/// point), and gives up after the wait. PX4 sends no position before it has one.
 #[test]
-fn arming_is_retried_while_refused_and_given_up_after_the_wait() {
-    // The fix comes at 8 s: the step succeeds after being refused.
+fn the_flight_waits_for_the_fix_and_gives_up_after_the_wait() {
     let late_fix = Faults {
         gps_fix_after: Duration::from_secs(8),
+        ..Faults::default()
+    };
+    let flown = fly(Run::new(How::Record, late_fix.clone()));
+    assert_eq!(flown.outcome, Ok(()), "{:?}", flown.said);
+    assert_eq!(
+        flown.said[0],
+        "the vehicle has no position yet (GLOBAL_POSITION_INT at 0°, 0°: no GPS fix): \
+         waiting up to 60 s for one"
+    );
+    let px4 = fly(Run {
+        autopilot: Autopilot::Px4,
+        ..Run::new(How::Record, late_fix.clone())
+    });
+    assert_eq!(px4.outcome, Ok(()), "{:?}", px4.said);
+    let gave_up = fly(Run {
+        wait_s: 4,
+        ..Run::new(How::Record, late_fix)
+    });
+    assert!(
+        matches!(gave_up.outcome, Err(FlyError::NoPosition { waited_s }) if waited_s >= 4.0),
+        "{:?}",
+        gave_up.outcome
+    );
+    assert!(!gave_up.armed, "{:?}", gave_up.said);
+}
+
+/// After the fix the pre-arm checks may still fail for a while: the mock refuses what the
+/// autopilot refuses, ArduCopter GUIDED (FAILED, "PreArm: …"), PX4 arming
+/// (TEMPORARILY_REJECTED). The flight asks again, and gives up after the wait.
+#[test]
+fn arming_is_retried_while_refused_and_given_up_after_the_wait() {
+    let late_checks = Faults {
+        prearm_delay: Duration::from_secs(5),
         ..Faults::default()
     };
     for (autopilot, refused) in [
         (
             Autopilot::ArduPilot,
-            "switching to GUIDED: refused (PreArm: Mode change: waiting for GPS 3D fix)",
+            "switching to GUIDED: refused (PreArm: Mode change: Need Position Estimate)",
         ),
         (
             Autopilot::Px4,
@@ -65,7 +98,7 @@ fn arming_is_retried_while_refused_and_given_up_after_the_wait() {
     ] {
         let flown = fly(Run {
             autopilot,
-            ..Run::new(How::Record, late_fix.clone())
+            ..Run::new(How::Record, late_checks.clone())
         });
         assert_eq!(flown.outcome, Ok(()), "{autopilot:?}: {:?}", flown.said);
         assert!(
@@ -74,10 +107,9 @@ fn arming_is_retried_while_refused_and_given_up_after_the_wait() {
             flown.said
         );
     }
-    // … but not within a 4 s wait.
     let guided = fly(Run {
         wait_s: 4,
-        ..Run::new(How::Record, late_fix.clone())
+        ..Run::new(How::Record, late_checks.clone())
     });
     assert!(
         matches!(&guided.outcome, Err(FlyError::Command { what, why })
@@ -88,7 +120,7 @@ fn arming_is_retried_while_refused_and_given_up_after_the_wait() {
     let arming = fly(Run {
         wait_s: 4,
         autopilot: Autopilot::Px4,
-        ..Run::new(How::Record, late_fix)
+        ..Run::new(How::Record, late_checks)
     });
     assert!(
         matches!(arming.outcome, Err(FlyError::ArmingRefused { .. })),

@@ -143,6 +143,8 @@ pub(super) struct Faults {
     pub(super) gps_noise_m: f64,
     /// The GPS fix comes this long after boot.
     pub(super) gps_fix_after: Duration,
+    /// The pre-arm checks pass this long after the fix.
+    pub(super) prearm_delay: Duration,
     /// Commands answered MAV_RESULT_DENIED.
     pub(super) denied: Vec<MavCmd>,
     /// Modes answered MAV_RESULT_DENIED.
@@ -163,6 +165,7 @@ impl Default for Faults {
             speed_scale: 1.0,
             gps_noise_m: 0.0,
             gps_fix_after: DEFAULT_GPS_FIX,
+            prearm_delay: Duration::ZERO,
             denied: Vec::new(),
             denied_modes: Vec::new(),
             battery: BatteryConfig::default(),
@@ -264,6 +267,7 @@ pub(super) fn fly(run: Run) -> Flown {
         gps_noise_m: faults.gps_noise_m,
         seed: 7,
         gps_fix_after: faults.gps_fix_after,
+        prearm_delay: faults.prearm_delay,
         denied: faults.denied.clone(),
         denied_modes: faults.denied_modes.clone(),
         battery: faults.battery,

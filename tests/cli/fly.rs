@@ -290,7 +290,11 @@ fn ctrl_c_mid_flight_exits_130_and_keeps_the_record() {
         std::thread::sleep(Duration::from_millis(20));
     };
     assert_eq!(code, Some(130));
-    let said: Vec<String> = rx.try_iter().collect();
+    // The reader may still hold lines the exited process wrote: read to its end of file.
+    let mut said = Vec::new();
+    while let Ok(line) = rx.recv_timeout(Duration::from_secs(5)) {
+        said.push(line);
+    }
     assert!(
         said.iter().any(|l| l.contains("interrupted (Ctrl-C)")),
         "{said:?}"

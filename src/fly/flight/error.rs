@@ -11,6 +11,9 @@ pub enum FlyError {
     /// No position reports came at all.
     #[error("no GLOBAL_POSITION_INT from the vehicle within {waited_s:.0} s of asking for it")]
     NoTelemetry { waited_s: f64 },
+    /// Position reports came, but never with a position (ArduPilot's 0°, 0° before a fix).
+    #[error("the vehicle reported no position (GLOBAL_POSITION_INT at 0°, 0°: no GPS fix) for {waited_s:.0} s")]
+    NoPosition { waited_s: f64 },
     /// Position reports stopped.
     #[error("telemetry stopped: no position report for {silent_s:.1} s{}", if *.following { "; the vehicle's own failsafe applies" } else { "; the vehicle flies its mission on, open loop" })]
     TelemetryStopped { silent_s: f64, following: bool },

@@ -119,7 +119,11 @@ impl Flight {
     pub(super) fn setup(&mut self, since: Instant, asked_at: Instant, now: Instant) {
         let (Some(_), Some(_)) = (self.status, self.last_fix) else {
             let waited = now.saturating_duration_since(since);
-            if waited >= SILENT * 3 {
+            if self.unplaced && waited >= self.config.wait {
+                self.finish(Err(FlyError::NoPosition {
+                    waited_s: waited.as_secs_f64(),
+                }));
+            } else if !self.unplaced && waited >= SILENT * 3 {
                 self.finish(Err(FlyError::NoTelemetry {
                     waited_s: waited.as_secs_f64(),
                 }));

@@ -93,10 +93,15 @@ impl SimVehicle {
         self.send(Some(from), command_ack(from, cmd.command, result));
     }
 
-    /// A refusal for now ("try again"): the GPS has no fix yet.
+    /// A refusal for now ("try again"): no GPS fix yet, or the pre-arm checks still fail.
     fn no_fix(&mut self, what: &str) -> MavResult {
+        let why = if self.has_fix() {
+            "Need Position Estimate"
+        } else {
+            "waiting for GPS 3D fix"
+        };
         let text = match self.config.autopilot {
-            Autopilot::ArduPilot => format!("PreArm: {what}: waiting for GPS 3D fix"),
+            Autopilot::ArduPilot => format!("PreArm: {what}: {why}"),
             Autopilot::Px4 => format!("{what} denied: no valid position estimate"),
         };
         self.text(MavSeverity::MAV_SEVERITY_CRITICAL, &text);
@@ -121,7 +126,7 @@ impl SimVehicle {
         if self.armed {
             return MavResult::MAV_RESULT_ACCEPTED;
         }
-        if !self.has_fix() {
+        if !self.ready() {
             return self.no_fix("Arming");
         }
         // ArduCopter does not arm in AUTO, RTL or LAND (ARMING options aside).
@@ -152,7 +157,7 @@ impl SimVehicle {
             Autopilot::Px4 => MavResult::MAV_RESULT_TEMPORARILY_REJECTED,
         };
         let needs_position = !matches!(mode, Mode::Stabilize | Mode::Land);
-        if needs_position && !self.has_fix() {
+        if needs_position && !self.ready() {
             self.no_fix("Mode change");
             return refused;
         }

@@ -80,8 +80,11 @@ pub struct SimConfig {
     pub gps_noise_m: f64,
     /// Seed of the GPS noise.
     pub seed: u64,
-    /// When, after boot, the GPS has its fix.
+    /// When, after boot, the GPS has its fix (and position reports a position).
     pub gps_fix_after: Duration,
+    /// How long after the fix the pre-arm checks pass: a real vehicle may report a
+    /// position for a while before it lets itself be armed or flown.
+    pub prearm_delay: Duration,
     /// GLOBAL_POSITION_INT's interval before any request (`None`: not sent).
     pub position_interval: Option<Duration>,
     /// Commands answered MAV_RESULT_DENIED whatever the state (a fault: a vehicle that
@@ -115,6 +118,7 @@ impl SimConfig {
             gps_noise_m: 0.0,
             seed: 1,
             gps_fix_after: DEFAULT_GPS_FIX,
+            prearm_delay: Duration::ZERO,
             position_interval: Some(DEFAULT_POSITION_INTERVAL),
             denied: Vec::new(),
             denied_modes: Vec::new(),
@@ -265,6 +269,11 @@ impl SimVehicle {
     /// True once the simulated GPS has its fix.
     pub fn has_fix(&self) -> bool {
         self.time() >= self.config.gps_fix_after
+    }
+
+    /// True once the vehicle may be armed and flown: the fix and the pre-arm checks.
+    fn ready(&self) -> bool {
+        self.time() >= self.config.gps_fix_after + self.config.prearm_delay
     }
 
     fn on_ground(&self) -> bool {
@@ -496,16 +505,27 @@ impl SimVehicle {
         self.task = Task::Auto(Box::new(Auto::start(self.current_seq, self.speed_mps)));
     }
 
-    /// GLOBAL_POSITION_INT now, the position with GPS noise once there is a fix.
+    /// GLOBAL_POSITION_INT now, the position with GPS noise. Before the fix there is no
+    /// position: ArduCopter reports 0°, 0° (its location unset), PX4 sends nothing.
     fn send_position(&mut self) {
         if let Some(interval) = self.position_interval {
             self.next_position = self.ticks + interval;
         }
-        let noise = if self.has_fix() {
-            self.noise.draw()
-        } else {
-            [0.0; 2]
-        };
+        if !self.has_fix() {
+            if self.config.autopilot == Autopilot::ArduPilot {
+                let ms = u32::try_from(self.time().as_millis()).unwrap_or(u32::MAX);
+                self.send(
+                    None,
+                    MavMessage::GLOBAL_POSITION_INT(GLOBAL_POSITION_INT_DATA {
+                        time_boot_ms: ms,
+                        hdg: u16::MAX,
+                        ..GLOBAL_POSITION_INT_DATA::default()
+                    }),
+                );
+            }
+            return;
+        }
+        let noise = self.noise.draw();
         let p = self.kin.p;
         let g = self
             .frame

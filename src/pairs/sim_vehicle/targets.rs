@@ -239,30 +239,34 @@ fn reported_positions_carry_the_seeded_gps_noise_once_there_is_a_fix() {
             ..SimConfig::new(Autopilot::ArduPilot, SITL_HOME)
         });
         sim.run(203.0);
-        let frame = frame_at(SITL_HOME);
         sim.log
             .iter()
             .filter_map(|(t, m)| match m {
                 MavMessage::GLOBAL_POSITION_INT(g) => Some((*t, g.lat, g.lon)),
                 _ => None,
             })
-            .map(|(t, lat, lon)| {
-                let p = frame.to_enu(&Geodetic {
-                    lat_deg: e7_to_deg(lat),
-                    lon_deg: e7_to_deg(lon),
-                    alt_m: 584.0,
-                });
-                (t, p[0], p[1])
-            })
             .collect::<Vec<_>>()
     };
     let a = noisy(3);
     assert_eq!(a, noisy(3));
-    let (before, after): (Vec<&(f64, f64, f64)>, Vec<_>) = a.iter().partition(|s| s.0 < 3.0);
-    assert!(before.iter().all(|s| s.1.abs() < 0.01 && s.2.abs() < 0.01));
+    let (before, after): (Vec<&(f64, i32, i32)>, Vec<_>) = a.iter().partition(|s| s.0 < 3.0);
+    let frame = frame_at(SITL_HOME);
+    // Before the fix, ArduCopter's unset location.
+    assert!(!before.is_empty() && before.iter().all(|s| s.1 == 0 && s.2 == 0));
+    let after: Vec<[f64; 2]> = after
+        .iter()
+        .map(|&&(_, lat, lon)| {
+            let p = frame.to_enu(&Geodetic {
+                lat_deg: e7_to_deg(lat),
+                lon_deg: e7_to_deg(lon),
+                alt_m: 584.0,
+            });
+            [p[0], p[1]]
+        })
+        .collect();
     // The vehicle is parked at home: the spread is the noise's (degE7 rounding is ~1 cm).
     let n = after.len() as f64;
-    let sd = (after.iter().map(|s| s.1 * s.1 + s.2 * s.2).sum::<f64>() / (2.0 * n)).sqrt();
+    let sd = (after.iter().map(|s| s[0] * s[0] + s[1] * s[1]).sum::<f64>() / (2.0 * n)).sqrt();
     assert!(n > 1900.0 && (sd - 0.5).abs() < 0.03, "{n} {sd}");
 }
 
