@@ -4,8 +4,8 @@
 //! target ([`transport`]); whole operations with one vehicle ([`session`]), the fence and
 //! rally points among them ([`zones`]); and flying a
 //! plan: the flight's commands and telemetry as MAVLink ([`command`], its setpoints in
-//! [`setpoint`]) and the loop that
-//! drives [`crate::fly`] over a session ([`flying`]).
+//! [`setpoint`]), the fence check before a zoned flight ([`fence_check`]) and the loop
+//! that drives [`crate::fly`] over a session ([`flying`]).
 //!
 //! Uses the shared vocabulary of [`crate::wire`] and never the mock autopilot
 //! ([`crate::mock`]); tests that pair the two live apart (`src/pairs/`, `tests/link/`).
