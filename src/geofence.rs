@@ -78,6 +78,28 @@ pub struct Zones {
     pub rally: Vec<Spot>,
 }
 
+/// What kind of limit a breach crossed (FENCE_STATUS's FENCE_BREACH).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BreachKind {
+    /// A polygon or circle (FENCE_BREACH_BOUNDARY).
+    Boundary,
+    /// The altitude ceiling (FENCE_BREACH_MAXALT).
+    MaxAltitude,
+    /// The altitude floor (FENCE_BREACH_MINALT).
+    MinAltitude,
+}
+
+impl BreachKind {
+    /// Its name in flight.json.
+    pub fn name(self) -> &'static str {
+        match self {
+            BreachKind::Boundary => "boundary",
+            BreachKind::MaxAltitude => "max_altitude",
+            BreachKind::MinAltitude => "min_altitude",
+        }
+    }
+}
+
 /// FENCE or RALLY items that do not spell a fence or rally points, or zones that cannot be
 /// spelled as items.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

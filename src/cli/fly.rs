@@ -39,7 +39,7 @@ use mavplan::reference::Reference;
 use mavplan::system::Timed;
 
 /// The header of flight.csv.
-pub const CSV_HEADER: &str = "t_s,lat_deg,lon_deg,alt_rel_m,east_m,north_m,plan_east_m,plan_north_m,along_error_m,cross_error_m,commanded_speed_mps,battery_v,battery_a,consumed_wh";
+pub const CSV_HEADER: &str = "t_s,lat_deg,lon_deg,alt_rel_m,east_m,north_m,plan_east_m,plan_north_m,along_error_m,cross_error_m,commanded_speed_mps,battery_v,battery_a,consumed_wh,fence_breached,fence_breaches";
 
 /// `mavplan fly PLAN.json`.
 ///
@@ -130,6 +130,9 @@ struct FlightRecord {
     plan_wh: Option<f64>,
     /// The report the consumption came from.
     source: Option<&'static str>,
+    /// The fence's breaches (a zoned plan only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    fence: Option<super::fly_fence::FenceJson>,
 }
 
 /// The mission to fly and the conventions it is written in.
@@ -158,7 +161,7 @@ fn csv_row(s: &Sample) -> String {
         |v: Option<f64>, digits: usize| v.map_or_else(String::new, |v| format!("{v:.digits$}"));
     let plan = s.plan_m;
     format!(
-        "{:.3},{:.7},{:.7},{:.2},{:.3},{:.3},{},{},{},{},{},{},{},{}",
+        "{:.3},{:.7},{:.7},{:.2},{:.3},{:.3},{},{},{},{},{},{},{},{},{},{}",
         s.fix.time_s,
         s.fix.lat_deg,
         s.fix.lon_deg,
@@ -173,6 +176,8 @@ fn csv_row(s: &Sample) -> String {
         opt(s.battery_v, 3),
         opt(s.battery_a, 3),
         opt(s.consumed_wh, 4),
+        s.fence_breached.map_or("", |b| if b { "1" } else { "0" }),
+        s.fence_breaches.map_or_else(String::new, |n| n.to_string()),
     )
 }
 
@@ -383,6 +388,7 @@ pub fn run(args: FlyArgs) -> anyhow::Result<()> {
                 share: args.limit_share,
                 enforce: !args.no_limit_check,
             },
+            watch_fence: !loaded.scenario.fence.is_empty(),
         };
         let mut flight = Flight::new(config, Instant::now());
         let mut csv = Csv::create(args.out.join("flight.csv"))?;
@@ -515,6 +521,7 @@ fn finish(
         consumed_wh: energy.consumed_wh,
         plan_wh: energy.plan_wh,
         source: energy.source.map(|s| s.name()),
+        fence: super::fly_fence::record(flight),
     };
     write_atomic(
         &out.join("flight.json"),

@@ -4,8 +4,11 @@
 //! Owns what the terminal says about the fence. Must not: decide (the judgement is
 //! [`mavplan::fly::fence`]'s).
 
+use serde::Serialize;
+
 use mavplan::convert::zones::zones;
 use mavplan::fly::fence::return_crossings;
+use mavplan::fly::flight::Flight;
 use mavplan::formats::Document;
 use mavplan::geo::{e7_to_deg, Geodetic, LocalFrame};
 use mavplan::link::fence_check::{check_fence, FenceCheckError};
@@ -60,4 +63,46 @@ pub async fn check(
         Err(other) => return Err(other.into()),
     }
     Ok(())
+}
+
+/// flight.json's `fence`: the breaches the vehicle reported, from which message, and
+/// whether it reported at all.
+#[derive(Debug, Serialize)]
+pub struct FenceJson {
+    /// "FENCE_STATUS" (ArduPilot) or "STATUSTEXT" (PX4).
+    watched: &'static str,
+    /// "breached", "no breach", "no breach reported" (PX4) or "not reported" (no
+    /// FENCE_STATUS came).
+    status: &'static str,
+    /// FENCE_STATUS messages received, or breach texts matched.
+    reports: u32,
+    /// Breaches in the flight (`null` when not reported).
+    breaches: Option<u32>,
+    /// When the first and last began: the vehicle's time (flight.csv's `t_s`) and plan
+    /// time (from `time_zero_s`'s loop clock).
+    first_t_s: Option<f64>,
+    last_t_s: Option<f64>,
+    first_plan_t_s: Option<f64>,
+    last_plan_t_s: Option<f64>,
+    /// The last breach's kind: "boundary", "max_altitude" or "min_altitude".
+    #[serde(rename = "type")]
+    kind: Option<&'static str>,
+}
+
+/// The fence's part of flight.json (`None` for a plan without zones).
+pub fn record(flight: &Flight) -> Option<FenceJson> {
+    let b = flight.breaches()?;
+    let plan = |t: Option<f64>| Some(t? - flight.time_zero_s()?);
+    let status = b.status();
+    Some(FenceJson {
+        watched: b.source.name(),
+        status,
+        reports: b.reports,
+        breaches: (status != "not reported").then_some(b.breaches),
+        first_t_s: b.first_t_s,
+        last_t_s: b.last_t_s,
+        first_plan_t_s: plan(b.first_t_s),
+        last_plan_t_s: plan(b.last_t_s),
+        kind: b.kind.map(|k| k.name()),
+    })
 }

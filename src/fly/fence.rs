@@ -9,9 +9,22 @@
 
 use crate::fence::Fence;
 use crate::fly::params::Values;
-use crate::geofence::{compare, Geofence, Zones, ZonesMismatch};
+use crate::geofence::{compare, BreachKind, Geofence, Zones, ZonesMismatch};
 use crate::mission::Autopilot;
 use crate::plane::Point;
+
+/// One FENCE_STATUS (ArduPilot), as the flight reads it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FenceReport {
+    /// Outside the fence now (breach_status 1).
+    pub breached: bool,
+    /// Breaches since boot (breach_count).
+    pub count: u16,
+    /// The breach in force (`None` for FENCE_BREACH_NONE).
+    pub kind: Option<BreachKind>,
+    /// When the last breach began, the vehicle's time since boot (breach_time), seconds.
+    pub time_s: f64,
+}
 
 /// FENCE_TYPE's polygon bit (ArduPilot: 1 max altitude, 2 circle, 4 polygon, 8 min altitude).
 pub const POLYGON_BIT: u32 = 4;

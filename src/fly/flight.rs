@@ -9,6 +9,7 @@
 //! the record of every position report. Must not: open sockets, read the clock or print;
 //! wall time comes in as `now`, the plan's clock is the vehicle's own (time_boot_ms).
 
+mod breach;
 mod error;
 mod limit_check;
 mod power;
@@ -31,6 +32,7 @@ use crate::geo::LocalFrame;
 use crate::mission::Autopilot;
 use crate::plane::{dist, sub, unit};
 use crate::reference::Reference;
+pub use breach::{BreachRecord, BreachSource, FENCE_HZ};
 pub use error::FlyError;
 pub use limit_check::LimitCheck;
 pub use power::EnergyRecord;
@@ -100,6 +102,8 @@ pub struct Config {
     pub plan_energy: Option<PlanEnergy>,
     /// The plan against the vehicle's limits, before arming.
     pub limits: LimitCheck,
+    /// The plan is zoned: record the fence's breaches ([`BreachRecord`]).
+    pub watch_fence: bool,
 }
 
 #[derive(Debug, Clone)]
@@ -158,6 +162,7 @@ pub struct Flight {
     last_text: Option<String>,
     tick_at: Instant,
     power: power::Power,
+    breaches: breach::Breaches,
 }
 
 impl Flight {
@@ -197,6 +202,7 @@ impl Flight {
             last_text: None,
             tick_at: now + TICK,
             power: power::Power::default(),
+            breaches: breach::Breaches::default(),
         };
         flight.ask_streams();
         flight
@@ -287,15 +293,22 @@ impl Flight {
             Telemetry::Position(fix) => self.on_fix(*fix, now),
             Telemetry::MissionCurrent(_) => {}
             Telemetry::Ack { command, result } => self.on_ack(*command, *result, now),
-            Telemetry::Text(text) => {
-                self.last_text = Some(text.clone());
-                self.events.push_back(Event::VehicleText(text.clone()));
+            Telemetry::Text(text) => self.on_text(text),
+            Telemetry::BreachText { kind, text } => {
+                self.on_breach_text(*kind);
+                self.on_text(text);
             }
             Telemetry::Power(report) => self.on_power(report),
             Telemetry::Param { name, value } => self.on_param(name, *value),
             Telemetry::Origin(g) => self.origin = Some(*g),
+            Telemetry::Fence(report) => self.on_fence_status(report),
         }
         self.advance(now);
+    }
+
+    fn on_text(&mut self, text: &str) {
+        self.last_text = Some(text.to_string());
+        self.events.push_back(Event::VehicleText(text.to_string()));
     }
 
     fn on_fix(&mut self, fix: Fix, now: Instant) {
@@ -319,6 +332,8 @@ impl Flight {
             battery_v: None,
             battery_a: None,
             consumed_wh: None,
+            fence_breached: None,
+            fence_breaches: None,
         };
         match self.phase {
             Phase::Flying { since_s } => {
@@ -343,6 +358,7 @@ impl Flight {
             _ => {}
         }
         self.power_fields(&mut sample);
+        self.breach_fields(&mut sample);
         self.events.push_back(Event::Sample(sample));
     }
 

@@ -95,6 +95,12 @@ pub enum Telemetry {
     },
     /// STATUSTEXT.
     Text(String),
+    /// A STATUSTEXT that reports a geofence breach (PX4's, which streams no
+    /// FENCE_STATUS), with the kind it names.
+    BreachText {
+        kind: crate::geofence::BreachKind,
+        text: String,
+    },
     /// BATTERY_STATUS or SYS_STATUS, in SI units.
     Power(energy::Report),
     /// PARAM_VALUE: a parameter by name, in the vehicle's units (integers decoded as the
@@ -102,6 +108,8 @@ pub enum Telemetry {
     Param { name: String, value: f64 },
     /// GPS_GLOBAL_ORIGIN: the EKF origin local targets are relative to (altitude AMSL).
     Origin(crate::geo::Geodetic),
+    /// FENCE_STATUS: the fence breached or not, and the breaches so far (ArduPilot).
+    Fence(fence::FenceReport),
 }
 
 /// The commands the flight sends, by kind (what a COMMAND_ACK answers).
@@ -161,6 +169,8 @@ pub enum Stream {
     Battery,
     /// SYS_STATUS: the battery's voltage and current, where BATTERY_STATUS is not sent.
     System,
+    /// FENCE_STATUS: the fence's breaches (ArduPilot sends it while its fence is enabled).
+    FenceStatus,
 }
 
 /// What the flight sends.

@@ -11,17 +11,21 @@
 //! anything is sent (that is [`crate::fly::flight`]) or touch sockets.
 
 use mavlink::dialects::common::{
-    MavCmd, MavMessage, MavModeFlag, MavParamType, MavResult, BATTERY_STATUS_DATA,
-    COMMAND_LONG_DATA, GPS_GLOBAL_ORIGIN_DATA, PARAM_REQUEST_READ_DATA, PARAM_VALUE_DATA,
+    FenceBreach, MavCmd, MavMessage, MavModeFlag, MavParamType, MavResult, BATTERY_STATUS_DATA,
+    COMMAND_LONG_DATA, FENCE_STATUS_DATA, GPS_GLOBAL_ORIGIN_DATA, PARAM_REQUEST_READ_DATA,
+    PARAM_VALUE_DATA,
 };
 use mavlink::MessageData;
 
 use crate::fly::energy::Report;
+use crate::fly::fence::FenceReport;
 use crate::fly::{AckResult, Command, CommandKind, Fix, Mode, Stream, Telemetry};
 use crate::geo::{e7_to_deg, Geodetic};
+use crate::geofence::BreachKind;
 use crate::mission::Autopilot;
 use crate::wire::mode::Mode as WireMode;
 use crate::wire::protocol::Peer;
+use crate::wire::zones::px4_breach;
 
 /// The message id SET_MESSAGE_INTERVAL names for a stream.
 fn message_id(stream: Stream) -> f32 {
@@ -29,6 +33,7 @@ fn message_id(stream: Stream) -> f32 {
         Stream::Positions => 33.0,
         Stream::Battery => 147.0,
         Stream::System => 1.0,
+        Stream::FenceStatus => FENCE_STATUS_DATA::ID as f32,
     }
 }
 
@@ -234,13 +239,28 @@ pub fn telemetry(msg: &MavMessage, autopilot: Option<Autopilot>) -> Option<Telem
             },
         },
         MavMessage::STATUSTEXT(t) => {
-            Telemetry::Text(t.text.to_str().unwrap_or("<not UTF-8>").to_string())
+            let text = t.text.to_str().unwrap_or("<not UTF-8>").to_string();
+            match px4_breach(&text).filter(|_| autopilot == Some(Autopilot::Px4)) {
+                Some(kind) => Telemetry::BreachText { kind, text },
+                None => Telemetry::Text(text),
+            }
         }
         MavMessage::BATTERY_STATUS(b) => Telemetry::Power(battery_report(b)),
         MavMessage::PARAM_VALUE(p) => Telemetry::Param {
             name: p.param_id.to_str().ok()?.to_string(),
             value: param_value(p, autopilot),
         },
+        MavMessage::FENCE_STATUS(f) => Telemetry::Fence(FenceReport {
+            breached: f.breach_status != 0,
+            count: f.breach_count,
+            kind: match f.breach_type {
+                FenceBreach::FENCE_BREACH_NONE => None,
+                FenceBreach::FENCE_BREACH_MINALT => Some(BreachKind::MinAltitude),
+                FenceBreach::FENCE_BREACH_MAXALT => Some(BreachKind::MaxAltitude),
+                FenceBreach::FENCE_BREACH_BOUNDARY => Some(BreachKind::Boundary),
+            },
+            time_s: f64::from(f.breach_time) / 1000.0,
+        }),
         MavMessage::SYS_STATUS(s) => Telemetry::Power(Report::System {
             voltage_v: (s.voltage_battery != UNKNOWN_MV)
                 .then(|| f64::from(s.voltage_battery) / 1e3),
@@ -419,6 +439,51 @@ mod tests {
             Some(Telemetry::Power(Report::System {
                 voltage_v: None,
                 current_a: None,
+            }))
+        );
+    }
+
+    /// MAV_CMD_SET_MESSAGE_INTERVAL (511) for FENCE_STATUS (162) at 1 Hz, field by field
+    /// as MAVLink's common.xml defines it: param1 the message id, param2 the interval in
+    /// µs, params 3–7 zero (param7 0: the requester's own link), addressed to the vehicle,
+    /// confirmation 0; and the FENCE_STATUS that answers it read back.
+    #[test]
+    fn fence_status_is_asked_with_set_message_interval() {
+        let target = Peer {
+            system: 7,
+            component: 1,
+        };
+        let ask = Command::Stream {
+            message: Stream::FenceStatus,
+            hz: 1.0,
+        };
+        let Some(MavMessage::COMMAND_LONG(c)) = message(&ask, Some(Autopilot::ArduPilot), target)
+        else {
+            panic!("a stream request is a COMMAND_LONG");
+        };
+        assert_eq!(c.command as u32, 511);
+        assert_eq!(
+            [c.param1, c.param2, c.param3, c.param4, c.param5, c.param6, c.param7],
+            [162.0, 1_000_000.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+        );
+        assert_eq!(
+            (c.target_system, c.target_component, c.confirmation),
+            (7, 1, 0)
+        );
+        let status = MavMessage::FENCE_STATUS(FENCE_STATUS_DATA {
+            breach_time: 123_456,
+            breach_count: 2,
+            breach_status: 1,
+            breach_type: FenceBreach::FENCE_BREACH_BOUNDARY,
+            ..FENCE_STATUS_DATA::default()
+        });
+        assert_eq!(
+            telemetry(&status, Some(Autopilot::ArduPilot)),
+            Some(Telemetry::Fence(FenceReport {
+                breached: true,
+                count: 2,
+                kind: Some(BreachKind::Boundary),
+                time_s: 123.456,
             }))
         );
     }

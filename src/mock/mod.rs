@@ -319,6 +319,7 @@ async fn run(
             if let Some(v) = vehicle.as_mut() {
                 if changed {
                     v.set_mission(ap.uploaded(MavMissionType::MAV_MISSION_TYPE_MISSION));
+                    v.set_fence(ap.uploaded(MavMissionType::MAV_MISSION_TYPE_FENCE));
                     ap.set_home(v.home());
                 } else if ap.current_seq() != current_before {
                     v.set_current(ap.current_seq());

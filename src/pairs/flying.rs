@@ -11,7 +11,9 @@ use mavlink::dialects::common::{MavCmd, MavMessage};
 use crate::convert::figures::{figures, fitted_offset_s, Departure, Figures};
 use crate::convert::{self, Options};
 use crate::fly::energy::PlanEnergy;
-use crate::fly::flight::{Config, Counts, EnergyRecord, Event, Flight, FlyError, How, LimitCheck};
+use crate::fly::flight::{
+    BreachRecord, Config, Counts, EnergyRecord, Event, Flight, FlyError, How, LimitCheck,
+};
 use crate::fly::limits::{Peaks, DEFAULT_SHARE};
 use crate::fly::mission::agree;
 use crate::fly::pace::Gains;
@@ -19,6 +21,7 @@ use crate::fly::path::PlannedPath;
 use crate::fly::zero::passes_moving;
 use crate::fly::{Command, Mode, Telemetry};
 use crate::geo::{deg_to_e7, LocalFrame};
+use crate::geofence::Geofence;
 use crate::link::command;
 use crate::mission::{Autopilot, Home, MissionItem};
 use crate::mock::server::{self, Server};
@@ -31,7 +34,7 @@ use crate::reference::Reference;
 use crate::system::Timed;
 use crate::wire::protocol::Peer;
 
-const FIELD_PLAN: &str = include_str!("../../missions/field/plan.json");
+pub(super) const FIELD_PLAN: &str = include_str!("../../missions/field/plan.json");
 
 /// The flying mock without its socket: the vehicle, and the server's HEARTBEAT and
 /// MISSION_CURRENT saying its state once a simulated second, as the mock's loop runs them.
@@ -129,6 +132,12 @@ pub(super) struct Flown {
     pub(super) asked: Vec<String>,
     /// The vehicle was armed at some point.
     pub(super) armed: bool,
+    /// The flight's fence record, and each sample's fence fields (vehicle time,
+    /// breached, breaches).
+    pub(super) breaches: Option<BreachRecord>,
+    pub(super) fence_rows: Vec<(f64, Option<bool>, Option<u32>)>,
+    /// Each position report: vehicle time, east and north in the plan's frame.
+    pub(super) track: Vec<[f64; 3]>,
     /// Per position report after time zero: plan time, the loop's along-track error (m)
     /// and the mission item the vehicle flew to (MISSION_CURRENT).
     pub(super) along: Vec<(f64, f64, u16)>,
@@ -194,6 +203,9 @@ pub(super) struct Run {
     pub(super) limit_check: bool,
     /// The pacing loop's gains.
     pub(super) gains: Gains,
+    /// A fence the vehicle holds, placed from the plan's frame (the plan is then zoned:
+    /// its breaches are watched).
+    pub(super) fence: Option<fn(&LocalFrame, &[crate::plane::Point]) -> Geofence>,
 }
 
 impl Run {
@@ -211,6 +223,7 @@ impl Run {
             limit_share: DEFAULT_SHARE,
             limit_check: true,
             gains: Gains::default(),
+            fence: None,
         }
     }
 }
@@ -289,14 +302,20 @@ pub(super) fn fly(run: Run) -> Flown {
             share: run.limit_share,
             enforce: run.limit_check,
         },
+        watch_fence: run.fence.is_some(),
     };
     let t0 = Instant::now();
     let mut mock = Mock::new(vehicle, mission.items(), t0);
+    if let Some(place) = run.fence {
+        let fence = place(&frame, &points).to_mission().unwrap();
+        mock.vehicle.set_fence(fence.items());
+    }
     let mut flight = Flight::new(config, t0);
     let (mut track, mut truth, mut said) = (Vec::new(), Vec::new(), Vec::new());
     let mut drawn: Vec<(f64, f64)> = Vec::new();
     let mut elapsed = Duration::ZERO;
     let (mut asked, mut armed, mut along) = (Vec::new(), false, Vec::new());
+    let mut fence_rows = Vec::new();
     let outcome = loop {
         while let Some(c) = flight.poll_transmit() {
             mock.send(&c, elapsed, &mut asked);
@@ -306,6 +325,7 @@ pub(super) fn fly(run: Run) -> Flown {
             match event {
                 Event::Sample(s) => {
                     track.push([s.fix.time_s, s.position_m[0], s.position_m[1]]);
+                    fence_rows.push((s.fix.time_s, s.fence_breached, s.fence_breaches));
                     if let (Some(t), Some(e)) = (s.plan_t_s, s.along_error_m) {
                         along.push((t, e, mock.vehicle.current_seq()));
                     }
@@ -350,6 +370,7 @@ pub(super) fn fly(run: Run) -> Flown {
         Departure::FromRest
     };
     let recorded = figures(&track, plan, departure).ok();
+    let track_out = track.clone();
     let t0 = flight.time_zero_s();
     let energy = flight.energy();
     // The mock's own count at the position reports bracketing t0 and t0 + T (the
@@ -367,6 +388,9 @@ pub(super) fn fly(run: Run) -> Flown {
         truth_wh,
         asked,
         armed,
+        breaches: flight.breaches(),
+        fence_rows,
+        track: track_out,
         fitted_offset_s: fitted_offset_s(&track, plan, flight.time_zero_s()),
         along,
     }

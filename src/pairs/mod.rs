@@ -4,12 +4,14 @@
 //!
 //! [`sim`] joins a protocol client and the server by a faulty in-memory link;
 //! `protocol` and `download` are the property tests of the mission transfer over it;
-//! `flying` flies plans against the simulated vehicle (`follow` streaming them), `battery` meters its battery
+//! `flying` flies plans against the simulated vehicle (`follow` streaming them; `breach`
+//! recording its fence's breaches), `battery` meters its battery
 //! through each way it can be reported, `limits` checks plans against its parameters;
 //! `sim_vehicle` drives the simulated vehicle with the flight's commands.
 
 mod band;
 mod battery;
+mod breach;
 mod download;
 mod failures;
 mod flying;

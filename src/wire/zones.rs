@@ -9,10 +9,38 @@
 
 use mavlink::dialects::common::{MavCmd, MavFrame, MavMissionType};
 
-use crate::geofence::Geofence;
+use crate::geofence::{BreachKind, Geofence};
 use crate::mission::{Autopilot, MissionItem};
 use crate::wire::protocol::ProtoError;
 use crate::wire::spelling::ardupilot_frame;
+
+/// The STATUSTEXTs PX4's health checks send (severity CRITICAL) when a geofence is
+/// breached with GF_ACTION ≠ 0 (PX4's `src/modules/commander/HealthAndArmingChecks/checks/geofenceCheck.cpp`), with
+/// the kind each names. The custom fence (the uploaded polygons and circles) is
+/// "approaching or outside": with GF_PREDICT PX4 says it just before the breach.
+pub const PX4_BREACH_TEXTS: [(&str, BreachKind); 3] = [
+    (
+        "Geofence: approaching or outside geofence",
+        BreachKind::Boundary,
+    ),
+    (
+        "Geofence: exceeding maximum distance to Home",
+        BreachKind::Boundary,
+    ),
+    (
+        "Geofence: exceeding maximum altitude above Home",
+        BreachKind::MaxAltitude,
+    ),
+];
+
+/// The breach a PX4 STATUSTEXT reports, if it begins with one of [`PX4_BREACH_TEXTS`]
+/// (each fits STATUSTEXT's 50 characters whole).
+pub fn px4_breach(text: &str) -> Option<BreachKind> {
+    PX4_BREACH_TEXTS
+        .iter()
+        .find(|(t, _)| text.starts_with(t))
+        .map(|&(_, k)| k)
+}
 
 /// The most vertices ArduPilot takes in one polygon (its vertex count is a byte).
 pub const ARDUPILOT_MAX_VERTICES: usize = 255;
@@ -78,6 +106,22 @@ mod tests {
     use super::*;
     use crate::geofence::{rally_mission, FencePolygon, LatLon, Spot};
     use crate::mission::FRAME_RELATIVE_ALT_INT;
+
+    #[test]
+    fn px4_s_geofence_texts_name_their_breach_and_nothing_else_does() {
+        assert_eq!(
+            px4_breach("Geofence: approaching or outside geofence"),
+            Some(BreachKind::Boundary)
+        );
+        assert_eq!(
+            px4_breach("Geofence: exceeding maximum altitude above Home"),
+            Some(BreachKind::MaxAltitude)
+        );
+        // PX4's pre-flight refusal and its upload checks are not breaches in flight.
+        assert_eq!(px4_breach("Preflight Fail: Vehicle outside geofence"), None);
+        assert_eq!(px4_breach("Geofence violation for waypoint 3"), None);
+        assert_eq!(px4_breach("Failsafe activated"), None);
+    }
 
     #[test]
     fn ardupilot_keeps_the_meaning_of_fence_and_rally_items() {

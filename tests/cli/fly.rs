@@ -135,11 +135,14 @@ fn a_paced_flight_over_udp_reaches_qf_and_is_recorded() {
     let mut lines = csv.lines();
     assert_eq!(
         lines.next(),
-        Some("t_s,lat_deg,lon_deg,alt_rel_m,east_m,north_m,plan_east_m,plan_north_m,along_error_m,cross_error_m,commanded_speed_mps,battery_v,battery_a,consumed_wh")
+        Some("t_s,lat_deg,lon_deg,alt_rel_m,east_m,north_m,plan_east_m,plan_north_m,along_error_m,cross_error_m,commanded_speed_mps,battery_v,battery_a,consumed_wh,fence_breached,fence_breaches")
     );
     assert_eq!(lines.clone().count() as u64, samples);
     let last: Vec<&str> = lines.clone().last().unwrap().split(',').collect();
-    assert_eq!(last.len(), 14);
+    assert_eq!(last.len(), 16);
+    // The field plan has no zones: no fence watched, its columns empty.
+    assert!(record.get("fence").is_none(), "{record}");
+    assert_eq!(last[14..], ["", ""]);
     // The mock's ArduPilot reports energy_consumed: the record has it from q0 to T, and the
     // last row's count since q0 is at least that (the vehicle flew on to qF and settled).
     assert_eq!(
@@ -344,4 +347,48 @@ fn a_plan_beyond_the_vehicles_limits_exits_2_before_arming() {
     let text = String::from_utf8_lossy(&bad.stderr);
     assert_eq!(bad.status.code(), Some(2), "{text}");
     assert!(text.contains("NO_SUCH is not a parameter"), "{text}");
+}
+
+/// A zoned plan end to end: the field-zones mission.plan (mission, fence, rally) uploaded,
+/// then flown followed with the fence check enabling the mock's fence; flight.json's
+/// `fence` says FENCE_STATUS came and no breach, and every row after the first report
+/// says 0 breaches.
+#[test]
+fn a_zoned_flight_records_its_fence_reports_in_flight_json_and_csv() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/field-zones");
+    let mock = Mock::start(&["--time-scale", "100"]);
+    let upload = Command::new(BIN)
+        .arg("upload")
+        .arg(root.join("mission.plan"))
+        .args(["--url", &mock.address])
+        .output()
+        .unwrap();
+    let said = String::from_utf8_lossy(&upload.stderr);
+    assert_eq!(upload.status.code(), Some(0), "{said}");
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().to_str().unwrap();
+    let (code, text) = fly(
+        &root.join("plan.json"),
+        &["--url", &mock.address, "--arm", "--follow", "--out", out],
+    );
+    assert_eq!(code, 0, "{text}");
+    assert!(
+        text.contains("enabled it with MAV_CMD_DO_FENCE_ENABLE"),
+        "{text}"
+    );
+    let record: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("flight.json")).unwrap())
+            .unwrap();
+    let fence = &record["fence"];
+    assert_eq!(fence["watched"], "FENCE_STATUS", "{record}");
+    assert_eq!(fence["status"], "no breach", "{record}");
+    assert_eq!(fence["breaches"], 0, "{record}");
+    assert!(fence["reports"].as_u64().unwrap() > 10, "{record}");
+    assert!(
+        fence["type"].is_null() && fence["first_t_s"].is_null(),
+        "{record}"
+    );
+    let csv = std::fs::read_to_string(dir.path().join("flight.csv")).unwrap();
+    let last: Vec<&str> = csv.lines().last().unwrap().split(',').collect();
+    assert_eq!(last[14..], ["0", "0"], "{last:?}");
 }

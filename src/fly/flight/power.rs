@@ -31,13 +31,20 @@ pub struct EnergyRecord {
 }
 
 impl Flight {
-    /// Asks for position reports and for the battery's.
+    /// Asks for position reports and for the battery's, and for FENCE_STATUS when the
+    /// breaches are read from it.
     pub(super) fn ask_streams(&mut self) {
+        let fence = self
+            .asks_fence_status()
+            .then_some((Stream::FenceStatus, super::FENCE_HZ));
         for (message, hz) in [
             (Stream::Positions, TELEMETRY_HZ),
             (Stream::Battery, POWER_HZ),
             (Stream::System, POWER_HZ),
-        ] {
+        ]
+        .into_iter()
+        .chain(fence)
+        {
             self.outbox.push_back(Command::Stream { message, hz });
         }
     }

@@ -24,6 +24,12 @@ pub struct Sample {
     pub battery_a: Option<f64>,
     /// Energy drawn since time zero, Wh, by the best source reported.
     pub consumed_wh: Option<f64>,
+    /// Outside the fence by the last FENCE_STATUS (ArduPilot; `None` before one, on PX4
+    /// and for a plan without zones).
+    pub fence_breached: Option<bool>,
+    /// Breaches so far in the flight (`None` until known: a plan without zones, or
+    /// ArduPilot before its first FENCE_STATUS).
+    pub fence_breaches: Option<u32>,
 }
 
 /// What the flight did, for the observer.

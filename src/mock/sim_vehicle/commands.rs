@@ -288,17 +288,19 @@ impl SimVehicle {
         MavResult::MAV_RESULT_ACCEPTED
     }
 
-    /// MAV_CMD_SET_MESSAGE_INTERVAL for GLOBAL_POSITION_INT, BATTERY_STATUS or SYS_STATUS:
-    /// `interval_us` µs of simulated time (0 the default, -1 off). Other messages are not
-    /// streamed: DENIED.
+    /// MAV_CMD_SET_MESSAGE_INTERVAL for GLOBAL_POSITION_INT, BATTERY_STATUS, SYS_STATUS or
+    /// (ArduPilot) FENCE_STATUS: `interval_us` µs of simulated time (0 the default, -1
+    /// off). Other messages are not streamed: DENIED.
     fn message_interval(&mut self, id: f32, interval_us: f32) -> MavResult {
+        let fence = self.config.autopilot == crate::mission::Autopilot::ArduPilot
+            && id == mavlink::dialects::common::FENCE_STATUS_DATA::ID as f32;
         let power = [
             mavlink::dialects::common::BATTERY_STATUS_DATA::ID,
             mavlink::dialects::common::SYS_STATUS_DATA::ID,
         ]
         .iter()
         .position(|&m| m as f32 == id);
-        if !is_position_message(id) && power.is_none() {
+        if !is_position_message(id) && power.is_none() && !fence {
             return MavResult::MAV_RESULT_DENIED;
         }
         let interval = match interval_us {
@@ -317,6 +319,7 @@ impl SimVehicle {
         };
         match power {
             Some(stream) => self.power_streams[stream] = (interval, self.ticks),
+            None if fence => self.fence.stream = (interval, self.ticks),
             None => {
                 self.position_interval = interval;
                 self.next_position = self.ticks;

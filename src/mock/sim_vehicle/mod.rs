@@ -9,7 +9,7 @@
 //! faster than the wall clock measures the same. Owns the flight: modes ([`crate::wire::mode`]),
 //! arming, the commands and their COMMAND_ACKs (`commands.rs`), the motion
 //! (`motion.rs`), position targets and the EKF origin (`targets.rs`), the mission's
-//! progress (`auto.rs`), its parameters (`params.rs`) and
+//! progress (`auto.rs`), its parameters (`params.rs`), its fence's breaches (`fence.rs`) and
 //! the telemetry, with GPS noise
 //! drawn from a seeded RNG. Must not: touch sockets, read the clock, or handle the
 //! mission protocol (the server stores the mission and hands it over).
@@ -169,6 +169,8 @@ pub struct SimVehicle {
     /// BATTERY_STATUS's and SYS_STATUS's intervals and next times, ticks.
     power_streams: [(Option<u64>, u64); 2],
     battery: Battery,
+    /// The stored fence and its breaches.
+    fence: fence::FenceWatch,
     noise: GpsNoise,
     outbox: VecDeque<Out>,
 }
@@ -212,6 +214,7 @@ impl SimVehicle {
             next_position: 0,
             power_streams: [(interval, 0); 2],
             battery: Battery::new(config.battery),
+            fence: fence::FenceWatch::default(),
             noise: GpsNoise::new(config.gps_noise_m, config.seed),
             outbox: VecDeque::new(),
             config,
@@ -312,6 +315,7 @@ impl SimVehicle {
         let next = self
             .power_streams
             .iter()
+            .chain([&self.fence.stream])
             .filter(|(interval, _)| interval.is_some())
             .fold(next, |n, &(_, at)| n.min(at));
         STEP * u32::try_from(next).unwrap_or(u32::MAX)
@@ -333,6 +337,7 @@ impl SimVehicle {
                 self.home = home;
                 self.frame = frame_at(home);
                 self.kin = Kinematics::default();
+                self.place_fence();
             }
         }
         if let Task::Auto(_) = self.task {
@@ -457,6 +462,7 @@ impl SimVehicle {
             self.send_position();
         }
         self.draw_power(dt);
+        self.watch_fence();
     }
 
     fn on_mission_event(&mut self, event: Event) {

@@ -74,7 +74,7 @@ pub fn defaults(autopilot: Autopilot) -> Vec<Param> {
 }
 
 /// The value of `name` in `params`, when the table has it.
-fn value(params: &[Param], name: &str) -> Option<f64> {
+pub(super) fn value(params: &[Param], name: &str) -> Option<f64> {
     params.iter().find(|p| p.name == name).map(|p| p.value)
 }
 

@@ -340,3 +340,87 @@ fn a_speed_command_is_acked_and_flown_and_refused_where_arducopter_refuses_it() 
     let state = sim.v.status().mission_state;
     assert_eq!(state, Some(MissionState::MISSION_STATE_PAUSED));
 }
+
+/// The stored fence judged where the vehicle stands (home, on the ground), between two
+/// inclusion circles of which it is inside one: ArduPilot must be inside every inclusion
+/// zone (breached), PX4 inside one (not); ArduPilot streams FENCE_STATUS at the interval
+/// asked only while its fence is enabled, and PX4 refuses the stream.
+#[test]
+fn the_fence_is_judged_as_each_autopilot_does_and_fence_status_streams_while_enabled() {
+    use crate::geofence::{FenceCircle, Geofence, LatLon};
+    let frame = frame_at(SITL_HOME);
+    let circle = |east: f64| {
+        let g = frame.to_geodetic([east, 0.0, 0.0]);
+        FenceCircle {
+            inclusion: true,
+            center: LatLon {
+                lat_e7: deg_to_e7(g.lat_deg),
+                lon_e7: deg_to_e7(g.lon_deg),
+            },
+            radius_m: 10.0,
+            name: None,
+        }
+    };
+    let fence = Geofence {
+        circles: vec![circle(0.0), circle(100.0)],
+        ..Geofence::default()
+    }
+    .to_mission()
+    .unwrap();
+    let ask = [162.0, 500_000.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+    let statuses = |s: &Sim| -> Vec<(f64, u8, u16)> {
+        s.log
+            .iter()
+            .filter_map(|(t, m)| match m {
+                MavMessage::FENCE_STATUS(f) => Some((*t, f.breach_status, f.breach_count)),
+                _ => None,
+            })
+            .collect()
+    };
+    let mut ap = Sim::ardupilot();
+    ap.v.set_fence(fence.items());
+    let interval = MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL;
+    assert_eq!(ap.command(interval, ask), MavResult::MAV_RESULT_ACCEPTED);
+    ap.run(2.0);
+    assert!(statuses(&ap).is_empty(), "FENCE_ENABLE 0: no FENCE_STATUS");
+    let enable = [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+    let result = ap.command(MavCmd::MAV_CMD_DO_FENCE_ENABLE, enable);
+    assert_eq!(result, MavResult::MAV_RESULT_ACCEPTED);
+    ap.run(2.0);
+    let got = statuses(&ap);
+    assert_eq!(got.len(), 4, "2 Hz for 2 s: {got:?}");
+    assert!(got
+        .iter()
+        .all(|&(_, breached, count)| (breached, count) == (1, 1)));
+    let mut px4 = Sim::px4();
+    px4.v.set_fence(fence.items());
+    assert_eq!(px4.command(interval, ask), MavResult::MAV_RESULT_DENIED);
+    px4.run(2.0);
+    let texts = px4
+        .log
+        .iter()
+        .filter(|(_, m)| matches!(m, MavMessage::STATUSTEXT(t) if t.text.to_str().is_ok_and(|s| s.starts_with("Geofence"))))
+        .count();
+    assert_eq!(
+        texts, 0,
+        "inside one inclusion circle is inside PX4's fence"
+    );
+    // Outside both: PX4 says it once.
+    let far = Geofence {
+        circles: vec![circle(100.0)],
+        ..Geofence::default()
+    }
+    .to_mission()
+    .unwrap();
+    px4.v.set_fence(far.items());
+    px4.run(2.0);
+    let said: Vec<_> = px4
+        .log
+        .iter()
+        .filter_map(|(_, m)| match m {
+            MavMessage::STATUSTEXT(t) => t.text.to_str().ok().map(str::to_string),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(said, ["Geofence: approaching or outside geofence"]);
+}
