@@ -19,7 +19,7 @@
 //! requires that key; SETUP_SIGNING with the all-zero key, signed with the key in use,
 //! turns signing off. Flying ([`MockConfig::fly`]), it also runs a
 //! [`SimVehicle`] on a simulated clock [`Flying::time_scale`] times the wall clock's pace:
-//! the server hands it each mission stored, it answers the commands and position targets,
+//! the server hands it each mission and fence stored, it answers the commands and position targets,
 //! and the server's HEARTBEAT and MISSION_CURRENT (once a simulated second) say its mode,
 //! state and current item; the mission protocol's own timers stay on the wall clock.
 //! Owns: the socket loop, the faults, the link's signing and the simulated clock; reports
