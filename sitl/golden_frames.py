@@ -76,6 +76,13 @@ def messages():
         ("statustext", VEHICLE, 24, "statustext", dict(
             severity=m.MAV_SEVERITY_CRITICAL, text=b"Mission upload: operation timeout", id=0,
             chunk_seq=0)),
+        # The flight's request for FENCE_STATUS (162) at 1 Hz, and one that answers it.
+        ("command_long_set_message_interval_fence_status", GCS, 9, "command_long", dict(
+            to_vehicle, command=m.MAV_CMD_SET_MESSAGE_INTERVAL, confirmation=0, param1=162.0,
+            param2=1000000.0, param3=0.0, param4=0.0, param5=0.0, param6=0.0, param7=0.0)),
+        ("fence_status", VEHICLE, 25, "fence_status", dict(
+            breach_status=1, breach_count=2, breach_type=m.FENCE_BREACH_BOUNDARY,
+            breach_time=123456, breach_mitigation=0)),
     ]
 
 

@@ -9,14 +9,16 @@
 use std::path::PathBuf;
 
 use mavlink::dialects::common::{
-    MavAutopilot, MavCmd, MavFrame, MavMessage, MavMissionResult, MavMissionType, MavModeFlag,
-    MavResult, MavSeverity, MavState, MavType, MissionState, COMMAND_ACK_DATA, COMMAND_LONG_DATA,
-    HEARTBEAT_DATA, MISSION_ACK_DATA, MISSION_CLEAR_ALL_DATA, MISSION_COUNT_DATA,
-    MISSION_CURRENT_DATA, MISSION_ITEM_INT_DATA, MISSION_REQUEST_DATA, MISSION_REQUEST_INT_DATA,
-    MISSION_REQUEST_LIST_DATA, MISSION_SET_CURRENT_DATA, STATUSTEXT_DATA,
+    FenceBreach, MavAutopilot, MavCmd, MavFrame, MavMessage, MavMissionResult, MavMissionType,
+    MavModeFlag, MavResult, MavSeverity, MavState, MavType, MissionState, COMMAND_ACK_DATA,
+    COMMAND_LONG_DATA, FENCE_STATUS_DATA, HEARTBEAT_DATA, MISSION_ACK_DATA, MISSION_CLEAR_ALL_DATA,
+    MISSION_COUNT_DATA, MISSION_CURRENT_DATA, MISSION_ITEM_INT_DATA, MISSION_REQUEST_DATA,
+    MISSION_REQUEST_INT_DATA, MISSION_REQUEST_LIST_DATA, MISSION_SET_CURRENT_DATA, STATUSTEXT_DATA,
 };
 use mavlink::{MavHeader, MavlinkVersion};
-use mavplan::link::transport;
+use mavplan::fly::{Command, Stream};
+use mavplan::link::{command, transport};
+use mavplan::mission::Autopilot;
 use mavplan::wire::frame::{self, Decoded};
 use mavplan::wire::protocol::Peer;
 use mavplan::wire::signing::{SecretKey, Signer, Verifier};
@@ -265,6 +267,33 @@ fn messages() -> Vec<(&'static str, Peer, u8, MavMessage)> {
                 text: "Mission upload: operation timeout".into(),
                 id: 0,
                 chunk_seq: 0,
+            }),
+        ),
+        (
+            "command_long_set_message_interval_fence_status",
+            GCS,
+            9,
+            // The flight's own request, as the link spells it.
+            command::message(
+                &Command::Stream {
+                    message: Stream::FenceStatus,
+                    hz: 1.0,
+                },
+                Some(Autopilot::ArduPilot),
+                VEHICLE,
+            )
+            .expect("ArduPilot takes SET_MESSAGE_INTERVAL"),
+        ),
+        (
+            "fence_status",
+            VEHICLE,
+            25,
+            MavMessage::FENCE_STATUS(FENCE_STATUS_DATA {
+                breach_status: 1,
+                breach_count: 2,
+                breach_type: FenceBreach::FENCE_BREACH_BOUNDARY,
+                breach_time: 123_456,
+                ..FENCE_STATUS_DATA::DEFAULT
             }),
         ),
     ]
