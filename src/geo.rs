@@ -118,7 +118,7 @@ impl LocalFrame {
 const ARDUPILOT_RADIUS_M: f64 = 6_378_100.0;
 
 /// North, east, down metres of `g` from `origin` as ArduPilot measures its local frame
-/// (`Location::get_distance_NE`): a sphere of [`ARDUPILOT_RADIUS_M`], longitude scaled by
+/// (`Location::get_distance_NE`): a sphere of radius 6 378 100 m, longitude scaled by
 /// the cosine of the mean latitude. Not the tangent plane: at 52° its east metres are
 /// 0.21% short (200 m east is 199.58 m), so a LOCAL_NED target in tangent-plane metres
 /// would land 0.4 m beyond the plan 200 m from the origin (measured on ArduCopter SITL).

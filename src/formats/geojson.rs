@@ -200,7 +200,7 @@ fn number(properties: &Value, key: &str, at: &str) -> Result<f32, FormatError> {
         })
 }
 
-/// Reads the fence and rally points back from a `.geojson` written by [`write`]: the
+/// Reads the fence and rally points back from a `.geojson` written by [`write()`]: the
 /// features whose `kind` names a zone; the trajectory, users and mission are passed over.
 ///
 /// Fails naming the feature: a ring that is not closed or has fewer than 3 vertices, a

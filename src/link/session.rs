@@ -345,7 +345,7 @@ impl Session {
     }
 
     /// Clears the vehicle's items of `mission_type` with one MISSION_CLEAR_ALL (ALL too:
-    /// [`Session::clear_all`] knows who takes it).
+    /// [`Session::clear_lists`] knows who takes it).
     ///
     /// Fails on a link or protocol failure.
     pub async fn clear_type(
