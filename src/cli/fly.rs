@@ -20,7 +20,7 @@ use super::io::{read_text, write_atomic};
 use super::link::{connect_signed, ctrl_c_cancels, runtime, LinkArgs};
 use super::parse_number;
 use super::plots::{self, Chart, Series};
-use mavplan::convert::figures::{figures, fitted_offset_s, Departure, Figures};
+use mavplan::convert::figures::{figures_on, fitted_offset_s, Figures};
 use mavplan::convert::{self, ConvertError, Options};
 use mavplan::fly::energy::PlanEnergy;
 use mavplan::fly::flight::{
@@ -30,7 +30,6 @@ use mavplan::fly::limits::{Peaks, DEFAULT_SHARE};
 use mavplan::fly::mission::agree;
 use mavplan::fly::pace::Gains;
 use mavplan::fly::path::PlannedPath;
-use mavplan::fly::zero::passes_moving;
 use mavplan::formats::{self, Document, Format};
 use mavplan::geo::LocalFrame;
 use mavplan::link::flying::{self, Held};
@@ -416,22 +415,24 @@ pub fn run(args: FlyArgs) -> anyhow::Result<()> {
         .await;
         bar.finish_and_clear();
         let flushed = csv.flush();
-        let record = finish(&args.out, plan, &samples, &flight, q0, agreed.takeoff_m);
+        let record = finish(&args.out, plan, &samples, &flight);
         driven?;
         written?;
         flushed?;
-        let (figures, energy) = record?;
+        let (figures, fitted, energy) = record?;
         say(&bar, &energy_line(&energy));
         let report = figures.map_or_else(
             || "no figures (the flight did not pass q0 and reach qF)".to_string(),
             |f| {
                 format!(
-                    "max {:.2} m, rms {:.2} m, path {:.2} m, arrival {}",
+                    "max {:.2} m, rms {:.2} m, path {:.2} m, arrival {} on the clock flown \
+                     (the record fits it best {})",
                     f.max_deviation_m,
                     f.rms_deviation_m,
                     f.path_deviation_m,
                     f.arrival_error_s
-                        .map_or_else(|| "never within 2 m of qF".into(), |a| format!("{a:+.2} s"))
+                        .map_or_else(|| "never within 2 m of qF".into(), |a| format!("{a:+.2} s")),
+                    fitted.map_or_else(|| "at no offset".into(), |o| format!("{o:+.2} s off it"))
                 )
             },
         );
@@ -486,25 +487,22 @@ fn finish(
     plan: Timed<'_>,
     samples: &[Sample],
     flight: &Flight,
-    q0: [f64; 2],
-    takeoff_m: [f64; 2],
-) -> anyhow::Result<(Option<Figures>, EnergyRecord)> {
+) -> anyhow::Result<(Option<Figures>, Option<f64>, EnergyRecord)> {
     let track: Vec<[f64; 3]> = samples
         .iter()
         .map(|s| [s.fix.time_s, s.position_m[0], s.position_m[1]])
         .collect();
-    let departure = if passes_moving(q0, takeoff_m, PlannedPath::new(plan).speed_at(0.0)) {
-        Departure::Moving
-    } else {
-        Departure::FromRest
-    };
-    let figures = figures(&track, plan, departure).ok();
+    // The figures on the clock flown (the loop's time zero, the stream's plan time 0);
+    // the offset that best fits the record beside it.
+    let flown = flight.time_zero_s();
+    let figures = flown.and_then(|t0| figures_on(&track, plan, t0).ok());
+    let fitted = fitted_offset_s(&track, plan, flown);
     let counts = flight.counts();
     let energy = flight.energy();
     let record = FlightRecord {
         kind: "flight",
-        time_zero_s: figures.map(|f| f.time_zero_s),
-        fitted_offset_s: fitted_offset_s(&track, plan, flight.time_zero_s()),
+        time_zero_s: flown,
+        fitted_offset_s: fitted,
         max_deviation_m: figures.map(|f| f.max_deviation_m),
         rms_deviation_m: figures.map(|f| f.rms_deviation_m),
         path_deviation_m: figures.map(|f| f.path_deviation_m),
@@ -524,5 +522,5 @@ fn finish(
         &out.join("flight.svg"),
         flight_svg(plan, samples)?.as_bytes(),
     )?;
-    Ok((figures, energy))
+    Ok((figures, fitted, energy))
 }

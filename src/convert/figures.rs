@@ -31,7 +31,8 @@ pub enum Departure {
 /// The figures a flight is judged by (issue 11's definitions).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Figures {
-    /// Time zero on the track's clock (s): when the vehicle passed q0.
+    /// Time zero on the track's clock (s): when the vehicle passed q0 (or the clock it was
+    /// flown on, [`figures_on`]).
     pub time_zero_s: f64,
     /// Largest horizontal distance between the vehicle at time zero + t (interpolated
     /// between samples) and the plan at t, over the plan's samples.
@@ -244,6 +245,25 @@ pub fn figures(
     plan: Timed<'_>,
     departure: Departure,
 ) -> Result<Figures, FiguresError> {
+    check(track, plan)?;
+    let t0 = time_zero_s(track, plan.points_m[0], departure)?;
+    Ok(figures_at(track, plan, t0))
+}
+
+/// The figures of `track` against `plan` on the clock `time_zero_s` (a flight's own: the
+/// clock it was flown on). Fails when the track or the plan is too short, or a sample is
+/// not finite or goes back in time.
+pub fn figures_on(
+    track: &[[f64; 3]],
+    plan: Timed<'_>,
+    time_zero_s: f64,
+) -> Result<Figures, FiguresError> {
+    check(track, plan)?;
+    Ok(figures_at(track, plan, time_zero_s))
+}
+
+/// At least two samples and two plan points, every sample finite and none back in time.
+fn check(track: &[[f64; 3]], plan: Timed<'_>) -> Result<(), FiguresError> {
     let points = plan.points_m;
     if track.len() < 2 || points.len() < 2 {
         return Err(FiguresError::TooShort {
@@ -257,8 +277,13 @@ pub fn figures(
             return Err(FiguresError::BadSample { index, t_s: s[0] });
         }
     }
-    let (q0, qf) = (points[0], points[points.len() - 1]);
-    let t0 = time_zero_s(track, q0, departure)?;
+    Ok(())
+}
+
+/// The figures of a checked `track` with time zero `t0`.
+fn figures_at(track: &[[f64; 3]], plan: Timed<'_>, t0: f64) -> Figures {
+    let points = plan.points_m;
+    let qf = points[points.len() - 1];
     // Deviation at the plan's own samples.
     let (mut worst, mut worst_at, mut sum_sq) = (0.0_f64, 0.0, 0.0);
     let mut hint = 0;
@@ -291,7 +316,7 @@ pub fn figures(
         )
         .chain(arrival.map(|t| position_at(track, t, &mut 0)));
     let path_deviation_m = farthest_from_polyline(flown, points);
-    Ok(Figures {
+    Figures {
         time_zero_s: t0,
         max_deviation_m: worst,
         max_deviation_at_s: worst_at,
@@ -299,7 +324,7 @@ pub fn figures(
         path_deviation_m,
         arrival_error_s: arrival.map(|t| t - t0 - plan_arrival),
         samples: track.len(),
-    })
+    }
 }
 
 /// The largest distance from any of `flown` to the polyline `points` (at least two): the
@@ -418,6 +443,18 @@ mod tests {
         assert!(f.path_deviation_m < 1e-9, "{f:?}");
         assert!(f.arrival_error_s.unwrap().abs() < 1e-9, "{f:?}");
         assert_eq!(f.samples, track.len());
+        // On a clock flown 0.5 s after the passage it is 1 m ahead throughout, early.
+        let points: Vec<[f64; 2]> = (0..=50).map(|i| [2.0 * f64::from(i), 0.0]).collect();
+        let plan = Timed {
+            points_m: &points,
+            slot_s: 1.0,
+        };
+        let late = figures_on(&track, plan, 100.537).unwrap();
+        assert!((late.max_deviation_m - 1.0).abs() < 1e-9, "{late:?}");
+        assert!(
+            (late.arrival_error_s.unwrap() + 0.5).abs() < 1e-9,
+            "{late:?}"
+        );
     }
 
     #[test]

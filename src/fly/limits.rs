@@ -289,6 +289,20 @@ pub fn check(
         .collect()
 }
 
+/// The jerk (m/s³) the mode `how` flies on `family` starts from rest with, by the
+/// parameters read: AUTO's WPNAV_JERK or MPC_JERK_AUTO (the loop's time zero times a
+/// departure from rest by it); `None` in GUIDED and OFFBOARD, whose clock is the
+/// stream's, or when it was not read.
+pub fn departure_jerk_mps3(family: Autopilot, how: How, values: &Values) -> Option<f64> {
+    if how == How::Follow {
+        return None;
+    }
+    let bound = bounds(family, how, values)
+        .into_iter()
+        .find(|b| b.quantity == Quantity::Jerk)?;
+    values.get(bound.param).map(|v| bound.allows(v))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

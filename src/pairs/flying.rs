@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 
 use mavlink::dialects::common::{MavCmd, MavMessage};
 
-use crate::convert::figures::{figures, fitted_offset_s, Departure, Figures};
+use crate::convert::figures::{figures_on, fitted_offset_s, Figures};
 use crate::convert::{self, Options};
 use crate::fly::energy::PlanEnergy;
 use crate::fly::flight::{Config, Counts, EnergyRecord, Event, Flight, FlyError, How, LimitCheck};
@@ -16,8 +16,8 @@ use crate::fly::limits::{Peaks, DEFAULT_SHARE};
 use crate::fly::mission::agree;
 use crate::fly::pace::Gains;
 use crate::fly::path::PlannedPath;
-use crate::fly::zero::passes_moving;
 use crate::fly::{Command, Mode, Telemetry};
+use crate::formats;
 use crate::geo::{deg_to_e7, LocalFrame};
 use crate::link::command;
 use crate::mission::{Autopilot, Home, MissionItem};
@@ -112,19 +112,27 @@ pub(super) struct Flown {
     pub(super) outcome: Result<(), FlyError>,
     pub(super) said: Vec<String>,
     pub(super) counts: Counts,
-    /// The figures of the record (what the vehicle reported, GPS noise and all).
+    /// The figures of the record (what the vehicle reported, GPS noise and all), on the
+    /// clock flown (flight.json's).
     pub(super) figures: Option<Figures>,
-    /// The figures of where the vehicle truly was at the same reports.
+    /// The figures of where the vehicle truly was at the same reports, on the same clock.
     pub(super) truth: Option<Figures>,
+    /// The clock flown: the loop's time zero, or the stream's plan time 0 (vehicle time).
+    pub(super) time_zero_s: Option<f64>,
+    /// When the vehicle truly left rest near q0: the last simulated step it was still
+    /// (under 1 mm/s) within 5 m of q0 before it got 2 m away (vehicle time).
+    pub(super) departed_s: Option<f64>,
     /// The vehicle's mode at the end.
     pub(super) final_mode: Mode,
-    /// The flight's energy record from the record's time zero.
+    /// The flight's energy record from the loop's time zero.
     pub(super) energy: EnergyRecord,
     /// What the mock's battery truly gave over the same span, Wh.
     pub(super) truth_wh: Option<f64>,
     /// flight.json's `fitted_offset_s`: the clock that best fits the record, less the
     /// loop's time zero.
     pub(super) fitted_offset_s: Option<f64>,
+    /// The record's track: `[t_s, east_m, north_m]` per position report.
+    pub(super) track: Vec<[f64; 3]>,
     /// The parameters read (PARAM_REQUEST_READ by name), each ask.
     pub(super) asked: Vec<String>,
     /// The vehicle was armed at some point.
@@ -178,6 +186,8 @@ impl Default for Faults {
 pub(super) struct Run {
     /// The plan.json flown.
     pub(super) plan: &'static str,
+    /// The mission flown (a .waypoints file's text), else the converter's of the plan.
+    pub(super) mission: Option<&'static str>,
     pub(super) how: How,
     pub(super) arm: bool,
     pub(super) faults: Faults,
@@ -200,6 +210,7 @@ impl Run {
     pub(super) fn new(how: How, faults: Faults) -> Self {
         Self {
             plan: FIELD_PLAN,
+            mission: None,
             how,
             arm: true,
             faults,
@@ -232,8 +243,19 @@ pub(super) fn fly(run: Run) -> Flown {
         autopilot,
         ..Options::default()
     };
-    let exported = convert::export(&loaded, None, &options).unwrap();
-    let mission = exported.converted.mission;
+    let mission = match run.mission {
+        Some(text) => {
+            formats::import_document(formats::Format::Waypoints, text, Some(autopilot))
+                .unwrap()
+                .mission
+        }
+        None => {
+            convert::export(&loaded, None, &options)
+                .unwrap()
+                .converted
+                .mission
+        }
+    };
     let frame = LocalFrame::new(loaded.scenario.origin.unwrap());
     let points = loaded.trajectory();
     let plan = Timed {
@@ -297,6 +319,7 @@ pub(super) fn fly(run: Run) -> Flown {
     let mut drawn: Vec<(f64, f64)> = Vec::new();
     let mut elapsed = Duration::ZERO;
     let (mut asked, mut armed, mut along) = (Vec::new(), false, Vec::new());
+    let (mut still_s, mut departed_s) = (None, None);
     let outcome = loop {
         while let Some(c) = flight.poll_transmit() {
             mock.send(&c, elapsed, &mut asked);
@@ -328,6 +351,16 @@ pub(super) fn fly(run: Run) -> Flown {
             flight.cancel(now);
         }
         let mut heard = mock.run_to(elapsed);
+        if departed_s.is_none() {
+            let p = frame.to_enu(&vehicle_frame.to_geodetic(mock.vehicle.position_m()));
+            let v = mock.vehicle.velocity_mps();
+            let from_q0 = crate::plane::dist([p[0], p[1]], points[0]);
+            if from_q0 <= 5.0 && v[0].hypot(v[1]) < 1e-3 {
+                still_s = Some(mock.vehicle.time().as_secs_f64());
+            } else if from_q0 > 2.0 {
+                departed_s = still_s;
+            }
+        }
         if run.silent_at_s.is_some_and(|t| secs >= t) {
             heard.clear();
         }
@@ -344,13 +377,8 @@ pub(super) fn fly(run: Run) -> Flown {
             flight.handle_timeout(now);
         }
     };
-    let departure = if passes_moving(points[0], agreed.takeoff_m, plan.speed_mps(0)) {
-        Departure::Moving
-    } else {
-        Departure::FromRest
-    };
-    let recorded = figures(&track, plan, departure).ok();
     let t0 = flight.time_zero_s();
+    let on_clock = |track: &[[f64; 3]]| t0.and_then(|t0| figures_on(track, plan, t0).ok());
     let energy = flight.energy();
     // The mock's own count at the position reports bracketing t0 and t0 + T (the
     // flight's meter reads its battery reports at those same vehicle times).
@@ -360,14 +388,17 @@ pub(super) fn fly(run: Run) -> Flown {
         outcome,
         said,
         counts: flight.counts(),
-        figures: recorded,
-        truth: figures(&truth, plan, departure).ok(),
+        figures: on_clock(&track),
+        truth: on_clock(&truth),
+        time_zero_s: t0,
+        departed_s,
         final_mode: mock.mode(),
         energy,
         truth_wh,
         asked,
         armed,
         fitted_offset_s: fitted_offset_s(&track, plan, flight.time_zero_s()),
+        track,
         along,
     }
 }

@@ -10,6 +10,7 @@
 
 mod band;
 mod battery;
+mod clock;
 mod download;
 mod failures;
 mod flying;

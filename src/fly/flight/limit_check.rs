@@ -6,7 +6,7 @@
 use std::time::Instant;
 
 use super::{family, Command, Flight, FlyError, Phase};
-use crate::fly::limits::{check, mode_name, params, Peaks};
+use crate::fly::limits::{check, departure_jerk_mps3, mode_name, params, Peaks};
 use crate::fly::params::{Progress, Reads};
 
 /// How the plan is checked against the vehicle's limits before arming.
@@ -71,6 +71,9 @@ impl Flight {
                 values
             }
         };
+        if let Some(jerk) = departure_jerk_mps3(family, how, &values) {
+            self.zero.set_jerk(jerk);
+        }
         let exceeded = check(family, how, &values, &peaks, share);
         let pct = 100.0 * share;
         if exceeded.is_empty() {
