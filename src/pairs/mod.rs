@@ -5,8 +5,9 @@
 //! [`sim`] joins a protocol client and the server by a faulty in-memory link;
 //! `protocol` and `download` are the property tests of the mission transfer over it;
 //! `flying` flies plans against the simulated vehicle (`follow` streaming them), `battery` meters its battery
-//! through each way it can be reported, `limits` checks plans against its parameters;
-//! `sim_vehicle` drives the simulated vehicle with the flight's commands.
+//! through each way it can be reported, `limits` checks plans against its parameters,
+//! `clock` times departures from rest, `band` and `px4_records` hold the mock against
+//! the SITL records; `sim_vehicle` drives the simulated vehicle with the flight's commands.
 
 mod band;
 mod battery;
@@ -17,6 +18,7 @@ mod flying;
 mod follow;
 mod limits;
 mod protocol;
+mod px4_records;
 pub mod sim;
 mod sim_vehicle;
 mod zones;
