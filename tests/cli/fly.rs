@@ -131,6 +131,17 @@ fn a_paced_flight_over_udp_reaches_qf_and_is_recorded() {
     ] {
         assert!(record[key].is_f64(), "{key}: {record}");
     }
+    // flight.json is on the clock flown: the time zero the loop announced, the offset
+    // that fits the record best beside it.
+    let announced: f64 = text
+        .split("passed q0 at vehicle time ")
+        .nth(1)
+        .and_then(|rest| rest.split(' ').next())
+        .and_then(|t| t.parse().ok())
+        .unwrap_or_else(|| panic!("no time zero announced: {text}"));
+    let t0 = record["time_zero_s"].as_f64().unwrap();
+    assert!((t0 - announced).abs() <= 0.005, "{t0} against {announced}");
+    assert!(text.contains("on the clock flown"), "{text}");
     let csv = std::fs::read_to_string(dir.path().join("flight.csv")).unwrap();
     let mut lines = csv.lines();
     assert_eq!(
