@@ -142,7 +142,7 @@ impl TimeZero {
             let departed = self
                 .jerk_mps3
                 .and_then(|j| departure_s(rest_m, &self.since_rest, j))
-                .map_or(latest, |t0| t0.clamp(rest_s - MAX_BACK_S, latest));
+                .map_or(latest, |t0| t0.max(rest_s - MAX_BACK_S).min(latest));
             return Some(departed);
         }
         None
