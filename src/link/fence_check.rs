@@ -2,6 +2,8 @@
 //! and judged against the plan's ([`crate::fly::fence::judge`]), its parameters read by
 //! name (never written), SYS_STATUS's MAV_SYS_STATUS_GEOFENCE watched, and on ArduPilot the
 //! fence enabled with MAV_CMD_DO_FENCE_ENABLE (207) when it is configured but off.
+//! ArduPilot streams SYS_STATUS only when asked (SRn_EXT_STAT or a message interval), so
+//! the check asks for it with MAV_CMD_SET_MESSAGE_INTERVAL until the first one comes.
 //!
 //! Must not: decide (the judgement is [`crate::fly::fence`]'s) or touch files.
 
@@ -13,7 +15,7 @@ use mavlink::dialects::common::{
 
 use crate::fly::fence::{judge, params, FenceRefusal, Verdict};
 use crate::fly::params::{Progress, Reads};
-use crate::fly::{Command, Telemetry};
+use crate::fly::{Command, Stream, Telemetry};
 use crate::geofence::Geofence;
 use crate::link::command;
 use crate::link::session::{Cancel, Session, SessionError};
@@ -21,6 +23,11 @@ use crate::mission::Autopilot;
 
 /// How long the check waits for SYS_STATUS and for the fence to come on.
 const WAIT: Duration = Duration::from_secs(3);
+
+/// The SYS_STATUS rate asked for on ArduPilot (Hz of vehicle time), and how often the
+/// ask is repeated until a SYS_STATUS comes.
+const STATUS_HZ: f64 = 2.0;
+const STATUS_ASK_EVERY: Duration = Duration::from_secs(1);
 
 /// Why the fence check did not pass.
 #[derive(Debug, thiserror::Error)]
@@ -84,7 +91,8 @@ fn geofence_enabled(msg: &MavMessage) -> Option<bool> {
 }
 
 /// Reads `names` (asked again as [`Reads`] says) and watches SYS_STATUS meanwhile (for at
-/// least [`WAIT`] on ArduPilot, whose check needs it).
+/// least [`WAIT`] on ArduPilot, whose check needs it; asked for there with
+/// SET_MESSAGE_INTERVAL every [`STATUS_ASK_EVERY`] until one comes).
 async fn read(
     session: &mut Session,
     names: &'static [&'static str],
@@ -94,8 +102,26 @@ async fn read(
     let mut reads = Reads::new(names);
     let mut geofence_on = None;
     let start = Instant::now();
+    let mut next_status_ask = start;
+    let status = Command::Stream {
+        message: Stream::System,
+        hz: STATUS_HZ,
+    };
     loop {
         let now = Instant::now();
+        if autopilot == Some(Autopilot::ArduPilot)
+            && geofence_on.is_none()
+            && now >= next_status_ask
+        {
+            if let Some(msg) = command::message(&status, autopilot, target) {
+                session
+                    .connection
+                    .send(Some(target), &msg)
+                    .await
+                    .map_err(SessionError::from)?;
+            }
+            next_status_ask = now + STATUS_ASK_EVERY;
+        }
         for name in reads.due(now) {
             if let Some(msg) = command::message(&Command::ReadParam { name }, autopilot, target) {
                 session

@@ -134,6 +134,16 @@ async fn no_fence_goes_to_an_armed_vehicle() {
 /// A flying mock of `autopilot` at 50× time (SYS_STATUS every 20 ms of wall time), with
 /// `params` changed from the firmware's defaults.
 async fn flying_mock(autopilot: Autopilot, params: &[(&str, f64)]) -> mavplan::mock::MockHandle {
+    flying_mock_streaming(autopilot, params, true).await
+}
+
+/// [`flying_mock`], streaming nothing until asked when `streams` is false (as ArduPilot
+/// does on a port whose SRn_ rates are 0).
+async fn flying_mock_streaming(
+    autopilot: Autopilot,
+    params: &[(&str, f64)],
+    streams: bool,
+) -> mavplan::mock::MockHandle {
     use mavplan::mock::sim_vehicle::{set_param, SimConfig};
     use mavplan::mock::{Flying, MockConfig};
     let config = Config {
@@ -142,6 +152,9 @@ async fn flying_mock(autopilot: Autopilot, params: &[(&str, f64)]) -> mavplan::m
         ..Config::default()
     };
     let mut vehicle = SimConfig::new(autopilot, config.home);
+    if !streams {
+        vehicle.position_interval = None;
+    }
     for (name, value) in params {
         set_param(&mut vehicle.params, autopilot, name, *value).unwrap();
     }
@@ -217,6 +230,29 @@ async fn the_fence_check_enables_ardupilot_s_fence_and_refuses_what_would_not_ho
             }
             mock.stop().await.unwrap();
         }
+    })
+    .await;
+}
+
+#[tokio::test]
+async fn the_fence_check_asks_for_sys_status_where_nothing_streams() {
+    use mavplan::link::fence_check::check_fence;
+    bounded(30, async {
+        let cancel = never_cancel();
+        let plan = zones().fence;
+        let mock = flying_mock_streaming(Autopilot::ArduPilot, &[], false).await;
+        let mut gcs = attach(mock.local_addr(), Settings::default(), Autopilot::ArduPilot).await;
+        gcs.upload_zones(&zones(), true, &mut |_| {}, &cancel)
+            .await
+            .unwrap();
+        // Without SYS_STATUS the enabled fence could never be seen: the check must ask.
+        let check = check_fence(&mut gcs, &plan, &cancel)
+            .await
+            .expect("SYS_STATUS asked for, the fence enabled and seen on");
+        assert!(check.enabled_by_us);
+        let again = check_fence(&mut gcs, &plan, &cancel).await.expect("passes");
+        assert!(!again.enabled_by_us, "SYS_STATUS now says it is on");
+        mock.stop().await.unwrap();
     })
     .await;
 }
