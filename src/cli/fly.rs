@@ -395,6 +395,7 @@ pub fn run(args: FlyArgs) -> anyhow::Result<()> {
         let mut samples: Vec<Sample> = Vec::new();
         let mut written: anyhow::Result<()> = Ok(());
         let mut shown = Instant::now();
+        let mut last_text = String::new();
         let driven = flying::fly(
             &mut vehicle,
             &mut flight,
@@ -411,9 +412,14 @@ pub fn run(args: FlyArgs) -> anyhow::Result<()> {
                 }
                 Event::Said(text) => say(&bar, text),
                 Event::TimeZero(t) => say(&bar, &format!("passed q0 at vehicle time {t:.2} s")),
+                // A text the vehicle repeats (PX4 says some 10 times a second) is shown once.
+                Event::VehicleText(text) if *text == last_text => {
+                    tracing::debug!("vehicle, again: {text}");
+                }
                 Event::VehicleText(text) => {
                     tracing::info!("vehicle: {text}");
                     say(&bar, &format!("vehicle: {text}"));
+                    last_text.clone_from(text);
                 }
             },
             &cancel,

@@ -161,6 +161,7 @@ pub struct Flight {
     arrived_s: Option<f64>,
     counts: Counts,
     last_rejection: u8,
+    /// The vehicle's last warning (STATUSTEXT of severity WARNING or worse).
     last_text: Option<String>,
     tick_at: Instant,
     power: power::Power,
@@ -305,10 +306,10 @@ impl Flight {
             Telemetry::NoPosition => {}
             Telemetry::MissionCurrent(_) => {}
             Telemetry::Ack { command, result } => self.on_ack(*command, *result, now),
-            Telemetry::Text(text) => self.on_text(text),
+            Telemetry::Text { text, warning } => self.on_text(text, *warning),
             Telemetry::BreachText { kind, text } => {
                 self.on_breach_text(*kind);
-                self.on_text(text);
+                self.on_text(text, true);
             }
             Telemetry::Power(report) => self.on_power(report),
             Telemetry::Param { name, value } => self.on_param(name, *value),
@@ -318,8 +319,11 @@ impl Flight {
         self.advance(now);
     }
 
-    fn on_text(&mut self, text: &str) {
-        self.last_text = Some(text.to_string());
+    /// A STATUSTEXT: said, and kept as the reason a refusal gives when it is a warning.
+    fn on_text(&mut self, text: &str, warning: bool) {
+        if warning {
+            self.last_text = Some(text.to_string());
+        }
         self.events.push_back(Event::VehicleText(text.to_string()));
     }
 

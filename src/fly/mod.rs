@@ -96,8 +96,9 @@ pub enum Telemetry {
         command: CommandKind,
         result: AckResult,
     },
-    /// STATUSTEXT.
-    Text(String),
+    /// STATUSTEXT; `warning` when its severity is WARNING or worse (where a refusal's
+    /// reason is: "PreArm: …", "Arming denied: …"), not INFO chatter.
+    Text { text: String, warning: bool },
     /// A STATUSTEXT that reports a geofence breach (PX4's, which streams no
     /// FENCE_STATUS), with the kind it names.
     BreachText {

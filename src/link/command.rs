@@ -11,9 +11,9 @@
 //! anything is sent (that is [`crate::fly::flight`]) or touch sockets.
 
 use mavlink::dialects::common::{
-    FenceBreach, MavCmd, MavMessage, MavModeFlag, MavParamType, MavResult, BATTERY_STATUS_DATA,
-    COMMAND_LONG_DATA, FENCE_STATUS_DATA, GPS_GLOBAL_ORIGIN_DATA, PARAM_REQUEST_READ_DATA,
-    PARAM_VALUE_DATA,
+    FenceBreach, MavCmd, MavMessage, MavModeFlag, MavParamType, MavResult, MavSeverity,
+    BATTERY_STATUS_DATA, COMMAND_LONG_DATA, FENCE_STATUS_DATA, GPS_GLOBAL_ORIGIN_DATA,
+    PARAM_REQUEST_READ_DATA, PARAM_VALUE_DATA,
 };
 use mavlink::MessageData;
 
@@ -243,7 +243,10 @@ pub fn telemetry(msg: &MavMessage, autopilot: Option<Autopilot>) -> Option<Telem
             let text = t.text.to_str().unwrap_or("<not UTF-8>").to_string();
             match px4_breach(&text).filter(|_| autopilot == Some(Autopilot::Px4)) {
                 Some(kind) => Telemetry::BreachText { kind, text },
-                None => Telemetry::Text(text),
+                None => Telemetry::Text {
+                    text,
+                    warning: t.severity as u8 <= MavSeverity::MAV_SEVERITY_WARNING as u8,
+                },
             }
         }
         MavMessage::BATTERY_STATUS(b) => Telemetry::Power(battery_report(b)),
@@ -303,6 +306,43 @@ fn battery_report(b: &BATTERY_STATUS_DATA) -> Report {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A refusal's reason is the vehicle's last warning, never INFO chatter that came
+    /// after it (ArduCopter SITL: "arming: refused (EKF3 IMU1 origin set)").
+    #[test]
+    fn statustext_is_a_warning_at_warning_severity_or_worse() {
+        let text = |severity, said: &str| {
+            telemetry(
+                &MavMessage::STATUSTEXT(mavlink::dialects::common::STATUSTEXT_DATA {
+                    severity,
+                    text: said.into(),
+                    ..Default::default()
+                }),
+                Some(Autopilot::ArduPilot),
+            )
+        };
+        assert_eq!(
+            text(
+                MavSeverity::MAV_SEVERITY_CRITICAL,
+                "PreArm: Need Position Estimate"
+            ),
+            Some(Telemetry::Text {
+                text: "PreArm: Need Position Estimate".into(),
+                warning: true
+            })
+        );
+        for (severity, warning) in [
+            (MavSeverity::MAV_SEVERITY_WARNING, true),
+            (MavSeverity::MAV_SEVERITY_NOTICE, false),
+            (MavSeverity::MAV_SEVERITY_INFO, false),
+        ] {
+            assert!(
+                matches!(text(severity, "EKF3 IMU1 origin set"),
+                    Some(Telemetry::Text { warning: w, .. }) if w == warning),
+                "{severity:?}"
+            );
+        }
+    }
 
     #[test]
     fn modes_round_trip_through_each_autopilots_numbers() {
