@@ -205,6 +205,14 @@ impl Flyer {
         let n = self.legs.len();
         let mark = path.waypoints[self.next_pass];
         let mut target = self.speed_in_force_mps().clamp(0.0, vehicle.max_speed_mps);
+        // A leg too short for its S-curve to start and stop at the speed is flown slower.
+        if vehicle.short_legs_slow {
+            let from = self
+                .next_pass
+                .checked_sub(1)
+                .map_or(0.0, |j| path.waypoints[j].s_pass);
+            target = vehicle.leg_peak_mps(path.waypoints[self.next_pass].s_pass - from, target);
+        }
         let (mut s, mut v, mut a) = (self.s, self.v, self.a);
         // Known limits: the corner or stop being approached and any corner the vehicle is
         // still inside. Braking for one, once begun, goes through: the braking distance

@@ -20,6 +20,7 @@ pub mod resample;
 pub mod route;
 pub mod vehicle;
 mod warnings;
+pub mod wpnav;
 pub mod zones;
 
 pub use export::{export, Exported};

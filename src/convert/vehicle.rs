@@ -25,6 +25,10 @@ pub struct Vehicle {
     pub default_speed_mps: f64,
     /// The part of [`Vehicle::speed_item_delay_s`] beyond half the acceleration ramp.
     pub speed_item_lag_s: f64,
+    /// Whether the replay flies a leg too short for its S-curve to start and stop at the
+    /// speed in force at the fastest it can ([`Vehicle::leg_peak_mps`]), as ArduCopter
+    /// does ([`Vehicle::ARDUCOPTER_SCURVE_LEGS`]).
+    pub short_legs_slow: bool,
 }
 
 impl Vehicle {
@@ -49,6 +53,18 @@ impl Vehicle {
         max_speed_mps: 20.0,
         default_speed_mps: 10.0,
         speed_item_lag_s: 0.52,
+        short_legs_slow: false,
+    };
+
+    /// [`Vehicle::ARDUCOPTER`] with its S-curves' short legs: a leg shorter than its
+    /// S-curve's start and stop at the speed in force is flown at the fastest it can
+    /// start and stop at. Fitted to both open-loop ArduCopter 4.7 records by
+    /// tests/convert/open_loop.rs (docs/converter.md): it predicts each within 0.5 m
+    /// (max) and 0.5 s (arrival). The converter does not shape against it yet (its
+    /// lead-in waypoints make such short legs).
+    pub const ARDUCOPTER_SCURVE_LEGS: Vehicle = Vehicle {
+        short_legs_slow: true,
+        ..Vehicle::ARDUCOPTER
     };
 
     /// Duration of a jerk-limited speed change by `dv_mps` at most `accel_mps2`, from and
@@ -72,6 +88,32 @@ impl Vehicle {
     /// after the apex.
     pub fn speed_item_delay_s(&self, speed_mps: f64) -> f64 {
         0.5 * self.ramp_s(speed_mps, self.accel_mps2) + self.speed_item_lag_s
+    }
+
+    /// The distance a leg's S-curve takes to stop from (or start to) `speed_mps`: its
+    /// jerk-limited ramp, and the lag of its raised-cosine jerk beyond this model's
+    /// constant jerk ([`Vehicle::speed_item_lag_s`]).
+    pub fn scurve_stop_m(&self, speed_mps: f64) -> f64 {
+        0.5 * speed_mps * (self.ramp_s(speed_mps, self.accel_mps2) + self.speed_item_lag_s)
+    }
+
+    /// The fastest a leg `length_m` long is flown when planned at `speed_mps`: the speed,
+    /// or less on a leg too short for its S-curve to start and stop at it (ArduCopter plans
+    /// each leg as a start and a stop; found by bisection).
+    pub fn leg_peak_mps(&self, length_m: f64, speed_mps: f64) -> f64 {
+        if 2.0 * self.scurve_stop_m(speed_mps) <= length_m {
+            return speed_mps;
+        }
+        let (mut lo, mut hi) = (0.0, speed_mps);
+        for _ in 0..30 {
+            let mid = 0.5 * (lo + hi);
+            if 2.0 * self.scurve_stop_m(mid) <= length_m {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        lo
     }
 
     /// Distance needed to brake from `from_mps` to `to_mps`.

@@ -76,11 +76,18 @@ fn in_band(flown: &Flown, record: (f64, f64, f64)) -> Result<(), String> {
     }
 }
 
-/// The mock band on the open-loop field record: the mission's own speed items, flown by
-/// the mock's S-curves with nothing commanded, keep the record's lag.
+/// The mock band on the open-loop field record: the record's own mission (ad8b782's,
+/// tests/data/flights/field-arducopter-open/), its speed items flown by the mock's
+/// S-curves with nothing commanded, keeps the record's lag.
 #[test]
 fn the_open_loop_field_flight_is_in_the_mock_band() {
-    let flown = fly(Run::new(How::Record, faults(1.0, 0.0)));
+    let flown = fly(Run {
+        plan: include_str!("../../tests/data/flights/field-arducopter-open/plan.json"),
+        mission: Some(include_str!(
+            "../../tests/data/flights/field-arducopter-open/mission.waypoints"
+        )),
+        ..Run::new(How::Record, faults(1.0, 0.0))
+    });
     assert_eq!(flown.outcome, Ok(()), "{:?}", flown.said);
     in_band(&flown, FIELD_OPEN_RECORD).unwrap();
 }

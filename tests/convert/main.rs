@@ -10,3 +10,4 @@ mod field;
 mod flight;
 mod geo;
 mod mission;
+mod open_loop;

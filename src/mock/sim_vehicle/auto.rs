@@ -13,10 +13,10 @@ use mavlink::dialects::common::{MavCmd, MavFrame};
 
 use crate::convert::route::{Leg, Route};
 use crate::convert::vehicle::Vehicle;
+use crate::convert::wpnav::{Shaping, WpNav};
 use crate::geo::{e7_to_deg, Geodetic, LocalFrame};
 use crate::mission::{is_do_command, is_global_frame, MissionItem};
 use crate::mock::sim_vehicle::motion::{Kinematics, Vertical};
-use crate::mock::sim_vehicle::wpnav::{Shaping, WpNav};
 use crate::plane::dist;
 
 /// A take-off item is complete this close below its altitude.

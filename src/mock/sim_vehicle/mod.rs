@@ -21,7 +21,6 @@ mod fence;
 mod motion;
 mod params;
 mod targets;
-mod wpnav;
 
 use std::collections::VecDeque;
 use std::time::Duration;
@@ -32,6 +31,7 @@ use mavlink::dialects::common::{
 };
 
 use crate::convert::vehicle::Vehicle;
+use crate::convert::wpnav::Shaping;
 use crate::geo::{deg_to_e7, e7_to_deg, Geodetic, LocalFrame};
 use crate::mission::{is_global_frame, Autopilot, Home, MissionItem};
 use crate::mock::faults::GpsNoise;
@@ -45,7 +45,6 @@ use motion::{Kinematics, Vertical};
 pub use params::{defaults as default_params, set as set_param, Param, UnknownParam};
 pub use targets::EkfOrigin;
 use targets::Target;
-use wpnav::Shaping;
 
 /// The simulation step.
 pub const STEP: Duration = Duration::from_millis(10);

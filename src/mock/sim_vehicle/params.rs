@@ -10,9 +10,9 @@ use mavlink::dialects::common::{
     MavMessage, MavParamType, PARAM_REQUEST_READ_DATA, PARAM_VALUE_DATA,
 };
 
-use super::wpnav::Shaping;
 use super::SimVehicle;
 use crate::convert::vehicle::Vehicle;
+use crate::convert::wpnav::Shaping;
 use crate::mission::Autopilot;
 use crate::wire::protocol::Peer;
 

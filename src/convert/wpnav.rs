@@ -1,7 +1,9 @@
-//! AUTO's waypoint navigation as the autopilots fly it, for the flying mock: a run of
-//! waypoints flown along the route's geometry (straight legs, fly-through corners cut by
-//! an arc) with each firmware's own speed shaping, built from the parameters the mock's
-//! PARAM answers give (`params.rs`).
+//! AUTO's waypoint navigation as the autopilots fly it, for the flying mock (pure: it
+//! lives beside the converter's replay, whose geometry and tracker it shares, so that the
+//! replay's tests can fly it too): a run of waypoints flown along the route's geometry
+//! (straight legs, fly-through corners cut by an arc) with each firmware's own speed
+//! shaping, built from the parameters the mock's PARAM answers give
+//! (`mock/sim_vehicle/params.rs`).
 //!
 //! ArduCopter 4.7 (AC_WPNav, SCurve): each leg is an S-curve planned when the leg starts
 //! at the speed then in force (the leg's own speed item included: the mission runs it as
@@ -19,8 +21,9 @@
 //! MPC_JERK_AUTO.
 //!
 //! Owns the motion along the run and its speed phases. Must not: know items, modes or
-//! messages (`auto.rs` maps legs to items), nor change the converter's replay
-//! ([`crate::convert::fidelity`]), whose geometry and jerk-limited tracker it flies with.
+//! messages (`mock/sim_vehicle/auto.rs` maps legs to items), nor change the converter's
+//! replay ([`crate::convert::fidelity`]), whose geometry and jerk-limited tracker it flies
+//! with.
 
 use crate::convert::fidelity::{track, Passage};
 use crate::convert::path::Path;
@@ -172,16 +175,8 @@ impl WpNav {
             })
     }
 
-    /// The distance the leg's own S-curve takes to stop from (or start to) `speed_mps`:
-    /// its jerk-limited ramp, and the lag of its raised-cosine jerk beyond this model's
-    /// constant jerk ([`Vehicle::speed_item_lag_s`]).
-    fn stop_m(&self, speed_mps: f64) -> f64 {
-        let ramp = self.vehicle.ramp_s(speed_mps, self.vehicle.accel_mps2);
-        0.5 * speed_mps * (ramp + self.vehicle.speed_item_lag_s)
-    }
-
     /// The fastest leg `k`'s S-curve reaches: `speed_mps`, or less on a leg too short to
-    /// start and stop at it (found by bisection).
+    /// start and stop at it.
     fn peak_mps(&self, k: usize, speed_mps: f64) -> f64 {
         if self.shaping == Shaping::Immediate {
             return speed_mps;
@@ -190,19 +185,7 @@ impl WpNav {
             .checked_sub(1)
             .map_or(0.0, |j| self.path.waypoints[j].s_pass);
         let length = self.path.waypoints[k].s_pass - from;
-        if 2.0 * self.stop_m(speed_mps) <= length {
-            return speed_mps;
-        }
-        let (mut lo, mut hi) = (0.0, speed_mps);
-        for _ in 0..30 {
-            let mid = 0.5 * (lo + hi);
-            if 2.0 * self.stop_m(mid) <= length {
-                lo = mid;
-            } else {
-                hi = mid;
-            }
-        }
-        lo
+        self.vehicle.leg_peak_mps(length, speed_mps)
     }
 
     /// Leg `k` begins: its S-curve planned at its own speed item or the speed in force
@@ -234,7 +217,8 @@ impl WpNav {
     fn take(&mut self, speed_mps: f64) {
         let vehicle = &self.vehicle;
         let ramp = vehicle.ramp_s(speed_mps - self.cruise_mps, vehicle.accel_mps2);
-        let needed = 0.5 * (speed_mps + self.cruise_mps) * ramp + self.stop_m(speed_mps);
+        let needed =
+            0.5 * (speed_mps + self.cruise_mps) * ramp + self.vehicle.scurve_stop_m(speed_mps);
         if needed > self.remaining_m() {
             return;
         }
@@ -266,7 +250,7 @@ impl WpNav {
         // The flown leg is past its constant-speed segment (braking for the corner of the
         // leg before, still being blended, is not this leg's).
         let braking_here = self.braking && self.flown_leg == self.next;
-        if braking_here || self.remaining_m() <= self.stop_m(self.cruise_mps) {
+        if braking_here || self.remaining_m() <= self.vehicle.scurve_stop_m(self.cruise_mps) {
             self.phase = Phase::Decel;
         }
         // The next leg's S-curve starts before the waypoint (ArduCopter counts a fast
