@@ -123,8 +123,8 @@ pub enum FenceError {
     /// q0 or qF closer to a zone than the margin.
     #[error("`{key}` = {point:?} is {clearance_m:.3} m from {zone}, inside its margin `fence_margin_m` = {margin_m} m")]
     InsideZone {
-        /// `start_m` or `end_m`.
-        key: &'static str,
+        /// The point's key: `start_m`, `end_m`, `rally[i].position_m`, …
+        key: String,
         /// The point.
         point: Point,
         /// The zone's label.
@@ -137,8 +137,8 @@ pub enum FenceError {
     /// q0 or qF outside the area less the margin.
     #[error("`{key}` = {point:?} is {inside_m:.3} m inside the area's edges (negative: outside), less than `fence_margin_m` = {margin_m} m")]
     OutsideArea {
-        /// `start_m` or `end_m`.
-        key: &'static str,
+        /// The point's key: `start_m`, `end_m`, `rally[i].position_m`, …
+        key: String,
         /// The point.
         point: Point,
         /// Its signed distance inside the nearest edge, m.
@@ -252,12 +252,12 @@ impl Fence {
     /// inside the area.
     ///
     /// Errors: [`FenceError::InsideZone`] or [`FenceError::OutsideArea`] naming the point.
-    pub fn check_end(&self, key: &'static str, point: Point) -> Result<(), FenceError> {
+    pub fn check_end(&self, key: &str, point: Point) -> Result<(), FenceError> {
         let margin_m = self.margin_m;
         if let Some((zone, clearance_m)) = self.nearest_zone(point, point) {
             if clearance_m < margin_m {
                 return Err(FenceError::InsideZone {
-                    key,
+                    key: key.to_string(),
                     point,
                     zone: zone.label.clone(),
                     clearance_m,
@@ -268,7 +268,7 @@ impl Fence {
         let inside_m = self.inside_area_m(point);
         if inside_m < margin_m {
             return Err(FenceError::OutsideArea {
-                key,
+                key: key.to_string(),
                 point,
                 inside_m,
                 margin_m,

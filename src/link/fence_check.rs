@@ -9,9 +9,7 @@
 
 use std::time::{Duration, Instant};
 
-use mavlink::dialects::common::{
-    MavCmd, MavMessage, MavResult, MavSysStatusSensor, COMMAND_LONG_DATA,
-};
+use mavlink::dialects::common::{MavCmd, MavMessage, MavResult, MavSysStatusSensor};
 
 use crate::fly::fence::{judge, params, FenceRefusal, Verdict};
 use crate::fly::params::{Progress, Reads};
@@ -158,19 +156,11 @@ async fn read(
 /// say the geofence is on.
 async fn enable(session: &mut Session) -> Result<(), FenceCheckError> {
     let target = session.found.target;
-    let msg = MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
-        param1: 1.0,
-        param2: 0.0,
-        param3: 0.0,
-        param4: 0.0,
-        param5: 0.0,
-        param6: 0.0,
-        param7: 0.0,
-        command: MavCmd::MAV_CMD_DO_FENCE_ENABLE,
-        target_system: target.system,
-        target_component: target.component,
-        confirmation: 0,
-    });
+    let msg = command::command_long(
+        target,
+        MavCmd::MAV_CMD_DO_FENCE_ENABLE,
+        [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+    );
     let deadline = Instant::now() + WAIT;
     let mut acked = None;
     let mut next_send = Instant::now();

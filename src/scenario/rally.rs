@@ -8,7 +8,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::fence::Fence;
+use crate::fence::{Fence, FenceError};
 use crate::plane::Point;
 
 /// One `[[rally]]` table as written: where the vehicle may return to instead of home.
@@ -69,32 +69,10 @@ pub enum RallyError {
         /// The name.
         name: String,
     },
-    /// A point inside a keep-out zone's margin.
-    #[error("`{key}` = {point:?} is {clearance_m:.3} m from {zone}, inside its margin `fence_margin_m` = {margin_m} m: the vehicle could not return there")]
-    InsideZone {
-        /// The key.
-        key: String,
-        /// The point.
-        point: Point,
-        /// The zone's label.
-        zone: String,
-        /// Its distance from the zone, m.
-        clearance_m: f64,
-        /// d_f.
-        margin_m: f64,
-    },
-    /// A point outside the area less the margin.
-    #[error("`{key}` = {point:?} is {inside_m:.3} m inside the area's edges (negative: outside), less than `fence_margin_m` = {margin_m} m")]
-    OutsideArea {
-        /// The key.
-        key: String,
-        /// The point.
-        point: Point,
-        /// Its signed distance inside the nearest edge, m.
-        inside_m: f64,
-        /// d_f.
-        margin_m: f64,
-    },
+    /// A point inside a keep-out zone's margin or outside the area less it (as q0 and
+    /// qF are checked).
+    #[error("{0}: the vehicle could not return there")]
+    Place(FenceError),
 }
 
 fn range(key: String, value: String, expected: &'static str) -> RallyError {
@@ -114,27 +92,7 @@ fn check_place(fence: &Fence, key: String, point: Point) -> Result<(), RallyErro
             "finite [east, north] metres",
         ));
     }
-    let margin_m = fence.margin_m;
-    if let Some((zone, clearance_m)) = fence.nearest_zone(point, point) {
-        if clearance_m < margin_m {
-            return Err(RallyError::InsideZone {
-                key,
-                point,
-                zone: zone.label.clone(),
-                clearance_m,
-                margin_m,
-            });
-        }
-    }
-    let inside_m = fence.inside_area_m(point);
-    if inside_m < margin_m {
-        return Err(RallyError::OutsideArea {
-            key,
-            point,
-            inside_m,
-            margin_m,
-        });
-    }
+    fence.check_end(&key, point).map_err(RallyError::Place)?;
     Ok(())
 }
 
