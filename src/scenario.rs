@@ -450,6 +450,14 @@ impl Scenario {
         s
     }
 
+    /// The same mission on `slots` slots (a coarser or finer grid over the same T).
+    pub fn with_slots(&self, slots: usize) -> Self {
+        let mut s = self.clone();
+        s.slots = slots;
+        s.file.slots = slots;
+        s
+    }
+
     /// Number of users K.
     pub fn user_count(&self) -> usize {
         self.users.len()

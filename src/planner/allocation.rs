@@ -35,6 +35,24 @@ pub struct Allocated {
 /// Errors: [`PlannerError::Infeasible`] when no allocation serves every user on it,
 /// [`PlannerError::Solver`] or [`PlannerError::Numerical`] when Clarabel fails.
 pub fn allocate(s: &Scenario, trajectory: &Trajectory) -> Result<Allocated, PlannerError> {
+    allocate_to(s, trajectory, solve::TIGHT)
+}
+
+/// P2 at the joint steps' [`solve::STANDARD`] tolerance, for a start that only a joint
+/// run continues: its allocation is replaced by the first step, and the tolerance
+/// [`solve::TIGHT`] serves (f_u to 1e-5) is the reported baselines' need, not the run's.
+pub(super) fn allocate_for_joint(
+    s: &Scenario,
+    trajectory: &Trajectory,
+) -> Result<Allocated, PlannerError> {
+    allocate_to(s, trajectory, solve::STANDARD)
+}
+
+fn allocate_to(
+    s: &Scenario,
+    trajectory: &Trajectory,
+    tolerance: f64,
+) -> Result<Allocated, PlannerError> {
     if trajectory.len() != s.slots + 1 {
         return Err(PlannerError::Infeasible {
             reason: format!(
@@ -52,7 +70,7 @@ pub fn allocate(s: &Scenario, trajectory: &Trajectory) -> Result<Allocated, Plan
             path: Path::Fixed,
             alloc: Alloc::Free,
             purpose: Purpose::Plan,
-            tolerance: solve::TIGHT,
+            tolerance,
             with_propulsion: false,
         },
         "P2",

@@ -260,6 +260,21 @@ pub fn repaired(
             reason: "the start crosses a zone and no detour around it exists to repair it on"
                 .into(),
         })?;
+    nearest(s, &q, reference)
+}
+
+/// The trajectory nearest `q` (least squares over the points) that meets C6, C9, C10,
+/// C11 and the half-planes of C12 and C13 taken at `reference`, with its ends at q0 and
+/// qF. `reference` must keep the margin (then the half-planes hold it, and so does the
+/// answer); `q` need not.
+///
+/// Errors: when the program fails (or is infeasible: a reference that keeps the margin
+/// but leaves no room for the limits).
+pub(super) fn nearest(
+    s: &Scenario,
+    q: &[[f64; 2]],
+    reference: &[[f64; 2]],
+) -> Result<Trajectory, PlannerError> {
     let p = pinned(s, reference);
     let dev_m = s.max_speed_mps * s.slot_s();
     let mut b = Builder::new();

@@ -21,6 +21,7 @@
 //! - [`allocation`]: P2; [`trajectory`]: P4; [`alternating`](mod@alternating): Algorithm 1;
 //!   [`joint`](mod@joint): the default SCA; [`baselines`]: Schemes 1 and 2;
 //!   [`racetrack`]: the rotary model's own start; [`bound`]: lower bounds.
+//! - [`refine`]: coarse to fine, a run planned on a coarser grid as a fine start.
 //! - [`job`]: the default job of `mavplan plan`: the chosen algorithm, the baselines and
 //!   the bound, on two threads, and its plan.json.
 pub mod allocation;
@@ -35,6 +36,7 @@ mod profile;
 mod program;
 mod propulsion;
 pub mod racetrack;
+pub mod refine;
 mod solve;
 pub mod trajectory;
 
@@ -183,6 +185,15 @@ impl Start {
     pub fn new(s: &Scenario, trajectory: &Trajectory) -> Result<Start, PlannerError> {
         Ok(Start {
             allocated: allocate(s, trajectory)?,
+            trajectory: trajectory.clone(),
+        })
+    }
+
+    /// P2 on `trajectory` at the joint steps' tolerance, for a start only a joint run
+    /// continues (see [`allocation::allocate_for_joint`]).
+    pub(crate) fn for_joint(s: &Scenario, trajectory: &Trajectory) -> Result<Start, PlannerError> {
+        Ok(Start {
+            allocated: allocation::allocate_for_joint(s, trajectory)?,
             trajectory: trajectory.clone(),
         })
     }

@@ -227,33 +227,7 @@ proptest! {
 #[test]
 fn the_default_job_keeps_every_plan_out_of_random_zones() {
     for (seed, kind) in [(11u64, 0u8), (12, 1), (13, 2)] {
-        let base = scenario(
-            &Shape {
-                users: 3,
-                slots: 20,
-                mass_kg: 1.0,
-                duration_s: 4.0,
-                load: 0.5,
-            },
-            seed,
-        );
-        let mut f = base.file().clone();
-        let span = f.end_m[0];
-        f.fence_margin_m = Some(0.05 * span);
-        f.keep_out = vec![zone(kind, [0.5 * span, 0.02 * span], 0.12 * span)];
-        let s = Scenario::from_file(f).expect("a way around");
-        let spec = JobSpec {
-            algorithm: Algorithm::Joint,
-            init: Init::Straight,
-            baselines: true,
-            options: RunOptions::default(),
-        };
-        let started = std::time::Instant::now();
-        let job = job::run(&s, &spec, &mut ()).expect("plans");
-        eprintln!(
-            "default zoned job, seed {seed} kind {kind}: {:?}",
-            started.elapsed()
-        );
+        let (s, job) = default_job_around_a_zone(3, 20, seed, kind, 0.02);
         let plans = job
             .baselines
             .iter()
@@ -276,4 +250,83 @@ fn the_default_job_keeps_every_plan_out_of_random_zones() {
             "Scheme 1 crosses the zone"
         );
     }
+}
+
+/// The default job at a size with a coarse grid (N = 120: 30 coarse slots) on a random
+/// scenario with a zone across the line: every start is planned coarse to fine, the plan
+/// and every start pass the checker, C12 included, the plan's trace is monotone, and it is
+/// no worse (within ξ1) than joint run on the fine grid alone from the best detour. A
+/// whole-size run, left out of `cargo test`'s budget and run by `.ci/run` (`--ignored`).
+#[test]
+#[ignore = "whole-size run: .ci/run runs it with --ignored"]
+fn coarse_to_fine_plans_keep_out_and_match_the_fine_grid_alone() {
+    let (s, job) = default_job_around_a_zone(4, 120, 21, 0, 0.03);
+    assert!(mavplan::planner::refine::coarse(&s).is_some());
+    for run in job
+        .starts
+        .iter()
+        .filter_map(|b| b.result.as_ref().ok())
+        .chain([&job.chosen])
+    {
+        let v = system::check(&s, &run.trajectory, &run.allocation).expect("shapes");
+        assert!(v.c12.expect("zones") <= 1e-6 && v.max() <= 1e-6, "{v:?}");
+    }
+    for w in job.chosen.objectives_j.windows(2) {
+        assert!(
+            w[1] <= w[0],
+            "objective rose: {:?}",
+            job.chosen.objectives_j
+        );
+    }
+    let fine_only = mavplan::planner::fence::detour_starts(&s)
+        .into_iter()
+        .filter_map(|(_, q)| q.ok())
+        .filter_map(|q| mavplan::planner::joint(&s, &q, &RunOptions::default(), &mut ()).ok())
+        .map(|r| r.energies.objective)
+        .fold(f64::INFINITY, f64::min);
+    eprintln!(
+        "coarse to fine {} J, fine grid alone {fine_only} J",
+        job.chosen.energies.objective
+    );
+    assert!(
+        job.chosen.energies.objective <= fine_only + 10.0 * s.tolerance_j,
+        "{} J against {fine_only} J",
+        job.chosen.energies.objective
+    );
+}
+
+/// The default job on a seeded random scenario (`users`, `slots`, T = 4 s) with a zone of
+/// `kind` across the line, its centre `across` spans off it, a margin of 5% of the span.
+fn default_job_around_a_zone(
+    users: usize,
+    slots: usize,
+    seed: u64,
+    kind: u8,
+    across: f64,
+) -> (Scenario, job::JobResult) {
+    let shape = Shape {
+        users,
+        slots,
+        mass_kg: 1.0,
+        duration_s: 4.0,
+        load: 0.5,
+    };
+    let mut f = scenario(&shape, seed).file().clone();
+    let span = f.end_m[0];
+    f.fence_margin_m = Some(0.05 * span);
+    f.keep_out = vec![zone(kind, [0.5 * span, across * span], 0.12 * span)];
+    let s = Scenario::from_file(f).expect("a way around");
+    let spec = JobSpec {
+        algorithm: Algorithm::Joint,
+        init: Init::Straight,
+        baselines: true,
+        options: RunOptions::default(),
+    };
+    let started = std::time::Instant::now();
+    let job = job::run(&s, &spec, &mut ()).expect("plans");
+    eprintln!(
+        "default zoned job, K = {users}, N = {slots}, seed {seed} kind {kind}: {:?}",
+        started.elapsed()
+    );
+    (s, job)
 }

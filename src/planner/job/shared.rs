@@ -6,7 +6,7 @@ use std::sync::{Mutex, PoisonError};
 
 use super::{Event, JobObserver, RunId, StartId, Task};
 use crate::planner::bound::{self, Bound};
-use crate::planner::{Observer, PlannedRun, PlannerError, Start};
+use crate::planner::{joint_from, refine, Observer, PlannedRun, PlannerError, RunOptions, Start};
 use crate::scenario::Scenario;
 use crate::system::Trajectory;
 
@@ -46,6 +46,25 @@ impl<O: JobObserver> Shared<'_, O> {
         path: Result<Trajectory, PlannerError>,
     ) -> Begun {
         let start = self.task(Task::Start(id), |_| path.and_then(|q| Start::new(s, &q)));
+        Begun { id, start }
+    }
+
+    /// The start `id` planned coarse to fine ([`refine`]): joint on `coarse` from `path`
+    /// (to convergence, its iterations unreported), its plan carried to `s`'s slots and
+    /// P2 solved there, both P2s at the joint steps' tolerance ([`Start::for_joint`]);
+    /// the whole is the start's task.
+    pub(super) fn begin_coarse(
+        &self,
+        s: &Scenario,
+        coarse: &Scenario,
+        id: StartId,
+        path: Result<Trajectory, PlannerError>,
+        opts: &RunOptions,
+    ) -> Begun {
+        let start = self.task(Task::Start(id), |_| {
+            let run = joint_from(coarse, &Start::for_joint(coarse, &path?)?, opts, &mut ());
+            Start::for_joint(s, &refine::carried(s, &run.trajectory)?)
+        });
         Begun { id, start }
     }
 

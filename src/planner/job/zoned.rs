@@ -14,16 +14,22 @@
 //! ([`baselines::crossing`]). Under the rotary model joint also runs from the racetrack,
 //! repaired.
 //!
-//! The detours first run [`DETOUR_TRIAL_ITERATIONS`] joint iterations each, shared
-//! between the two threads; only the best of them then continues to convergence (a worse
-//! side rarely overtakes: from the far side of a zone the SCA creeps, each step's
-//! half-plane turning a little, and the field's far side took 100 iterations to stay 33%
-//! worse). Algorithm 1's baselines are capped at [`ZONED_ALTERNATING_ITERATIONS`].
+//! Each detour start is planned coarse to fine ([`refine`]: joint on N/4 slots to
+//! convergence, carried to the N slots, P2 there), and the carried start with the least
+//! objective continues to convergence; the others are reported as carried. Without a
+//! coarse grid (fewer than 100 slots) the detours run [`DETOUR_TRIAL_ITERATIONS`] joint
+//! iterations each instead, shared between the two threads, and only the best continues
+//! (a worse side rarely overtakes: from the far side of a zone the SCA creeps, each
+//! step's half-plane turning a little, and the field's far side took 100 iterations to
+//! stay 33% worse). The zone-free run and, under the rotary model, the racetrack are
+//! planned coarse to fine too. Algorithm 1's baselines are capped at
+//! [`ZONED_ALTERNATING_ITERATIONS`].
 //!
 //! # Two threads
-//! Phase 1 solves P2 on the starts (the detours and the repaired line here; the repaired
-//! half circle, the racetrack and the zone-free line on the other thread); phase 2 runs
-//! the detours' trials, even ones here and odd ones there; phase 3 continues the best
+//! Phase 1 solves the starts (the even detours, the repaired line and the zone-free line
+//! here; the odd detours, the repaired half circle and the racetrack on the other
+//! thread); phase 2 runs the detours' trials when there is no coarse grid, even ones here
+//! and odd ones there; phase 3 continues the best
 //! detour and then Algorithm 1 from the line here, and the zone-free joint, the bound
 //! (certified once, from the zone-free plan) and Algorithm 1 from the half circle there.
 //!
@@ -38,11 +44,11 @@ use super::{
     alternating_options, higher, initial, join, listed, redo_bound, Algorithm, Baseline, Begun,
     Init, JobError, JobObserver, JobResult, JobSpec, RunId, Shared, StartId,
 };
-use crate::planner::fence;
 use crate::planner::{
     alternating_from, baselines, joint_continue, joint_from, propulsion, racetrack, PlannedRun,
     PlannerError, RunOptions, Stop,
 };
+use crate::planner::{fence, refine};
 
 /// Joint iterations each detour start gets before only the best continues.
 pub const DETOUR_TRIAL_ITERATIONS: usize = 6;
@@ -78,22 +84,59 @@ pub(super) fn run<O: JobObserver>(
     let repair = |q: &Result<Trajectory, PlannerError>| {
         q.clone().and_then(|q| fence::repaired(s, q, &detours))
     };
-    // Phase 1: the starts, the detours and the line on this thread, the rest on the other.
+    // The joint runs' starts: planned on the coarse grid and carried here when there is
+    // one (refine.rs), else the detours themselves.
+    let coarse = refine::coarse(s);
+    let coarse_detours = coarse.as_ref().map(fence::detour_starts);
+    let planned = |scenario: &Scenario, id, path: &dyn Fn(&Scenario) -> Result<_, _>| match &coarse
+    {
+        Some(c) if id == StartId::ZoneFree => shared.begin_coarse(
+            scenario,
+            &c.without_fence(),
+            id,
+            path(&c.without_fence()),
+            opts,
+        ),
+        Some(c) => shared.begin_coarse(scenario, c, id, path(c), opts),
+        None => shared.begin(scenario, id, path(scenario)),
+    };
+    let detour = |i: usize| {
+        planned(
+            s,
+            StartId::Detour(i),
+            &|on: &Scenario| match &coarse_detours {
+                Some(d) if on.slots != s.slots => d[i].1.clone(),
+                _ => detours[i].1.clone(),
+            },
+        )
+    };
+    // Phase 1: the starts, the even detours, the line and the zone-free line on this
+    // thread, the rest on the other.
     let (starts, line, semi, track, free_line) = std::thread::scope(|scope| {
         let side = scope.spawn(|| {
+            let odd: Vec<(usize, Begun)> = (1..detours.len())
+                .step_by(2)
+                .map(|i| (i, detour(i)))
+                .collect();
             let semi = shared.begin(s, StartId::Semicircle, repair(&raw_semi));
-            let track = rotary
-                .then(|| shared.begin(s, StartId::Racetrack, repair(&racetrack::racetrack(s))));
-            let free_line = shared.begin(&free, StartId::ZoneFree, raw_line.clone());
-            (semi, track, free_line)
+            let track = rotary.then(|| {
+                planned(s, StartId::Racetrack, &|on: &Scenario| {
+                    let d = fence::detour_starts(on);
+                    racetrack::racetrack(on).and_then(|q| fence::repaired(on, q, &d))
+                })
+            });
+            (odd, semi, track)
         });
-        let starts: Vec<Begun> = detours
-            .iter()
-            .enumerate()
-            .map(|(i, (_, q))| shared.begin(s, StartId::Detour(i), q.clone()))
+        let mut starts: Vec<(usize, Begun)> = (0..detours.len())
+            .step_by(2)
+            .map(|i| (i, detour(i)))
             .collect();
         let line = shared.begin(s, StartId::Straight, repair(&raw_line));
-        let (semi, track, free_line) = join(side);
+        let free_line = planned(&free, StartId::ZoneFree, &baselines::straight);
+        let (odd, semi, track) = join(side);
+        starts.extend(odd);
+        starts.sort_by_key(|(i, _)| *i);
+        let starts: Vec<Begun> = starts.into_iter().map(|(_, b)| b).collect();
         (starts, line, semi, track, free_line)
     });
     let objective = |b: &Begun| {
@@ -112,8 +155,13 @@ pub(super) fn run<O: JobObserver>(
             max_iterations: opts.max_iterations.min(ZONED_ALTERNATING_ITERATIONS),
         },
     };
+    // A start planned on the coarse grid has had its trial there.
+    let trial_iterations = match coarse {
+        Some(_) => 0,
+        None => DETOUR_TRIAL_ITERATIONS,
+    };
     let trial = RunOptions {
-        max_iterations: opts.max_iterations.min(DETOUR_TRIAL_ITERATIONS),
+        max_iterations: opts.max_iterations.min(trial_iterations),
     };
     let joint_run = |run, begun: &Begun| {
         shared.run_from(run, begun, |start, obs| joint_from(s, start, opts, obs))
