@@ -41,11 +41,16 @@ pub fn allocate(s: &Scenario, trajectory: &Trajectory) -> Result<Allocated, Plan
 /// P2 at the joint steps' [`solve::STANDARD`] tolerance, for a start that only a joint
 /// run continues: its allocation is replaced by the first step, and the tolerance
 /// [`solve::TIGHT`] serves (f_u to 1e-5) is the reported baselines' need, not the run's.
+/// Where Clarabel stops short of it with an answer the checker refuses (seen on a looping
+/// path carried from a coarse grid: C1 off by 2e-4), P2 is solved at [`solve::TIGHT`].
 pub(super) fn allocate_for_joint(
     s: &Scenario,
     trajectory: &Trajectory,
 ) -> Result<Allocated, PlannerError> {
-    allocate_to(s, trajectory, solve::STANDARD)
+    match allocate_to(s, trajectory, solve::STANDARD) {
+        Err(PlannerError::Numerical { .. }) => allocate(s, trajectory),
+        other => other,
+    }
 }
 
 fn allocate_to(

@@ -122,16 +122,29 @@ type Step = (Trajectory, Allocation, Energies, f64);
 /// the same step again inside trust regions `‖q[n] − q^j[n]‖ ≤ ρ`, ρ = Vmax δ, then Vmax δ/8.
 /// A trust region keeps every property of the step (the current point stays feasible, so
 /// the objective cannot rise) and is inactive at a limit point, which stays a KKT point.
+///
+/// A step whose answer the checker refuses (C1's residual at [`solve::STANDARD`] can
+/// exceed its 1e-6 where the users' backlogs are large) is first solved again at
+/// [`solve::TIGHT`], before the trust regions.
 fn step_with_retries(s: &Scenario, current: &Trajectory) -> Result<Step, PlannerError> {
     let reach_m = s.max_speed_mps * s.slot_s();
-    step(s, current, None)
-        .or_else(|_| step(s, current, Some(reach_m)))
-        .or_else(|_| step(s, current, Some(reach_m / 8.0)))
+    let trusted = |trust_m| step(s, current, Some(trust_m), solve::STANDARD);
+    match step(s, current, None, solve::STANDARD) {
+        Err(PlannerError::Numerical { .. }) => step(s, current, None, solve::TIGHT),
+        first => first,
+    }
+    .or_else(|_| trusted(reach_m))
+    .or_else(|_| trusted(reach_m / 8.0))
 }
 
 /// One joint step from `current`, optionally in a trust region of radius `trust_m`: the
 /// checked plan, its energies and Clarabel's time.
-fn step(s: &Scenario, current: &Trajectory, trust_m: Option<f64>) -> Result<Step, PlannerError> {
+fn step(
+    s: &Scenario,
+    current: &Trajectory,
+    trust_m: Option<f64>,
+    tolerance: f64,
+) -> Result<Step, PlannerError> {
     let channels = Linearisation::along(s, current);
     let radius_m = trust_m.map(|r| vec![r; current.len()]);
     let disks = radius_m.as_deref().map(|radius_m| Disks {
@@ -148,7 +161,7 @@ fn step(s: &Scenario, current: &Trajectory, trust_m: Option<f64>) -> Result<Step
             },
             alloc: Alloc::Free,
             purpose: Purpose::Plan,
-            tolerance: solve::STANDARD,
+            tolerance,
             with_propulsion: true,
         },
         "joint step",
