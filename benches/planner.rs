@@ -214,6 +214,14 @@ fn main() {
     let rotary = Scenario::from_toml(include_str!("../missions/field-rotary.toml"))
         .expect("field-rotary is valid");
     job_table("Rotary field scenario", &rotary, 3, &tally);
+    println!();
+    let survey = random_scenarios::survey_scenario(0, 380);
+    job_table(
+        "Random survey (seed 0, N = 380, ArduPilot's defaults)",
+        &survey,
+        1,
+        &tally,
+    );
     rotary_row(&tally);
     if std::env::args().any(|a| a == "--rotary-only") {
         return;

@@ -31,7 +31,7 @@ use std::sync::Mutex;
 
 use super::bound::Bound;
 use super::{alternating, alternating_from, joint, joint_from};
-use super::{baselines, fence, propulsion, racetrack};
+use super::{baselines, fence, propulsion, racetrack, refine};
 use super::{PlannedRun, PlannerError, RunOptions};
 use crate::scenario::Scenario;
 use crate::system::Trajectory;
@@ -100,6 +100,9 @@ pub enum StartId {
     Detour(usize),
     /// The straight line of the zone-free problem (the zones' price).
     ZoneFree,
+    /// The start of a joint run planned coarse to fine ([`super::refine`]): from the
+    /// line, the half circle or the racetrack, as the run names.
+    Coarse(RunId),
 }
 
 /// One run of the job.
@@ -325,18 +328,35 @@ pub fn run(
     let multistart = algorithm == Algorithm::Joint
         && spec.init == Init::Straight
         && propulsion::rotor(s).is_some();
+    // The joint runs from the line, the half circle and the racetrack start on the coarse
+    // grid when the job has one (refine.rs); Schemes 1 and 2 and Algorithm 1 keep the
+    // fine starts.
+    let grid = refine::job_grid(s).filter(|_| algorithm == Algorithm::Joint);
+    let coarse = |run, wanted: bool, path: fn(&Scenario) -> Result<Trajectory, PlannerError>| {
+        let c = grid.as_ref().filter(|_| wanted)?;
+        Some(shared.begin_coarse(s, c, StartId::Coarse(run), path(c), opts))
+    };
     // Phase 1: the shared starts, the line on this thread, the others on the second.
-    let (line, semi, track) = std::thread::scope(|scope| {
+    let (line, semi, track, coarse_line, coarse_semi) = std::thread::scope(|scope| {
         let side = scope.spawn(|| {
             let semi = shared.begin(s, StartId::Semicircle, baselines::semicircle(s));
-            let track =
-                multistart.then(|| shared.begin(s, StartId::Racetrack, racetrack::racetrack(s)));
-            (semi, track)
+            let wanted = multistart || spec.init == Init::Semicircle;
+            let coarse_semi = coarse(RunId::JointSemicircle, wanted, baselines::semicircle);
+            let track = multistart.then(|| {
+                coarse(RunId::JointRacetrack, true, racetrack::racetrack)
+                    .unwrap_or_else(|| shared.begin(s, StartId::Racetrack, racetrack::racetrack(s)))
+            });
+            (semi, track, coarse_semi)
         });
         let line = shared.begin(s, StartId::Straight, baselines::straight(s));
-        let (semi, track) = join(side);
-        (line, semi, track)
+        let wanted = multistart || spec.init == Init::Straight;
+        let coarse_line = coarse(RunId::JointStraight, wanted, baselines::straight);
+        let (semi, track, coarse_semi) = join(side);
+        (line, semi, track, coarse_line, coarse_semi)
     });
+    // The start of joint from the line and from the half circle.
+    let joint_line = coarse_line.as_ref().unwrap_or(&line);
+    let joint_semi = coarse_semi.as_ref().unwrap_or(&semi);
     let objective = |b: &Begun| {
         b.start
             .as_ref()
@@ -362,7 +382,7 @@ pub fn run(
             alternate(RunId::AlternatingSemicircle, &semi),
         ]
     };
-    let (chosen_run, chosen, alternated, certified, side_runs) = std::thread::scope(|scope| {
+    let (chosen_run, chosen, alternated, certified, side_runs, one) = std::thread::scope(|scope| {
         let side = scope.spawn(|| {
             let bound = incumbent_j
                 .is_finite()
@@ -371,16 +391,25 @@ pub fn run(
                 let runs = [
                     (
                         RunId::JointSemicircle,
-                        joint_run(RunId::JointSemicircle, &semi),
+                        joint_run(RunId::JointSemicircle, joint_semi),
                     ),
                     (
                         RunId::JointRacetrack,
                         joint_run(RunId::JointRacetrack, track),
                     ),
                 ];
-                (runs, alternate_both())
+                // Before Algorithm 1, which is the longer of the two.
+                let one = margin::planned_unmargined(s, joint_line, opts, shared);
+                (runs, alternate_both(), one)
             });
-            (bound, multi)
+            match multi {
+                Some((runs, alternated, one)) => (bound, Some((runs, alternated)), one),
+                None => (
+                    bound,
+                    None,
+                    margin::planned_unmargined(s, joint_line, opts, shared),
+                ),
+            }
         });
         let here = track.is_none().then(alternate_both);
         // Algorithm 1 from the line or the half circle is one of those runs already. A
@@ -393,11 +422,14 @@ pub fn run(
             (Algorithm::Alternating, Init::Semicircle, Some(alternated)) => {
                 (RunId::AlternatingSemicircle, alternated[1].clone())
             }
-            _ if multistart => (RunId::JointStraight, joint_run(RunId::JointStraight, &line)),
+            _ if multistart => (
+                RunId::JointStraight,
+                joint_run(RunId::JointStraight, joint_line),
+            ),
             (algorithm, init_kind, _) => {
                 let begun = match init_kind {
-                    Init::Straight => &line,
-                    Init::Semicircle => &semi,
+                    Init::Straight => joint_line,
+                    Init::Semicircle => joint_semi,
                     Init::Given(_) => {
                         given = shared.begin(s, StartId::Given, Ok(init.clone()));
                         &given
@@ -410,14 +442,14 @@ pub fn run(
                 (RunId::Chosen, chosen)
             }
         };
-        let (certified, multi) = join(side);
+        let (certified, multi, one) = join(side);
         let (side_runs, alternated) = match (multi, here) {
             (Some((runs, alternated)), _) => (Some(runs), alternated),
             (None, Some(alternated)) => (None, alternated),
             // `here` is solved exactly when there is no racetrack, `multi` when there is.
             (None, None) => unreachable!("Algorithm 1 runs on one of the two threads"),
         };
-        (chosen_run, chosen, alternated, certified, side_runs)
+        (chosen_run, chosen, alternated, certified, side_runs, one)
     });
     let first = chosen.map_err(JobError::Run)?;
     // The multistart's runs (the line's is the first), and the best of them as the plan
@@ -460,7 +492,7 @@ pub fn run(
         }
         first => higher(shared.certify(s, best_j), first),
     };
-    let margin_one = margin::unmargined(s, &chosen, opts, shared);
+    let margin_one = margin::unmargined(s, &chosen, one, opts, shared);
     Ok(JobResult {
         algorithm,
         chosen_run,

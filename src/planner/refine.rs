@@ -9,7 +9,10 @@
 //! detour), and its slow modes move the whole path: long-wavelength changes that a grid
 //! of a quarter of the slots resolves as well, at about a sixth of the cost per step. From
 //! the coarse plan carried over, the fine run has only the fine detail left: on
-//! field-zones 5 fine steps instead of 29, to a lower objective.
+//! field-zones 4 fine steps instead of 29, to a lower objective; on field-rotary (380
+//! slots) 12 after a 95-slot plan itself planned from the line. The coarse run stops at
+//! the scenario's own ξ1: stopped at 10 ξ1, it left the rotary surveys' slow modes to
+//! the fine grid (26 fine steps instead of 3, 48 s instead of 27).
 //!
 //! # Why it is sound
 //! The coarse plan is only a start. The carried path is the coarse one sampled at the fine
@@ -22,7 +25,7 @@
 //! P2 on the carried path is then the fine run's iteration 0, and the fine SCA is
 //! monotone from there: every property of a run from any other start holds.
 use super::fence;
-use super::PlannerError;
+use super::{joint_from, PlannerError, RunOptions, Start};
 use crate::scenario::Scenario;
 use crate::system::Trajectory;
 
@@ -32,18 +35,37 @@ pub const COARSE_FACTOR: usize = 4;
 /// The fewest slots a coarse grid may have: below, a job plans on the fine grid alone.
 pub const MIN_COARSE_SLOTS: usize = 25;
 
-/// The coarse run stops at ξ1 times this: its last digits are the fine run's to find.
-pub const COARSE_STOP: f64 = 10.0;
-
 /// The coarse scenario for `s` (the same mission on `N / COARSE_FACTOR` slots), or `None`
 /// when that grid would have fewer than [`MIN_COARSE_SLOTS`].
 pub fn coarse(s: &Scenario) -> Option<Scenario> {
     let slots = s.slots / COARSE_FACTOR;
-    (slots >= MIN_COARSE_SLOTS).then(|| {
-        let mut c = s.with_slots(slots);
-        c.tolerance_j *= COARSE_STOP;
-        c
-    })
+    (slots >= MIN_COARSE_SLOTS).then(|| s.with_slots(slots))
+}
+
+/// Up to this many slots a job without zones plans on the fine grid alone: the paper's and
+/// field's plans (and field-rotary's before `autopilot`, N = 200) stay as they were.
+pub const FINE_ONLY_SLOTS: usize = 200;
+
+/// The coarse grid a job plans its joint starts on, if any: [`coarse`] with zones, and
+/// without them above [`FINE_ONLY_SLOTS`].
+pub fn job_grid(s: &Scenario) -> Option<Scenario> {
+    coarse(s).filter(|_| !s.fence.is_empty() || s.slots > FINE_ONLY_SLOTS)
+}
+
+/// Joint on `s` from `path` to convergence (its iterations unreported), itself planned
+/// coarse to fine from [`coarse`]'s grid while there is one: the plan.
+///
+/// Errors: when P2 on the start fails, or carrying a plan does.
+pub fn planned(
+    s: &Scenario,
+    path: Trajectory,
+    opts: &RunOptions,
+) -> Result<Trajectory, PlannerError> {
+    let start = match coarse(s) {
+        Some(c) => carried(s, &planned(&c, carried(&c, &path)?, opts)?)?,
+        None => path,
+    };
+    Ok(joint_from(s, &Start::for_joint(s, &start)?, opts, &mut ()).trajectory)
 }
 
 /// The coarse path `q` (any number of slots over the same T) at `s`'s slot times, made to

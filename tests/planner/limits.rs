@@ -7,11 +7,11 @@ use mavplan::airframe::Autopilot;
 use mavplan::plan::{parse_plan_json, write_plan_json, PlanFile};
 use mavplan::plane::norm;
 use mavplan::planner::job::{self, Algorithm, Init, JobSpec};
-use mavplan::planner::{baselines, joint_from, RunOptions, Start, FEASIBILITY_TOL};
+use mavplan::planner::{baselines, joint_from, refine, RunOptions, Start, FEASIBILITY_TOL};
 use mavplan::scenario::{Scenario, ScenarioError};
 use mavplan::system;
 
-use super::random_scenarios::{rotary_scenario, Shape};
+use super::random_scenarios::{rotary_scenario, survey_scenario, Shape};
 use super::vehicle_support::{vehicle_scenario, with_vehicle, zero_allocation};
 
 fn err(lines: &[&str]) -> String {
@@ -321,5 +321,45 @@ fn on_random_ardupilot_scenarios_the_bound_holds_and_the_margin_costs_little() {
             "seed {seed}: {cost} J of {} J",
             one.energies.objective
         );
+    }
+}
+
+/// What `missions/field-rotary.toml` shows, on random surveys of its size (8 users, 150 to
+/// 250 m, 200 s, ArduPilot's defaults) planned as it is, on more than
+/// [`refine::FINE_ONLY_SLOTS`] slots (the joint starts and the margin-1 run coarse to fine):
+/// every plan within every limit, the margin's cost at most 2% of the margin-1 objective
+/// and the gap to the certified bound under 2%.
+#[test]
+#[ignore = "whole-size run: .ci/run runs it with --ignored"]
+fn on_random_surveys_the_margin_and_the_gap_stay_under_two_percent() {
+    let spec = JobSpec {
+        algorithm: Algorithm::Joint,
+        init: Init::Straight,
+        baselines: true,
+        options: RunOptions::default(),
+    };
+    for seed in 0..2 {
+        let s = survey_scenario(seed, 300);
+        assert!(
+            refine::job_grid(&s).is_some(),
+            "seed {seed}: no coarse grid"
+        );
+        let result = job::run(&s, &spec, &mut ()).expect("the job runs");
+        let chosen = &result.chosen;
+        let v = system::check(&s, &chosen.trajectory, &chosen.allocation).expect("shapes");
+        assert!(v.max() <= FEASIBILITY_TOL, "seed {seed}: {v:?}");
+        let one = result.margin_one.as_ref().expect("the margin-1 run");
+        let cost = result.margin_cost_j().expect("a margin cost");
+        let gap = result.gap().expect("a gap");
+        eprintln!(
+            "seed {seed}: {} J, gap {gap:.4}, margin cost {cost:.1} J of {} J",
+            chosen.energies.objective, one.energies.objective
+        );
+        assert!(
+            cost >= 0.0 && cost <= 0.02 * one.energies.objective,
+            "seed {seed}: {cost} J of {} J",
+            one.energies.objective
+        );
+        assert!(gap > 0.0 && gap < 0.02, "seed {seed}: gap {gap}");
     }
 }

@@ -87,7 +87,12 @@ fn file(shape: &Shape, rng: &mut Rng) -> ScenarioFile {
 /// A seeded random scenario of `shape`, feasible on the straight line.
 pub fn scenario(shape: &Shape, seed: u64) -> Scenario {
     let mut rng = Rng::new(seed);
-    let mut f = file(shape, &mut rng);
+    calibrated(file(shape, &mut rng), shape.load)
+}
+
+/// `f` with each user's workload `load` times its local-only capacity on the line, scaled
+/// back until P2 on the line has an optimum (see the module's notes).
+fn calibrated(mut f: ScenarioFile, load: f64) -> Scenario {
     let probe = Scenario::from_file(f.clone()).expect("generated scenario is valid");
     let n = probe.slots;
     for (k, user) in f.users.iter_mut().enumerate() {
@@ -102,7 +107,7 @@ pub fn scenario(shape: &Shape, seed: u64) -> Scenario {
             let per_slot_j = harvested_j / (i + 1) as f64;
             f_max_hz = f_max_hz.min((per_slot_j / probe.computing_j(1.0)).cbrt());
         }
-        user.bits = shape.load * n as f64 * probe.computed_bits(f_max_hz);
+        user.bits = load * n as f64 * probe.computed_bits(f_max_hz);
     }
     loop {
         let s = Scenario::from_file(f.clone()).expect("generated scenario is valid");
@@ -130,4 +135,41 @@ pub fn rotary_scenario(shape: &Shape, seed: u64) -> Scenario {
         ..VehicleFile::default()
     });
     Scenario::from_file(f).expect("the rotary variant is valid")
+}
+
+/// A seeded random survey the size of missions/field-rotary.toml flown under ArduPilot's
+/// defaults (margin 0.85, from rest to rest) on `slots` slots: 8 users over a strip of
+/// 150 to 250 m, 200 s at up to 10 m/s, 20 m up, each user's workload twice its
+/// local-only capacity, stopping at 1 J and 1 m. A vehicle with room to loop, as on the
+/// field, but users, span and workloads its own.
+pub fn survey_scenario(seed: u64, slots: usize) -> Scenario {
+    let mut rng = Rng::new(seed);
+    let span_m = rng.uniform(150.0, 250.0);
+    let mut f = file(
+        &Shape {
+            users: 8,
+            slots,
+            mass_kg: 2.0394324,
+            duration_s: 200.0,
+            load: 2.0,
+        },
+        &mut rng,
+    );
+    f.altitude_m = 20.0;
+    f.max_speed_mps = 10.0;
+    f.end_m = [span_m, 0.0];
+    f.tolerance_m = 1.0;
+    f.tolerance_j = 1.0;
+    for user in &mut f.users {
+        user.position_m = [rng.uniform(0.0, span_m), rng.uniform(-40.0, 40.0)];
+    }
+    let mut f = calibrated(f, 2.0).file().clone();
+    f.vehicle = Some(VehicleFile {
+        model: Some("rotary".into()),
+        autopilot: Some("ardupilot".into()),
+        start_at_rest: Some(true),
+        end_at_rest: Some(true),
+        ..VehicleFile::default()
+    });
+    Scenario::from_file(f).expect("the survey is valid")
 }

@@ -102,10 +102,10 @@ fn the_racetrack_is_flyable_and_near_the_minimum_power_speed() {
     );
 }
 
-/// The rotary field on 50 slots of 4 s instead of 200 of 1 s: the whole field's job takes
-/// about 10 s, this one a third of that, with the same outcome (the racetrack start
-/// chosen over the line's, a gap under 2%). `.ci/run` checks the whole field's plan.json
-/// for the same properties.
+/// The rotary field as it was (`FIELD_ROTARY`) on 50 slots of 4 s instead of 200 of 1 s:
+/// the 200-slot job took about 10 s, this one a third of that, with the same outcome (the
+/// racetrack start chosen over the line's, a gap under 2%). `.ci/run` checks the committed
+/// field-rotary (ArduCopter's defaults, 380 slots) for its gap and the margin's cost.
 fn small_field_rotary() -> Scenario {
     let mut file = Scenario::from_toml(FIELD_ROTARY)
         .expect("field-rotary")

@@ -5,23 +5,64 @@
 //!
 //! A plan within m of every limit is within all of it, so the chosen plan is a feasible
 //! start for the same scenario at margin 1 (C11 kept): joint SCA from it, with its
-//! allocation as iteration 0, only lowers the objective. `margin_cost_j` is the chosen
-//! plan's objective less that run's, so it is never negative; being a local descent from
-//! the margined plan, the margin-1 run can stop above the margin-1 optimum, which makes
-//! the figure a lower estimate of the cost against that optimum.
-use super::{JobObserver, JobResult, RunId, Shared, Task};
-use crate::planner::{joint_from, Allocated, PlannedRun, RunOptions, Start};
+//! allocation as iteration 0, only lowers the objective. On a job with a coarse grid
+//! ([`refine::job_grid`]) the margin-1 scenario is instead planned coarse to fine from
+//! the coarse plan of joint from the line (feasible at margin 1 too), on the second
+//! thread beside the chosen run, and that run is kept when it ends below the chosen plan
+//! (else the descent from the chosen plan runs after it). `margin_cost_j` is the chosen plan's
+//! objective less that run's, so it is never negative; being a local optimum, the
+//! margin-1 run can stop above the margin-1 optimum, which makes the figure a lower
+//! estimate of the cost against that optimum.
+use super::{Begun, JobObserver, JobResult, RunId, Shared, Task};
+use crate::planner::{joint_from, refine, Allocated, PlannedRun, RunOptions, Start};
 use crate::scenario::Scenario;
 
-/// Joint from `chosen` on `s` with the tracking margin at 1, when it is below 1.
-pub(super) fn unmargined<O: JobObserver>(
+/// The margin-1 scenario planned coarse to fine from the coarse plan `from` was carried
+/// from, when the margin is below 1: a run the job's second thread makes beside the
+/// chosen one (see the module's notes). `None` when `from` was not planned coarse.
+pub(super) fn planned_unmargined<O: JobObserver>(
     s: &Scenario,
-    chosen: &PlannedRun,
+    from: &Begun,
     opts: &RunOptions,
     shared: &Shared<'_, O>,
 ) -> Option<PlannedRun> {
     if s.airframe.dynamics.tracking_margin >= 1.0 {
         return None;
+    }
+    let coarse = from.coarse.as_ref()?;
+    let one = s.without_margin();
+    let c = refine::job_grid(&one)?;
+    let task = Task::Run {
+        run: RunId::MarginOne,
+        from: None,
+    };
+    shared.task(task, |obs| {
+        // A plan within the margin is within margin 1: the coarse plan is a start there.
+        let coarse_one = joint_from(&c, &Start::for_joint(&c, coarse).ok()?, opts, &mut ());
+        let q = refine::carried(&one, &coarse_one.trajectory).ok()?;
+        Some(joint_from(
+            &one,
+            &Start::for_joint(&one, &q).ok()?,
+            opts,
+            obs,
+        ))
+    })
+}
+
+/// The margin-1 run, when the margin is below 1: `planned` when it ends below the chosen
+/// plan, else joint on `s` at margin 1 from `chosen`.
+pub(super) fn unmargined<O: JobObserver>(
+    s: &Scenario,
+    chosen: &PlannedRun,
+    planned: Option<PlannedRun>,
+    opts: &RunOptions,
+    shared: &Shared<'_, O>,
+) -> Option<PlannedRun> {
+    if s.airframe.dynamics.tracking_margin >= 1.0 {
+        return None;
+    }
+    if let Some(run) = planned.filter(|r| r.energies.objective < chosen.energies.objective) {
+        return Some(run);
     }
     let one = s.without_margin();
     let start = Start {

@@ -6,7 +6,7 @@ use std::sync::{Mutex, PoisonError};
 
 use super::{Event, JobObserver, RunId, StartId, Task};
 use crate::planner::bound::{self, Bound};
-use crate::planner::{joint_from, refine, Observer, PlannedRun, PlannerError, RunOptions, Start};
+use crate::planner::{refine, Observer, PlannedRun, PlannerError, RunOptions, Start};
 use crate::scenario::Scenario;
 use crate::system::Trajectory;
 
@@ -14,6 +14,8 @@ use crate::system::Trajectory;
 pub(super) struct Begun {
     pub(super) id: StartId,
     pub(super) start: Result<Start, PlannerError>,
+    /// The coarse plan a start planned coarse to fine was carried from.
+    pub(super) coarse: Option<Trajectory>,
 }
 
 /// The caller's observer, shared by the job's two threads.
@@ -46,7 +48,11 @@ impl<O: JobObserver> Shared<'_, O> {
         path: Result<Trajectory, PlannerError>,
     ) -> Begun {
         let start = self.task(Task::Start(id), |_| path.and_then(|q| Start::new(s, &q)));
-        Begun { id, start }
+        Begun {
+            id,
+            start,
+            coarse: None,
+        }
     }
 
     /// The start `id` planned coarse to fine ([`refine`]): joint on `coarse` from `path`
@@ -61,11 +67,16 @@ impl<O: JobObserver> Shared<'_, O> {
         path: Result<Trajectory, PlannerError>,
         opts: &RunOptions,
     ) -> Begun {
+        let mut planned = None;
         let start = self.task(Task::Start(id), |_| {
-            let run = joint_from(coarse, &Start::for_joint(coarse, &path?)?, opts, &mut ());
-            Start::for_joint(s, &refine::carried(s, &run.trajectory)?)
+            let q = planned.insert(refine::planned(coarse, path?, opts)?);
+            Start::for_joint(s, &refine::carried(s, q)?)
         });
-        Begun { id, start }
+        Begun {
+            id,
+            start,
+            coarse: planned,
+        }
     }
 
     /// The run `run` from a shared start (an error when that start failed).

@@ -86,7 +86,7 @@ pub(super) fn run<O: JobObserver>(
     };
     // The joint runs' starts: planned on the coarse grid and carried here when there is
     // one (refine.rs), else the detours themselves.
-    let coarse = refine::coarse(s);
+    let coarse = refine::job_grid(s);
     let coarse_detours = coarse.as_ref().map(fence::detour_starts);
     let planned = |scenario: &Scenario, id, path: &dyn Fn(&Scenario) -> Result<_, _>| match &coarse
     {
@@ -322,7 +322,7 @@ pub(super) fn run<O: JobObserver>(
         Some((from_j, first)) if rotary || !redo_bound(&first, from_j, best_j) => first,
         first => higher(shared.certify(&free, best_j), first.map(|(_, b)| b)),
     };
-    let margin_one = super::margin::unmargined(s, &chosen, opts, shared);
+    let margin_one = super::margin::unmargined(s, &chosen, None, opts, shared);
     Ok(JobResult {
         algorithm,
         chosen_run,
