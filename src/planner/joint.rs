@@ -123,18 +123,20 @@ type Step = (Trajectory, Allocation, Energies, f64);
 /// A trust region keeps every property of the step (the current point stays feasible, so
 /// the objective cannot rise) and is inactive at a limit point, which stays a KKT point.
 ///
-/// A step whose answer the checker refuses (C1's residual at [`solve::STANDARD`] can
-/// exceed its 1e-6 where the users' backlogs are large) is first solved again at
-/// [`solve::TIGHT`], before the trust regions.
+/// When all three fail and the last answer was one the checker refuses (C1's residual at
+/// [`solve::STANDARD`] can exceed its 1e-6 where the users' backlogs are large), the step
+/// is solved once more at [`solve::TIGHT`]. Last, so that a run any of the first three
+/// serves is the run it was.
 fn step_with_retries(s: &Scenario, current: &Trajectory) -> Result<Step, PlannerError> {
     let reach_m = s.max_speed_mps * s.slot_s();
     let trusted = |trust_m| step(s, current, Some(trust_m), solve::STANDARD);
-    match step(s, current, None, solve::STANDARD) {
+    match step(s, current, None, solve::STANDARD)
+        .or_else(|_| trusted(reach_m))
+        .or_else(|_| trusted(reach_m / 8.0))
+    {
         Err(PlannerError::Numerical { .. }) => step(s, current, None, solve::TIGHT),
-        first => first,
+        other => other,
     }
-    .or_else(|_| trusted(reach_m))
-    .or_else(|_| trusted(reach_m / 8.0))
 }
 
 /// One joint step from `current`, optionally in a trust region of radius `trust_m`: the
