@@ -58,13 +58,17 @@ fn no_ekf_origin_no_follow_and_nothing_armed() {
             ..Faults::default()
         },
     ));
-    assert_eq!(
+    // Asked every 1.5 s for the whole wait (60 s here), as arming is.
+    assert!(
+        matches!(
+            flown.outcome,
+            Err(FlyError::NoOrigin {
+                asks: 40..=42,
+                refused: None
+            })
+        ),
+        "{:?}: {:?}",
         flown.outcome,
-        Err(FlyError::NoOrigin {
-            asks: 5,
-            refused: None
-        }),
-        "{:?}",
         flown.said
     );
     assert!(!flown.armed, "{:?}", flown.said);
@@ -73,4 +77,27 @@ fn no_ekf_origin_no_follow_and_nothing_armed() {
         text.contains("GPS_GLOBAL_ORIGIN") && text.contains("no origin, no follow"),
         "{text}"
     );
+}
+
+/// ArduCopter's EKF sets its origin only once it uses GPS, which in real time comes tens of
+/// seconds after the first fix (SITL at `--speedup 1`: more than the 7.5 s the origin was
+/// once asked for). The flight keeps asking, says so once, and follows when it comes.
+#[test]
+fn an_ekf_origin_that_comes_late_is_waited_for() {
+    let flown = fly(Run::new(
+        How::Follow,
+        Faults {
+            ekf_origin: EkfOrigin::Late(std::time::Duration::from_secs(30)),
+            ..Faults::default()
+        },
+    ));
+    assert_eq!(flown.outcome, Ok(()), "{:?}", flown.said);
+    let waits: Vec<&String> = flown
+        .said
+        .iter()
+        .filter(|s| s.starts_with("no EKF origin yet"))
+        .collect();
+    assert_eq!(waits.len(), 1, "{:?}", flown.said);
+    let f = flown.figures.unwrap();
+    assert!(f.max_deviation_m <= 0.1, "{f:?}");
 }

@@ -287,21 +287,37 @@ impl Flight {
                 }
                 return;
             }
+            // ArduCopter sets its EKF origin once the EKF uses GPS (when its pre-arm checks
+            // pass, tens of seconds after the first fix in real time): asked again until
+            // the wait is over.
+            Step::Origin => {
+                if waited >= self.config.wait {
+                    let asks = attempt.tries;
+                    self.end(
+                        Err(FlyError::NoOrigin {
+                            asks,
+                            refused: None,
+                        }),
+                        now,
+                    );
+                } else if now >= attempt.sent_at + RESEND {
+                    if attempt.tries == 1 {
+                        self.say(format!(
+                            "no EKF origin yet (the EKF sets it once it uses GPS); asking again every {} s for up to {:.0} s",
+                            RESEND.as_secs_f64(),
+                            self.config.wait.as_secs_f64()
+                        ));
+                    }
+                    self.resend(attempt, now);
+                }
+                return;
+            }
             _ => {}
         }
         if now < attempt.sent_at + RESEND {
             return;
         }
-        if attempt.tries >= TRIES && attempt.step == Step::Origin {
-            let asks = attempt.tries;
-            self.end(
-                Err(FlyError::NoOrigin {
-                    asks,
-                    refused: None,
-                }),
-                now,
-            );
-        } else if attempt.tries >= TRIES {
+        if attempt.tries >= TRIES {
             let what = step_text(attempt.step, &self.config);
             let why = format!(
                 "no effect after {TRIES} tries (the vehicle is {})",

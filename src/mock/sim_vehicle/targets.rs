@@ -27,7 +27,7 @@ use crate::wire::protocol::Peer;
 const TARGET_TIMEOUT_S: f64 = 3.0;
 
 /// Where the simulated EKF has its origin, which MAV_FRAME_LOCAL_NED targets are relative
-/// to. It is set once the GPS has its fix.
+/// to. It is set once the EKF uses GPS: when the pre-arm checks pass.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum EkfOrigin {
     /// At home: where the vehicle booted, or where a mission moved it while parked.
@@ -37,6 +37,10 @@ pub enum EkfOrigin {
     /// Never set (a fault): GPS_GLOBAL_ORIGIN is not sent and LOCAL_NED targets are
     /// ignored.
     Unset,
+    /// At home, set this long after the pre-arm checks pass (ArduCopter takes GUIDED
+    /// while disarmed before its EKF has an origin: on SITL in real time the origin came
+    /// more than 7.5 s after a ground station could first ask for it).
+    Late(std::time::Duration),
 }
 
 /// A position target in the home frame: where (absent: velocity only), how fast, how it
@@ -51,14 +55,19 @@ pub(super) struct Target {
 }
 
 impl SimVehicle {
-    /// The EKF origin, once the GPS has its fix (and if it ever gets one).
+    /// The EKF origin, once the EKF uses GPS (when the pre-arm checks pass, as on
+    /// ArduCopter) and if it ever gets one.
     pub fn ekf_origin(&self) -> Option<Geodetic> {
-        if !self.has_fix() {
+        if !self.ready() {
             return None;
         }
+        let ready_at = self.config.gps_fix_after + self.config.prearm_delay;
         match self.config.ekf_origin {
             EkfOrigin::Home => Some(self.frame.origin()),
             EkfOrigin::At(home) => Some(frame_at(home).origin()),
+            EkfOrigin::Late(after) => {
+                (self.time() >= ready_at + after).then(|| self.frame.origin())
+            }
             EkfOrigin::Unset => None,
         }
     }
