@@ -66,6 +66,11 @@ pub struct FlyArgs {
     /// vehicle's failsafe applies; Ctrl-C switches it to LOITER/HOLD.
     #[arg(long)]
     pub follow: bool,
+    /// With `--follow`: the airframe's linear drag per unit of mass, 1/s; each target's
+    /// acceleration gets this times its velocity added, the thrust the drag takes (PX4
+    /// SIH: SIH_KDV / SIH_MASS = 1.0 by default). 0 sends the reference's own.
+    #[arg(long, default_value_t = 0.0, value_parser = parse_drag, requires = "follow")]
+    pub drag_per_s: f64,
     /// How long to wait for the pilot to start (or for arming to be allowed), seconds.
     #[arg(long, default_value_t = 600.0, value_parser = parse_wait)]
     pub wait_s: f64,
@@ -102,6 +107,14 @@ fn parse_wait(text: &str) -> Result<f64, String> {
 
 fn parse_share(text: &str) -> Result<f64, String> {
     parse_number(text, |v| v > 0.0 && v <= 1.0, "a share above 0, at most 1")
+}
+
+fn parse_drag(text: &str) -> Result<f64, String> {
+    parse_number(
+        text,
+        |v| (0.0..=10.0).contains(&v),
+        "a drag of 0 to 10 per second",
+    )
 }
 
 fn parse_speed(text: &str) -> Result<f64, String> {
@@ -388,6 +401,7 @@ pub fn run(args: FlyArgs) -> anyhow::Result<()> {
                 enforce: !args.no_limit_check,
             },
             watch_fence: !loaded.scenario.fence.is_empty(),
+            drag_per_s: args.drag_per_s,
         };
         let mut flight = Flight::new(config, Instant::now());
         let mut csv = Csv::create(args.out.join("flight.csv"))?;

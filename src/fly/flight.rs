@@ -11,6 +11,7 @@
 
 mod breach;
 mod error;
+mod hover;
 mod limit_check;
 mod power;
 mod record;
@@ -57,6 +58,8 @@ const ARM_RETRY: Duration = Duration::from_secs(2);
 const CLIMB: Duration = Duration::from_secs(90);
 /// Within this of the take-off altitude the climb is done.
 const CLIMBED_M: f64 = 1.0;
+/// PX4's stream waits this long at most for the vehicle to hover after its climb.
+const SETTLE: Duration = Duration::from_secs(20);
 /// After the switch to AUTO the vehicle must pass q0 within this much of its own time.
 const PASS_Q0_S: f64 = 120.0;
 /// Recording goes on this long after both the plan and the vehicle reached qF.
@@ -104,6 +107,9 @@ pub struct Config {
     pub limits: LimitCheck,
     /// The plan is zoned: record the fence's breaches ([`BreachRecord`]).
     pub watch_fence: bool,
+    /// Following: the airframe's linear drag per unit of mass (1/s), whose acceleration
+    /// at the target's velocity is added to the target's (0: none).
+    pub drag_per_s: f64,
 }
 
 #[derive(Debug, Clone)]
@@ -166,6 +172,8 @@ pub struct Flight {
     tick_at: Instant,
     power: power::Power,
     breaches: breach::Breaches,
+    /// The last second of reports: whether the vehicle hovers before the stream begins.
+    hover: hover::Hover,
 }
 
 impl Flight {
@@ -207,6 +215,7 @@ impl Flight {
             tick_at: now + TICK,
             power: power::Power::default(),
             breaches: breach::Breaches::default(),
+            hover: hover::Hover::default(),
         };
         flight.ask_streams();
         flight
@@ -337,6 +346,7 @@ impl Flight {
         let p = [enu[0], enu[1]];
         self.last_fix = Some((fix, p));
         self.last_fix_at = Some(now);
+        self.hover.push(fix.time_s, p, fix.alt_rel_m);
         let mut sample = Sample {
             fix,
             position_m: p,

@@ -135,16 +135,17 @@ pub enum CommandKind {
     RequestMessage,
 }
 
-/// Where a position target is: on the Earth (ArduPilot's GLOBAL_INT frame, PX4) or from
-/// the EKF origin (ArduCopter's MAV_FRAME_LOCAL_NED, the one frame whose acceleration it
-/// reads).
+/// Where a position target is: on the Earth (PX4's GLOBAL_INT) or from the EKF origin
+/// (ArduCopter's MAV_FRAME_LOCAL_NED, the one frame whose acceleration it reads).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Place {
-    /// Latitude and longitude in degrees, altitude above home in metres.
+    /// Latitude and longitude in degrees, altitude above mean sea level in metres
+    /// (MAV_FRAME_GLOBAL_INT: PX4 turns frame 6's altitude above home into its local
+    /// frame with the wrong sign of home's height over its EKF origin, docs/fly.md).
     Global {
         lat_deg: f64,
         lon_deg: f64,
-        alt_rel_m: f64,
+        alt_amsl_m: f64,
     },
     /// North, east, down from the EKF origin, metres.
     Local { ned_m: [f64; 3] },

@@ -1,5 +1,5 @@
-//! A setpoint in MAVLink's spelling: SET_POSITION_TARGET_GLOBAL_INT for a target on the
-//! Earth, SET_POSITION_TARGET_LOCAL_NED for one from the EKF origin, both with position,
+//! A setpoint in MAVLink's spelling: SET_POSITION_TARGET_GLOBAL_INT (AMSL) for a target on
+//! the Earth, SET_POSITION_TARGET_LOCAL_NED for one from the EKF origin, both with position,
 //! velocity and acceleration used.
 //!
 //! Owns every field of the two messages. Must not: decide where the target is or when it
@@ -12,10 +12,10 @@ use mavlink::dialects::common::{
 
 use crate::fly::{Place, Setpoint};
 use crate::geo::deg_to_e7;
-use crate::mission::FRAME_RELATIVE_ALT_INT;
+use crate::mission::FRAME_GLOBAL_INT;
 use crate::wire::protocol::Peer;
 
-/// A setpoint as SET_POSITION_TARGET_GLOBAL_INT (frame 6, altitude above home) or
+/// A setpoint as SET_POSITION_TARGET_GLOBAL_INT (frame 5, altitude above mean sea level) or
 /// SET_POSITION_TARGET_LOCAL_NED (MAV_FRAME_LOCAL_NED, from the EKF origin): position,
 /// velocity and acceleration used, yaw and yaw rate ignored (type_mask 0xC00).
 pub fn message(s: &Setpoint, target: Peer) -> MavMessage {
@@ -28,12 +28,12 @@ pub fn message(s: &Setpoint, target: Peer) -> MavMessage {
         Place::Global {
             lat_deg,
             lon_deg,
-            alt_rel_m,
+            alt_amsl_m,
         } => MavMessage::SET_POSITION_TARGET_GLOBAL_INT(SET_POSITION_TARGET_GLOBAL_INT_DATA {
             time_boot_ms,
             lat_int: deg_to_e7(lat_deg),
             lon_int: deg_to_e7(lon_deg),
-            alt: alt_rel_m as f32,
+            alt: alt_amsl_m as f32,
             vx,
             vy,
             vz: 0.0,
@@ -45,7 +45,7 @@ pub fn message(s: &Setpoint, target: Peer) -> MavMessage {
             type_mask,
             target_system: target.system,
             target_component: target.component,
-            coordinate_frame: FRAME_RELATIVE_ALT_INT,
+            coordinate_frame: FRAME_GLOBAL_INT,
         }),
         Place::Local { ned_m } => {
             let [x, y, z] = ned_m.map(|c| c as f32);
@@ -142,7 +142,7 @@ mod tests {
                 place: Place::Global {
                     lat_deg: 47.3977621,
                     lon_deg: 8.5456721,
-                    alt_rel_m: 20.0,
+                    alt_amsl_m: 509.4,
                 },
                 velocity_ne_mps: [1.0, 2.0],
                 acceleration_ne_mps2: [0.5, -0.25],
@@ -156,13 +156,14 @@ mod tests {
         assert_eq!(s.type_mask.bits(), 0x0C00);
         assert_eq!(
             (s.lat_int, s.lon_int, s.alt),
-            (473_977_621, 85_456_721, 20.0)
+            (473_977_621, 85_456_721, 509.4)
         );
         assert_eq!(
             (s.time_boot_ms, s.vx, s.vy, s.afx, s.afy),
             (1050, 1.0, 2.0, 0.5, -0.25)
         );
-        assert_eq!(s.coordinate_frame as u8, 6, "GLOBAL_RELATIVE_ALT_INT");
+        // AMSL: PX4's frame-6 conversion adds home's height over its EKF origin twice.
+        assert_eq!(s.coordinate_frame as u8, 5, "GLOBAL_INT");
         // Its frame: id 86, CRC_EXTRA 5.
         let bytes = frame(&msg);
         assert_eq!(&bytes[7..10], &[86, 0, 0]);

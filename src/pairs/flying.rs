@@ -18,7 +18,7 @@ use crate::fly::limits::{Peaks, DEFAULT_SHARE};
 use crate::fly::mission::agree;
 use crate::fly::pace::Gains;
 use crate::fly::path::PlannedPath;
-use crate::fly::{Command, Mode, Telemetry};
+use crate::fly::{Command, Mode, Setpoint, Telemetry};
 use crate::formats;
 use crate::geo::{deg_to_e7, LocalFrame};
 use crate::geofence::Geofence;
@@ -147,6 +147,8 @@ pub(super) struct Flown {
     /// Per position report after time zero: plan time, the loop's along-track error (m)
     /// and the mission item the vehicle flew to (MISSION_CURRENT).
     pub(super) along: Vec<(f64, f64, u16)>,
+    /// Each setpoint sent, with the vehicle's true altitude above home then, metres.
+    pub(super) setpoints: Vec<(Setpoint, f64)>,
 }
 
 /// How the simulated vehicle misbehaves: the flying mock's faults.
@@ -217,6 +219,8 @@ pub(super) struct Run {
     /// A fence the vehicle holds, placed from the plan's frame (the plan is then zoned:
     /// its breaches are watched).
     pub(super) fence: Option<fn(&LocalFrame, &[crate::plane::Point]) -> Geofence>,
+    /// `--drag-per-s`.
+    pub(super) drag_per_s: f64,
 }
 
 impl Run {
@@ -236,6 +240,7 @@ impl Run {
             limit_check: true,
             gains: Gains::default(),
             fence: None,
+            drag_per_s: 0.0,
         }
     }
 }
@@ -327,6 +332,7 @@ pub(super) fn fly(run: Run) -> Flown {
             enforce: run.limit_check,
         },
         watch_fence: run.fence.is_some(),
+        drag_per_s: run.drag_per_s,
     };
     let t0 = Instant::now();
     let mut mock = Mock::new(vehicle, mission.items(), t0);
@@ -339,10 +345,13 @@ pub(super) fn fly(run: Run) -> Flown {
     let mut drawn: Vec<(f64, f64)> = Vec::new();
     let mut elapsed = Duration::ZERO;
     let (mut asked, mut armed, mut along) = (Vec::new(), false, Vec::new());
-    let mut fence_rows = Vec::new();
+    let (mut fence_rows, mut setpoints) = (Vec::new(), Vec::new());
     let (mut still_s, mut departed_s) = (None, None);
     let outcome = loop {
         while let Some(c) = flight.poll_transmit() {
+            if let Command::Setpoint(s) = &c {
+                setpoints.push((*s, mock.vehicle.position_m()[2]));
+            }
             mock.send(&c, elapsed, &mut asked);
         }
         armed |= mock.vehicle.is_armed();
@@ -424,6 +433,7 @@ pub(super) fn fly(run: Run) -> Flown {
         fitted_offset_s: fitted_offset_s(&track, plan, flight.time_zero_s()),
         track,
         along,
+        setpoints,
     }
 }
 

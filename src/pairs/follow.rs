@@ -1,9 +1,11 @@
 //! Following (`--follow`) against the flying mock's vehicle on simulated time: the
 //! reference streamed as LOCAL_NED from the EKF origin (ArduCopter) or GLOBAL_INT (PX4)
-//! with its acceleration, kept within a few centimetres; no EKF origin, no follow.
+//! with its acceleration, kept within a few centimetres; no EKF origin, no follow; PX4's
+//! targets in AMSL, its run-up from a hover, and the drag's feed-forward.
 
-use super::flying::{fly, Faults, Run};
+use super::flying::{fly, Faults, Flown, Run};
 use crate::fly::flight::{FlyError, How};
+use crate::fly::Place;
 use crate::mission::{Autopilot, Home};
 use crate::mock::sim_vehicle::EkfOrigin;
 
@@ -73,4 +75,104 @@ fn no_ekf_origin_no_follow_and_nothing_armed() {
         text.contains("GPS_GLOBAL_ORIGIN") && text.contains("no origin, no follow"),
         "{text}"
     );
+}
+
+/// A PX4 flight followed with `drag_per_s` and the EKF origin at `ekf_origin`.
+fn px4(drag_per_s: f64, ekf_origin: EkfOrigin, gps_noise_m: f64) -> Flown {
+    fly(Run {
+        autopilot: Autopilot::Px4,
+        drag_per_s,
+        ..Run::new(
+            How::Follow,
+            Faults {
+                ekf_origin,
+                gps_noise_m,
+                ..Faults::default()
+            },
+        )
+    })
+}
+
+/// The field mission's take-off altitude (missions/field.toml's altitude_m), metres.
+const TAKEOFF_ALT_M: f64 = 20.0;
+
+#[test]
+fn px4_targets_are_amsl_so_an_ekf_origin_below_home_does_not_lower_the_flight() {
+    // SIH set home 0.79 m above its EKF origin (the altitude estimate moved between the
+    // two); frame 6 then flew 1.6 m low and never finished the climb. Home here is the
+    // take-off point on the field's ground, 128 m AMSL.
+    let ground_m = 128.0;
+    let origin = Home {
+        lat_e7: 518_083_400,
+        lon_e7: -3_726_900,
+        alt_amsl_m: ground_m - 0.79,
+    };
+    let flown = px4(0.0, EkfOrigin::At(origin), 0.0);
+    assert_eq!(flown.outcome, Ok(()), "{:?}", flown.said);
+    let (streamed, _) = flown.setpoints.last().unwrap();
+    let Place::Global { alt_amsl_m, .. } = streamed.place else {
+        panic!("{streamed:?}");
+    };
+    assert!(
+        (alt_amsl_m - (f64::from(ground_m) + TAKEOFF_ALT_M)).abs() < 0.01,
+        "{alt_amsl_m}"
+    );
+    let lowest = flown
+        .setpoints
+        .iter()
+        .filter(|(s, _)| s.time_s >= flown.time_zero_s.unwrap())
+        .map(|&(_, alt)| alt)
+        .fold(f64::INFINITY, f64::min);
+    assert!(
+        (lowest - TAKEOFF_ALT_M).abs() < 0.05,
+        "lowest {lowest:.2} m"
+    );
+}
+
+#[test]
+fn px4s_run_up_starts_from_a_hover_over_the_take_off_point() {
+    let flown = px4(0.0, EkfOrigin::Home, 0.0);
+    assert_eq!(flown.outcome, Ok(()), "{:?}", flown.said);
+    assert!(
+        flown.said.iter().any(|s| s.contains("hover")),
+        "{:?}",
+        flown.said
+    );
+    // The first target that moves is sent at altitude, where the climb's 1 m would do.
+    let (_, alt) = flown
+        .setpoints
+        .iter()
+        .find(|(s, _)| s.velocity_ne_mps != [0.0; 2])
+        .unwrap();
+    assert!((alt - TAKEOFF_ALT_M).abs() <= 0.3, "{alt:.2} m");
+    // Reports too noisy to look still: it follows anyway after the wait, and says so.
+    let noisy = px4(0.0, EkfOrigin::Home, 0.3);
+    assert_eq!(noisy.outcome, Ok(()), "{:?}", noisy.said);
+    assert!(
+        noisy.said.iter().any(|s| s.contains("following anyway")),
+        "{:?}",
+        noisy.said
+    );
+}
+
+#[test]
+fn drag_adds_its_acceleration_at_each_targets_velocity_and_nothing_else() {
+    let c = 1.0;
+    let (plain, dragged) = (px4(0.0, EkfOrigin::Home, 0.0), px4(c, EkfOrigin::Home, 0.0));
+    assert_eq!(dragged.outcome, Ok(()), "{:?}", dragged.said);
+    // The mock's OFFBOARD takes no acceleration: both flights are the same but for it.
+    assert_eq!(plain.setpoints.len(), dragged.setpoints.len());
+    let mut moving = 0;
+    for ((a, _), (b, _)) in plain.setpoints.iter().zip(&dragged.setpoints) {
+        assert_eq!(
+            (a.time_s, a.place, a.velocity_ne_mps),
+            (b.time_s, b.place, b.velocity_ne_mps)
+        );
+        for k in 0..2 {
+            let drag = c * a.velocity_ne_mps[k];
+            assert!((b.acceleration_ne_mps2[k] - a.acceleration_ne_mps2[k] - drag).abs() < 1e-12);
+        }
+        moving += usize::from(a.velocity_ne_mps != [0.0; 2]);
+    }
+    assert!(moving > 1000, "{moving} moving targets");
 }

@@ -18,6 +18,8 @@ pub(super) enum Step {
     Arm,
     Takeoff,
     Climb,
+    /// Hovering over the take-off point at altitude, still (PX4, before its stream).
+    Settle,
     Start,
     /// Reading the EKF origin (ArduPilot, before following).
     Origin,
@@ -193,6 +195,7 @@ impl Flight {
             Step::Mode(m) => mode == m,
             Step::Arm => armed,
             Step::Takeoff | Step::Climb => armed && alt >= target - CLIMBED_M,
+            Step::Settle => armed && self.hover.settled(self.config.mission.takeoff_m, target),
             Step::Start => armed && mode == Mode::Auto,
             Step::Origin => !self.needs_origin(),
         }
@@ -260,6 +263,16 @@ impl Flight {
                         }),
                         now,
                     );
+                }
+                return;
+            }
+            Step::Settle => {
+                if waited >= SETTLE {
+                    self.say(format!(
+                        "the vehicle did not hover still over the take-off point within {} s; following anyway",
+                        SETTLE.as_secs()
+                    ));
+                    self.next_step(now);
                 }
                 return;
             }
@@ -366,7 +379,12 @@ pub(super) fn start_steps(family: Autopilot, how: How) -> VecDeque<Step> {
             Step::Climb,
             Step::Mode(Mode::Auto),
         ],
-        (Autopilot::Px4, How::Follow) => &[Step::Arm, Step::Mode(Mode::Offboard), Step::Climb],
+        (Autopilot::Px4, How::Follow) => &[
+            Step::Arm,
+            Step::Mode(Mode::Offboard),
+            Step::Climb,
+            Step::Settle,
+        ],
         (Autopilot::Px4, _) => &[Step::Arm, Step::Start],
     };
     steps.iter().copied().collect()
@@ -392,7 +410,7 @@ pub(super) fn step_command(step: Step, config: &Config) -> Option<Command> {
         Step::Takeoff => Command::Takeoff {
             alt_m: config.mission.takeoff_alt_m,
         },
-        Step::Climb => return None,
+        Step::Climb | Step::Settle => return None,
         Step::Start => Command::MissionStart,
         Step::Origin => Command::RequestOrigin,
     })
@@ -404,7 +422,7 @@ pub(super) fn step_kind(step: Step) -> Option<CommandKind> {
         Step::Mode(_) => CommandKind::SetMode,
         Step::Arm => CommandKind::Arm,
         Step::Takeoff => CommandKind::Takeoff,
-        Step::Climb => return None,
+        Step::Climb | Step::Settle => return None,
         Step::Start => CommandKind::MissionStart,
         Step::Origin => CommandKind::RequestMessage,
     })
@@ -417,6 +435,7 @@ pub(super) fn step_text(step: Step, config: &Config) -> String {
         Step::Arm => "arming".into(),
         Step::Takeoff => format!("taking off to {:.1} m", config.mission.takeoff_alt_m),
         Step::Climb => format!("climbing to {:.1} m", config.mission.takeoff_alt_m),
+        Step::Settle => "waiting for the vehicle to hover over the take-off point".into(),
         Step::Start => "starting the mission (MISSION_START)".into(),
         Step::Origin => "reading the EKF origin (GPS_GLOBAL_ORIGIN)".into(),
     }

@@ -57,26 +57,30 @@ impl Flight {
     }
 
     /// Queues `target` (the plan's local frame) for vehicle time `t_s`, at the take-off
-    /// altitude: from the EKF origin on ArduPilot (none without one: [`Self::begin`]
-    /// waits for it), on the Earth on PX4.
+    /// altitude above home (home's AMSL altitude being the report's `alt` less its
+    /// `relative_alt`): from the EKF origin on ArduPilot (none without one:
+    /// [`Self::begin`] waits for it), on the Earth in AMSL on PX4. The acceleration sent
+    /// is the target's plus the airframe's drag at its velocity (`--drag-per-s`).
     fn stream(&mut self, t_s: f64, target: &Target) {
+        let Some((fix, _)) = self.last_fix else {
+            return;
+        };
         let alt = self.config.mission.takeoff_alt_m;
         let p = target.position_m;
         let g = self.config.frame.to_geodetic([p[0], p[1], alt]);
+        let alt_amsl_m = fix.alt_amsl_m - fix.alt_rel_m + alt;
         let place = match family(&self.config) {
             Autopilot::Px4 => Place::Global {
                 lat_deg: g.lat_deg,
                 lon_deg: g.lon_deg,
-                alt_rel_m: alt,
+                alt_amsl_m,
             },
             Autopilot::ArduPilot => {
-                let (Some(origin), Some((fix, _))) = (&self.origin, self.last_fix) else {
+                let Some(origin) = &self.origin else {
                     return;
                 };
-                // Home's altitude from the report; the target that far above it.
-                let home_amsl_m = fix.alt_amsl_m - fix.alt_rel_m;
                 let at = Geodetic {
-                    alt_m: home_amsl_m + alt,
+                    alt_m: alt_amsl_m,
                     ..g
                 };
                 Place::Local {
@@ -85,11 +89,13 @@ impl Flight {
             }
         };
         let ne = |v: [f64; 2]| [v[1], v[0]];
+        let c = self.config.drag_per_s;
+        let (v, a) = (target.velocity_mps, target.acceleration_mps2);
         self.outbox.push_back(Command::Setpoint(Setpoint {
             time_s: t_s,
             place,
-            velocity_ne_mps: ne(target.velocity_mps),
-            acceleration_ne_mps2: ne(target.acceleration_mps2),
+            velocity_ne_mps: ne(v),
+            acceleration_ne_mps2: ne([a[0] + c * v[0], a[1] + c * v[1]]),
         }));
     }
 

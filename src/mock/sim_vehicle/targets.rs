@@ -5,7 +5,8 @@
 //! velocity and acceleration as the type mask says, and GPS_GLOBAL_ORIGIN sent on
 //! MAV_CMD_REQUEST_MESSAGE.
 //!
-//! Owns how each persona flies a target between messages: ArduCopter's GUIDED moves it on
+//! Owns how each persona flies a target between messages (and PX4's frame-6 altitude,
+//! off by twice home's height over its EKF origin, as its receiver converts it): ArduCopter's GUIDED moves it on
 //! by its velocity and acceleration (for at most [`TARGET_TIMEOUT_S`], then holds its
 //! point), PX4's OFFBOARD holds it as sent (and drops to HOLD when the stream stalls);
 //! and how each answers a request for the origin it may not have (ArduCopter accepts and
@@ -130,10 +131,16 @@ impl SimVehicle {
         )
         .then(|| {
             let z = f64::from(t.alt);
-            if relative {
-                z
-            } else {
+            if !relative {
                 z - origin.alt_m
+            } else if self.config.autopilot == Autopilot::Px4 {
+                // PX4's mavlink_receiver turns frame 6 into its local down as home's
+                // altitude less the target's less the EKF origin's: home's height over
+                // the origin counts twice, with the wrong sign.
+                let ekf_alt_m = self.ekf_origin().map_or(origin.alt_m, |o| o.alt_m);
+                z + 2.0 * (ekf_alt_m - origin.alt_m)
+            } else {
+                z
             }
         });
         let target = Target {

@@ -4,8 +4,8 @@
 
 use super::*;
 
-/// A position target in frame 6 at `p` (east, north) and 10 m, moving at `v` east/north,
-/// as the flight's follow mode sends it.
+/// A position target (GLOBAL_INT, AMSL) at `p` (east, north) and 10 m above home, moving
+/// at `v` east/north, as the flight's follow mode sends it.
 fn target(p: [f64; 2], v: [f64; 2]) -> MavMessage {
     let frame = frame_at(SITL_HOME);
     let g = frame.to_geodetic([p[0], p[1], 0.0]);
@@ -14,7 +14,7 @@ fn target(p: [f64; 2], v: [f64; 2]) -> MavMessage {
         place: crate::fly::Place::Global {
             lat_deg: g.lat_deg,
             lon_deg: g.lon_deg,
-            alt_rel_m: 10.0,
+            alt_amsl_m: f64::from(SITL_HOME.alt_amsl_m) + 10.0,
         },
         velocity_ne_mps: [v[1], v[0]],
         acceleration_ne_mps2: [0.0; 2],
