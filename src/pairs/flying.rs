@@ -8,6 +8,7 @@ use std::time::{Duration, Instant};
 
 use mavlink::dialects::common::{MavCmd, MavMessage};
 
+use super::ad8b782::Ad8b782Stream;
 use crate::convert::figures::{figures_on, fitted_offset_s, Figures};
 use crate::convert::{self, Options};
 use crate::fly::energy::PlanEnergy;
@@ -120,6 +121,10 @@ pub(super) struct Flown {
     pub(super) figures: Option<Figures>,
     /// The figures of where the vehicle truly was at the same reports, on the same clock.
     pub(super) truth: Option<Figures>,
+    /// The same track's figures as the observer's `flightmetrics.py` takes them (time
+    /// zero at the closest approach to q0; leaving from rest, the clock that best fits
+    /// within 2 s of the departure).
+    pub(super) observed: Option<Figures>,
     /// The clock flown: the loop's time zero, or the stream's plan time 0 (vehicle time).
     pub(super) time_zero_s: Option<f64>,
     /// When the vehicle truly left rest near q0: the last simulated step it was still
@@ -217,6 +222,9 @@ pub(super) struct Run {
     /// A fence the vehicle holds, placed from the plan's frame (the plan is then zoned:
     /// its breaches are watched).
     pub(super) fence: Option<fn(&LocalFrame, &[crate::plane::Point]) -> Geofence>,
+    /// Setpoints go out as ad8b782's stream sent them (`ad8b782.rs`), which the follow
+    /// records were flown with.
+    pub(super) ad8b782_stream: bool,
 }
 
 impl Run {
@@ -236,6 +244,7 @@ impl Run {
             limit_check: true,
             gains: Gains::default(),
             fence: None,
+            ad8b782_stream: false,
         }
     }
 }
@@ -277,6 +286,7 @@ pub(super) fn fly(run: Run) -> Flown {
         slot_s: loaded.scenario.slot_s(),
     };
     let agreed = agree(&mission, &frame, points[0], points[points.len() - 1]).unwrap();
+    let agreed_takeoff_m = agreed.takeoff_m;
     // The vehicle boots where it stands, on the ground, and stays there.
     let start = frame.to_geodetic([
         agreed.takeoff_m[0] + offset_m[0],
@@ -330,6 +340,16 @@ pub(super) fn fly(run: Run) -> Flown {
     };
     let t0 = Instant::now();
     let mut mock = Mock::new(vehicle, mission.items(), t0);
+    let old_stream = run.ad8b782_stream.then(|| Ad8b782Stream {
+        path: PlannedPath::new(plan),
+        start_m: agreed_takeoff_m,
+        frame: frame.clone(),
+        origin: vehicle_frame.origin(),
+        today_lead_s: match autopilot {
+            Autopilot::ArduPilot => 0.0,
+            Autopilot::Px4 => 0.05,
+        },
+    });
     if let Some(place) = run.fence {
         let fence = place(&frame, &points).to_mission().unwrap();
         mock.vehicle.set_fence(fence.items());
@@ -343,6 +363,12 @@ pub(super) fn fly(run: Run) -> Flown {
     let (mut still_s, mut departed_s) = (None, None);
     let outcome = loop {
         while let Some(c) = flight.poll_transmit() {
+            let c = match (&old_stream, c, flight.time_zero_s()) {
+                (Some(old), Command::Setpoint(s), Some(t0)) => {
+                    Command::Setpoint(old.rewrite(&s, t0))
+                }
+                (_, c, _) => c,
+            };
             mock.send(&c, elapsed, &mut asked);
         }
         armed |= mock.vehicle.is_armed();
@@ -412,6 +438,7 @@ pub(super) fn fly(run: Run) -> Flown {
         counts: flight.counts(),
         figures: on_clock(&track),
         truth: on_clock(&truth),
+        observed: observed(&truth, plan),
         time_zero_s: t0,
         departed_s,
         final_mode: mock.mode(),
@@ -425,6 +452,53 @@ pub(super) fn fly(run: Run) -> Flown {
         track,
         along,
     }
+}
+
+/// `track`'s figures as the observer's `flightmetrics.py` takes them
+/// ([`Flown::observed`]): passing q0 moving (over 0.5 m/s at the closest approach, or
+/// no closer than 0.3 m), time zero is the closest approach; leaving it from rest, the
+/// clock that best fits the plan from 2 s before to 1 s after the departure (the first
+/// time 1 m from q0, less the plan's own time to get 1 m from it).
+fn observed(track: &[[f64; 3]], plan: Timed<'_>) -> Option<Figures> {
+    let q0 = plan.points_m[0];
+    let d = |p: &[f64; 3]| crate::plane::dist([p[1], p[2]], q0);
+    let start = track.iter().position(|p| d(p) <= 3.0)?;
+    let close = track[start..]
+        .iter()
+        .take_while(|p| d(p) < 5.0)
+        .min_by(|a, b| d(a).total_cmp(&d(b)))?;
+    let near: Vec<&[f64; 3]> = track
+        .iter()
+        .filter(|p| (p[0] - close[0]).abs() <= 0.25)
+        .collect();
+    let (first, last) = (near[0], near[near.len() - 1]);
+    let speed = if last[0] > first[0] {
+        crate::plane::dist([first[1], first[2]], [last[1], last[2]]) / (last[0] - first[0])
+    } else {
+        0.0
+    };
+    if speed > 0.5 || d(close) > 0.3 {
+        return figures_on(track, plan, close[0]).ok();
+    }
+    // The first time (interpolated) a sequence of (t, distance) gets 1 m from q0.
+    let beyond = |ds: &mut dyn Iterator<Item = (f64, f64)>| {
+        let mut prev: Option<(f64, f64)> = None;
+        for (t, r) in ds {
+            if r >= 1.0 {
+                return Some(prev.map_or(t, |(pt, pr)| pt + (t - pt) * (1.0 - pr) / (r - pr)));
+            }
+            prev = Some((t, r));
+        }
+        None
+    };
+    let left = beyond(&mut track[start..].iter().map(|p| (p[0], d(p))))?;
+    let planned = beyond(
+        &mut (0..plan.points_m.len())
+            .map(|i| (plan.t_s(i), crate::plane::dist(plan.points_m[i], q0))),
+    )?;
+    let departure = left - planned;
+    let t0 = departure + fitted_offset_s(track, plan, Some(departure))?;
+    figures_on(track, plan, t0).ok()
 }
 
 pub(super) fn faults(speed_scale: f64, gps_noise_m: f64) -> Faults {

@@ -10,6 +10,7 @@
 //! `clock` times departures from rest, `band` and `px4_records` hold the mock against
 //! the SITL records; `sim_vehicle` drives the simulated vehicle with the flight's commands.
 
+mod ad8b782;
 mod band;
 mod battery;
 mod breach;

@@ -123,8 +123,9 @@ fn the_paced_px4_record_keeps_its_clock_and_arrival_on_the_mock() {
 /// acceleration, half a period ahead), so only the clock is compared: both fit their own
 /// within 0.1 s. The record's vehicle lagged its targets by about 0.19 s (fitted +0.09 s
 /// behind targets 0.1 s ahead) and wandered 0.32 m rms along the track; the persona
-/// flies each target as sent, within centimetres, so its max is under a tenth of the
-/// record's.
+/// flies each target as sent but for SIH's drag, which its velocity loop's integral
+/// learns (0.6 m behind at q0, after the run-up's acceleration, then within centimetres),
+/// so its rms is under a quarter of the record's.
 #[test]
 fn the_followed_px4_record_keeps_its_clock_on_the_mock() {
     let (f, mock, recorded) = against(How::Follow, &FOLLOW, FOLLOW_ALONG);
@@ -134,7 +135,7 @@ fn the_followed_px4_record_keeps_its_clock_on_the_mock() {
         "along-track rms {mock:.3} m, the record's {recorded:.3} m"
     );
     assert!(
-        f.max_deviation_m < 0.1 * FOLLOW.max_m && f.rms_deviation_m < 0.1 * FOLLOW.rms_m,
+        f.max_deviation_m < FOLLOW.max_m && f.rms_deviation_m < 0.25 * FOLLOW.rms_m,
         "{f:?}"
     );
     assert!(

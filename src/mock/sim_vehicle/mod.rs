@@ -18,6 +18,7 @@ mod auto;
 mod battery;
 mod commands;
 mod fence;
+mod guided;
 mod motion;
 mod params;
 mod targets;
@@ -163,6 +164,8 @@ pub struct SimVehicle {
     current_seq: u16,
     mission_state: MissionState,
     target: Option<Target>,
+    /// The position controller's internal target while following (`guided.rs`).
+    guided: guided::Guided,
     /// The ground speed in force outside AUTO's own items, unscaled.
     speed_mps: f64,
     /// AUTO's waypoint limits, from the parameters.
@@ -211,6 +214,7 @@ impl SimVehicle {
             current_seq: 0,
             mission_state: MissionState::MISSION_STATE_NO_MISSION,
             target: None,
+            guided: guided::Guided::new(&Kinematics::default()),
             speed_mps: config.vehicle.default_speed_mps,
             waypoints: params::waypoint_limits(&config.params, config.autopilot, &config.vehicle),
             position_interval: interval,

@@ -17,6 +17,7 @@ use mavlink::dialects::common::{
 };
 use mavlink::MessageData;
 
+use super::guided::{self, Guided, State};
 use super::{frame_at, Mode, SimVehicle, Task, OFFBOARD_LOSS_S};
 use crate::geo::{ardupilot_offset, deg_to_e7, e7_to_deg, Geodetic};
 use crate::mission::{Autopilot, Home};
@@ -93,6 +94,9 @@ impl SimVehicle {
             Autopilot::Px4 => self.mode == Mode::Offboard && self.armed,
         };
         if follows {
+            if !matches!(self.task, Task::Follow) {
+                self.guided = Guided::new(&self.kin);
+            }
             self.task = Task::Follow;
         }
     }
@@ -215,9 +219,28 @@ impl SimVehicle {
         let xy = target
             .xy
             .map_or(self.kin.xy(), |p| [p[0] + moved(0), p[1] + moved(1)]);
-        let vehicle = self.config.vehicle;
-        self.kin
-            .pursue_xy(xy, [v[0], v[1]], vehicle.max_speed_mps, &vehicle, dt);
+        let a = if age <= TARGET_TIMEOUT_S || self.config.autopilot == Autopilot::Px4 {
+            [target.a[0], target.a[1]]
+        } else {
+            [0.0; 2]
+        };
+        match target.xy {
+            Some(_) => {
+                let input = State {
+                    p: xy,
+                    v: [v[0], v[1]],
+                    a,
+                };
+                let alt_amsl_m = self.frame.origin().alt_m + self.kin.p[2];
+                let limits = guided::limits(&self.config.params, self.config.autopilot, alt_amsl_m);
+                self.guided.step(&input, &limits, &mut self.kin, dt);
+            }
+            None => {
+                let vehicle = self.config.vehicle;
+                self.kin
+                    .pursue_xy(xy, [v[0], v[1]], vehicle.max_speed_mps, &vehicle, dt);
+            }
+        }
         let alt = target.alt_m.map_or(self.kin.p[2], |z| z + moved(2));
         self.kin.pursue_z(alt.max(0.0), &self.vertical, dt);
     }
