@@ -36,7 +36,15 @@ fn following_keeps_within_a_few_centimetres_on_each_autopilots_frame() {
         let case = format!("{autopilot:?}, origin {ekf_origin:?}");
         assert_eq!(flown.outcome, Ok(()), "{case}: {:?}", flown.said);
         let f = flown.figures.unwrap();
-        assert!(f.max_deviation_m <= 0.1, "{case}: {f:?}");
+        // PX4 SIH's drag (SIH_KDV 1 N/(m/s) on 1 kg), which the velocity loop's integral
+        // (MPC_XY_VEL_I_ACC 0.4 /s²) learns slowly, leaves the vehicle about 0.6 m behind
+        // at q0 after the run-up's acceleration; within centimetres after.
+        let (max_m, rms_m) = match autopilot {
+            Autopilot::ArduPilot => (0.1, 0.1),
+            Autopilot::Px4 => (0.8, 0.15),
+        };
+        assert!(f.max_deviation_m <= max_m, "{case}: {f:?}");
+        assert!(f.rms_deviation_m <= rms_m, "{case}: {f:?}");
         assert!(f.arrival_error_s.unwrap().abs() <= 0.1, "{case}: {f:?}");
         // The stream's clock is the one that fits the record.
         let offset = flown.fitted_offset_s.unwrap();
@@ -187,14 +195,32 @@ fn drag_adds_its_acceleration_at_each_targets_velocity_and_nothing_else() {
     let c = 1.0;
     let (plain, dragged) = (px4(0.0, EkfOrigin::Home, 0.0), px4(c, EkfOrigin::Home, 0.0));
     assert_eq!(dragged.outcome, Ok(()), "{:?}", dragged.said);
-    // The mock's OFFBOARD takes no acceleration: both flights are the same but for it.
+    // Both stream the same reference. The mock's OFFBOARD flies the acceleration too, so
+    // the flights differ, and with them the reported altitudes that home's AMSL altitude
+    // (the targets' own) is read from, by their millimetre rounding.
     assert_eq!(plain.setpoints.len(), dragged.setpoints.len());
     let mut moving = 0;
     for ((a, _), (b, _)) in plain.setpoints.iter().zip(&dragged.setpoints) {
+        let (
+            Place::Global {
+                lat_deg,
+                lon_deg,
+                alt_amsl_m,
+            },
+            Place::Global {
+                lat_deg: b_lat,
+                lon_deg: b_lon,
+                alt_amsl_m: b_alt,
+            },
+        ) = (a.place, b.place)
+        else {
+            panic!("{a:?} {b:?}");
+        };
         assert_eq!(
-            (a.time_s, a.place, a.velocity_ne_mps),
-            (b.time_s, b.place, b.velocity_ne_mps)
+            (a.time_s, lat_deg, lon_deg, a.velocity_ne_mps),
+            (b.time_s, b_lat, b_lon, b.velocity_ne_mps)
         );
+        assert!((alt_amsl_m - b_alt).abs() <= 0.002, "{a:?} {b:?}");
         for k in 0..2 {
             let drag = c * a.velocity_ne_mps[k];
             assert!((b.acceleration_ne_mps2[k] - a.acceleration_ne_mps2[k] - drag).abs() < 1e-12);
