@@ -209,3 +209,22 @@ fn the_followed_rotary_record_swings_wide_and_never_wins_the_lag_back() {
     in_band(&in_time, record.observed).unwrap();
     assert!((arrival - record.observed.2).abs() <= 0.5, "{f:?}");
 }
+
+/// The mock band on our own followed record (`tests/data/flights/
+/// field-rotary-follow-arducopter45/`: field-rotary re-planned under ArduCopter's defaults
+/// at margin 0.85, today's stream with its acceleration, ArduCopter 4.5 SITL, 2026-12-25:
+/// 0.857 m, 0.681 m, −25.98 s). The mock was fitted to the records above, not to this one;
+/// it holds the max, the rms and the judge's arrival (the plan's loop past qF at 172.6 s
+/// is where both come within 2 m of it).
+#[test]
+fn the_followed_replanned_rotary_record_is_in_the_mock_band() {
+    let observed = (0.857, 0.681, -25.98);
+    let flown = fly(Run {
+        plan: include_str!("../../tests/data/flights/field-rotary-follow-arducopter45/plan.json"),
+        ..Run::new(How::Follow, faults(1.0, 0.0))
+    });
+    assert_eq!(flown.outcome, Ok(()), "{:?}", flown.said);
+    let f = flown.observed.unwrap();
+    eprintln!("mock {f:?}, the observer's {observed:?}");
+    in_band(&f, observed).unwrap();
+}
