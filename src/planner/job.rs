@@ -387,8 +387,8 @@ pub fn run(
             let bound = incumbent_j
                 .is_finite()
                 .then(|| shared.certify(s, incumbent_j));
-            let multi = track.as_ref().map(|track| {
-                let runs = [
+            let runs = track.as_ref().map(|track| {
+                [
                     (
                         RunId::JointSemicircle,
                         joint_run(RunId::JointSemicircle, joint_semi),
@@ -397,19 +397,11 @@ pub fn run(
                         RunId::JointRacetrack,
                         joint_run(RunId::JointRacetrack, track),
                     ),
-                ];
-                // Before Algorithm 1, which is the longer of the two.
-                let one = margin::planned_unmargined(s, joint_line, opts, shared);
-                (runs, alternate_both(), one)
+                ]
             });
-            match multi {
-                Some((runs, alternated, one)) => (bound, Some((runs, alternated)), one),
-                None => (
-                    bound,
-                    None,
-                    margin::planned_unmargined(s, joint_line, opts, shared),
-                ),
-            }
+            // Before Algorithm 1, which is the longer of the two.
+            let one = margin::planned_unmargined(s, joint_line, opts, shared);
+            (bound, runs.map(|runs| (runs, alternate_both())), one)
         });
         let here = track.is_none().then(alternate_both);
         // Algorithm 1 from the line or the half circle is one of those runs already. A

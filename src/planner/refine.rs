@@ -65,7 +65,19 @@ pub fn planned(
         Some(c) => carried(s, &planned(&c, carried(&c, &path)?, opts)?)?,
         None => path,
     };
-    Ok(joint_from(s, &Start::for_joint(s, &start)?, opts, &mut ()).trajectory)
+    converged(s, &start, opts)
+}
+
+/// Joint on `s` from `path` to convergence, its iterations unreported, P2 on the start at
+/// the joint steps' tolerance (1e-8): the plan.
+///
+/// Errors: when P2 on the start fails.
+pub fn converged(
+    s: &Scenario,
+    path: &Trajectory,
+    opts: &RunOptions,
+) -> Result<Trajectory, PlannerError> {
+    Ok(joint_from(s, &Start::for_joint(s, path)?, opts, &mut ()).trajectory)
 }
 
 /// The coarse path `q` (any number of slots over the same T) at `s`'s slot times, made to

@@ -17,9 +17,16 @@ use super::{Begun, JobObserver, JobResult, RunId, Shared, Task};
 use crate::planner::{joint_from, refine, Allocated, PlannedRun, RunOptions, Start};
 use crate::scenario::Scenario;
 
+/// The margin-1 run's task: it solves its start itself (or continues the chosen plan).
+const MARGIN_ONE: Task = Task::Run {
+    run: RunId::MarginOne,
+    from: None,
+};
+
 /// The margin-1 scenario planned coarse to fine from the coarse plan `from` was carried
 /// from, when the margin is below 1: a run the job's second thread makes beside the
-/// chosen one (see the module's notes). `None` when `from` was not planned coarse.
+/// chosen one (see the module's notes). `None` when `from` was not planned coarse, or
+/// when a program of that run fails (the job then descends from the chosen plan).
 pub(super) fn planned_unmargined<O: JobObserver>(
     s: &Scenario,
     from: &Begun,
@@ -32,14 +39,10 @@ pub(super) fn planned_unmargined<O: JobObserver>(
     let coarse = from.coarse.as_ref()?;
     let one = s.without_margin();
     let c = refine::job_grid(&one)?;
-    let task = Task::Run {
-        run: RunId::MarginOne,
-        from: None,
-    };
-    shared.task(task, |obs| {
+    shared.task(MARGIN_ONE, |obs| {
         // A plan within the margin is within margin 1: the coarse plan is a start there.
-        let coarse_one = joint_from(&c, &Start::for_joint(&c, coarse).ok()?, opts, &mut ());
-        let q = refine::carried(&one, &coarse_one.trajectory).ok()?;
+        let coarse_one = refine::converged(&c, coarse, opts).ok()?;
+        let q = refine::carried(&one, &coarse_one).ok()?;
         Some(joint_from(
             &one,
             &Start::for_joint(&one, &q).ok()?,
@@ -73,11 +76,7 @@ pub(super) fn unmargined<O: JobObserver>(
             solver_time_s: 0.0,
         },
     };
-    let task = Task::Run {
-        run: RunId::MarginOne,
-        from: None,
-    };
-    Some(shared.task(task, |obs| joint_from(&one, &start, opts, obs)))
+    Some(shared.task(MARGIN_ONE, |obs| joint_from(&one, &start, opts, obs)))
 }
 
 impl JobResult {

@@ -55,10 +55,10 @@ impl<O: JobObserver> Shared<'_, O> {
         }
     }
 
-    /// The start `id` planned coarse to fine ([`refine`]): joint on `coarse` from `path`
-    /// (to convergence, its iterations unreported), its plan carried to `s`'s slots and
-    /// P2 solved there, both P2s at the joint steps' tolerance ([`Start::for_joint`]);
-    /// the whole is the start's task.
+    /// The start `id` planned coarse to fine: `coarse`'s plan from `path`
+    /// ([`refine::planned`], itself coarse to fine while a coarser grid exists), carried to
+    /// `s`'s slots and P2 solved there at the joint steps' tolerance
+    /// ([`Start::for_joint`]); the whole is the start's task.
     pub(super) fn begin_coarse(
         &self,
         s: &Scenario,
