@@ -21,6 +21,10 @@
 //! rest quadratic) and PX4 SIH's (SIH_KDV 1 N/(m/s) on SIH_MASS 1 kg). The velocity loop's
 //! integral (PSC_VELXY_I 1/s² within PSC_VELXY_IMAX 10 m/s²; MPC_XY_VEL_I_ACC 0.4/s²)
 //! learns the drag, as the firmware's does; the loops' derivative terms are left out.
+//! The lean, and with it the thrust's horizontal acceleration, follows the one asked
+//! through the attitude loop, a first-order lag of ArduCopter's ATC_INPUT_TC (0.15 s) or
+//! 1/MC_ROLL_P (PX4, 0.25 s): what makes SITL's vehicle 0.4 m late a second into a
+//! departure at PSC_JERK_XY's pace (our 2026-12-25 record; the mock without it, 0.28 m).
 //!
 //! Owns the internal target, the tracking law and the airframe's drag. Must not: know messages, modes or
 //! timeouts (`targets.rs` says what target is in force).
@@ -53,6 +57,9 @@ pub struct Limits {
     /// The airframe's drag: deceleration per m/s of ground speed (1/s) and per (m/s)²
     /// (1/m), in still air.
     pub drag: (f64, f64),
+    /// The attitude loop's time constant, seconds: the lean, and with it the thrust's
+    /// horizontal acceleration, follows the one asked as a first-order lag.
+    pub lean_lag_s: f64,
 }
 
 /// ArduPilot SITL's default multicopter's drag (SIM_Frame's `default_model`): the force
@@ -81,8 +88,9 @@ fn air_density(alt_amsl_m: f64) -> f64 {
 }
 
 /// The limits `autopilot`'s parameters set: ArduCopter WPNAV_SPEED (cm/s), WPNAV_ACCEL
-/// (cm/s²), PSC_JERK_XY (m/s³), ANGLE_MAX (cdeg; PSC_ANGLE_MAX in degrees when set);
-/// PX4 MPC_XY_VEL_MAX (m/s), MPC_TILTMAX_AIR (degrees). A parameter missing from the table
+/// (cm/s²), PSC_JERK_XY (m/s³), ANGLE_MAX (cdeg; PSC_ANGLE_MAX in degrees when set), the
+/// gains PSC_POSXY_P, PSC_VELXY_P and PSC_VELXY_I, the attitude's ATC_INPUT_TC (s);
+/// PX4 MPC_XY_VEL_MAX (m/s), MPC_TILTMAX_AIR (degrees), the attitude's MC_ROLL_P (1/s). A parameter missing from the table
 /// takes the firmware's default. The vehicle flies at `alt_amsl_m` (the air's density).
 pub fn limits(params: &[Param], autopilot: Autopilot, alt_amsl_m: f64) -> Limits {
     let get = |name: &str, or: f64| value(params, name).unwrap_or(or);
@@ -101,13 +109,14 @@ pub fn limits(params: &[Param], autopilot: Autopilot, alt_amsl_m: f64) -> Limits
                     get("WPNAV_ACCEL", 250.0) / 100.0,
                     get("PSC_JERK_XY", 5.0),
                 )),
-                position_gain: 1.0,
-                velocity_gain: 2.0,
+                position_gain: get("PSC_POSXY_P", 1.0),
+                velocity_gain: get("PSC_VELXY_P", 2.0),
                 max_speed_mps: f64::INFINITY,
                 max_accel_mps2: lean(angle_deg),
-                integral_gain: 1.0,
+                integral_gain: get("PSC_VELXY_I", 1.0),
                 integral_max_mps2: 10.0,
                 drag: sitl_drag(alt_amsl_m),
+                lean_lag_s: get("ATC_INPUT_TC", 0.15),
             }
         }
         Autopilot::Px4 => Limits {
@@ -119,6 +128,7 @@ pub fn limits(params: &[Param], autopilot: Autopilot, alt_amsl_m: f64) -> Limits
             integral_gain: 0.4,
             integral_max_mps2: G_MPS2,
             drag: (1.0, 0.0),
+            lean_lag_s: 1.0 / get("MC_ROLL_P", 4.0).max(0.1),
         },
     }
 }
@@ -251,6 +261,8 @@ pub struct Guided {
     limit: [f64; 2],
     pos_error: [f64; 2],
     vel_error: [f64; 2],
+    /// The thrust's horizontal acceleration the lean gives now, m/s².
+    thrust: [f64; 2],
 }
 
 impl Guided {
@@ -267,6 +279,7 @@ impl Guided {
             limit: [0.0; 2],
             pos_error: [0.0; 2],
             vel_error: [0.0; 2],
+            thrust: [0.0; 2],
         }
     }
 
@@ -314,8 +327,14 @@ impl Guided {
         } else {
             [0.0; 2]
         };
+        let k = if limits.lean_lag_s > 0.0 {
+            (dt / limits.lean_lag_s).min(1.0)
+        } else {
+            1.0
+        };
+        self.thrust = add(self.thrust, scale(sub(thrust, self.thrust), k));
         let speed = norm(v);
-        let a = sub(thrust, scale(v, limits.drag.0 + limits.drag.1 * speed));
+        let a = sub(self.thrust, scale(v, limits.drag.0 + limits.drag.1 * speed));
         let v_next = add(v, scale(a, dt));
         kin.p[0] += 0.5 * (v[0] + v_next[0]) * dt;
         kin.p[1] += 0.5 * (v[1] + v_next[1]) * dt;

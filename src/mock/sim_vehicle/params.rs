@@ -49,6 +49,10 @@ pub fn defaults(autopilot: Autopilot) -> Vec<Param> {
             ("WPNAV_JERK", REAL32, 1.0),
             ("WPNAV_RADIUS", REAL32, 200.0),
             ("PSC_JERK_XY", REAL32, 5.0),
+            ("PSC_POSXY_P", REAL32, 1.0),
+            ("PSC_VELXY_P", REAL32, 2.0),
+            ("PSC_VELXY_I", REAL32, 1.0),
+            ("ATC_INPUT_TC", REAL32, 0.15),
             ("ANGLE_MAX", INT16, 3000.0),
             ("PSC_ANGLE_MAX", REAL32, 0.0),
             ("FENCE_ENABLE", INT8, 0.0),
@@ -60,6 +64,7 @@ pub fn defaults(autopilot: Autopilot) -> Vec<Param> {
             ("MPC_ACC_HOR", REAL32, 3.0),
             ("MPC_JERK_AUTO", REAL32, 4.0),
             ("MPC_TILTMAX_AIR", REAL32, 45.0),
+            ("MC_ROLL_P", REAL32, 4.0),
             ("GF_ACTION", INT32, 1.0),
         ],
     };
