@@ -66,9 +66,12 @@ pub struct FlyArgs {
     /// vehicle's failsafe applies; Ctrl-C switches it to LOITER/HOLD.
     #[arg(long)]
     pub follow: bool,
-    /// With `--follow`: the airframe's linear drag per unit of mass, 1/s; each target's
-    /// acceleration gets this times its velocity added, the thrust the drag takes (PX4
-    /// SIH: SIH_KDV / SIH_MASS = 1.0 by default). 0 sends the reference's own.
+    /// With `--follow`: the airframe's linear drag per unit of mass, 1/s (at the plan's
+    /// cruise speed). PX4: each target's acceleration gets this times its velocity added,
+    /// the thrust the drag takes (SIH: SIH_KDV / SIH_MASS = 1.0). ArduCopter: the stream
+    /// is offset by the lag GUIDED's velocity integral learns the drag with, predicted
+    /// through the PSC_* gains read (ArduPilot SITL's quad: 0.445 at 8.5 m/s, 0.2 at
+    /// 1.5 m/s). 0 sends the reference as it is.
     #[arg(long, default_value_t = 0.0, value_parser = parse_drag, requires = "follow")]
     pub drag_per_s: f64,
     /// How long to wait for the pilot to start (or for arming to be allowed), seconds.

@@ -23,6 +23,7 @@ use std::time::{Duration, Instant};
 
 use super::energy::PlanEnergy;
 use super::follow::Follow;
+use super::lag::Lag;
 use super::mission::Agreed;
 use super::pace::{Gains, Pacer};
 use super::params::Reads;
@@ -107,8 +108,10 @@ pub struct Config {
     pub limits: LimitCheck,
     /// The plan is zoned: record the fence's breaches ([`BreachRecord`]).
     pub watch_fence: bool,
-    /// Following: the airframe's linear drag per unit of mass (1/s), whose acceleration
-    /// at the target's velocity is added to the target's (0: none).
+    /// Following: the airframe's linear drag per unit of mass (1/s) (0: none): on PX4 its
+    /// acceleration at the target's velocity is added to the target's; on ArduPilot the
+    /// stream is offset by the lag GUIDED's velocity integral learns it with
+    /// ([`crate::fly::lag`]).
     pub drag_per_s: f64,
 }
 
@@ -161,6 +164,9 @@ pub struct Flight {
     time_zero_s: Option<f64>,
     pacer: Pacer,
     follow: Follow,
+    /// The drag lag the stream makes up for (ArduPilot with `--drag-per-s`), once the
+    /// gains are read.
+    lag: Option<Lag>,
     /// The EKF origin (ArduCopter's LOCAL_NED targets are relative to it), once heard.
     origin: Option<crate::geo::Geodetic>,
     commanded_mps: Option<f64>,
@@ -192,6 +198,7 @@ impl Flight {
             zero: TimeZero::new(q0, direction, moving),
             pacer: Pacer::new(config.gains, config.max_speed_mps),
             follow: Follow::new(config.reference.clone(), takeoff),
+            lag: None,
             origin: None,
             config,
             phase: Phase::Setup {

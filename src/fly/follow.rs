@@ -84,6 +84,11 @@ impl Follow {
         self.entry_s - self.run_up_s
     }
 
+    /// The plan time from which the stream holds the reference's last point.
+    pub fn ends_at_s(&self) -> f64 {
+        self.hold_s
+    }
+
     /// The target at plan time `t_s`.
     pub fn at(&self, t_s: f64) -> Target {
         if t_s >= self.hold_s {

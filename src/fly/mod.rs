@@ -4,7 +4,7 @@
 //! Owns the vocabulary between the flight and the link ([`Telemetry`] in, [`Command`] out,
 //! both free of MAVLink's spelling), the planned path ([`path`]), the mission's agreement
 //! with the plan ([`mission`]), the causal time zero ([`zero`]), the speed controller
-//! ([`pace`]), the setpoint stream ([`follow`]), parameter reads ([`params`]), the plan
+//! ([`pace`]), the setpoint stream ([`follow`]) and its drag lag ([`lag`]), parameter reads ([`params`]), the plan
 //! against the vehicle's limits ([`limits`]) and the sequence from take-off to qF
 //! ([`flight`]). Must not: open sockets, read the clock, print or set a parameter; the link's
 //! [`crate::link::flying`] drives it (and its tests fly it against the flying mock's
@@ -14,6 +14,7 @@ pub mod energy;
 pub mod fence;
 pub mod flight;
 pub mod follow;
+pub mod lag;
 pub mod limits;
 pub mod mission;
 pub mod pace;

@@ -228,3 +228,68 @@ fn the_followed_replanned_rotary_record_is_in_the_mock_band() {
     eprintln!("mock {f:?}, the observer's {observed:?}");
     in_band(&f, observed).unwrap();
 }
+
+/// The re-planned field-rotary's two ArduCopter 4.5 SITL records (`tests/data/flights/`):
+/// followed as is, and with `--drag-per-s 0.445`.
+const REPLANNED_ROTARY: &str =
+    include_str!("../../tests/data/flights/field-rotary-follow-arducopter45/plan.json");
+
+/// The mock band on our own record followed with the drag given (`tests/data/flights/
+/// field-rotary-follow-drag-arducopter45/`: 0.453 m, 0.117 m, −0.102 s on ArduCopter 4.5
+/// SITL, 2026-12-25): the stream offset by the lag GUIDED's integral learns SITL's drag
+/// with (`fly/lag.rs`). The mock was not fitted to this flight.
+#[test]
+fn the_replanned_rotary_followed_with_the_drag_given_is_in_the_mock_band() {
+    let observed = (0.453, 0.117, -0.102);
+    let flown = fly(Run {
+        plan: REPLANNED_ROTARY,
+        drag_per_s: 0.445,
+        ..Run::new(How::Follow, faults(1.0, 0.0))
+    });
+    assert_eq!(flown.outcome, Ok(()), "{:?}", flown.said);
+    let f = flown.observed.unwrap();
+    eprintln!("mock {f:?}, the observer's {observed:?}");
+    in_band(&f, observed).unwrap();
+}
+
+/// The band compares like with like: the observer's definitions as the mock's figures
+/// take them ([`super::flying::observed`]) give the judge's own figures on the judge's
+/// tracks of our two records, within its rounding and 10 Hz interpolation.
+#[test]
+fn the_mocks_observer_figures_are_the_judges_on_its_own_tracks() {
+    let loaded = crate::plan::parse_plan_json(REPLANNED_ROTARY).unwrap();
+    let points = loaded.trajectory();
+    let plan = crate::system::Timed {
+        points_m: &points,
+        slot_s: loaded.scenario.slot_s(),
+    };
+    for (csv, judged) in [
+        (
+            include_str!("../../tests/data/flights/field-rotary-follow-arducopter45/observer.csv"),
+            (0.857, 0.681, -25.98),
+        ),
+        (
+            include_str!(
+                "../../tests/data/flights/field-rotary-follow-drag-arducopter45/observer.csv"
+            ),
+            (0.453, 0.117, -0.102),
+        ),
+    ] {
+        // `t_s,east_m,north_m,alt_rel_m`, from the first row 2 m up (the judge's airborne).
+        let rows: Vec<Vec<f64>> = csv
+            .lines()
+            .skip(1)
+            .map(|line| line.split(',').map(|x| x.parse().unwrap()).collect())
+            .collect();
+        let up = rows.iter().position(|v| v[3] > 2.0).unwrap();
+        let track: Vec<[f64; 3]> = rows[up..].iter().map(|v| [v[0], v[1], v[2]]).collect();
+        let f = super::flying::observed(&track, plan).unwrap();
+        eprintln!("{f:?} against {judged:?}");
+        assert!((f.max_deviation_m - judged.0).abs() <= 0.01, "{f:?}");
+        assert!((f.rms_deviation_m - judged.1).abs() <= 0.01, "{f:?}");
+        assert!(
+            (f.arrival_error_s.unwrap() - judged.2).abs() <= 0.05,
+            "{f:?}"
+        );
+    }
+}

@@ -469,7 +469,7 @@ pub(super) fn fly(run: Run) -> Flown {
 /// no closer than 0.3 m), time zero is the closest approach; leaving it from rest, the
 /// clock that best fits the plan from 2 s before to 1 s after the departure (the first
 /// time 1 m from q0, less the plan's own time to get 1 m from it).
-fn observed(track: &[[f64; 3]], plan: Timed<'_>) -> Option<Figures> {
+pub(super) fn observed(track: &[[f64; 3]], plan: Timed<'_>) -> Option<Figures> {
     let q0 = plan.points_m[0];
     let d = |p: &[f64; 3]| crate::plane::dist([p[1], p[2]], q0);
     let start = track.iter().position(|p| d(p) <= 3.0)?;

@@ -229,3 +229,75 @@ fn drag_adds_its_acceleration_at_each_targets_velocity_and_nothing_else() {
     }
     assert!(moving > 1000, "{moving} moving targets");
 }
+
+/// field-rotary as re-planned under ArduCopter's defaults (N = 380, margin 0.85): the
+/// plan our ArduCopter 4.5 SITL records were flown with.
+const REPLANNED_ROTARY: &str =
+    include_str!("../../tests/data/flights/field-rotary-follow-arducopter45/plan.json");
+
+/// GUIDED learns the airframe's drag only in its velocity integral, which lags the drag
+/// turning with the track: the mock (SITL's quad, its drag partly quadratic) flies the
+/// re-planned field-rotary's 2.1 m/s² turns up to 0.7 m outward, 0.6 m rms, beyond the goal
+/// of "Flying within the vehicle's limits" (rms ≤ 0.5 m). With the drag given, the stream
+/// is offset by the lag predicted through the gains the vehicle reports: a third of that.
+#[test]
+fn with_the_drag_given_arducopters_stream_makes_up_for_the_integrators_lag() {
+    let flown = |drag_per_s: f64| {
+        let flown = fly(Run {
+            plan: REPLANNED_ROTARY,
+            drag_per_s,
+            ..Run::new(How::Follow, Faults::default())
+        });
+        assert_eq!(flown.outcome, Ok(()), "{:?}", flown.said);
+        flown
+    };
+    let (plain, made_up) = (flown(0.0), flown(0.445));
+    let (p, m) = (plain.truth.unwrap(), made_up.truth.unwrap());
+    eprintln!("plain {p:?}\nmade up {m:?}");
+    assert!(p.rms_deviation_m > 0.5, "{p:?}");
+    assert!(
+        m.rms_deviation_m <= 0.5 * p.rms_deviation_m,
+        "{m:?} against {p:?}"
+    );
+    assert!(
+        m.max_deviation_m <= 0.6 * p.max_deviation_m,
+        "{m:?} against {p:?}"
+    );
+    assert!(m.arrival_error_s.unwrap().abs() <= 0.3, "{m:?}");
+    // The gains were read, never written, and only when the drag is given.
+    for name in crate::fly::lag::GAIN_PARAMS {
+        assert!(
+            made_up.asked.iter().any(|a| a == name),
+            "{:?}",
+            made_up.asked
+        );
+        assert!(!plain.asked.iter().any(|a| a == name), "{:?}", plain.asked);
+    }
+    assert!(
+        made_up.said.iter().any(|s| s.contains("lag predicted")),
+        "{:?}",
+        made_up.said
+    );
+}
+
+/// A gain the vehicle never answers stops a checked flight before arming, naming it.
+#[test]
+fn an_unanswered_gain_is_named_and_nothing_is_armed() {
+    let flown = fly(Run {
+        plan: REPLANNED_ROTARY,
+        drag_per_s: 0.445,
+        ..Run::new(
+            How::Follow,
+            Faults {
+                unanswered: vec!["PSC_VELXY_I"],
+                ..Faults::default()
+            },
+        )
+    });
+    assert!(
+        matches!(&flown.outcome, Err(FlyError::ParamsUnanswered { missing }) if missing == &["PSC_VELXY_I"]),
+        "{:?}",
+        flown.outcome
+    );
+    assert!(!flown.armed);
+}

@@ -5,9 +5,11 @@
 
 use std::time::Instant;
 
-use super::{family, Command, Flight, FlyError, Phase};
+use super::{family, Command, Flight, FlyError, How, Phase};
+use crate::fly::lag::{Gains, Lag, GAIN_PARAMS};
 use crate::fly::limits::{check, departure_jerk_mps3, mode_name, params, Peaks};
-use crate::fly::params::{Progress, Reads};
+use crate::fly::params::{Progress, Reads, Values};
+use crate::mission::Autopilot;
 
 /// How the plan is checked against the vehicle's limits before arming.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -23,13 +25,21 @@ pub struct LimitCheck {
 impl Flight {
     /// Starts reading the limits of the mode the plan will be flown in.
     pub(super) fn read_limits(&mut self, now: Instant) {
-        let names = params(family(&self.config), self.config.how);
+        let mut names = params(family(&self.config), self.config.how).to_vec();
         let mode = mode_name(family(&self.config), self.config.how);
-        self.say(format!(
+        let mut text = format!(
             "reading the vehicle's limits in {mode}: {}",
             names.join(", ")
-        ));
-        self.phase = Phase::Limits(Reads::new(names));
+        );
+        if self.compensates_lag() {
+            names.extend(GAIN_PARAMS);
+            text += &format!(
+                ", and its position controller's gains: {}",
+                GAIN_PARAMS.join(", ")
+            );
+        }
+        self.say(text);
+        self.phase = Phase::Limits(Reads::new(&names));
         self.limits(now);
     }
 
@@ -71,6 +81,9 @@ impl Flight {
                 values
             }
         };
+        if self.compensates_lag() {
+            self.predict_lag(&values);
+        }
         if let Some(jerk) = departure_jerk_mps3(family, how, &values) {
             self.zero.set_jerk(jerk);
         }
@@ -98,5 +111,32 @@ impl Flight {
             }
         }
         self.ready(now);
+    }
+
+    /// True when the stream makes up for GUIDED's late-learned drag ([`crate::fly::lag`]):
+    /// following on ArduPilot with a drag given.
+    fn compensates_lag(&self) -> bool {
+        self.config.how == How::Follow
+            && family(&self.config) == Autopilot::ArduPilot
+            && self.config.drag_per_s > 0.0
+    }
+
+    /// Predicts the stream's drag lag through the gains read (ArduCopter's defaults for
+    /// any not answered under `--no-limit-check`), and says how large it is.
+    fn predict_lag(&mut self, values: &Values) {
+        let gain = |name: &str, or: f64| values.get(name).unwrap_or(or);
+        let gains = Gains {
+            position: gain(GAIN_PARAMS[0], 1.0),
+            velocity: gain(GAIN_PARAMS[1], 2.0),
+            integral: gain(GAIN_PARAMS[2], 1.0),
+        };
+        let lag = Lag::predict(&self.follow, gains, self.config.drag_per_s);
+        self.say(format!(
+            "GUIDED learns the drag ({} /s) through its velocity integral: the stream is \
+             offset by the lag predicted for it, up to {:.2} m",
+            self.config.drag_per_s,
+            lag.largest_m()
+        ));
+        self.lag = Some(lag);
     }
 }

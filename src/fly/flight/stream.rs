@@ -40,6 +40,10 @@ impl Flight {
         self.measure(sample);
         let t = fix.time_s + lead_s(family(&self.config));
         let target = self.follow.at(t - t0);
+        let target = match &self.lag {
+            Some(lag) => lag.corrected(t - t0, target),
+            None => target,
+        };
         self.stream(t, &target);
         sample.commanded_mps = Some(crate::plane::norm(target.velocity_mps));
     }
@@ -59,8 +63,8 @@ impl Flight {
     /// Queues `target` (the plan's local frame) for vehicle time `t_s`, at the take-off
     /// altitude above home (home's AMSL altitude being the report's `alt` less its
     /// `relative_alt`): from the EKF origin on ArduPilot (none without one:
-    /// [`Self::begin`] waits for it), on the Earth in AMSL on PX4. The acceleration sent
-    /// is the target's plus the airframe's drag at its velocity (`--drag-per-s`).
+    /// [`Self::begin`] waits for it), on the Earth in AMSL on PX4. On PX4 the acceleration
+    /// sent is the target's plus the airframe's drag at its velocity (`--drag-per-s`).
     fn stream(&mut self, t_s: f64, target: &Target) {
         let Some((fix, _)) = self.last_fix else {
             return;
@@ -89,7 +93,10 @@ impl Flight {
             }
         };
         let ne = |v: [f64; 2]| [v[1], v[0]];
-        let c = self.config.drag_per_s;
+        let c = match family(&self.config) {
+            Autopilot::Px4 => self.config.drag_per_s,
+            Autopilot::ArduPilot => 0.0,
+        };
         let (v, a) = (target.velocity_mps, target.acceleration_mps2);
         self.outbox.push_back(Command::Setpoint(Setpoint {
             time_s: t_s,
