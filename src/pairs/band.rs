@@ -210,71 +210,100 @@ fn the_followed_rotary_record_swings_wide_and_never_wins_the_lag_back() {
     assert!((arrival - record.observed.2).abs() <= 0.5, "{f:?}");
 }
 
-/// The mock band on our own followed record (`tests/data/flights/
-/// field-rotary-follow-arducopter45/`: field-rotary re-planned under ArduCopter's defaults
-/// at margin 0.85, today's stream with its acceleration, ArduCopter 4.5 SITL, 2026-12-25:
-/// 0.857 m, 0.681 m, −25.98 s). The mock was fitted to the records above, not to this one;
-/// it holds the max, the rms and the judge's arrival (the plan's loop past qF at 172.6 s
-/// is where both come within 2 m of it).
-#[test]
-fn the_followed_replanned_rotary_record_is_in_the_mock_band() {
-    let observed = (0.857, 0.681, -25.98);
-    let flown = fly(Run {
-        plan: include_str!("../../tests/data/flights/field-rotary-follow-arducopter45/plan.json"),
-        ..Run::new(How::Follow, faults(1.0, 0.0))
-    });
-    assert_eq!(flown.outcome, Ok(()), "{:?}", flown.said);
-    let f = flown.observed.unwrap();
-    eprintln!("mock {f:?}, the observer's {observed:?}");
-    in_band(&f, observed).unwrap();
-}
-
 /// The re-planned field-rotary's two ArduCopter 4.5 SITL records (`tests/data/flights/`):
 /// followed as is, and with `--drag-per-s 0.445`.
 const REPLANNED_ROTARY: &str =
     include_str!("../../tests/data/flights/field-rotary-follow-arducopter45/plan.json");
+/// A rotary survey no test had planned before (`random_scenarios::survey_scenario(2, 380)`
+/// at the field's origin, `tests/data/flights/survey-2-follow-arducopter45/`), flown the
+/// same two ways.
+const SURVEY_2: &str =
+    include_str!("../../tests/data/flights/survey-2-follow-arducopter45/plan.json");
 
-/// The mock band on our own record followed with the drag given (`tests/data/flights/
-/// field-rotary-follow-drag-arducopter45/`: 0.453 m, 0.117 m, −0.102 s on ArduCopter 4.5
-/// SITL, 2026-12-25): the stream offset by the lag GUIDED's integral learns SITL's drag
-/// with (`fly/lag.rs`). The mock was not fitted to this flight.
+/// The mock band on our own `--follow` records of ArduCopter 4.5.0-dev SITL (2026-12-25,
+/// `--speedup 5`, judged by `sitl_observe.py`; plan, `--drag-per-s`, the observer's max,
+/// rms and arrival), none of which the mock was fitted to (its GUIDED to the December
+/// records; its attitude lag is ATC_INPUT_TC's, added after the first record with the
+/// drag given showed the departure the mock missed without it):
+/// - field-rotary re-planned under ArduCopter's defaults at margin 0.85, as is: 0.857 m,
+///   0.681 m, −25.98 s (the plan's loop past qF at 172.6 s is where the vehicle first
+///   comes within 2 m of it, in the mock too); with the drag given: 0.453 m, 0.117 m,
+///   −0.102 s;
+/// - survey 2, as is: 0.864 m, 0.692 m, −0.25 s; with the drag given: 0.439 m, 0.115 m,
+///   −0.103 s.
 #[test]
-fn the_replanned_rotary_followed_with_the_drag_given_is_in_the_mock_band() {
-    let observed = (0.453, 0.117, -0.102);
-    let flown = fly(Run {
-        plan: REPLANNED_ROTARY,
-        drag_per_s: 0.445,
-        ..Run::new(How::Follow, faults(1.0, 0.0))
-    });
-    assert_eq!(flown.outcome, Ok(()), "{:?}", flown.said);
-    let f = flown.observed.unwrap();
-    eprintln!("mock {f:?}, the observer's {observed:?}");
-    in_band(&f, observed).unwrap();
+fn our_own_followed_records_are_in_the_mock_band() {
+    let records = [
+        (REPLANNED_ROTARY, 0.0, (0.857, 0.681, -25.98)),
+        (REPLANNED_ROTARY, 0.445, (0.453, 0.117, -0.102)),
+        (SURVEY_2, 0.0, (0.864, 0.692, -0.25)),
+        (SURVEY_2, 0.445, (0.439, 0.115, -0.103)),
+    ];
+    let mut failed = Vec::new();
+    for (plan, drag_per_s, observed) in records {
+        let flown = fly(Run {
+            plan,
+            drag_per_s,
+            ..Run::new(How::Follow, faults(1.0, 0.0))
+        });
+        assert_eq!(flown.outcome, Ok(()), "{:?}", flown.said);
+        let f = flown.observed.unwrap();
+        eprintln!(
+            "drag {drag_per_s}: mock {:.3} m / {:.3} m / {:+.3} s, the observer's {observed:?}",
+            f.max_deviation_m,
+            f.rms_deviation_m,
+            f.arrival_error_s.unwrap_or(f64::NAN),
+        );
+        if let Err(e) = in_band(&f, observed) {
+            failed.push(format!("drag {drag_per_s}: {e}"));
+        }
+    }
+    assert!(failed.is_empty(), "{failed:#?}");
 }
 
 /// The band compares like with like: the observer's definitions as the mock's figures
 /// take them ([`super::flying::observed`]) give the judge's own figures on the judge's
-/// tracks of our two records, within its rounding and 10 Hz interpolation.
+/// tracks of our four records, within its rounding and 10 Hz interpolation.
 #[test]
 fn the_mocks_observer_figures_are_the_judges_on_its_own_tracks() {
-    let loaded = crate::plan::parse_plan_json(REPLANNED_ROTARY).unwrap();
-    let points = loaded.trajectory();
-    let plan = crate::system::Timed {
-        points_m: &points,
-        slot_s: loaded.scenario.slot_s(),
-    };
-    for (csv, judged) in [
+    macro_rules! track {
+        ($dir:literal, $csv:literal) => {
+            include_str!(concat!("../../tests/data/flights/", $dir, "/", $csv))
+        };
+    }
+    let (rotary, survey) = ("field-rotary", "survey 2");
+    for (name, plan, csv, judged) in [
         (
-            include_str!("../../tests/data/flights/field-rotary-follow-arducopter45/observer.csv"),
+            rotary,
+            REPLANNED_ROTARY,
+            track!("field-rotary-follow-arducopter45", "observer.csv"),
             (0.857, 0.681, -25.98),
         ),
         (
-            include_str!(
-                "../../tests/data/flights/field-rotary-follow-drag-arducopter45/observer.csv"
-            ),
+            rotary,
+            REPLANNED_ROTARY,
+            track!("field-rotary-follow-arducopter45", "observer-drag.csv"),
             (0.453, 0.117, -0.102),
         ),
+        (
+            survey,
+            SURVEY_2,
+            track!("survey-2-follow-arducopter45", "observer.csv"),
+            (0.864, 0.692, -0.25),
+        ),
+        (
+            survey,
+            SURVEY_2,
+            track!("survey-2-follow-arducopter45", "observer-drag.csv"),
+            (0.439, 0.115, -0.103),
+        ),
     ] {
+        let loaded = crate::plan::parse_plan_json(plan).unwrap();
+        let points = loaded.trajectory();
+        let plan = crate::system::Timed {
+            points_m: &points,
+            slot_s: loaded.scenario.slot_s(),
+        };
         // `t_s,east_m,north_m,alt_rel_m`, from the first row 2 m up (the judge's airborne).
         let rows: Vec<Vec<f64>> = csv
             .lines()
@@ -284,12 +313,12 @@ fn the_mocks_observer_figures_are_the_judges_on_its_own_tracks() {
         let up = rows.iter().position(|v| v[3] > 2.0).unwrap();
         let track: Vec<[f64; 3]> = rows[up..].iter().map(|v| [v[0], v[1], v[2]]).collect();
         let f = super::flying::observed(&track, plan).unwrap();
-        eprintln!("{f:?} against {judged:?}");
-        assert!((f.max_deviation_m - judged.0).abs() <= 0.01, "{f:?}");
-        assert!((f.rms_deviation_m - judged.1).abs() <= 0.01, "{f:?}");
+        let case = format!("{name}: {f:?} against {judged:?}");
+        assert!((f.max_deviation_m - judged.0).abs() <= 0.01, "{case}");
+        assert!((f.rms_deviation_m - judged.1).abs() <= 0.01, "{case}");
         assert!(
             (f.arrival_error_s.unwrap() - judged.2).abs() <= 0.05,
-            "{f:?}"
+            "{case}"
         );
     }
 }
