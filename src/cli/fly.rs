@@ -30,6 +30,7 @@ use mavplan::fly::limits::{Peaks, DEFAULT_SHARE};
 use mavplan::fly::mission::agree;
 use mavplan::fly::pace::Gains;
 use mavplan::fly::path::PlannedPath;
+use mavplan::fly::pull::Pull;
 use mavplan::formats::{self, Document, Format};
 use mavplan::geo::LocalFrame;
 use mavplan::link::flying::{self, Held};
@@ -74,6 +75,12 @@ pub struct FlyArgs {
     /// 1.5 m/s). 0 sends the reference as it is.
     #[arg(long, default_value_t = 0.0, value_parser = parse_drag, requires = "follow")]
     pub drag_per_s: f64,
+    /// With `--follow`: move each target on by this share of the vehicle's last reported
+    /// error from the plan (at most 2 m): the autopilot's position gain raised by that
+    /// share without setting a parameter (PX4 SIH: 2, its estimate wandering against
+    /// MPC_XY_P 0.95 /s). 0 streams the reference alone.
+    #[arg(long, default_value_t = 0.0, value_parser = parse_pull, requires = "follow")]
+    pub pull: f64,
     /// How long to wait for the pilot to start (or for arming to be allowed), seconds.
     #[arg(long, default_value_t = 600.0, value_parser = parse_wait)]
     pub wait_s: f64,
@@ -118,6 +125,10 @@ fn parse_drag(text: &str) -> Result<f64, String> {
         |v| (0.0..=10.0).contains(&v),
         "a drag of 0 to 10 per second",
     )
+}
+
+fn parse_pull(text: &str) -> Result<f64, String> {
+    parse_number(text, |v| (0.0..=3.0).contains(&v), "a share of 0 to 3")
 }
 
 fn parse_speed(text: &str) -> Result<f64, String> {
@@ -405,6 +416,7 @@ pub fn run(args: FlyArgs) -> anyhow::Result<()> {
             },
             watch_fence: !loaded.scenario.fence.is_empty(),
             drag_per_s: args.drag_per_s,
+            pull: Pull { share: args.pull },
         };
         let mut flight = Flight::new(config, Instant::now());
         let mut csv = Csv::create(args.out.join("flight.csv"))?;

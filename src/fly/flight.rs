@@ -113,6 +113,9 @@ pub struct Config {
     /// stream is offset by the lag GUIDED's velocity integral learns it with
     /// ([`crate::fly::lag`]).
     pub drag_per_s: f64,
+    /// Following: the share of the vehicle's reported error each target is moved on by
+    /// (`--pull`).
+    pub pull: super::pull::Pull,
 }
 
 #[derive(Debug, Clone)]

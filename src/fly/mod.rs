@@ -4,7 +4,8 @@
 //! Owns the vocabulary between the flight and the link ([`Telemetry`] in, [`Command`] out,
 //! both free of MAVLink's spelling), the planned path ([`path`]), the mission's agreement
 //! with the plan ([`mission`]), the causal time zero ([`zero`]), the speed controller
-//! ([`pace`]), the setpoint stream ([`follow`]) and its drag lag ([`lag`]), parameter reads ([`params`]), the plan
+//! ([`pace`]), the setpoint stream ([`follow`]), its drag lag ([`lag`]) and its own position loop
+//! ([`pull`]), parameter reads ([`params`]), the plan
 //! against the vehicle's limits ([`limits`]) and the sequence from take-off to qF
 //! ([`flight`]). Must not: open sockets, read the clock, print or set a parameter; the link's
 //! [`crate::link::flying`] drives it (and its tests fly it against the flying mock's
@@ -20,6 +21,7 @@ pub mod mission;
 pub mod pace;
 pub mod params;
 pub mod path;
+pub mod pull;
 pub mod zero;
 
 #[cfg(test)]

@@ -226,6 +226,8 @@ pub(super) struct Run {
     pub(super) fence: Option<fn(&LocalFrame, &[crate::plane::Point]) -> Geofence>,
     /// `--drag-per-s`.
     pub(super) drag_per_s: f64,
+    /// `--pull`.
+    pub(super) pull: f64,
     /// Setpoints go out as ad8b782's stream sent them (`ad8b782.rs`), which the follow
     /// records were flown with.
     pub(super) ad8b782_stream: bool,
@@ -249,6 +251,7 @@ impl Run {
             gains: Gains::default(),
             fence: None,
             drag_per_s: 0.0,
+            pull: 0.0,
             ad8b782_stream: false,
         }
     }
@@ -343,6 +346,7 @@ pub(super) fn fly(run: Run) -> Flown {
         },
         watch_fence: run.fence.is_some(),
         drag_per_s: run.drag_per_s,
+        pull: crate::fly::pull::Pull { share: run.pull },
     };
     let t0 = Instant::now();
     let mut mock = Mock::new(vehicle, mission.items(), t0);

@@ -301,3 +301,35 @@ fn an_unanswered_gain_is_named_and_nothing_is_armed() {
     );
     assert!(!flown.armed);
 }
+
+/// `--pull` moves each target on by its share of the vehicle's last reported error: PX4's
+/// velocity integral, learning SIH's drag (not given here), leaves the mock's vehicle
+/// about 0.6 m behind after the run-up; the stream's own loop takes a share of that, and
+/// stays stable.
+#[test]
+fn the_pull_takes_a_share_of_the_error_the_vehicle_leaves() {
+    let flown = |pull: f64| {
+        let flown = fly(Run {
+            autopilot: Autopilot::Px4,
+            pull,
+            ..Run::new(
+                How::Follow,
+                Faults {
+                    ekf_origin: EkfOrigin::Unset,
+                    ..Faults::default()
+                },
+            )
+        });
+        assert_eq!(flown.outcome, Ok(()), "{:?}", flown.said);
+        flown.truth.unwrap()
+    };
+    let (plain, pulled) = (flown(0.0), flown(1.0));
+    eprintln!("plain {plain:?}\npulled {pulled:?}");
+    assert!(plain.max_deviation_m > 0.4, "{plain:?}");
+    assert!(
+        pulled.max_deviation_m <= 0.7 * plain.max_deviation_m,
+        "{pulled:?} against {plain:?}"
+    );
+    assert!(pulled.rms_deviation_m < plain.rms_deviation_m, "{pulled:?}");
+    assert!(pulled.arrival_error_s.unwrap().abs() <= 0.1, "{pulled:?}");
+}

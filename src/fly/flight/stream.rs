@@ -11,6 +11,7 @@ use crate::fly::follow::Target;
 use crate::fly::{Command, Fix, Place, Setpoint};
 use crate::geo::{ardupilot_ned_m, Geodetic};
 use crate::mission::Autopilot;
+use crate::plane::{along, sub};
 
 /// How far ahead of the position report a target is stamped and computed for, seconds.
 fn lead_s(family: Autopilot) -> f64 {
@@ -40,10 +41,13 @@ impl Flight {
         self.measure(sample);
         let t = fix.time_s + lead_s(family(&self.config));
         let target = self.follow.at(t - t0);
-        let target = match &self.lag {
+        let mut target = match &self.lag {
             Some(lag) => lag.corrected(t - t0, target),
             None => target,
         };
+        let there = self.follow.at(fix.time_s - t0).position_m;
+        let nudge = self.config.pull.nudge(sub(there, sample.position_m));
+        target.position_m = along(target.position_m, nudge, 1.0);
         self.stream(t, &target);
         sample.commanded_mps = Some(crate::plane::norm(target.velocity_mps));
     }
