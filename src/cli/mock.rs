@@ -98,6 +98,11 @@ pub struct MockArgs {
     /// units, e.g. ANGLE_MAX=1000); repeatable. By default each firmware's defaults.
     #[arg(long, value_name = "NAME=VALUE", value_parser = parse_param, requires = "fly")]
     pub param: Vec<(String, f64)>,
+    /// Flying (ArduCopter): answer PARAM_REQUEST_READ by ArduCopter 4.7's renamed
+    /// parameters (ATC_ANGLE_MAX in degrees, PSC_JERK_NE, PSC_NE_POS_P, PSC_NE_VEL_P,
+    /// PSC_NE_VEL_I), leaving the old names unanswered; `--param` takes the old names.
+    #[arg(long, requires = "fly", conflicts_with = "px4")]
+    pub renamed_params: bool,
     /// Write the stored mission as mission.json here after every change.
     #[arg(long)]
     pub dump: Option<PathBuf>,
@@ -203,6 +208,7 @@ pub fn mock(args: MockArgs) -> anyhow::Result<()> {
             gps_fix_after: Duration::from_secs_f64(args.gps_fix_s),
             denied: args.deny_command.clone(),
             params,
+            renamed_params: args.renamed_params,
             battery: BatteryConfig {
                 reported: match args.battery_report {
                     BatteryReport::Autopilot => Reported::AsAutopilot,

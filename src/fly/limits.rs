@@ -2,9 +2,11 @@
 //! is flown in, what each allows, and what a plan beyond a share of it needs changed.
 //!
 //! ArduCopter, followed in GUIDED: acceleration against g·tan(lean), lean = PSC_ANGLE_MAX
-//! (degrees) when > 0, else ANGLE_MAX (centidegrees), which bounds the total (the stream
+//! (degrees) when > 0, else ANGLE_MAX (centidegrees; ATC_ANGLE_MAX in degrees on 4.7),
+//! which bounds the total (the stream
 //! sends the acceleration as feed-forward, so WPNAV_ACCEL, which bounds only the
-//! correction toward the target, does not carry it); jerk against PSC_JERK_XY. ArduCopter in AUTO: WPNAV_SPEED, WPNAV_ACCEL,
+//! correction toward the target, does not carry it); jerk against PSC_JERK_XY (4.7:
+//! PSC_JERK_NE). ArduCopter in AUTO: WPNAV_SPEED, WPNAV_ACCEL,
 //! WPNAV_JERK. PX4 OFFBOARD: MPC_XY_VEL_MAX and g·tan(MPC_TILTMAX_AIR); PX4 AUTO:
 //! MPC_XY_VEL_MAX, MPC_ACC_HOR, MPC_JERK_AUTO. Must not: read or write parameters (the
 //! flight reads them through [`super::params`]; nothing here sets one).
@@ -121,6 +123,16 @@ const ANGLE_MAX: Bound = Bound {
     scale: Scale::Lean { deg: 0.01 },
     step: 1.0,
 };
+/// ArduCopter 4.7's names for ANGLE_MAX (now in degrees) and PSC_JERK_XY
+/// ([`crate::wire::renamed`]).
+const ATC_ANGLE_MAX: Bound = Bound {
+    param: "ATC_ANGLE_MAX",
+    quantity: Quantity::Acceleration,
+    unit: "deg",
+    scale: Scale::Lean { deg: 1.0 },
+    step: 0.1,
+};
+const PSC_JERK_NE: Bound = linear("PSC_JERK_NE", Quantity::Jerk, "m/s³", 1.0);
 const PSC_ANGLE_MAX: Bound = Bound {
     param: "PSC_ANGLE_MAX",
     quantity: Quantity::Acceleration,
@@ -162,12 +174,20 @@ pub fn params(family: Autopilot, how: How) -> &'static [&'static str] {
 fn bounds(family: Autopilot, how: How, values: &Values) -> Vec<Bound> {
     match (family, how) {
         (Autopilot::ArduPilot, How::Follow) => {
+            // Whichever name the vehicle answered (4.7's, or the one before).
             let lean = if values.get("PSC_ANGLE_MAX").is_some_and(|v| v > 0.0) {
                 PSC_ANGLE_MAX
+            } else if values.get(ATC_ANGLE_MAX.param).is_some() {
+                ATC_ANGLE_MAX
             } else {
                 ANGLE_MAX
             };
-            vec![lean, PSC_JERK_XY]
+            let jerk = if values.get(PSC_JERK_NE.param).is_some() {
+                PSC_JERK_NE
+            } else {
+                PSC_JERK_XY
+            };
+            vec![lean, jerk]
         }
         (Autopilot::ArduPilot, _) => vec![WPNAV_SPEED, WPNAV_ACCEL, WPNAV_JERK],
         (Autopilot::Px4, How::Follow) => vec![MPC_XY_VEL_MAX, MPC_TILTMAX_AIR],

@@ -1,6 +1,7 @@
 //! Reading the vehicle's parameters by name as a sans-IO piece: PARAM_REQUEST_READ
-//! (param_index −1) for each name, asked again every [`RESEND`] until it is answered or
-//! [`TRIES`] asks are spent, on the caller's `now`.
+//! (param_index −1) for each name (and for the name ArduCopter 4.7 gave it, if renamed),
+//! asked again every [`RESEND`] until it is answered or [`TRIES`] asks are spent, on the
+//! caller's `now`.
 //!
 //! What the flight reads the vehicle's limits with ([`super::limits`]); any other check
 //! before arming (a fence's FENCE_TYPE, FENCE_ACTION or GF_ACTION) reads its own names the
@@ -10,6 +11,8 @@
 //! re-tuned.
 
 use std::time::{Duration, Instant};
+
+use crate::wire::renamed::renamed;
 
 /// An unanswered name is asked again after this.
 pub const RESEND: Duration = Duration::from_secs(1);
@@ -25,13 +28,35 @@ impl Values {
     pub fn get(&self, name: &str) -> Option<f64> {
         self.0.iter().find(|(n, _)| *n == name).map(|&(_, v)| v)
     }
+
+    /// The value read for `name` or, on ArduCopter 4.7, for its new name, in the old
+    /// name's units ([`crate::wire::renamed`]).
+    pub fn either(&self, name: &str) -> Option<f64> {
+        self.get(name).or_else(|| {
+            let r = renamed(name)?;
+            self.get(r.since).map(|v| v / r.since_per_before)
+        })
+    }
 }
 
-/// One name being read.
+/// `names` for a message, each with the name ArduCopter 4.7 gave it: "ANGLE_MAX (or
+/// ATC_ANGLE_MAX), WPNAV_SPEED".
+pub fn spelled(names: &[&str]) -> String {
+    let one = |n: &&str| match renamed(n) {
+        Some(r) => format!("{n} (or {})", r.since),
+        None => (*n).to_string(),
+    };
+    names.iter().map(one).collect::<Vec<_>>().join(", ")
+}
+
+/// One name being read, with the name ArduCopter 4.7 gave it, if renamed: both are asked,
+/// and whichever is answered is the value.
 #[derive(Debug, Clone, PartialEq)]
 struct Wanted {
     name: &'static str,
-    value: Option<f64>,
+    since: Option<&'static str>,
+    /// The name answered, and its value.
+    value: Option<(&'static str, f64)>,
     sent_at: Option<Instant>,
     tries: u32,
 }
@@ -64,6 +89,7 @@ impl Reads {
                 .iter()
                 .map(|&name| Wanted {
                     name,
+                    since: renamed(name).map(|r| r.since),
                     value: None,
                     sent_at: None,
                     tries: 0,
@@ -82,6 +108,7 @@ impl Reads {
                 w.sent_at = Some(now);
                 w.tries += 1;
                 due.push(w.name);
+                due.extend(w.since);
             }
         }
         due
@@ -89,9 +116,13 @@ impl Reads {
 
     /// Takes a PARAM_VALUE; false when `name` is not one being read.
     pub fn answer(&mut self, name: &str, value: f64) -> bool {
-        match self.wanted.iter_mut().find(|w| w.name == name) {
-            Some(w) => {
-                w.value = Some(value);
+        let found = self.wanted.iter_mut().find_map(|w| {
+            let asked = [Some(w.name), w.since].into_iter().flatten();
+            asked.into_iter().find(|n| *n == name).map(|n| (w, n))
+        });
+        match found {
+            Some((w, n)) => {
+                w.value = Some((n, value));
                 true
             }
             None => false,
@@ -104,12 +135,7 @@ impl Reads {
         if self.wanted.iter().any(|w| w.value.is_none() && !spent(w)) {
             return Progress::Reading;
         }
-        let values = Values(
-            self.wanted
-                .iter()
-                .filter_map(|w| Some((w.name, w.value?)))
-                .collect(),
-        );
+        let values = Values(self.wanted.iter().filter_map(|w| w.value).collect());
         let missing: Vec<&'static str> = self
             .wanted
             .iter()

@@ -179,6 +179,8 @@ pub(super) struct Faults {
     pub(super) unanswered: Vec<&'static str>,
     /// Where the vehicle's EKF origin is.
     pub(super) ekf_origin: EkfOrigin,
+    /// The vehicle answers by ArduCopter 4.7's renamed parameters.
+    pub(super) renamed_params: bool,
 }
 
 impl Default for Faults {
@@ -194,6 +196,7 @@ impl Default for Faults {
             params: Vec::new(),
             unanswered: Vec::new(),
             ekf_origin: EkfOrigin::Home,
+            renamed_params: false,
         }
     }
 }
@@ -323,6 +326,7 @@ pub(super) fn fly(run: Run) -> Flown {
         denied_modes: faults.denied_modes.clone(),
         battery: faults.battery,
         ekf_origin: faults.ekf_origin,
+        renamed_params: faults.renamed_params,
         ..SimConfig::new(autopilot, home)
     };
     let vehicle_frame = frame_at(home);

@@ -70,7 +70,17 @@ fn the_ad8b782_rotary_plan_paced_is_refused_against_arducopters_defaults() {
 #[test]
 fn followed_on_arducopter_the_lean_and_psc_jerk_xy_bound_it() {
     let lean = rotary(Autopilot::ArduPilot, How::Follow, &[("ANGLE_MAX", 1000.0)]);
-    assert_eq!(lean.asked, ["PSC_JERK_XY", "ANGLE_MAX", "PSC_ANGLE_MAX"]);
+    // Each renamed one under its 4.7 name too; answered by the old name, asked once.
+    assert_eq!(
+        lean.asked,
+        [
+            "PSC_JERK_XY",
+            "PSC_JERK_NE",
+            "ANGLE_MAX",
+            "ATC_ANGLE_MAX",
+            "PSC_ANGLE_MAX"
+        ]
+    );
     let (names, text) = refused(&lean);
     assert_eq!(names, ["ANGLE_MAX"], "{text}");
     assert!(
@@ -85,6 +95,43 @@ fn followed_on_arducopter_the_lean_and_psc_jerk_xy_bound_it() {
         let (names, text) = refused(&rotary(Autopilot::ArduPilot, How::Follow, params));
         assert_eq!(names, named, "{params:?}: {text}");
     }
+}
+
+/// ArduCopter 4.7 renamed ANGLE_MAX (centidegrees) to ATC_ANGLE_MAX (degrees) and
+/// PSC_JERK_XY to PSC_JERK_NE, and leaves a read by the old name unanswered: the flight
+/// reads whichever is answered and names the vehicle's own parameter, in its own units.
+#[test]
+fn on_arducopter_4_7s_names_the_renamed_bounds_and_gains_are_read() {
+    let flown = |params: Params, drag_per_s: f64| {
+        fly(Run {
+            plan: ROTARY_AD8B782,
+            drag_per_s,
+            faults: Faults {
+                params: params.to_vec(),
+                renamed_params: true,
+                ..Faults::default()
+            },
+            ..Run::new(How::Follow, Faults::default())
+        })
+    };
+    let (names, text) = refused(&flown(&[("ANGLE_MAX", 1000.0)], 0.0));
+    assert_eq!(names, ["ATC_ANGLE_MAX"], "{text}");
+    assert!(
+        text.contains("ATC_ANGLE_MAX = 10 deg (plan 2.5 m/s²): allows 1.73 m/s²"),
+        "{text}"
+    );
+    let (names, text) = refused(&flown(&[("PSC_JERK_XY", 2.0)], 0.0));
+    assert_eq!(names, ["PSC_JERK_NE"], "{text}");
+    // The gains too, under their new names, when the drag is given.
+    let gains = flown(&[("ANGLE_MAX", 1000.0)], 0.445);
+    for name in ["PSC_NE_POS_P", "PSC_NE_VEL_P", "PSC_NE_VEL_I"] {
+        assert!(gains.asked.iter().any(|a| a == name), "{:?}", gains.asked);
+    }
+    assert!(
+        gains.said.iter().any(|s| s.contains("lag predicted")),
+        "{:?}",
+        gains.said
+    );
 }
 
 /// PX4: its defaults allow the plan in AUTO (12 m/s, 3 m/s², 4 m/s³) and OFFBOARD; each

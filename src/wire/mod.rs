@@ -2,7 +2,8 @@
 //! over the crate's raw frames ([`frame`]) and signing ([`signing`]), flight modes as
 //! autopilots number them ([`mode`]), what ArduPilot and PX4 do to a mission's spelling
 //! ([`spelling`]), the mission protocol's core (peers, errors, settings: [`protocol`]),
-//! what they do to fence and rally items ([`zones`]), and a socket connection with no
+//! what they do to fence and rally items ([`zones`]), ArduCopter 4.7's renamed parameters
+//! ([`renamed`]), and a socket connection with no
 //! operation of its own ([`connection`]).
 //!
 //! The ground station ([`crate::link`]) and the mock autopilot ([`crate::mock`]) each use
@@ -15,6 +16,7 @@ pub mod connection;
 pub mod frame;
 pub mod mode;
 pub mod protocol;
+pub mod renamed;
 pub mod signing;
 pub mod spelling;
 pub mod zones;

@@ -75,7 +75,7 @@ pub enum FlyError {
         exceeded: Vec<Exceeded>,
     },
     /// The vehicle did not answer for some of the parameters that bound the mode.
-    #[error("the vehicle did not answer PARAM_REQUEST_READ for {} ({TRIES} asks, {} s apart); not arming without its limits (--no-limit-check flies without them)", .missing.join(", "), RESEND.as_secs())]
+    #[error("the vehicle did not answer PARAM_REQUEST_READ for {} ({TRIES} asks, {} s apart); not arming without its limits (--no-limit-check flies without them)", crate::fly::params::spelled(.missing), RESEND.as_secs())]
     ParamsUnanswered { missing: Vec<&'static str> },
     /// The vehicle sent no EKF origin: ArduCopter's LOCAL_NED targets are relative to it.
     #[error("the vehicle sent no GPS_GLOBAL_ORIGIN ({}); LOCAL_NED targets are relative to the EKF origin: no origin, no follow", match .refused { Some(r) => format!("MAV_CMD_REQUEST_MESSAGE 49 answered MAV_RESULT {r}"), None => format!("asked {} times, 1.5 s apart, with MAV_CMD_REQUEST_MESSAGE 49", .asks) })]

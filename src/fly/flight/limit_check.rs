@@ -66,6 +66,7 @@ impl Flight {
         } = self.config.limits;
         let (family, how) = (family(&self.config), self.config.how);
         let mode = mode_name(family, how);
+        let mut partial = false;
         let values = match progress {
             Progress::Reading => return,
             Progress::Read(values) => values,
@@ -76,8 +77,9 @@ impl Flight {
             Progress::Unanswered { missing, values } => {
                 self.say(format!(
                     "--no-limit-check: the vehicle did not answer for {}; flying without them",
-                    missing.join(", ")
+                    crate::fly::params::spelled(&missing)
                 ));
+                partial = true;
                 values
             }
         };
@@ -89,7 +91,11 @@ impl Flight {
         }
         let exceeded = check(family, how, &values, &peaks, share);
         let pct = 100.0 * share;
-        if exceeded.is_empty() {
+        if exceeded.is_empty() && partial {
+            self.say(format!(
+                "the plan is within {pct:.0}% of the limits the vehicle answered for in {mode}"
+            ));
+        } else if exceeded.is_empty() {
             self.say(format!(
                 "the plan is within {pct:.0}% of the vehicle's limits in {mode}"
             ));
@@ -124,7 +130,7 @@ impl Flight {
     /// Predicts the stream's drag lag through the gains read (ArduCopter's defaults for
     /// any not answered under `--no-limit-check`), and says how large it is.
     fn predict_lag(&mut self, values: &Values) {
-        let gain = |name: &str, or: f64| values.get(name).unwrap_or(or);
+        let gain = |name: &str, or: f64| values.either(name).unwrap_or(or);
         let gains = Gains {
             position: gain(GAIN_PARAMS[0], 1.0),
             velocity: gain(GAIN_PARAMS[1], 2.0),

@@ -98,6 +98,10 @@ pub struct SimConfig {
     pub battery: BatteryConfig,
     /// The parameters PARAM_REQUEST_READ is answered from (by default the firmware's).
     pub params: Vec<Param>,
+    /// PARAM_REQUEST_READ is answered by ArduCopter 4.7's names where it renamed one
+    /// (ATC_ANGLE_MAX in degrees, PSC_JERK_NE, PSC_NE_POS_P, …), and the old names go
+    /// unanswered, as on 4.7 ([`crate::wire::renamed`]).
+    pub renamed_params: bool,
     /// Where the EKF's origin is (LOCAL_NED targets are relative to it).
     pub ekf_origin: EkfOrigin,
 }
@@ -124,6 +128,7 @@ impl SimConfig {
             denied_modes: Vec::new(),
             battery: BatteryConfig::default(),
             params: params::defaults(autopilot),
+            renamed_params: false,
             ekf_origin: EkfOrigin::Home,
         }
     }

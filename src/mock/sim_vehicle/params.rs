@@ -15,6 +15,7 @@ use crate::convert::vehicle::Vehicle;
 use crate::convert::wpnav::Shaping;
 use crate::mission::Autopilot;
 use crate::wire::protocol::Peer;
+use crate::wire::renamed::ARDUCOPTER_4_7;
 
 /// One parameter: its name, type and value in the vehicle's units.
 #[derive(Debug, Clone, PartialEq)]
@@ -170,18 +171,33 @@ impl SimVehicle {
     /// parameter the table lacks (as ArduPilot: no answer).
     pub(super) fn read_param(&mut self, from: Peer, r: &PARAM_REQUEST_READ_DATA) {
         let params = &self.config.params;
-        let found = match r.param_index {
-            -1 => {
-                let name = r.param_id.to_str().unwrap_or("");
-                params.iter().position(|p| p.name == name)
-            }
-            i => usize::try_from(i).ok().filter(|&i| i < params.len()),
+        let asked = r.param_id.to_str().unwrap_or("");
+        // On 4.7's names: a renamed one is the old one's value in the new units.
+        let rename = ARDUCOPTER_4_7
+            .iter()
+            .find(|n| self.config.renamed_params && (n.since == asked || n.before == asked));
+        let found = match (r.param_index, rename) {
+            (-1, Some(n)) if n.before == asked => None,
+            (-1, Some(n)) => params.iter().position(|p| p.name == n.before),
+            (-1, None) => params.iter().position(|p| p.name == asked),
+            (i, _) => usize::try_from(i).ok().filter(|&i| i < params.len()),
         };
         let Some(index) = found else {
             tracing::debug!(id = ?r.param_id.to_str(), r.param_index, "no such parameter");
             return;
         };
-        let p = &params[index];
+        let renamed;
+        let p = match rename {
+            Some(n) if r.param_index == -1 => {
+                renamed = Param {
+                    name: n.since.into(),
+                    kind: MavParamType::MAV_PARAM_TYPE_REAL32,
+                    value: params[index].value * n.since_per_before,
+                };
+                &renamed
+            }
+            _ => &params[index],
+        };
         let msg = MavMessage::PARAM_VALUE(PARAM_VALUE_DATA {
             param_value: encoded(p, self.config.autopilot),
             param_count: u16::try_from(params.len()).unwrap_or(u16::MAX),
