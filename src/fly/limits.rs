@@ -112,44 +112,31 @@ const fn linear(param: &'static str, quantity: Quantity, unit: &'static str, si:
     }
 }
 
+/// A lean angle of the value times `deg` degrees, bounding the acceleration as g·tan(lean).
+const fn lean(param: &'static str, unit: &'static str, deg: f64, step: f64) -> Bound {
+    Bound {
+        param,
+        quantity: Quantity::Acceleration,
+        unit,
+        scale: Scale::Lean { deg },
+        step,
+    }
+}
+
 const WPNAV_SPEED: Bound = linear("WPNAV_SPEED", Quantity::Speed, "cm/s", 0.01);
 const WPNAV_ACCEL: Bound = linear("WPNAV_ACCEL", Quantity::Acceleration, "cm/s²", 0.01);
 const WPNAV_JERK: Bound = linear("WPNAV_JERK", Quantity::Jerk, "m/s³", 1.0);
 const PSC_JERK_XY: Bound = linear("PSC_JERK_XY", Quantity::Jerk, "m/s³", 1.0);
-const ANGLE_MAX: Bound = Bound {
-    param: "ANGLE_MAX",
-    quantity: Quantity::Acceleration,
-    unit: "cdeg",
-    scale: Scale::Lean { deg: 0.01 },
-    step: 1.0,
-};
+const ANGLE_MAX: Bound = lean("ANGLE_MAX", "cdeg", 0.01, 1.0);
 /// ArduCopter 4.7's names for ANGLE_MAX (now in degrees) and PSC_JERK_XY
 /// ([`crate::wire::renamed`]).
-const ATC_ANGLE_MAX: Bound = Bound {
-    param: "ATC_ANGLE_MAX",
-    quantity: Quantity::Acceleration,
-    unit: "deg",
-    scale: Scale::Lean { deg: 1.0 },
-    step: 0.1,
-};
+const ATC_ANGLE_MAX: Bound = lean("ATC_ANGLE_MAX", "deg", 1.0, 0.1);
 const PSC_JERK_NE: Bound = linear("PSC_JERK_NE", Quantity::Jerk, "m/s³", 1.0);
-const PSC_ANGLE_MAX: Bound = Bound {
-    param: "PSC_ANGLE_MAX",
-    quantity: Quantity::Acceleration,
-    unit: "deg",
-    scale: Scale::Lean { deg: 1.0 },
-    step: 0.1,
-};
+const PSC_ANGLE_MAX: Bound = lean("PSC_ANGLE_MAX", "deg", 1.0, 0.1);
 const MPC_XY_VEL_MAX: Bound = linear("MPC_XY_VEL_MAX", Quantity::Speed, "m/s", 1.0);
 const MPC_ACC_HOR: Bound = linear("MPC_ACC_HOR", Quantity::Acceleration, "m/s²", 1.0);
 const MPC_JERK_AUTO: Bound = linear("MPC_JERK_AUTO", Quantity::Jerk, "m/s³", 1.0);
-const MPC_TILTMAX_AIR: Bound = Bound {
-    param: "MPC_TILTMAX_AIR",
-    quantity: Quantity::Acceleration,
-    unit: "deg",
-    scale: Scale::Lean { deg: 1.0 },
-    step: 0.1,
-};
+const MPC_TILTMAX_AIR: Bound = lean("MPC_TILTMAX_AIR", "deg", 1.0, 0.1);
 
 /// The mode a plan flown `how` on `family` is in.
 pub fn mode_name(family: Autopilot, how: How) -> &'static str {
