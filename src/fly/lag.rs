@@ -80,6 +80,53 @@ impl Loop {
     }
 }
 
+/// The correction's smoothing time constant, seconds: where the turns reverse, the error
+/// swings from one side to the other in about 2 s, and the correction's own acceleration
+/// there would take lean the turn needs; a steady turn (0.25 rad/s) keeps 94% of it.
+const SMOOTH_S: f64 = 1.0;
+
+/// `errors` (kept every `KEEP_EVERY` steps) with their positions smoothed forward and back
+/// (zero phase: a first-order filter of [`SMOOTH_S`] each way), and the velocity and
+/// acceleration those positions have.
+fn smoothed(errors: &[Target]) -> Vec<Target> {
+    if errors.is_empty() {
+        return Vec::new();
+    }
+    let dt = STEP_S * KEEP_EVERY as f64;
+    let k = dt / (SMOOTH_S + dt);
+    let mut p: Vec<[f64; 2]> = errors.iter().map(|e| e.position_m).collect();
+    for pass in 0..2 {
+        let mut last = if pass == 0 { p[0] } else { p[p.len() - 1] };
+        let mut at = |x: &mut [f64; 2]| {
+            last = along(last, sub(*x, last), k);
+            *x = last;
+        };
+        if pass == 0 {
+            p.iter_mut().for_each(&mut at);
+        } else {
+            p.iter_mut().rev().for_each(&mut at);
+        }
+    }
+    let n = p.len();
+    let rate = |i: usize, q: &[[f64; 2]]| {
+        let (a, b) = (i.saturating_sub(1), (i + 1).min(n - 1));
+        let span = (b - a) as f64 * dt;
+        if span > 0.0 {
+            along([0.0; 2], sub(q[b], q[a]), 1.0 / span)
+        } else {
+            [0.0; 2]
+        }
+    };
+    let v: Vec<[f64; 2]> = (0..n).map(|i| rate(i, &p)).collect();
+    (0..n)
+        .map(|i| Target {
+            position_m: p[i],
+            velocity_mps: v[i],
+            acceleration_mps2: rate(i, &v),
+        })
+        .collect()
+}
+
 /// The error the vehicle is predicted to fly with at each plan time: position, velocity
 /// and acceleration less the target's.
 #[derive(Debug, Clone, PartialEq)]
@@ -94,6 +141,17 @@ impl Lag {
     /// Flies `follow` from its start through `gains` over an airframe of linear drag
     /// `drag_per_s` (1/s), from a hover at the stream's first target.
     pub fn predict(follow: &Follow, gains: Gains, drag_per_s: f64) -> Self {
+        // Smoothed on either side of the stream's end, where the stream itself jumps to a
+        // hold: a settle after it must not leak back into the flight before it.
+        let raw = Self::flown(follow, gains, drag_per_s);
+        let (moving, settling) = raw.errors.split_at(raw.moving);
+        let mut errors = smoothed(moving);
+        errors.extend(smoothed(settling));
+        Self { errors, ..raw }
+    }
+
+    /// The error as flown through the loop, before smoothing.
+    fn flown(follow: &Follow, gains: Gains, drag_per_s: f64) -> Self {
         let from_s = follow.starts_at_s();
         let steps = ((follow.ends_at_s() + SETTLE_S - from_s) / STEP_S).ceil() as usize;
         let mut vehicle = Loop::hovering(follow.at(from_s), gains, drag_per_s);
@@ -187,7 +245,7 @@ mod tests {
     #[test]
     fn on_a_steady_turn_the_predicted_lag_is_the_loops_steady_state() {
         let (follow, c) = (circle(), 0.445);
-        let lag = Lag::predict(&follow, GAINS, c);
+        let lag = Lag::flown(&follow, GAINS, c);
         // e = x − r on r = R·e^{jωt}: E = −c·jω·R / (Kv·Kp + Ki − ω² + jω(Kv + c) + Ki·Kp/jω).
         let t = 300.0;
         let r = follow.at(t);
@@ -206,6 +264,38 @@ mod tests {
         let outward = dot(e.position_m, r.position_m) / (got * radius);
         assert!(outward > 0.7, "{outward}");
         assert!((0.75..0.95).contains(&got), "{got} m");
+    }
+
+    #[test]
+    fn smoothing_keeps_a_steady_turns_lag_and_damps_a_fast_swing() {
+        // An error turning at ω is kept as about 1/(1 + (ω·SMOOTH_S)²) (one first-order
+        // pass each way), its acceleration the position's, ω² times it.
+        let dt = STEP_S * KEEP_EVERY as f64;
+        for w in [0.25_f64, 1.5] {
+            let errors: Vec<Target> = (0..20_000)
+                .map(|k| {
+                    let a = w * dt * f64::from(k);
+                    Target {
+                        position_m: [a.cos(), a.sin()],
+                        velocity_mps: [0.0; 2],
+                        acceleration_mps2: [0.0; 2],
+                    }
+                })
+                .collect();
+            let kept = smoothed(&errors)[10_000];
+            // The discrete filter's gain k / (1 − (1 − k)·e^{−jω·dt}), squared for two passes.
+            let k = dt / (SMOOTH_S + dt);
+            let (re, im) = (1.0 - (1.0 - k) * (w * dt).cos(), (1.0 - k) * (w * dt).sin());
+            let expected = k * k / (re * re + im * im);
+            assert!((expected * (1.0 + (w * SMOOTH_S).powi(2)) - 1.0).abs() < 0.02);
+            let got = norm(kept.position_m);
+            assert!(
+                (got / expected - 1.0).abs() < 0.01,
+                "ω {w}: {got} against {expected}"
+            );
+            let accel = norm(kept.acceleration_mps2);
+            assert!((accel / (w * w * got) - 1.0).abs() < 0.01, "ω {w}: {accel}");
+        }
     }
 
     #[test]

@@ -227,17 +227,17 @@ const SURVEY_2: &str =
 /// drag given showed the departure the mock missed without it):
 /// - field-rotary re-planned under ArduCopter's defaults at margin 0.85, as is: 0.857 m,
 ///   0.681 m, −25.98 s (the plan's loop past qF at 172.6 s is where the vehicle first
-///   comes within 2 m of it, in the mock too); with the drag given: 0.453 m, 0.117 m,
-///   −0.102 s;
-/// - survey 2, as is: 0.864 m, 0.692 m, −0.25 s; with the drag given: 0.439 m, 0.115 m,
-///   −0.103 s.
+///   comes within 2 m of it, in the mock too); with the drag given (today's stream, its
+///   correction smoothed): 0.421 m, 0.157 m, −0.124 s;
+/// - survey 2, as is: 0.864 m, 0.692 m, −0.25 s; with the drag given: 0.418 m, 0.151 m,
+///   −0.119 s.
 #[test]
 fn our_own_followed_records_are_in_the_mock_band() {
     let records = [
         (REPLANNED_ROTARY, 0.0, (0.857, 0.681, -25.98)),
-        (REPLANNED_ROTARY, 0.445, (0.453, 0.117, -0.102)),
+        (REPLANNED_ROTARY, 0.445, (0.421, 0.157, -0.124)),
         (SURVEY_2, 0.0, (0.864, 0.692, -0.25)),
-        (SURVEY_2, 0.445, (0.439, 0.115, -0.103)),
+        (SURVEY_2, 0.445, (0.418, 0.151, -0.119)),
     ];
     let mut failed = Vec::new();
     for (plan, drag_per_s, observed) in records {
@@ -283,7 +283,7 @@ fn the_mocks_observer_figures_are_the_judges_on_its_own_tracks() {
             rotary,
             REPLANNED_ROTARY,
             track!("field-rotary-follow-arducopter45", "observer-drag.csv"),
-            (0.453, 0.117, -0.102),
+            (0.421, 0.157, -0.124),
         ),
         (
             survey,
@@ -295,7 +295,7 @@ fn the_mocks_observer_figures_are_the_judges_on_its_own_tracks() {
             survey,
             SURVEY_2,
             track!("survey-2-follow-arducopter45", "observer-drag.csv"),
-            (0.439, 0.115, -0.103),
+            (0.418, 0.151, -0.119),
         ),
     ] {
         let loaded = crate::plan::parse_plan_json(plan).unwrap();
