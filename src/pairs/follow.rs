@@ -239,7 +239,7 @@ const REPLANNED_ROTARY: &str =
 /// turning with the track: the mock (SITL's quad, its drag partly quadratic) flies the
 /// re-planned field-rotary's 2.1 m/s² turns up to 0.7 m outward, 0.6 m rms, beyond the goal
 /// of "Flying within the vehicle's limits" (rms ≤ 0.5 m). With the drag given, the stream
-/// is offset by the lag predicted through the gains the vehicle reports: a third of that.
+/// is offset by the lag predicted through the gains the vehicle reports: a fifth of that.
 #[test]
 fn with_the_drag_given_arducopters_stream_makes_up_for_the_integrators_lag() {
     let flown = |drag_per_s: f64| {
