@@ -13,6 +13,26 @@ pub fn sub(b: Point, a: Point) -> Point {
     [b[0] - a[0], b[1] - a[1]]
 }
 
+/// `a + b`.
+pub fn add(a: Point, b: Point) -> Point {
+    [a[0] + b[0], a[1] + b[1]]
+}
+
+/// `k·a`.
+pub fn scale(a: Point, k: f64) -> Point {
+    [a[0] * k, a[1] * k]
+}
+
+/// `a`, shortened to `max` if longer.
+pub fn limit_length(a: Point, max: f64) -> Point {
+    let n = norm(a);
+    if n > max && n > 0.0 {
+        scale(a, max / n)
+    } else {
+        a
+    }
+}
+
 /// `p + k·d`: the point `k` lengths of `d` along it from `p`.
 pub fn along(p: Point, d: Point, k: f64) -> Point {
     [p[0] + k * d[0], p[1] + k * d[1]]

@@ -4,8 +4,9 @@
 //! target with it, so drag added there runs that target away) and holds the airframe's
 //! drag only in its velocity loop's integral. The integral learns a drag that turns with
 //! the track only through an error: on a turn of centripetal acceleration `a` at speed
-//! `v`, drag `c·v`, the vehicle flies about `c·a / (Ki·Kp)` outward (0.3 m per m/s² for
-//! ArduPilot SITL's quad at 8.5 m/s and the default gains). [`Lag::predict`] flies the
+//! `v`, drag `c·v`, the vehicle flies about `c·a / (Ki·Kp)` outward (0.84 m on
+//! field-rotary's 2.1 m/s² turns at 8.5 m/s for ArduPilot SITL's quad, c = 0.445 /s, and
+//! the default gains). [`Lag::predict`] flies the
 //! stream once through that controller (position P, velocity PI, the acceleration fed
 //! forward) over a vehicle with linear drag; [`Lag::corrected`] sends the target less the
 //! predicted error, so that the vehicle, erring as predicted, is on the plan.
@@ -14,7 +15,7 @@
 //! gains and hands them in).
 
 use super::follow::{Follow, Target};
-use crate::plane::{along, sub};
+use crate::plane::{add, along, lerp, norm, scale, sub};
 
 /// ArduCopter's horizontal position controller (AC_PosControl), as its parameters set it.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -62,21 +63,16 @@ impl Loop {
         }
     }
 
-    /// One step toward target `r`: the acceleration the vehicle had over it.
-    fn step(&mut self, r: &Target) -> [f64; 2] {
+    /// One step toward target `r`.
+    fn step(&mut self, r: &Target) {
         let g = self.gains;
         let wanted = along(r.velocity_mps, sub(r.position_m, self.p), g.position);
         let v_error = sub(wanted, self.v);
         self.integral = along(self.integral, v_error, g.integral * STEP_S);
-        let command = along(
-            along(r.acceleration_mps2, self.integral, 1.0),
-            v_error,
-            g.velocity,
-        );
+        let command = along(add(r.acceleration_mps2, self.integral), v_error, g.velocity);
         let a = along(command, self.v, -self.drag_per_s);
         self.v = along(self.v, a, STEP_S);
         self.p = along(self.p, self.v, STEP_S);
-        a
     }
 }
 
@@ -85,16 +81,16 @@ impl Loop {
 /// there would take lean the turn needs; a steady turn (0.25 rad/s) keeps 94% of it.
 const SMOOTH_S: f64 = 1.0;
 
-/// `errors` (kept every `KEEP_EVERY` steps) with their positions smoothed forward and back
-/// (zero phase: a first-order filter of [`SMOOTH_S`] each way), and the velocity and
-/// acceleration those positions have.
-fn smoothed(errors: &[Target]) -> Vec<Target> {
+/// Position errors (kept every `KEEP_EVERY` steps) smoothed forward and back (zero phase:
+/// a first-order filter of [`SMOOTH_S`] each way), with the velocity and acceleration the
+/// smoothed positions have.
+fn smoothed(errors: &[[f64; 2]]) -> Vec<Target> {
     if errors.is_empty() {
         return Vec::new();
     }
     let dt = STEP_S * KEEP_EVERY as f64;
     let k = dt / (SMOOTH_S + dt);
-    let mut p: Vec<[f64; 2]> = errors.iter().map(|e| e.position_m).collect();
+    let mut p = errors.to_vec();
     for pass in 0..2 {
         let mut last = if pass == 0 { p[0] } else { p[p.len() - 1] };
         let mut at = |x: &mut [f64; 2]| {
@@ -112,7 +108,7 @@ fn smoothed(errors: &[Target]) -> Vec<Target> {
         let (a, b) = (i.saturating_sub(1), (i + 1).min(n - 1));
         let span = (b - a) as f64 * dt;
         if span > 0.0 {
-            along([0.0; 2], sub(q[b], q[a]), 1.0 / span)
+            scale(sub(q[b], q[a]), 1.0 / span)
         } else {
             [0.0; 2]
         }
@@ -125,6 +121,23 @@ fn smoothed(errors: &[Target]) -> Vec<Target> {
             acceleration_mps2: rate(i, &v),
         })
         .collect()
+}
+
+/// The vehicle's position less the target's as `follow` is flown through the loop from its
+/// start, kept every `KEEP_EVERY` steps, before smoothing.
+fn flown(follow: &Follow, gains: Gains, drag_per_s: f64) -> Vec<[f64; 2]> {
+    let from_s = follow.starts_at_s();
+    let steps = ((follow.ends_at_s() + SETTLE_S - from_s) / STEP_S).ceil() as usize;
+    let mut vehicle = Loop::hovering(follow.at(from_s), gains, drag_per_s);
+    let mut errors = Vec::with_capacity(steps / KEEP_EVERY + 1);
+    for k in 0..=steps {
+        let r = follow.at(from_s + k as f64 * STEP_S);
+        if k % KEEP_EVERY == 0 {
+            errors.push(sub(vehicle.p, r.position_m));
+        }
+        vehicle.step(&r);
+    }
+    errors
 }
 
 /// The error the vehicle is predicted to fly with at each plan time: position, velocity
@@ -143,36 +156,17 @@ impl Lag {
     pub fn predict(follow: &Follow, gains: Gains, drag_per_s: f64) -> Self {
         // Smoothed on either side of the stream's end, where the stream itself jumps to a
         // hold: a settle after it must not leak back into the flight before it.
-        let raw = Self::flown(follow, gains, drag_per_s);
-        let (moving, settling) = raw.errors.split_at(raw.moving);
-        let mut errors = smoothed(moving);
-        errors.extend(smoothed(settling));
-        Self { errors, ..raw }
-    }
-
-    /// The error as flown through the loop, before smoothing.
-    fn flown(follow: &Follow, gains: Gains, drag_per_s: f64) -> Self {
+        let raw = flown(follow, gains, drag_per_s);
         let from_s = follow.starts_at_s();
-        let steps = ((follow.ends_at_s() + SETTLE_S - from_s) / STEP_S).ceil() as usize;
-        let mut vehicle = Loop::hovering(follow.at(from_s), gains, drag_per_s);
-        let mut errors = Vec::with_capacity(steps / KEEP_EVERY + 1);
-        for k in 0..=steps {
-            let r = follow.at(from_s + k as f64 * STEP_S);
-            let (p, v) = (vehicle.p, vehicle.v);
-            let a = vehicle.step(&r);
-            if k % KEEP_EVERY == 0 {
-                errors.push(Target {
-                    position_m: sub(p, r.position_m),
-                    velocity_mps: sub(v, r.velocity_mps),
-                    acceleration_mps2: sub(a, r.acceleration_mps2),
-                });
-            }
-        }
-        let moving = ((follow.ends_at_s() - from_s) / (STEP_S * KEEP_EVERY as f64)) as usize;
+        let kept = ((follow.ends_at_s() - from_s) / (STEP_S * KEEP_EVERY as f64)) as usize;
+        let moving = kept.min(raw.len());
+        let (before, after) = raw.split_at(moving);
+        let mut errors = smoothed(before);
+        errors.extend(smoothed(after));
         Self {
             from_s,
-            moving: moving.min(errors.len()),
             errors,
+            moving,
         }
     }
 
@@ -182,12 +176,11 @@ impl Lag {
         let i = (x.floor() as usize).min(self.errors.len() - 1);
         let j = (i + 1).min(self.errors.len() - 1);
         let w = (x - i as f64).clamp(0.0, 1.0);
-        let mix = |a: [f64; 2], b: [f64; 2]| [a[0] + w * (b[0] - a[0]), a[1] + w * (b[1] - a[1])];
         let (e0, e1) = (self.errors[i], self.errors[j]);
         Target {
-            position_m: mix(e0.position_m, e1.position_m),
-            velocity_mps: mix(e0.velocity_mps, e1.velocity_mps),
-            acceleration_mps2: mix(e0.acceleration_mps2, e1.acceleration_mps2),
+            position_m: lerp(e0.position_m, e1.position_m, w),
+            velocity_mps: lerp(e0.velocity_mps, e1.velocity_mps, w),
+            acceleration_mps2: lerp(e0.acceleration_mps2, e1.acceleration_mps2, w),
         }
     }
 
@@ -195,7 +188,7 @@ impl Lag {
     pub fn largest_m(&self) -> f64 {
         self.errors[..self.moving]
             .iter()
-            .map(|e| crate::plane::norm(e.position_m))
+            .map(|e| norm(e.position_m))
             .fold(0.0, f64::max)
     }
 
@@ -245,7 +238,7 @@ mod tests {
     #[test]
     fn on_a_steady_turn_the_predicted_lag_is_the_loops_steady_state() {
         let (follow, c) = (circle(), 0.445);
-        let lag = Lag::flown(&follow, GAINS, c);
+        let raw = flown(&follow, GAINS, c);
         // e = x − r on r = R·e^{jωt}: E = −c·jω·R / (Kv·Kp + Ki − ω² + jω(Kv + c) + Ki·Kp/jω).
         let t = 300.0;
         let r = follow.at(t);
@@ -254,14 +247,14 @@ mod tests {
         let (kp, kv, ki) = (GAINS.position, GAINS.velocity, GAINS.integral);
         let (re, im) = (kv * kp + ki - w * w, w * (kv + c) - ki * kp / w);
         let expected = c * w * radius / (re * re + im * im).sqrt();
-        let e = lag.error(t);
-        let got = norm(e.position_m);
+        let e = raw[((t - follow.starts_at_s()) / (STEP_S * KEEP_EVERY as f64)).round() as usize];
+        let got = norm(e);
         assert!(
             (got / expected - 1.0).abs() < 0.02,
             "{got} against {expected}"
         );
         // Mostly outward (about 40° behind the radius at these gains).
-        let outward = dot(e.position_m, r.position_m) / (got * radius);
+        let outward = dot(e, r.position_m) / (got * radius);
         assert!(outward > 0.7, "{outward}");
         assert!((0.75..0.95).contains(&got), "{got} m");
     }
@@ -272,14 +265,10 @@ mod tests {
         // pass each way), its acceleration the position's, ω² times it.
         let dt = STEP_S * KEEP_EVERY as f64;
         for w in [0.25_f64, 1.5] {
-            let errors: Vec<Target> = (0..20_000)
+            let errors: Vec<[f64; 2]> = (0..20_000)
                 .map(|k| {
                     let a = w * dt * f64::from(k);
-                    Target {
-                        position_m: [a.cos(), a.sin()],
-                        velocity_mps: [0.0; 2],
-                        acceleration_mps2: [0.0; 2],
-                    }
+                    [a.cos(), a.sin()]
                 })
                 .collect();
             let kept = smoothed(&errors)[10_000];

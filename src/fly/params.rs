@@ -117,8 +117,11 @@ impl Reads {
     /// Takes a PARAM_VALUE; false when `name` is not one being read.
     pub fn answer(&mut self, name: &str, value: f64) -> bool {
         let found = self.wanted.iter_mut().find_map(|w| {
-            let asked = [Some(w.name), w.since].into_iter().flatten();
-            asked.into_iter().find(|n| *n == name).map(|n| (w, n))
+            let asked = [Some(w.name), w.since]
+                .into_iter()
+                .flatten()
+                .find(|n| *n == name);
+            asked.map(|n| (w, n))
         });
         match found {
             Some((w, n)) => {

@@ -9,7 +9,7 @@
 //!
 //! Owns the nudge. Must not: know the link, the vehicle's modes or the clock.
 
-use crate::plane::{along, norm};
+use crate::plane::{limit_length, scale};
 
 /// The most a target is moved, metres.
 pub const MAX_NUDGE_M: f64 = 2.0;
@@ -23,19 +23,14 @@ pub struct Pull {
 impl Pull {
     /// How far to move the next target, given the plan less the reported position.
     pub fn nudge(&self, error_m: [f64; 2]) -> [f64; 2] {
-        let n = along([0.0; 2], error_m, self.share);
-        let length = norm(n);
-        if length > MAX_NUDGE_M {
-            along([0.0; 2], n, MAX_NUDGE_M / length)
-        } else {
-            n
-        }
+        limit_length(scale(error_m, self.share), MAX_NUDGE_M)
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::plane::norm;
 
     #[test]
     fn the_nudge_is_the_share_of_the_error_within_its_bound() {

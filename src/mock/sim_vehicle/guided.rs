@@ -32,7 +32,7 @@
 use super::motion::Kinematics;
 use super::params::{value, Param};
 use crate::mission::Autopilot;
-use crate::plane::{dot, norm, sub};
+use crate::plane::{add, dot, limit_length, norm, scale, sub};
 
 /// Standard gravity, m/s².
 const G_MPS2: f64 = 9.80665;
@@ -139,24 +139,6 @@ pub struct State {
     pub p: [f64; 2],
     pub v: [f64; 2],
     pub a: [f64; 2],
-}
-
-fn add(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
-    [a[0] + b[0], a[1] + b[1]]
-}
-
-fn scale(a: [f64; 2], k: f64) -> [f64; 2] {
-    [a[0] * k, a[1] * k]
-}
-
-/// `a` no longer than `max`.
-fn limit_length(a: [f64; 2], max: f64) -> [f64; 2] {
-    let n = norm(a);
-    if n > max && n > 0.0 {
-        scale(a, max / n)
-    } else {
-        a
-    }
 }
 
 /// ArduPilot's `sqrt_controller` on a vector: `p·e` within `lim / p²` of the target,
